@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.25)
+project(cogmap VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(COGMAP_BUILD_TESTS "Build unit and multi-process tests" ON)
+option(COGMAP_BUILD_BENCHMARKS "Build Google Benchmark targets" ON)
+option(COGMAP_BUILD_SERVICES "Build the Fast DDS services and transport" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(CogmapHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Ceres 2.1 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(Protobuf 3.21 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+if(COGMAP_BUILD_SERVICES)
+  find_package(fastcdr REQUIRED)
+  find_package(fastrtps 2.9 REQUIRED)
+endif()
+if(COGMAP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+if(COGMAP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# Each library / service folder registers itself; adding a region needs no edit here.
+file(GLOB COGMAP_LIB_DIRS LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/libs/*)
+list(SORT COGMAP_LIB_DIRS)
+# Base libraries first so that others can link to them.
+foreach(base core config io)
+  add_subdirectory(libs/${base})
+endforeach()
+foreach(dir ${COGMAP_LIB_DIRS})
+  get_filename_component(name ${dir} NAME)
+  if(EXISTS ${dir}/CMakeLists.txt AND NOT name STREQUAL "config" AND NOT name STREQUAL "io" AND NOT name STREQUAL "core"
+     AND NOT name STREQUAL "transport")
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+if(COGMAP_BUILD_SERVICES)
+  add_subdirectory(idl)
+  add_subdirectory(libs/transport)
+  file(GLOB COGMAP_SERVICE_DIRS LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/services/*)
+  list(SORT COGMAP_SERVICE_DIRS)
+  foreach(dir ${COGMAP_SERVICE_DIRS})
+    if(EXISTS ${dir}/CMakeLists.txt)
+      add_subdirectory(${dir})
+    endif()
+  endforeach()
+  if(COGMAP_BUILD_TESTS AND EXISTS ${CMAKE_SOURCE_DIR}/tests/CMakeLists.txt)
+    add_subdirectory(tests)
+  endif()
+endif()
+
+# clang-format targets over our own sources.
+file(GLOB_RECURSE COGMAP_FORMAT_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_SOURCE_DIR}/libs/*.cpp ${CMAKE_SOURCE_DIR}/libs/*.h
+  ${CMAKE_SOURCE_DIR}/services/*.cpp ${CMAKE_SOURCE_DIR}/services/*.h
+  ${CMAKE_SOURCE_DIR}/tests/*.cpp ${CMAKE_SOURCE_DIR}/tests/*.h)
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_custom_target(format COMMAND ${CLANG_FORMAT} -i ${COGMAP_FORMAT_SOURCES}
+    COMMENT "clang-format -i")
+  add_custom_target(format-check COMMAND ${CLANG_FORMAT} --dry-run --Werror ${COGMAP_FORMAT_SOURCES}
+    COMMENT "clang-format check")
+endif()

@@ -1,0 +1,100 @@
+#include "cogmap/config/reader.h"
+
+#include <gtest/gtest.h>
+
+namespace cogmap::config {
+namespace {
+
+struct Inner {
+  double s = 20.0;  ///< spacing
+};
+void ReadOptions(Reader& r, Inner* o) { r.Get("S", &o->s, 1.0, 1000.0); }
+
+struct Options {
+  int n = 3;                       ///< count
+  double tau = 0.01;               ///< time constant
+  bool enabled = true;             ///< switch
+  std::string mode = "a";          ///< mode
+  std::vector<double> gains{1.0};  ///< gains
+  Inner inner;                     ///< nested
+  std::vector<Inner> modules;      ///< list
+};
+void ReadOptions(Reader& r, Options* o) {
+  r.Get("n", &o->n, 1, 100);
+  r.Get("tau", &o->tau, 1e-6, 1.0);
+  r.Get("enabled", &o->enabled);
+  r.GetChoice("mode", &o->mode, {"a", "b"});
+  r.Get("gains", &o->gains);
+  Reader inner = r.Child("inner");
+  ReadOptions(inner, &o->inner);
+  for (auto& m : r.Sequence("modules")) {
+    Inner i;
+    ReadOptions(m, &i);
+    o->modules.push_back(i);
+  }
+}
+
+TEST(Config, DefaultsAndValues) {
+  auto o = ParseString<Options>("n: 5\ninner: {S: 28}\nmodules: [{S: 1.5}, {}]\ngains: [1, 2]\n");
+  EXPECT_EQ(o.n, 5);
+  EXPECT_DOUBLE_EQ(o.tau, 0.01);
+  EXPECT_DOUBLE_EQ(o.inner.s, 28.0);
+  ASSERT_EQ(o.modules.size(), 2u);
+  EXPECT_DOUBLE_EQ(o.modules[0].s, 1.5);
+  EXPECT_DOUBLE_EQ(o.modules[1].s, 20.0);
+  EXPECT_EQ(o.gains.size(), 2u);
+}
+
+std::vector<Issue> IssuesOf(const std::string& yaml) {
+  try {
+    ParseString<Options>(yaml);
+  } catch (const ConfigError& e) {
+    return e.issues();
+  }
+  return {};
+}
+
+TEST(Config, UnknownKeyNamesLineAndKey) {
+  auto issues = IssuesOf("n: 5\ninner:\n  S: 3\n  typo: 1\n");
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "inner.typo");
+  EXPECT_EQ(issues[0].line, 4);
+  EXPECT_EQ(issues[0].message, "unknown key");
+}
+
+TEST(Config, WrongType) {
+  auto issues = IssuesOf("n: 2.5\nenabled: maybe\n");
+  ASSERT_EQ(issues.size(), 2u);
+  EXPECT_EQ(issues[0].key, "n");
+  EXPECT_EQ(issues[1].key, "enabled");
+}
+
+TEST(Config, OutOfRange) {
+  auto issues = IssuesOf("tau: 5\n");
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_NE(issues[0].message.find("out of range"), std::string::npos);
+}
+
+TEST(Config, BadChoice) {
+  auto issues = IssuesOf("mode: c\n");
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "mode");
+}
+
+TEST(Config, AllErrorsAtOnce) {
+  auto issues = IssuesOf("n: 0\ntau: x\nfoo: 1\nmodules: [{S: -1}]\n");
+  EXPECT_EQ(issues.size(), 4u);
+}
+
+TEST(Config, InvalidYamlAndMissingFile) {
+  EXPECT_THROW(Reader::FromString("a: [1, 2"), ConfigError);
+  try {
+    Reader::FromFile("/nonexistent/x.yaml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/x.yaml"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace cogmap::config
