@@ -1,0 +1,79 @@
+#pragma once
+// Model dentate gyrus: three grid sheets (N = 1200 units) -> sparse place code of M = 6400
+// granule cells. Two implementations behind one contract (PlaceCode):
+//  * learned (the paper): p_i = g [sum_j w_ij m_j - delta]+ with delta and g solved exactly per
+//    frame so that mean(p) = a and <p>^2/<p^2> = a; competitive Hebbian learning
+//    w_ij <- [w_ij + eps p_i (m_j - <m>)]+ with unit-L2 rows, on the rows with p_i > 0.
+//  * flyhash (Dasgupta et al. 2017): each cell sums `connections` randomly chosen inputs
+//    (binary sparse projection), the `winners` largest sums fire with rate 1.
+#include <cogmap/core/types.h>
+#include <cogmap/dg/options.h>
+#include <cogmap/dg/threshold.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cogmap::dg {
+
+using WeightMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+class DentateGyrus {
+ public:
+  // Throws std::invalid_argument on inconsistent options.
+  explicit DentateGyrus(const DgOptions& options);
+
+  // One frame: the n_modules GridStates of the same frame_seq (any order; ordered by `module`).
+  // Input m is the concatenation of their sheets. Throws std::invalid_argument on a bad join
+  // (missing/duplicate module, mixed frame_seq, wrong sheet size, non-finite values).
+  PlaceCode Step(const std::vector<const GridState*>& modules);
+  // The same on an already concatenated input (n_inputs values).
+  PlaceCode StepInput(const Eigen::VectorXf& m, std::uint64_t frame_seq = 0,
+                      std::int64_t t_ns = 0);
+
+  // Stages of the learned step, public for benchmarks and tests.
+  void Project(const Eigen::VectorXf& m, Eigen::VectorXf* h) const;
+  PlaceCode Threshold(const Eigen::VectorXf& h);
+  void Learn(const Eigen::VectorXf& m, const PlaceCode& code);
+
+  // Weights (learned) or connections (flyhash), with a fingerprint of the structural options
+  // (impl, M, N, seed, fly-hash sizes). DeserializeState throws std::runtime_error on corrupt
+  // input or a fingerprint mismatch and then leaves the current state untouched.
+  std::string SerializeState() const;
+  void DeserializeState(const std::string& bytes);
+  std::string Fingerprint() const;
+
+  void set_learning(bool on) { options_.learning = on; }
+  const DgOptions& options() const { return options_; }
+  const WeightMatrix& weights() const { return weights_; }
+  int winners() const { return winners_; }
+  std::uint64_t frames() const { return frames_; }
+
+ private:
+  bool learned() const { return options_.impl == "learned"; }
+  void InitWeights();
+  void InitConnections();
+  void Concatenate(const std::vector<const GridState*>& modules, Eigen::VectorXf* m) const;
+  PlaceCode FlyHash(const Eigen::VectorXf& m);
+
+  DgOptions options_;
+  int winners_ = 0;
+  WeightMatrix weights_;                   // learned: M x N, rows unit L2, entries >= 0
+  std::vector<std::uint32_t> connections_;  // flyhash: M x connections input ids
+  std::uint64_t frames_ = 0;
+  // Scratch, reused every frame.
+  ThresholdSolver solver_;
+  Eigen::VectorXf m_, h_;
+  std::vector<std::uint32_t> order_;
+  Eigen::RowVectorXf delta_row_;
+};
+
+// Overlap of two codes: |A n B| / sqrt(|A| |B|) of the active sets (the cosine of the binary
+// codes; equals |A n B|/|A| when both have the same size). 0 if either is empty.
+double CodeOverlap(const PlaceCode& a, const PlaceCode& b);
+// Rate-weighted cosine sum_i p_i q_i / (|p| |q|).
+double RateCosine(const PlaceCode& a, const PlaceCode& b);
+
+}  // namespace cogmap::dg

@@ -1,0 +1,10 @@
+cogmap_proto(NAME cogmap_expmap_proto PROTOS proto/expmap.proto)
+cogmap_library(NAME cogmap_expmap
+  SOURCES src/experience_map.cpp src/optimize.cpp src/serialization.cpp src/map_file.cpp
+          src/outputs.cpp src/synthetic_route.cpp
+  DEPS cogmap_core cogmap_config cogmap_expmap_proto Ceres::ceres)
+cogmap_test(NAME expmap_test
+  SOURCES src/experience_map_test.cpp src/map_file_test.cpp src/outputs_test.cpp
+  DEPS cogmap_expmap cogmap_eval)
+cogmap_executable(NAME cogmap-expmap-compare SOURCES app/compare_main.cpp
+  DEPS cogmap_expmap cogmap_eval CLI11::CLI11)

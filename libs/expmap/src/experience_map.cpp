@@ -1,0 +1,273 @@
+#include "cogmap/expmap/experience_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace cogmap::expmap {
+
+void ReadOptions(config::Reader& r, ExpMapOptions* o) {
+  r.GetChoice("odometry_source", &o->odometry_source, {"transform", "velocity"});
+  r.Get("vertex_distance_m", &o->vertex_distance_m, 0.01, 1000.0);
+  r.Get("vertex_turn_rad", &o->vertex_turn_rad, 0.01, 2.0 * M_PI);
+  r.Get("vertex_code_overlap", &o->vertex_code_overlap, 0.0, 1.0);
+  r.Get("loop_overlap", &o->loop_overlap, 0.0, 1.0);
+  r.Get("loop_min_active", &o->loop_min_active, 1, 1000000);
+  r.Get("loop_require_view", &o->loop_require_view);
+  r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
+  r.GetChoice("loop_heading", &o->loop_heading, {"along_or_against", "keep"});
+  r.GetChoice("optimizer", &o->optimizer, {"relaxation", "ceres"});
+  r.Get("relax_correction", &o->relax_correction, 0.0, 0.5);
+  r.Get("relax_iterations_per_frame", &o->relax_iterations_per_frame, 0, 100000);
+  r.Get("relax_iterations_final", &o->relax_iterations_final, 0, 10000000);
+  r.Get("ceres_max_iterations", &o->ceres_max_iterations, 1, 100000);
+  r.Get("odom_sigma_xy", &o->odom_sigma_xy, 1e-6, 1000.0);
+  r.Get("odom_sigma_yaw", &o->odom_sigma_yaw, 1e-6, 10.0);
+  r.Get("loop_sigma_xy", &o->loop_sigma_xy, 1e-6, 1000.0);
+  r.Get("loop_sigma_yaw", &o->loop_sigma_yaw, 1e-6, 10.0);
+  r.Get("loop_cauchy_scale", &o->loop_cauchy_scale, 0.0, 1000.0);
+}
+
+Pose2 Compose(const Pose2& a, const Pose2& b) {
+  const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, WrapAngle(a.yaw + b.yaw)};
+}
+
+Pose2 Between(const Pose2& a, const Pose2& b) {
+  const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  return {c * dx + s * dy, -s * dx + c * dy, WrapAngle(b.yaw - a.yaw)};
+}
+
+Pose2 PlanarMotion(const Odometry& odo, bool from_velocity) {
+  if (!from_velocity) return PlanarFromCamera(odo.T_prev_cur);
+  // Constant v and omega over dt: the chord of the arc points along the mid-heading.
+  const double dyaw = odo.omega * odo.dt;
+  const double ds = odo.v * odo.dt;
+  const double chord = std::fabs(dyaw) > 1e-9 ? ds * std::sin(0.5 * dyaw) / (0.5 * dyaw) : ds;
+  return {chord * std::cos(0.5 * dyaw), chord * std::sin(0.5 * dyaw), WrapAngle(dyaw)};
+}
+
+double CodeOverlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
+  if (a.empty() || b.empty()) return 0.0;
+  std::size_t i = 0, j = 0, common = 0;
+  while (i < a.size() && j < b.size()) {
+    if (a[i] < b[j]) {
+      ++i;
+    } else if (b[j] < a[i]) {
+      ++j;
+    } else {
+      ++common, ++i, ++j;
+    }
+  }
+  return static_cast<double>(common) / static_cast<double>(std::max(a.size(), b.size()));
+}
+
+ExperienceMap::ExperienceMap(const ExpMapOptions& options) : options_(options) {}
+
+std::uint32_t ExperienceMap::AddVertex(const Pose2& pose, const PlaceCode& code,
+                                       const ViewActivation& view) {
+  Vertex v;
+  v.id = static_cast<std::uint32_t>(vertices_.size());
+  v.pose = pose;
+  v.code = code.ids;
+  std::sort(v.code.begin(), v.code.end());
+  v.view_id = view.view_id;
+  v.view_valid = view.valid;
+  v.frame_seq = step_frame_;
+  v.t_ns = code.t_ns;
+  for (const std::uint32_t unit : v.code) index_[unit].push_back(v.id);
+  vertices_.push_back(std::move(v));
+  links_of_.emplace_back();
+  return vertices_.back().id;
+}
+
+void ExperienceMap::AddLink(std::uint32_t from, std::uint32_t to, const Pose2& delta, bool loop) {
+  Link l;
+  l.from = from;
+  l.to = to;
+  l.delta = delta;
+  l.loop = loop;
+  l.frame_seq = step_frame_;
+  const auto id = static_cast<std::uint32_t>(links_.size());
+  links_.push_back(l);
+  links_of_[from].push_back(id);
+  links_of_[to].push_back(id);
+}
+
+bool ExperienceMap::Linked(std::uint32_t a, std::uint32_t b) const {
+  for (const std::uint32_t l : links_of_[a]) {
+    if (links_[l].from == b || links_[l].to == b) return true;
+  }
+  return false;
+}
+
+ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewActivation& view,
+                                              const Pose2& pose) const {
+  Match best;
+  if (static_cast<int>(code.ids.size()) < options_.loop_min_active) return best;
+  const std::size_t n = vertices_.size();
+  const std::size_t recent = std::min<std::size_t>(n, static_cast<std::size_t>(options_.loop_exclude_recent));
+  const std::uint32_t newest_allowed = static_cast<std::uint32_t>(n - recent);  // ids below
+  // Shared-unit counts through the inverted index; a sorted list keeps the order deterministic.
+  std::unordered_map<std::uint32_t, int> shared;
+  for (const std::uint32_t unit : code.ids) {
+    const auto it = index_.find(unit);
+    if (it == index_.end()) continue;
+    for (const std::uint32_t v : it->second) {
+      if (v < newest_allowed) ++shared[v];
+    }
+  }
+  std::vector<std::pair<std::uint32_t, int>> counts(shared.begin(), shared.end());
+  std::sort(counts.begin(), counts.end());
+  double best_dist = 0.0;
+  for (const auto& [v, count] : counts) {
+    const Vertex& vx = vertices_[v];
+    const double overlap = static_cast<double>(count) /
+                           static_cast<double>(std::max(code.ids.size(), vx.code.size()));
+    if (static_cast<int>(vx.code.size()) < options_.loop_min_active) continue;
+    if (options_.loop_require_view &&
+        !(view.valid && vx.view_valid && vx.view_id == view.view_id)) {
+      continue;
+    }
+    const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
+    // Highest overlap wins; among equals the vertex nearest in the map.
+    if (overlap > best.overlap || (overlap == best.overlap && dist < best_dist)) {
+      best = {v, overlap};
+      best_dist = dist;
+    }
+  }
+  if (best.overlap < options_.loop_overlap) best.vertex = kNoVertex;
+  return best;
+}
+
+void ExperienceMap::CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result) {
+  const Vertex& target = vertices_[m.vertex];
+  const Pose2 frame_pose = Compose(vertices_[current_].pose, offset_);
+  // The code says "same place" but not "same heading": assume the frame faces along or against
+  // the matched vertex (a road is driven both ways), or keep the current heading estimate.
+  const double diff = WrapAngle(frame_pose.yaw - target.pose.yaw);
+  double rel = diff;
+  if (options_.loop_heading == "along_or_against") rel = std::fabs(diff) <= M_PI / 2 ? 0.0 : M_PI;
+  if (!Linked(current_, m.vertex)) {
+    // Pose of the matched vertex seen from the current vertex: frame (+) (0, 0, -rel).
+    AddLink(current_, m.vertex, Compose(offset_, Pose2{0.0, 0.0, -rel}), true);
+    LoopEvent e;
+    e.frame = frame_seq;
+    e.matched_frame = target.frame_seq;
+    e.vertex = current_;
+    e.matched_vertex = m.vertex;
+    e.overlap = m.overlap;
+    loops_.push_back(e);
+    result->loop = e;
+  } else {
+    result->relocalised = true;
+  }
+  current_ = m.vertex;
+  offset_ = Pose2{0.0, 0.0, WrapAngle(rel)};
+}
+
+FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
+                                const ViewActivation& view, const HdState& /*hd*/) {
+  FrameResult r;
+  r.frame_seq = odo.frame_seq;
+  step_frame_ = odo.frame_seq;
+  const Pose2 motion = PlanarMotion(odo, options_.odometry_source == "velocity");
+  PlaceCode sorted = code;
+  std::sort(sorted.ids.begin(), sorted.ids.end());
+  if (current_ == kNoVertex) {
+    current_ = AddVertex(Pose2{}, sorted, view);
+    offset_ = Pose2{};
+    r.new_vertex = true;
+  } else {
+    offset_ = Compose(offset_, motion);
+    const Pose2 pose = Compose(vertices_[current_].pose, offset_);
+    const Match m = FindMatch(sorted, view, pose);
+    r.best_overlap = m.overlap;
+    const Vertex& cur = vertices_[current_];
+    const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||
+                     std::fabs(offset_.yaw) > options_.vertex_turn_rad;
+    const bool code_changed =
+        static_cast<int>(sorted.ids.size()) >= options_.loop_min_active &&
+        CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
+    if (m.vertex != kNoVertex && m.vertex != current_) {
+      CloseLoop(m, odo.frame_seq, &r);
+    } else if (far || code_changed) {
+      const std::uint32_t id = AddVertex(pose, sorted, view);
+      AddLink(current_, id, offset_, false);
+      current_ = id;
+      offset_ = Pose2{};
+      r.new_vertex = true;
+    }
+  }
+  frames_.push_back({odo.frame_seq, current_, offset_});
+  if (options_.optimizer == "ceres") {
+    if (r.loop) Optimize(options_.ceres_max_iterations);
+  } else {
+    Relax(options_.relax_iterations_per_frame);
+  }
+  r.vertex = current_;
+  r.offset = offset_;
+  r.pose = Compose(vertices_[current_].pose, offset_);
+  r.vertices = vertices_.size();
+  r.links = links_.size();
+  return r;
+}
+
+void ExperienceMap::Finish() {
+  if (options_.optimizer == "ceres") {
+    if (!loops_.empty()) Optimize(options_.ceres_max_iterations);
+  } else {
+    Relax(options_.relax_iterations_final);
+  }
+}
+
+void ExperienceMap::Relax(int iterations) {
+  // OpenRatSLAM's iterative correction: each link moves both ends by `c` of its disagreement,
+  // positions and headings separately (Duckett et al. 2002 style relaxation).
+  const double c = options_.relax_correction;
+  for (int it = 0; it < iterations; ++it) {
+    for (const Link& l : links_) {
+      Vertex& a = vertices_[l.from];
+      Vertex& b = vertices_[l.to];
+      const Pose2 predicted = Compose(a.pose, l.delta);
+      const double ex = b.pose.x - predicted.x;
+      const double ey = b.pose.y - predicted.y;
+      a.pose.x += ex * c;
+      a.pose.y += ey * c;
+      b.pose.x -= ex * c;
+      b.pose.y -= ey * c;
+      const double eyaw = WrapAngle(b.pose.yaw - predicted.yaw);
+      a.pose.yaw = WrapAngle(a.pose.yaw + eyaw * c);
+      b.pose.yaw = WrapAngle(b.pose.yaw - eyaw * c);
+    }
+  }
+}
+
+std::vector<Pose2> ExperienceMap::FramePoses() const {
+  std::vector<Pose2> poses;
+  poses.reserve(frames_.size());
+  for (const FrameRecord& f : frames_) poses.push_back(Compose(vertices_[f.vertex].pose, f.offset));
+  return poses;
+}
+
+void ExperienceMap::BeginSession() {
+  frames_.clear();
+  loops_.clear();
+  current_ = kNoVertex;
+  offset_ = Pose2{};
+}
+
+void ExperienceMap::RebuildIndex() {
+  index_.clear();
+  links_of_.assign(vertices_.size(), {});
+  for (const Vertex& v : vertices_) {
+    for (const std::uint32_t unit : v.code) index_[unit].push_back(v.id);
+  }
+  for (std::uint32_t i = 0; i < links_.size(); ++i) {
+    links_of_[links_[i].from].push_back(i);
+    links_of_[links_[i].to].push_back(i);
+  }
+}
+
+}  // namespace cogmap::expmap

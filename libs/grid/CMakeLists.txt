@@ -1,0 +1,10 @@
+cogmap_proto(NAME cogmap_grid_proto PROTOS proto/grid.proto)
+cogmap_library(NAME cogmap_grid SOURCES src/grid_module.cpp src/grid_dynamics.cpp
+  DEPS cogmap_core cogmap_config cogmap_calib cogmap_grid_proto Eigen3::Eigen)
+cogmap_test(NAME grid_test SOURCES src/grid_module_test.cpp DEPS cogmap_grid TIMEOUT 120)
+if(TARGET grid_test)
+  target_include_directories(grid_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+endif()
+cogmap_benchmark(NAME bench_grid SOURCES src/grid_bench.cpp DEPS cogmap_grid)
+cogmap_executable(NAME grid_evidence SOURCES src/grid_evidence.cpp
+  DEPS cogmap_grid cogmap_oracle cogmap_io CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,0 +1,302 @@
+#include "cogmap/grid/grid_module.h"
+
+#include "grid_dynamics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <cstring>
+#include <random>
+
+namespace cogmap::grid {
+namespace {
+
+constexpr double kPi = M_PI;
+
+GridOptions FastOptions() {
+  GridOptions o;
+  o.warmup = 1.0;
+  return o;
+}
+
+double Wrap(double a) { return std::remainder(a, 2.0 * kPi); }
+
+// Decoded displacement (m) of `module` over `frames` frames of speed v along heading h.
+std::pair<double, double> Displacement(GridModule* module, double v, double h, int frames,
+                                       double dt = 0.1) {
+  Odometry odo;
+  odo.dt = dt;
+  odo.v = v;
+  double px = module->phase_x(), py = module->phase_y();
+  double sx = 0, sy = 0;
+  for (int f = 0; f < frames; ++f) {
+    const GridState s = module->Step(odo, h, nullptr);
+    sx += Wrap(s.phase_x - px);
+    sy += Wrap(s.phase_y - py);
+    px = s.phase_x;
+    py = s.phase_y;
+  }
+  const double scale = module->spacing() / (2.0 * kPi);
+  return {sx * scale, sy * scale};
+}
+
+// Local maxima (8-neighbourhood, periodic) above half the sheet's maximum.
+std::vector<std::pair<int, int>> Peaks(const std::vector<float>& sheet, int n) {
+  const float top = *std::max_element(sheet.begin(), sheet.end());
+  std::vector<std::pair<int, int>> peaks;
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      const float c = sheet[y * n + x];
+      if (c < 0.5f * top) continue;
+      bool is_max = true;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if ((dx || dy) && sheet[((y + dy + n) % n) * n + (x + dx + n) % n] > c) is_max = false;
+        }
+      }
+      if (is_max) peaks.emplace_back(x, y);
+    }
+  }
+  return peaks;
+}
+
+TEST(GridDynamics, FastOperatorMatchesDirectSum) {
+  GridOptions o;
+  GridDynamics d(o);
+  const int N = o.n_theta, nn = o.n_nu, V = nn * nn;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u01(0.f, 1.f);
+  for (float& x : d.m()) x = u01(rng);
+  const std::vector<float> fast = d.RecurrentInput();
+  // Independent reference: band-limited kernel on the full 20x20 torus (Nyquist zeroed),
+  // shifted by nu' through its Fourier series, the exact 49x49 C, and a direct sum.
+  std::vector<double> kern(N * N);
+  for (int y = 0; y < N; ++y) {
+    for (int x = 0; x < N; ++x) {
+      auto lat = [&](int j) {
+        const double p = kPi;  // 2 pi / k with k = 2
+        double r = std::fmod(2 * kPi * j / N + p / 2, p);
+        return r - p / 2;
+      };
+      kern[y * N + x] = o.Jk * std::cos(2.0 * std::hypot(lat(x), lat(y)));
+    }
+  }
+  std::vector<std::complex<double>> khat(N * N);
+  for (int qy = 0; qy < N; ++qy) {
+    for (int qx = 0; qx < N; ++qx) {
+      std::complex<double> s = 0;
+      for (int y = 0; y < N; ++y) {
+        for (int x = 0; x < N; ++x) s += kern[y * N + x] * std::polar(1.0, -2 * kPi * (qx * x + qy * y) / N);
+      }
+      khat[qy * N + qx] = (qx == N / 2 || qy == N / 2) ? 0.0 : s;
+    }
+  }
+  const std::vector<float>& nu = d.nu();
+  std::vector<double> shifted(static_cast<std::size_t>(V) * N * N);
+  for (int v = 0; v < V; ++v) {
+    for (int y = 0; y < N; ++y) {
+      for (int x = 0; x < N; ++x) {
+        std::complex<double> s = 0;
+        for (int qy = 0; qy < N; ++qy) {
+          for (int qx = 0; qx < N; ++qx) {
+            const int wx = qx <= N / 2 ? qx : qx - N, wy = qy <= N / 2 ? qy : qy - N;
+            const double ph = 2 * kPi * (qx * x + qy * y) / N - (wx * nu[v % nn] + wy * nu[v / nn]);
+            s += khat[qy * N + qx] * std::polar(1.0, ph);
+          }
+        }
+        shifted[(v * N + y) * N + x] = s.real() / (N * N);
+      }
+    }
+  }
+  double mean = 0;
+  for (float x : d.m()) mean += x;
+  mean /= d.m().size();
+  double max_err = 0, max_h = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int v = trial * 7 % V, ty = trial * 3 % N, tx = trial * 11 % N;
+    double h = o.J0 * mean;
+    for (int w = 0; w < V; ++w) {
+      const double c = std::cos(o.lambda * std::hypot(nu[v % nn] - nu[w % nn], nu[v / nn] - nu[w / nn]));
+      double conv = 0;
+      for (int y = 0; y < N; ++y) {
+        for (int x = 0; x < N; ++x) {
+          conv += shifted[(w * N + (ty - y + N) % N) * N + (tx - x + N) % N] *
+                  d.m()[(w * N + y) * N + x];
+        }
+      }
+      h += c * conv / (static_cast<double>(N) * N * V);
+    }
+    max_err = std::max(max_err, std::abs(h - fast[(v * N + ty) * N + tx]));
+    max_h = std::max(max_h, std::abs(h));
+  }
+  EXPECT_LT(max_err, 1e-3 * max_h) << "rank " << d.rank();
+}
+
+TEST(GridModule, SquareLatticeFormsFromRandomStarts) {
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
+    GridOptions o;
+    o.warmup = 0.0;
+    o.seed = seed;
+    GridModule g(o, 0);
+    g.Integrate(1.0, 0.0, 0.0);
+    const auto peaks = Peaks(g.Sheet(), o.n_theta);
+    ASSERT_EQ(peaks.size(), 4u) << "seed " << seed;
+    for (const auto& p : peaks) {  // the four sit on one square lattice of period n_theta / k
+      EXPECT_EQ((p.first - peaks[0].first + 20) % 10, 0) << "seed " << seed;
+      EXPECT_EQ((p.second - peaks[0].second + 20) % 10, 0) << "seed " << seed;
+    }
+    const auto sheet = g.Sheet();
+    const float top = *std::max_element(sheet.begin(), sheet.end());
+    const float low = *std::min_element(sheet.begin(), sheet.end());
+    EXPECT_LT(low, 0.05f * top) << "a bump lattice, not a uniform state";
+  }
+}
+
+TEST(GridModule, StableWithoutInput) {
+  GridModule g(FastOptions(), 2);
+  g.Integrate(2.0, 0.0, 0.0);  // settle onto the samples
+  const double px = g.phase_x(), py = g.phase_y();
+  g.Integrate(30.0, 0.0, 0.0);
+  EXPECT_LT(std::abs(Wrap(g.phase_x() - px)), 0.01);
+  EXPECT_LT(std::abs(Wrap(g.phase_y() - py)), 0.01);
+  EXPECT_EQ(Peaks(g.Sheet(), 20).size(), 4u);
+}
+
+TEST(GridModule, SpeedIsLinearInVelocityInAllDirections) {
+  for (int module : {0, 2}) {
+    GridModule g(FastOptions(), module);
+    for (double heading : {0.0, 0.5, 2.2, -2.7}) {
+      for (double v : {2.0, 5.0, 12.0, 25.0}) {
+        Displacement(&g, v, heading, 3);  // let the velocity bump settle
+        const int frames = 20;
+        const auto [dx, dy] = Displacement(&g, v, heading, frames);
+        const double ex = v * frames * 0.1 * std::cos(heading);
+        const double ey = v * frames * 0.1 * std::sin(heading);
+        const double err = std::hypot(dx - ex, dy - ey) / (v * frames * 0.1);
+        EXPECT_LT(err, 0.03) << "module " << module << " heading " << heading << " v " << v
+                             << " got " << dx << "," << dy << " want " << ex << "," << ey;
+      }
+    }
+  }
+}
+
+TEST(GridModule, SpacingRatioBetweenModules) {
+  std::vector<double> spacing;
+  for (int module = 0; module < 3; ++module) {
+    GridModule g(FastOptions(), module);
+    Displacement(&g, 10.0, 0.3, 3);
+    const int frames = 30;
+    const auto [dx, dy] = Displacement(&g, 10.0, 0.3, frames);
+    // Measured spacing: metres travelled per 2 pi of lattice phase.
+    spacing.push_back(g.spacing() * 10.0 * frames * 0.1 / std::hypot(dx, dy));
+  }
+  EXPECT_NEAR(spacing[1] / spacing[0], 1.4, 0.07);
+  EXPECT_NEAR(spacing[2] / spacing[1], 1.4, 0.07);
+}
+
+TEST(GridModule, SubstepConverges) {
+  // The same 2 s of motion with 4, 2, 1 and 0.5 ms forward-Euler steps from one state.
+  std::vector<double> advance;
+  GridModule ref(FastOptions(), 0);
+  const std::vector<float> start = ref.Activity();
+  for (double h : {0.004, 0.002, 0.001, 0.0005}) {
+    GridOptions o = FastOptions();
+    o.max_substep = h;
+    o.warmup = 0.0;
+    GridModule g(o, 0);
+    g.SetActivity(start);
+    const auto [dx, dy] = Displacement(&g, 10.0, 0.7, 20);
+    advance.push_back(std::hypot(dx, dy));
+  }
+  const double finest = advance.back();
+  EXPECT_LT(std::abs(advance[0] - finest) / finest, 0.01);  // chosen 4 ms: < 1 % off
+  EXPECT_LT(std::abs(advance[1] - finest), std::abs(advance[0] - finest) + 1e-3);
+}
+
+std::vector<float> RollX(const std::vector<float>& m, int n, int shift) {
+  std::vector<float> out(m.size());
+  for (std::size_t s = 0; s < m.size() / (n * n); ++s) {
+    for (int y = 0; y < n; ++y) {
+      for (int x = 0; x < n; ++x) {
+        out[(s * n + y) * n + (x + shift) % n] = m[(s * n + y) * n + x];
+      }
+    }
+  }
+  return out;
+}
+
+TEST(GridModule, CalibrationReturnsDisplacedLatticeToStoredPattern) {
+  GridOptions o = FastOptions();
+  GridModule g(o, 1);
+  Odometry still;
+  still.dt = 0.1;
+  ViewActivation view;
+  view.view_id = 7;
+  view.novel = true;
+  g.Step(still, 0.0, &view);
+  ASSERT_NE(g.table().Find(7), nullptr);
+  const double px = g.phase_x(), py = g.phase_y();
+  g.SetActivity(RollX(g.Activity(), o.n_theta, 5));  // half a lattice period along x
+  ASSERT_GT(std::abs(Wrap(g.phase_x() - px)), 3.0);
+  view.novel = false;
+  GridState s;
+  for (int f = 0; f < 3; ++f) s = g.Step(still, 0.0, &view);
+  EXPECT_TRUE(s.calibrated);
+  EXPECT_LT(std::abs(Wrap(s.phase_x - px)), 0.05);
+  EXPECT_LT(std::abs(Wrap(s.phase_y - py)), 0.05);
+  EXPECT_EQ(Peaks(s.sheet, o.n_theta).size(), 4u);
+  // After the injection ends the lattice stays where it was put.
+  for (int f = 0; f < 5; ++f) s = g.Step(still, 0.0, nullptr);
+  EXPECT_FALSE(s.calibrated);
+  EXPECT_LT(std::abs(Wrap(s.phase_x - px)), 0.05);
+}
+
+TEST(GridModule, SerializeRoundTripContinuesBitIdentically) {
+  GridOptions o = FastOptions();
+  GridModule a(o, 1);
+  Odometry odo;
+  odo.dt = 0.1036;
+  odo.v = 8.0;
+  ViewActivation view;
+  view.view_id = 3;
+  view.novel = true;
+  a.Step(odo, 0.4, &view);
+  view.novel = false;
+  a.Step(odo, 0.5, &view);  // an injection is pending for the next frames
+  const std::string bytes = a.SerializeState();
+  GridOptions o2 = o;
+  o2.seed = 99;  // a fresh process starts from other activity
+  GridModule b(o2, 1);
+  b.DeserializeState(bytes);
+  EXPECT_EQ(b.SerializeState(), bytes);
+  for (int f = 0; f < 5; ++f) {
+    const GridState sa = a.Step(odo, 0.6, nullptr);
+    const GridState sb = b.Step(odo, 0.6, nullptr);
+    ASSERT_EQ(sa.activity.size(), sb.activity.size());
+    ASSERT_EQ(std::memcmp(sa.activity.data(), sb.activity.data(), sa.activity.size() * 4), 0);
+    EXPECT_EQ(sa.calibrated, sb.calibrated);
+  }
+}
+
+TEST(GridModule, CorruptStateThrowsAndKeepsState) {
+  GridModule a(FastOptions(), 0);
+  const std::string good = a.SerializeState();
+  EXPECT_THROW(a.DeserializeState("\x01\x02garbage"), std::runtime_error);
+  GridModule other(FastOptions(), 1);
+  EXPECT_THROW(a.DeserializeState(other.SerializeState()), std::runtime_error);  // wrong module
+  EXPECT_THROW(a.DeserializeState(good.substr(0, good.size() / 2)), std::runtime_error);
+  EXPECT_EQ(a.SerializeState(), good);
+}
+
+TEST(GridOptions, ConfigFileParses) {
+  const GridOptions o = config::ParseFile<GridOptions>("config/grid.yaml");
+  ASSERT_EQ(o.modules.size(), 3u);
+  EXPECT_NEAR(o.modules[1].S / o.modules[0].S, 1.4, 1e-9);
+  EXPECT_NEAR(o.modules[2].S / o.modules[1].S, 1.4, 1e-9);
+  EXPECT_THROW(config::ParseString<GridOptions>("n_theta: 21\n"), config::ConfigError);
+  EXPECT_THROW(GridModule(o, 3), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace cogmap::grid

@@ -1,0 +1,95 @@
+#pragma once
+// HD-by-velocity attractor network (the paper's "HD-by-Velocity Cell Model"): units on
+// (theta, nu), theta in [0, 2pi) the heading, nu in [-L_r, L_r] the angular velocity, with
+//   J(theta,nu|theta',nu') = J0 + J1 cos(theta - theta' - nu') cos(lambda (nu - nu')),
+//   tau dm/dt = -m + [ integral J m + I_nu(nu|V) + I_view ]_+ ,
+//   u(V) = arctan(tau V),  I_nu = I_r [1 - eps_r + eps_r exp(-(nu - u)^2 / 2 sigma_r^2)],
+// read out as psi = arg(sum m e^{i theta}), phi = arg(sum m e^{i lambda nu}) / lambda,
+// V = tan(phi) / tau. Heading psi follows the integrated yaw (Odometry.omega, CCW positive).
+//
+// Because the theta part of J has only the Fourier modes 0 and +-1 and cos(lambda (nu - nu'))
+// splits into cos*cos + sin*sin, the recurrent input is exact with three sums per nu row
+// (sum m, sum m cos theta, sum m sin theta), a rotation by nu' and a rank-2 nu mixing:
+// O(N_theta N_nu) per substep instead of O((N_theta N_nu)^2).
+#include <cogmap/calib/snapshot_table.h>
+#include <cogmap/config/reader.h>
+#include <cogmap/core/types.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cogmap::hd {
+
+struct HdOptions {
+  double tau = 0.010;             ///< s, unit time constant (paper: 10 ms)
+  int n_theta = 256;              ///< heading units N_theta
+  int n_nu = 41;                  ///< velocity units N_nu, nu = linspace(-L_r, L_r, N_nu)
+  double L_r = 0.04;              ///< half-range of the nu axis
+  double lambda = 39.27;          ///< velocity-tuning spread lambda of J (pi / (2 L_r))
+  double J0 = -8.0;               ///< uniform inhibition (< 0)
+  double J1 = 12.0;               ///< interaction strength (> 0)
+  double I_r = 1.0;               ///< amplitude of the velocity input
+  double eps_r = 0.8;             ///< strength of the velocity tuning
+  double sigma_r = 0.007;         ///< sharpness of the velocity tuning
+  double max_substep = 0.005;     ///< s, largest forward-Euler step (must be <= 0.71 tau)
+  double fallback_dt = 0.1;       ///< s, relaxation (at V = 0) for a frame whose dt is <= 0
+  bool init_bump_at_zero = true;  ///< start from a bump at psi = 0, else from random activity
+  double settle_time = 0.5;       ///< s, relaxation at V = 0 in the constructor
+  std::uint64_t seed = 1;         ///< seed of the random initial activity
+  calib::InjectionOptions injection{0.1, 2};  ///< I_view = strength * stored m(theta), frames
+};
+void ReadOptions(config::Reader& r, HdOptions* o);
+// Throws std::invalid_argument naming the first inconsistent field.
+void ValidateOptions(const HdOptions& o);
+
+class HdNetwork {
+ public:
+  explicit HdNetwork(const HdOptions& options);
+
+  // One frame: integrates odo.omega over odo.dt (no velocity input, V = 0, when the status is
+  // not kOk/kDegraded; relaxes for fallback_dt when dt <= 0). `view` may be null. A valid novel
+  // view stores the current m(theta) under its id (after integrating); a valid known view
+  // starts `injection.frames` frames of I_view = strength * m_stored on every nu row, this
+  // frame included.
+  HdState Step(const Odometry& odo, const ViewActivation* view);
+
+  // Lower level (tools, tests): integrates `duration` s at angular velocity V, adding
+  // `injection` (n_theta values, or null) to the input of every nu row.
+  void Integrate(double duration, double V, const std::vector<float>* injection);
+
+  double Heading() const;                   ///< psi in [0, 2 pi)
+  double Phi() const;                       ///< phi, bump position on the nu axis
+  double VelocityReadout() const;           ///< tan(phi) / tau, rad/s
+  std::vector<float> ThetaProfile() const;  ///< m(theta) = sum over nu (the stored snapshot)
+  const std::vector<float>& activity() const { return m_; }  ///< [nu][theta]
+  void SetActivity(const std::vector<float>& activity);      ///< [nu][theta]; throws on size
+  const calib::SnapshotTable& snapshots() const { return snapshots_; }
+  int injection_frames_left() const { return injection_frames_left_; }
+  const HdOptions& options() const { return options_; }
+
+  // Checkpoint: activity, snapshot table, injection countdown. DeserializeState throws
+  // std::runtime_error on corrupt or mismatching input and then leaves the network unchanged.
+  std::string SerializeState() const;
+  void DeserializeState(const std::string& bytes);
+
+  // u(V) = arctan(tau V), the nu position the velocity input asks for.
+  static double NuOfVelocity(double V, double tau);
+
+ private:
+  void InitialiseActivity();
+  void Substep(float rate, const std::vector<float>& input_nu, const std::vector<float>* inject);
+  void VelocityInput(double V, std::vector<float>* input_nu) const;
+
+  HdOptions options_;
+  int nt_ = 0, nn_ = 0;
+  std::vector<float> m_;  // [nu][theta]
+  std::vector<float> cos_theta_, sin_theta_;
+  std::vector<float> nu_, cos_nu_, sin_nu_, cos_lnu_, sin_lnu_;
+  std::vector<float> c_rot_, s_rot_;  // scratch: rotated mode-1 sums per nu row
+  calib::SnapshotTable snapshots_;
+  int injection_frames_left_ = 0;
+  std::uint32_t injection_view_id_ = 0;
+};
+
+}  // namespace cogmap::hd

@@ -1,0 +1,311 @@
+#include "cogmap/hd/hd_network.h"
+
+#include "proto/hd.pb.h"  // generated (build tree)
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+namespace cogmap::hd {
+
+namespace {
+
+constexpr std::uint32_t kFormatVersion = 1;
+// Above about 0.71 tau forward Euler no longer forms a bump from a random start
+// (notes/attractor-parameters.md; re-measured by hd_test SubstepLimit).
+constexpr double kMaxSubstepOverTau = 0.71;
+
+bool VelocityUsable(const Odometry& odo) {
+  return (odo.status == OdometryStatus::kOk || odo.status == OdometryStatus::kDegraded) &&
+         std::isfinite(odo.omega);
+}
+
+float Dot(const float* a, const float* b, int n) {
+  return Eigen::Map<const Eigen::VectorXf>(a, n).dot(Eigen::Map<const Eigen::VectorXf>(b, n));
+}
+
+}  // namespace
+
+void ReadOptions(config::Reader& r, HdOptions* o) {
+  r.Get("tau", &o->tau, 1e-4, 1.0);
+  r.Get("n_theta", &o->n_theta, 8, 4096);
+  r.Get("n_nu", &o->n_nu, 3, 1001);
+  r.Get("L_r", &o->L_r, 1e-4, 1.5);
+  r.Get("lambda", &o->lambda, 0.0, 1e4);
+  r.Get("J0", &o->J0, -1e3, 0.0);
+  r.Get("J1", &o->J1, 0.0, 1e3);
+  r.Get("I_r", &o->I_r, 0.0, 1e3);
+  r.Get("eps_r", &o->eps_r, 0.0, 1.0);
+  r.Get("sigma_r", &o->sigma_r, 1e-6, 10.0);
+  r.Get("max_substep", &o->max_substep, 1e-6, 1.0);
+  r.Get("fallback_dt", &o->fallback_dt, 0.0, 10.0);
+  r.Get("init_bump_at_zero", &o->init_bump_at_zero);
+  r.Get("settle_time", &o->settle_time, 0.0, 60.0);
+  r.Get("seed", &o->seed);
+  config::Reader inj = r.Child("injection");
+  calib::ReadOptions(inj, &o->injection);
+  if (o->max_substep > kMaxSubstepOverTau * o->tau) {
+    r.Fail("max_substep", "must be <= 0.71 * tau (forward Euler does not form a bump above)");
+  }
+}
+
+void ValidateOptions(const HdOptions& o) {
+  auto require = [](bool ok, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("HdOptions: ") + what);
+  };
+  require(o.tau > 0, "tau must be > 0");
+  require(o.n_theta >= 8, "n_theta must be >= 8");
+  require(o.n_nu >= 3, "n_nu must be >= 3");
+  require(o.L_r > 0, "L_r must be > 0");
+  require(o.sigma_r > 0, "sigma_r must be > 0");
+  require(o.max_substep > 0 && o.max_substep <= kMaxSubstepOverTau * o.tau,
+          "max_substep must be in (0, 0.71 tau]");
+  require(o.fallback_dt >= 0, "fallback_dt must be >= 0");
+  require(o.settle_time >= 0, "settle_time must be >= 0");
+  require(o.injection.frames >= 0, "injection.frames must be >= 0");
+}
+
+double HdNetwork::NuOfVelocity(double V, double tau) { return std::atan(tau * V); }
+
+HdNetwork::HdNetwork(const HdOptions& options)
+    : options_(options), nt_(options.n_theta), nn_(options.n_nu) {
+  ValidateOptions(options_);
+  m_.assign(static_cast<std::size_t>(nt_) * nn_, 0.f);
+  cos_theta_.resize(nt_);
+  sin_theta_.resize(nt_);
+  for (int j = 0; j < nt_; ++j) {
+    const double theta = 2.0 * M_PI * j / nt_;
+    cos_theta_[j] = static_cast<float>(std::cos(theta));
+    sin_theta_[j] = static_cast<float>(std::sin(theta));
+  }
+  nu_.resize(nn_);
+  cos_nu_.resize(nn_);
+  sin_nu_.resize(nn_);
+  cos_lnu_.resize(nn_);
+  sin_lnu_.resize(nn_);
+  for (int k = 0; k < nn_; ++k) {
+    const double nu = -options_.L_r + 2.0 * options_.L_r * k / (nn_ - 1);
+    nu_[k] = static_cast<float>(nu);
+    cos_nu_[k] = static_cast<float>(std::cos(nu));
+    sin_nu_[k] = static_cast<float>(std::sin(nu));
+    cos_lnu_[k] = static_cast<float>(std::cos(options_.lambda * nu));
+    sin_lnu_[k] = static_cast<float>(std::sin(options_.lambda * nu));
+  }
+  c_rot_.resize(nn_);
+  s_rot_.resize(nn_);
+  InitialiseActivity();
+  Integrate(options_.settle_time, 0.0, nullptr);
+}
+
+void HdNetwork::InitialiseActivity() {
+  if (options_.init_bump_at_zero) {
+    // A rough bump at (theta, nu) = (0, 0); the settling relaxes it to the attractor's shape.
+    // The dynamics are symmetric under (theta, nu) -> (-theta, -nu), so it stays centred at 0.
+    for (int k = 0; k < nn_; ++k) {
+      const double g = std::exp(-0.5 * std::pow(nu_[k] / options_.sigma_r, 2));
+      for (int j = 0; j < nt_; ++j) {
+        m_[k * nt_ + j] = static_cast<float>(options_.I_r * g * std::max(0.f, cos_theta_[j]));
+      }
+    }
+    return;
+  }
+  // Uniform in [0, I_r), from the 53 top bits (portable, unlike std::uniform_real_distribution).
+  std::mt19937_64 rng(options_.seed);
+  for (float& x : m_) {
+    x = static_cast<float>(options_.I_r * static_cast<double>(rng() >> 11) * 0x1.0p-53);
+  }
+}
+
+void HdNetwork::VelocityInput(double V, std::vector<float>* input_nu) const {
+  const double u = NuOfVelocity(V, options_.tau);
+  input_nu->resize(nn_);
+  for (int k = 0; k < nn_; ++k) {
+    const double d = (nu_[k] - u) / options_.sigma_r;
+    (*input_nu)[k] = static_cast<float>(
+        options_.I_r * (1.0 - options_.eps_r + options_.eps_r * std::exp(-0.5 * d * d)));
+  }
+}
+
+void HdNetwork::Integrate(double duration, double V, const std::vector<float>* injection) {
+  if (!(duration > 0)) return;
+  if (injection != nullptr && static_cast<int>(injection->size()) != nt_) {
+    throw std::invalid_argument("HdNetwork::Integrate: injection must have n_theta values");
+  }
+  const int n = std::max(1, static_cast<int>(std::ceil(duration / options_.max_substep - 1e-9)));
+  const float rate = static_cast<float>(duration / n / options_.tau);
+  std::vector<float> input_nu;
+  VelocityInput(V, &input_nu);
+  for (int i = 0; i < n; ++i) Substep(rate, input_nu, injection);
+}
+
+void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
+                        const std::vector<float>* inject) {
+  // Recurrent input, exactly: sum_{theta',nu'} J m / (N_theta N_nu) =
+  //   J0 <m> + J1 [cos(theta) P(nu) + sin(theta) Q(nu)], with per-row mode-1 sums rotated by
+  //   nu' and mixed over nu by cos(lambda (nu - nu')) = cos(l nu) cos(l nu') + sin sin.
+  double total = 0.0, pc = 0.0, ps = 0.0, qc = 0.0, qs = 0.0;
+  for (int k = 0; k < nn_; ++k) {
+    const float* row = &m_[k * nt_];
+    total += Eigen::Map<const Eigen::VectorXf>(row, nt_).sum();
+    const double a = Dot(row, cos_theta_.data(), nt_) / nt_;
+    const double b = Dot(row, sin_theta_.data(), nt_) / nt_;
+    const double c = a * cos_nu_[k] - b * sin_nu_[k];  // sum m cos(theta' + nu')
+    const double s = a * sin_nu_[k] + b * cos_nu_[k];  // sum m sin(theta' + nu')
+    pc += cos_lnu_[k] * c;
+    ps += sin_lnu_[k] * c;
+    qc += cos_lnu_[k] * s;
+    qs += sin_lnu_[k] * s;
+  }
+  const double j1 = options_.J1 / nn_;
+  const double inhibition = options_.J0 * total / (static_cast<double>(nt_) * nn_);
+  for (int k = 0; k < nn_; ++k) {
+    const float p = static_cast<float>(j1 * (cos_lnu_[k] * pc + sin_lnu_[k] * ps));
+    const float q = static_cast<float>(j1 * (cos_lnu_[k] * qc + sin_lnu_[k] * qs));
+    const float base = static_cast<float>(inhibition) + input_nu[k];
+    float* row = &m_[k * nt_];
+    const float* ct = cos_theta_.data();
+    const float* st = sin_theta_.data();
+    if (inject == nullptr) {
+      for (int j = 0; j < nt_; ++j) {
+        const float h = std::max(0.f, base + p * ct[j] + q * st[j]);
+        row[j] += rate * (h - row[j]);
+      }
+    } else {
+      const float* in = inject->data();
+      for (int j = 0; j < nt_; ++j) {
+        const float h = std::max(0.f, base + p * ct[j] + q * st[j] + in[j]);
+        row[j] += rate * (h - row[j]);
+      }
+    }
+  }
+}
+
+HdState HdNetwork::Step(const Odometry& odo, const ViewActivation* view) {
+  const double V = VelocityUsable(odo) ? odo.omega : 0.0;
+  const double duration = (std::isfinite(odo.dt) && odo.dt > 0) ? odo.dt : options_.fallback_dt;
+  const bool view_valid = view != nullptr && view->valid;
+  if (view_valid && !view->novel && options_.injection.frames > 0 &&
+      snapshots_.Contains(view->view_id)) {
+    injection_frames_left_ = options_.injection.frames;  // a recurrence restarts the injection
+    injection_view_id_ = view->view_id;
+  }
+  std::vector<float> injection;
+  if (injection_frames_left_ > 0) {
+    const std::vector<float>* stored = snapshots_.Find(injection_view_id_);
+    injection.resize(nt_);
+    for (int j = 0; j < nt_; ++j) {
+      injection[j] = static_cast<float>(options_.injection.strength * (*stored)[j]);
+    }
+  }
+  Integrate(duration, V, injection.empty() ? nullptr : &injection);
+  if (injection_frames_left_ > 0) --injection_frames_left_;
+  if (view_valid && view->novel) snapshots_.Store(view->view_id, ThetaProfile());
+
+  HdState state;
+  state.frame_seq = odo.frame_seq;
+  state.t_ns = odo.t_ns;
+  state.heading = Heading();
+  state.omega = VelocityReadout();
+  state.n_theta = nt_;
+  state.n_nu = nn_;
+  state.activity = m_;
+  state.calibrated = !injection.empty();
+  return state;
+}
+
+double HdNetwork::Heading() const {
+  double c = 0.0, s = 0.0;
+  for (int k = 0; k < nn_; ++k) {
+    c += Dot(&m_[k * nt_], cos_theta_.data(), nt_);
+    s += Dot(&m_[k * nt_], sin_theta_.data(), nt_);
+  }
+  double psi = std::atan2(s, c);
+  if (psi < 0) psi += 2.0 * M_PI;
+  return psi >= 2.0 * M_PI ? 0.0 : psi;
+}
+
+double HdNetwork::Phi() const {
+  double c = 0.0, s = 0.0;
+  for (int k = 0; k < nn_; ++k) {
+    const double row_sum = Eigen::Map<const Eigen::VectorXf>(&m_[k * nt_], nt_).sum();
+    c += row_sum * cos_lnu_[k];
+    s += row_sum * sin_lnu_[k];
+  }
+  return options_.lambda > 0 ? std::atan2(s, c) / options_.lambda : 0.0;
+}
+
+double HdNetwork::VelocityReadout() const { return std::tan(Phi()) / options_.tau; }
+
+std::vector<float> HdNetwork::ThetaProfile() const {
+  std::vector<float> profile(nt_, 0.f);
+  for (int k = 0; k < nn_; ++k) {
+    for (int j = 0; j < nt_; ++j) profile[j] += m_[k * nt_ + j];
+  }
+  return profile;
+}
+
+void HdNetwork::SetActivity(const std::vector<float>& activity) {
+  if (activity.size() != m_.size()) {
+    throw std::invalid_argument("HdNetwork::SetActivity: expected n_nu * n_theta values");
+  }
+  m_ = activity;
+}
+
+std::string HdNetwork::SerializeState() const {
+  pb::HdNetworkState msg;
+  msg.set_format_version(kFormatVersion);
+  msg.set_n_theta(nt_);
+  msg.set_n_nu(nn_);
+  msg.mutable_activity()->Add(m_.begin(), m_.end());
+  msg.set_snapshot_table(snapshots_.Serialize());
+  msg.set_injection_frames_left(injection_frames_left_);
+  msg.set_injection_view_id(injection_view_id_);
+  std::string bytes;
+  if (!msg.SerializeToString(&bytes)) {
+    throw std::runtime_error("HdNetwork: protobuf serialisation failed");
+  }
+  return bytes;
+}
+
+void HdNetwork::DeserializeState(const std::string& bytes) {
+  auto fail = [](const std::string& why) {
+    throw std::runtime_error("HdNetwork::DeserializeState: " + why);
+  };
+  pb::HdNetworkState msg;
+  if (!msg.ParseFromString(bytes)) fail("corrupt input (not a cogmap.hd.pb.HdNetworkState)");
+  if (msg.format_version() != kFormatVersion) {
+    fail("unsupported format_version " + std::to_string(msg.format_version()));
+  }
+  if (static_cast<int>(msg.n_theta()) != nt_ || static_cast<int>(msg.n_nu()) != nn_) {
+    fail("state is " + std::to_string(msg.n_nu()) + "x" + std::to_string(msg.n_theta()) +
+         " (nu x theta), the network is " + std::to_string(nn_) + "x" + std::to_string(nt_));
+  }
+  if (static_cast<std::size_t>(msg.activity_size()) != m_.size()) {
+    fail("activity has " + std::to_string(msg.activity_size()) + " values, expected " +
+         std::to_string(m_.size()));
+  }
+  for (float x : msg.activity()) {
+    if (!std::isfinite(x) || x < 0) fail("activity is negative or not finite");
+  }
+  calib::SnapshotTable table;
+  try {
+    table.Deserialize(msg.snapshot_table(), static_cast<std::size_t>(nt_));
+  } catch (const std::runtime_error& e) {
+    fail(e.what());
+  }
+  if (msg.injection_frames_left() < 0) fail("negative injection_frames_left");
+  if (msg.injection_frames_left() > 0 && !table.Contains(msg.injection_view_id())) {
+    fail("injection of view " + std::to_string(msg.injection_view_id()) +
+         " has no stored snapshot");
+  }
+  // Everything checked: commit.
+  m_.assign(msg.activity().begin(), msg.activity().end());
+  snapshots_ = std::move(table);
+  injection_frames_left_ = msg.injection_frames_left();
+  injection_view_id_ = msg.injection_view_id();
+}
+
+}  // namespace cogmap::hd

@@ -1,0 +1,101 @@
+#pragma once
+// Local view cells (paper: "Calibration from Local View Cells"). Every valid left image is
+// turned into a view template and compared against the stored templates; the best match under
+// match_threshold re-activates its view cell, otherwise a new view cell is created (novel).
+// Templates created in the last min_rematch_frames frames are not candidates, so consecutive
+// frames of a drive never count as revisits: a re-activation always means "I was here before".
+#include <cogmap/config/reader.h>
+#include <cogmap/core/types.h>
+#include <cogmap/localview/view_template.h>
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cogmap::localview {
+
+struct LocalViewOptions {
+  double crop_left = 0.0;     ///< crop, fraction of image width where the template starts
+  double crop_right = 1.0;    ///< crop, fraction of image width where it ends
+  double crop_top = 0.0;      ///< crop, fraction of image height where it starts
+  double crop_bottom = 0.65;  ///< crop, fraction of image height where it ends (drops the road)
+  int template_width = 64;    ///< downsampled template columns
+  int template_height = 16;   ///< downsampled template rows
+  int patch_radius = 2;       ///< patch normalisation half size, template pixels (0 = off)
+  int max_shift = 6;          ///< horizontal shift search range, +- template columns
+  int shift_step = 1;         ///< shift search step, template columns
+  double match_threshold = 0.08;  ///< mean abs difference (0..1) below which a template matches
+  int min_rematch_frames = 100;   ///< templates younger than this many frames are not candidates
+  int competitor_exclusion_frames = 50;  ///< second_score skips templates this close to the best
+  double min_image_stddev = 6.0;      ///< grey levels; lower contrast = uniform image, refused
+  int saturated_level = 250;          ///< grey level counted as saturated
+  double max_saturated_fraction = 0.4;  ///< refuse images with more saturated pixels than this
+  int dark_level = 5;                   ///< grey level counted as black
+  double max_dark_fraction = 0.6;       ///< refuse images with more black pixels than this
+};
+void ReadOptions(config::Reader& r, LocalViewOptions* o);
+
+// One stored view cell.
+struct ViewCell {
+  std::uint32_t id = 0;
+  std::uint64_t frame_seq = 0;  ///< frame on which it was created
+  std::int64_t t_ns = 0;
+  bool previous_session = false;  ///< loaded from an earlier run's map: always a candidate
+  ViewTemplate view;
+};
+
+class LocalViewCells {
+ public:
+  explicit LocalViewCells(const LocalViewOptions& options);
+
+  // One frame: `left` is CV_8UC1 of any size (throws std::invalid_argument for another type).
+  // Invalid images (empty/uniform/saturated/dark) return valid = false, view_id 0, and change
+  // nothing. Otherwise view_id is the re-activated cell (novel = false) or a new one
+  // (novel = true, score = best candidate score or 1 when there was none).
+  ViewActivation Step(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left);
+  // What Step would return, without storing anything (for tools and benchmarks).
+  ViewActivation Peek(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left) const;
+
+  // Quality of the last image given to Step (why it was refused).
+  ImageQuality last_quality() const { return last_quality_; }
+  // Shift (template columns) of the last match or best candidate.
+  int last_shift() const { return last_shift_; }
+
+  const std::vector<ViewCell>& cells() const { return cells_; }
+  std::size_t size() const { return cells_.size(); }
+  const LocalViewOptions& options() const { return options_; }
+
+  // Templates and their creation frames (protobuf cogmap.localview.proto.LocalViewState).
+  // DeserializeState replaces the state only when the whole message is valid and its template
+  // size equals the options'; otherwise it throws std::runtime_error and keeps the current state.
+  // new_session = false: a restart of the same run (frame numbers continue). true: a map from an
+  // earlier run (--load-map): its cells are revisit candidates from the first frame on.
+  std::string SerializeState() const;
+  void DeserializeState(const std::string& bytes, bool new_session = false);
+
+  // For benchmarks and tests: append a cell directly (id = size()).
+  void AddCellForTesting(std::uint64_t frame_seq, ViewTemplate view);
+
+ private:
+  struct Candidate {
+    std::uint32_t index = 0;
+    double score = 1.0;
+    int shift = 0;
+  };
+  // Best and best competing eligible templates for `current`.
+  void FindBest(const ViewTemplate& current, std::uint64_t frame_seq, Candidate* best,
+                Candidate* second) const;
+  ViewActivation Evaluate(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left,
+                          ViewTemplate* current, ImageQuality* quality, int* shift) const;
+  bool Eligible(const ViewCell& c, std::uint64_t frame_seq) const;
+  bool Competes(const ViewCell& c, const ViewCell& best) const;
+
+  LocalViewOptions options_;
+  std::vector<ViewCell> cells_;
+  ImageQuality last_quality_ = ImageQuality::kOk;
+  int last_shift_ = 0;
+};
+
+}  // namespace cogmap::localview

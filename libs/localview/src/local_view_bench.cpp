@@ -1,0 +1,100 @@
+// Matching cost of one frame against N stored view cells, on one core.
+//  BM_StepSynthetic/N: random textures (every stored cell is another place).
+//  BM_StepRealKitti/N: cells from the 51 real KITTI 06 frames, each copied with random
+//    horizontal shifts and sensor noise, so that many cells are near-matches (little pruning);
+//    the query is a further noisy real frame. Skipped when ../shared/data is absent.
+//  BM_NoPruning/N: the same real cells, early termination disabled (brute-force reference).
+#include <benchmark/benchmark.h>
+#include <cogmap/io/kitti.h>
+#include <cogmap/localview/local_view_cells.h>
+
+#include <memory>
+
+#include "test_images.h"
+
+namespace cogmap::localview {
+namespace {
+
+using testing::Perturb;
+using testing::RandomScene;
+using testing::ShiftRight;
+
+LocalViewOptions BenchOptions() {
+  LocalViewOptions o;
+  o.min_rematch_frames = 0;
+  return o;
+}
+
+void BM_StepSynthetic(benchmark::State& state) {
+  const LocalViewOptions o = BenchOptions();
+  LocalViewCells cells(o);
+  const int n = static_cast<int>(state.range(0));
+  for (int i = 0; i < n; ++i) cells.AddCellForTesting(i, MakeTemplate(RandomScene(i, {320, 96}), o));
+  const cv::Mat query = RandomScene(123456, {1241, 376});
+  std::uint64_t seq = n;
+  for (auto _ : state) {
+    // Peek = Step without storing the novel query, so the set stays at n cells.
+    benchmark::DoNotOptimize(cells.Peek(seq, 0, query));
+  }
+  state.SetLabel("synthetic random textures");
+}
+
+// Real-derived cells, built once per size.
+const std::vector<ViewTemplate>* RealTemplates(int n, std::vector<cv::Mat>* frames) {
+  static std::vector<cv::Mat> cache_frames;
+  static std::vector<ViewTemplate> cache;
+  const auto shared = io::SharedDataDir();
+  if (!shared) return nullptr;
+  if (cache_frames.empty()) {
+    io::KittiDataset ds(*shared + "/kitti/images/KITTI_sequence_1");
+    for (std::size_t i = 0; i < ds.size(); ++i) cache_frames.push_back(ds.Load(i).left);
+  }
+  *frames = cache_frames;
+  const LocalViewOptions o = BenchOptions();
+  cv::RNG rng(7);
+  while (static_cast<int>(cache.size()) < n) {
+    const int k = static_cast<int>(cache.size());
+    const cv::Mat& f = cache_frames[k % cache_frames.size()];
+    cache.push_back(MakeTemplate(Perturb(ShiftRight(f, rng.uniform(-60, 61)), k, 3.0), o));
+  }
+  return &cache;
+}
+
+void RunReal(benchmark::State& state, bool pruning) {
+  std::vector<cv::Mat> frames;
+  const int n = static_cast<int>(state.range(0));
+  const std::vector<ViewTemplate>* templates = RealTemplates(n, &frames);
+  if (!templates) {
+    state.SkipWithError("../shared/data absent");
+    return;
+  }
+  LocalViewOptions o = BenchOptions();
+  o.match_threshold = pruning ? o.match_threshold : 1.0;
+  LocalViewCells cells(o);
+  for (int i = 0; i < n; ++i) cells.AddCellForTesting(i, (*templates)[i]);
+  const cv::Mat query = Perturb(frames[25], 999, 3.0);
+  const ViewTemplate q = MakeTemplate(query, o);
+  for (auto _ : state) {
+    if (pruning) {
+      benchmark::DoNotOptimize(cells.Peek(n, 0, query));
+    } else {
+      double best = 2.0;
+      for (const ViewCell& c : cells.cells()) {
+        const ShiftMatch m = MatchShifted(q, c.view, o.max_shift, o.shift_step, 2.0);
+        best = std::min(best, m.score);
+      }
+      benchmark::DoNotOptimize(best);
+    }
+  }
+  state.SetLabel("real KITTI 06 frames, shifted + noisy copies");
+}
+
+void BM_StepRealKitti(benchmark::State& state) { RunReal(state, true); }
+void BM_NoPruning(benchmark::State& state) { RunReal(state, false); }
+
+BENCHMARK(BM_StepSynthetic)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StepRealKitti)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NoPruning)->Arg(3000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace cogmap::localview

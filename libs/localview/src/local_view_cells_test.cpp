@@ -1,0 +1,175 @@
+#include "cogmap/localview/local_view_cells.h"
+
+#include <cogmap/io/kitti.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_images.h"
+
+namespace cogmap::localview {
+namespace {
+
+using testing::Perturb;
+using testing::RandomScene;
+using testing::ShiftRight;
+
+LocalViewOptions Options(const std::string& yaml) {
+  return config::ParseString<LocalViewOptions>(yaml);
+}
+
+TEST(LocalViewOptions, ParsesAndRejects) {
+  const LocalViewOptions o = Options("match_threshold: 0.05\nmin_rematch_frames: 7\n");
+  EXPECT_DOUBLE_EQ(o.match_threshold, 0.05);
+  EXPECT_EQ(o.min_rematch_frames, 7);
+  EXPECT_THROW(Options("max_shift: 40\n"), config::ConfigError);  // >= width / 2
+  EXPECT_THROW(Options("crop_left: 0.8\ncrop_right: 0.2\n"), config::ConfigError);
+  EXPECT_THROW(Options("match_treshold: 0.1\n"), config::ConfigError);
+}
+
+TEST(LocalViewCells, NovelThenRevisitAfterTheExclusionWindow) {
+  LocalViewCells cells(Options("min_rematch_frames: 5\n"));
+  std::uint64_t seq = 0;
+  // Five distinct places, then the first one again (with sensor noise).
+  for (std::uint64_t place = 0; place < 5; ++place) {
+    const ViewActivation a = cells.Step(seq++, 0, RandomScene(100 + place));
+    EXPECT_TRUE(a.valid);
+    EXPECT_TRUE(a.novel);
+    EXPECT_EQ(a.view_id, place);
+  }
+  const ViewActivation again = cells.Step(seq++, 0, Perturb(RandomScene(100), 1, 4.0));
+  EXPECT_TRUE(again.valid);
+  EXPECT_FALSE(again.novel);
+  EXPECT_EQ(again.view_id, 0u);
+  EXPECT_LT(again.score, cells.options().match_threshold);
+  EXPECT_GT(again.second_score, 2 * again.score);
+  EXPECT_EQ(cells.size(), 5u);
+}
+
+TEST(LocalViewCells, RecentTemplatesAreNotRevisits) {
+  LocalViewCells cells(Options("min_rematch_frames: 10\n"));
+  const cv::Mat img = RandomScene(200);
+  // The same view for 12 frames (a parked car): a new cell for each of the first 10 frames, then
+  // re-activation of the one made 10 frames earlier.
+  for (std::uint64_t k = 0; k < 12; ++k) {
+    const ViewActivation a = cells.Step(k, 0, Perturb(img, k, 3.0));
+    if (k < 10) {
+      EXPECT_TRUE(a.novel) << k;
+      EXPECT_EQ(a.view_id, k);
+    } else {
+      EXPECT_FALSE(a.novel) << k;
+      EXPECT_LE(a.view_id, k - 10);
+    }
+  }
+}
+
+TEST(LocalViewCells, MatchesUnderShiftNoiseAndExposureButNotOtherPlaces) {
+  LocalViewCells cells(Options("min_rematch_frames: 0\n"));
+  const cv::Size size(1241, 376);
+  for (std::uint64_t place = 0; place < 50; ++place) cells.Step(place, 0, RandomScene(300 + place, size));
+  ASSERT_EQ(cells.size(), 50u);
+  const cv::Mat seen = RandomScene(310, size);
+  const ViewActivation a = cells.Step(50, 0, Perturb(ShiftRight(seen, 40), 2, 5.0, 0.7, 20.0));
+  EXPECT_FALSE(a.novel);
+  EXPECT_EQ(a.view_id, 10u);
+  EXPECT_EQ(cells.last_shift(), 2);
+  const ViewActivation b = cells.Step(51, 0, RandomScene(999, size));
+  EXPECT_TRUE(b.novel);
+  EXPECT_GT(b.score, 2 * cells.options().match_threshold);
+}
+
+TEST(LocalViewCells, BlankSaturatedAndDarkImagesCreateNothingAndMatchNothing) {
+  LocalViewCells cells(Options("min_rematch_frames: 0\n"));
+  std::uint64_t seq = 0;
+  for (std::uint64_t place = 0; place < 20; ++place) cells.Step(seq++, 0, RandomScene(400 + place));
+  // Include near-uniform images that earlier frames could resemble after normalisation.
+  const std::vector<cv::Mat> bad = {
+      cv::Mat(), cv::Mat(376, 1241, CV_8UC1, cv::Scalar(0)), cv::Mat(376, 1241, CV_8UC1, cv::Scalar(255)),
+      cv::Mat(376, 1241, CV_8UC1, cv::Scalar(128)), Perturb(cv::Mat(376, 1241, CV_8UC1, cv::Scalar(128)), 5, 2.0),
+      Perturb(cv::Mat(376, 1241, CV_8UC1, cv::Scalar(252)), 6, 2.0)};
+  for (const cv::Mat& img : bad) {
+    const ViewActivation a = cells.Step(seq++, 0, img);
+    EXPECT_FALSE(a.valid);
+    EXPECT_FALSE(a.novel);
+    EXPECT_NE(cells.last_quality(), ImageQuality::kOk);
+  }
+  EXPECT_EQ(cells.size(), 20u);
+  EXPECT_THROW(cells.Step(seq++, 0, cv::Mat(10, 10, CV_8UC3)), std::invalid_argument);
+}
+
+TEST(LocalViewCells, SecondScoreSkipsTheBestsNeighbours) {
+  LocalViewCells cells(Options("min_rematch_frames: 0\ncompetitor_exclusion_frames: 3\n"));
+  const cv::Mat place = RandomScene(500);
+  // Frames 0-2: the same place (neighbours of the best), 3-9: other places.
+  for (std::uint64_t k = 0; k < 3; ++k) cells.Step(k, 0, Perturb(place, k, 3.0));
+  EXPECT_EQ(cells.size(), 1u);  // frames 1 and 2 re-activated cell 0 (no exclusion window)
+  for (std::uint64_t k = 3; k < 10; ++k) cells.Step(k, 0, RandomScene(600 + k));
+  const ViewActivation a = cells.Step(10, 0, Perturb(place, 77, 3.0));
+  EXPECT_EQ(a.view_id, 0u);
+  // Competitors are cells created more than 3 frames from cell 0 (frame 0), i.e. other places.
+  EXPECT_GT(a.second_score, 3 * a.score);
+}
+
+TEST(LocalViewCells, DeterministicAndStateRoundTrip) {
+  const LocalViewOptions o = Options("min_rematch_frames: 3\n");
+  LocalViewCells a(o), b(o);
+  for (std::uint64_t k = 0; k < 8; ++k) {
+    const cv::Mat img = RandomScene(700 + k % 5);
+    const ViewActivation va = a.Step(k, k * 100, img);
+    const ViewActivation vb = b.Step(k, k * 100, img);
+    EXPECT_EQ(va.view_id, vb.view_id);
+    EXPECT_EQ(va.novel, vb.novel);
+    EXPECT_EQ(va.score, vb.score);
+    EXPECT_EQ(va.second_score, vb.second_score);
+  }
+  const std::string bytes = a.SerializeState();
+  LocalViewCells restored(o);
+  restored.DeserializeState(bytes);
+  ASSERT_EQ(restored.size(), a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(restored.cells()[i].frame_seq, a.cells()[i].frame_seq);
+    EXPECT_EQ(restored.cells()[i].t_ns, a.cells()[i].t_ns);
+    EXPECT_EQ(restored.cells()[i].view.pixels, a.cells()[i].view.pixels);
+  }
+  EXPECT_EQ(restored.SerializeState(), bytes);
+  const cv::Mat next = Perturb(RandomScene(702), 9, 3.0);
+  const ViewActivation x = a.Step(20, 0, next);
+  const ViewActivation y = restored.Step(20, 0, next);
+  EXPECT_EQ(x.view_id, y.view_id);
+  EXPECT_EQ(x.score, y.score);
+}
+
+TEST(LocalViewCells, CorruptOrMismatchedStateIsRefusedWithoutChange) {
+  const LocalViewOptions o = Options("min_rematch_frames: 0\n");
+  LocalViewCells a(o);
+  for (std::uint64_t k = 0; k < 4; ++k) a.Step(k, 0, RandomScene(800 + k));
+  const std::string good = a.SerializeState();
+  LocalViewCells target(o);
+  target.Step(0, 0, RandomScene(900));
+  const std::string before = target.SerializeState();
+  std::string truncated = good.substr(0, good.size() - 7);
+  EXPECT_THROW(target.DeserializeState(truncated), std::runtime_error);
+  EXPECT_THROW(target.DeserializeState("not a protobuf \xff\xff\xff"), std::runtime_error);
+  LocalViewCells other_size(Options("template_width: 32\nmax_shift: 4\n"));
+  try {
+    other_size.DeserializeState(good);
+    FAIL() << "size mismatch accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("64x16"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(target.SerializeState(), before);
+}
+
+TEST(LocalViewCells, LoadedMapCellsAreCandidatesInANewSession) {
+  const LocalViewOptions o = Options("min_rematch_frames: 100\n");
+  LocalViewCells first(o);
+  for (std::uint64_t k = 0; k < 5; ++k) first.Step(k, 0, RandomScene(1000 + k));
+  LocalViewCells second(o);
+  second.DeserializeState(first.SerializeState(), /*new_session=*/true);
+  const ViewActivation a = second.Step(2, 0, Perturb(RandomScene(1003), 1, 3.0));
+  EXPECT_FALSE(a.novel);
+  EXPECT_EQ(a.view_id, 3u);
+}
+
+}  // namespace
+}  // namespace cogmap::localview

@@ -1,0 +1,62 @@
+#pragma once
+// Stereo renderer: ray casts the World from the left camera (pose T_w_c, KITTI camera 0) and
+// from the right camera at +baseline along the left camera's x axis, through pixel centres
+// (pixel (u, v) is the ray ((u - cx) / fx, (v - cy) / fy, 1)), so the disparity of a point at
+// depth Z is exactly fx * baseline / Z. Rows are rendered in parallel (TBB); every pixel is a
+// pure function of (world, pose, frame index, seed), so output bytes do not depend on threads.
+#include <cogmap/io/kitti.h>
+#include <cogmap/synth/options.h>
+#include <cogmap/synth/world.h>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <memory>
+
+namespace cogmap::synth {
+
+struct StereoFrame {
+  cv::Mat left;   ///< CV_8UC1
+  cv::Mat right;  ///< CV_8UC1
+  cv::Mat depth;  ///< CV_32F left-camera depth Z in m (0 = sky), only when requested
+};
+
+// Per-frame affine brightness I' = gain * I + bias of the exposure drift model.
+struct Exposure {
+  float gain = 1;
+  float bias = 0;
+};
+
+class StereoRenderer {
+ public:
+  StereoRenderer(std::shared_ptr<const World> world, const io::StereoCalib& calib,
+                 const PhotometricOptions& photometric);
+
+  // Renders frame `frame_index` (selects noise and exposure) with the left camera at T_w_c.
+  StereoFrame Render(std::uint64_t frame_index, const Eigen::Isometry3d& T_w_c,
+                     bool with_depth = false) const;
+  // One camera (0 = left, 1 = right) at pose T_w_cam; depth (CV_32F) if non-null.
+  cv::Mat RenderView(std::uint64_t frame_index, int camera, const Eigen::Isometry3d& T_w_cam,
+                     cv::Mat* depth) const;
+  // Scene radiance (0..255, before exposure, vignetting and noise) seen along one ray; t is the
+  // hit's ray parameter (0 for sky).
+  float Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float footprint_per_t,
+                 float* t) const;
+
+  Exposure ExposureAt(std::uint64_t frame_index) const;
+  const io::StereoCalib& calib() const { return calib_; }
+  const World& world() const { return *world_; }
+
+ private:
+  float ShadeGround(const Eigen::Vector3f& p, float footprint) const;
+  float ShadeShape(const Shape& s, const Hit& hit, const Eigen::Vector3f& p, float footprint) const;
+  float ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d) const;
+
+  std::shared_ptr<const World> world_;
+  io::StereoCalib calib_;
+  PhotometricOptions photo_;
+  std::uint32_t texture_seed_;
+};
+
+}  // namespace cogmap::synth

@@ -1,0 +1,100 @@
+#pragma once
+// One consistent 3D street world for a whole route. World axes are those of KITTI poses:
+// x right, y DOWN, z forward of the first camera, so "up" is -y. The world is built once from
+// every route point (the union of all passes) and the seed: the ground is a smooth height field
+// at camera_height below the route, objects line the route at both sides and keep `clearance`
+// from every route point. Appearance is a pure function of the world point and the seed, so a
+// place looks the same from any pass and any direction.
+#include <cogmap/synth/options.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace cogmap::synth {
+
+enum class ShapeKind : std::uint8_t { kBox, kCylinder, kSphere };
+enum class Material : std::uint8_t { kBuilding, kCar, kPole, kTrunk, kCrown, kWall };
+
+// A solid in the world. Boxes have a vertical axis and a yaw; cylinders and spheres use
+// radius = half_x. Heights are world y (down): y_top < y_bottom.
+struct Shape {
+  ShapeKind kind = ShapeKind::kBox;
+  Material material = Material::kBuilding;
+  float cx = 0, cz = 0;            ///< footprint centre (world x, z)
+  float cos_yaw = 1, sin_yaw = 0;  ///< local x axis = (cos_yaw, sin_yaw) in world (x, z)
+  float half_x = 1, half_z = 1;    ///< box half extents along local x / z
+  float y_top = 0, y_bottom = 0;   ///< vertical extent (y down)
+  float cy = 0;                    ///< sphere centre y
+  std::uint32_t style = 0;         ///< hash selecting colours and patterns
+};
+
+enum class HitKind : std::uint8_t { kSky, kGround, kShape };
+
+struct Hit {
+  HitKind kind = HitKind::kSky;
+  float t = 0;                 ///< ray parameter (= camera depth for the renderer's rays)
+  Eigen::Vector3f normal{0, -1, 0};
+  int shape = -1;              ///< index into shapes() when kind == kShape
+  int face = 0;                ///< box: 0 = local x faces, 1 = local z faces, 2 = top/bottom
+};
+
+class World {
+ public:
+  // Builds the world along `route` (camera poses T_w_c, in order). Throws std::invalid_argument
+  // if the route is empty.
+  World(const std::vector<Eigen::Isometry3d>& route, const WorldOptions& options);
+  // As above, with additional hand-placed shapes (tests); they are not checked for clearance.
+  World(const std::vector<Eigen::Isometry3d>& route, const WorldOptions& options,
+        const std::vector<Shape>& extra_shapes);
+
+  // First intersection of the ray o + t d, 0 < t <= t_max (d need not be unit length).
+  Hit Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const;
+
+  // Ground surface y (down) and its gradient dy/dx, dy/dz at world (x, z).
+  float GroundY(float x, float z, float* dydx = nullptr, float* dydz = nullptr) const;
+  // 2D distance from (x, z) to the route centre line (clamped far from the route).
+  float RouteDistance(float x, float z) const;
+
+  const std::vector<Shape>& shapes() const { return shapes_; }
+  const WorldOptions& options() const { return options_; }
+  // Distance of the shape's footprint to the nearest route point (for tests).
+  float ShapeClearance(const Shape& s) const;
+
+ private:
+  struct Raster {  // a scalar field sampled on a regular grid, bilinear lookup
+    float x0 = 0, z0 = 0, step = 1;
+    cv::Mat values;  // CV_32F, rows along z, cols along x
+    float Sample(float x, float z, float* ddx = nullptr, float* ddz = nullptr) const;
+  };
+  void Densify(const std::vector<Eigen::Isometry3d>& route);
+  void BuildRasters();
+  void PlaceObjects();
+  void BuildGrid();
+  bool TryAdd(const Shape& s, float clearance, bool check_overlap);
+  bool Overlaps(const Shape& s) const;
+  float TraceGround(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const;
+  bool IntersectShape(const Shape& s, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+                      float t_max, float* t, Eigen::Vector3f* n, int* face) const;
+
+  WorldOptions options_;
+  std::vector<Eigen::Vector3f> points_;   // densified route (camera centres)
+  std::vector<Eigen::Vector2f> tangents_;  // unit (x, z) direction of travel per point
+  std::vector<float> arc_;                 // arc length per point
+  float min_x_ = 0, max_x_ = 0, min_z_ = 0, max_z_ = 0;  // route bounds
+  Raster ground_, distance_;
+  std::vector<Shape> shapes_;
+  // Uniform 2D grid over the world: per cell a list of shape indices (CSR).
+  float grid_x0_ = 0, grid_z0_ = 0, cell_ = 4;
+  int grid_nx_ = 0, grid_nz_ = 0;
+  std::vector<int> cell_begin_, cell_items_;
+  std::vector<float> cell_top_;  // highest point (min y) of the shapes in a cell; +inf if empty
+  // Route points bucketed on the same kind of grid, for clearance checks while placing.
+  std::vector<std::vector<int>> route_buckets_;
+  std::vector<std::vector<int>> shape_buckets_;
+};
+
+}  // namespace cogmap::synth

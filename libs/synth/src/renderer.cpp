@@ -1,0 +1,286 @@
+#include <cogmap/synth/renderer.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "noise.h"
+
+namespace cogmap::synth {
+namespace {
+
+using noise::Clamp01;
+using noise::Fbm2;
+using noise::Fbm3;
+using noise::Hash2;
+using noise::Lerp;
+using noise::Mix;
+using noise::Pulse;
+using noise::SmoothStep;
+using noise::Unit;
+using noise::Value2;
+
+constexpr float kTwoPi = 6.28318530718f;
+const Eigen::Vector3f kSun = Eigen::Vector3f(-0.35f, -0.8f, 0.45f).normalized();  // y is down
+constexpr float kSkyHorizon = 0.82f;
+constexpr float kSkyZenith = 0.58f;
+
+float Lighting(const Eigen::Vector3f& n) { return 0.58f + 0.5f * std::max(0.0f, n.dot(kSun)); }
+
+// Style parameter k (0..7) of a shape, uniform in [lo, hi].
+float StyleParam(std::uint32_t style, int k, float lo, float hi) {
+  return lo + (hi - lo) * Unit(Mix(style + 0x51ED27U * (k + 1)));
+}
+
+// A pulse that fades to its mean when the period gets smaller than a few pixels.
+float FilteredPulse(float x, float a, float b, float width) {
+  const float fade = Clamp01(width * 3.0f - 0.5f);
+  return Lerp(Pulse(x, a, b, width), b - a, fade);
+}
+
+float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
+  const std::uint32_t st = s.style;
+  const float base = StyleParam(st, 0, 0.32f, 0.78f);
+  const float period_u = StyleParam(st, 1, 1.8f, 3.6f);
+  const float period_v = StyleParam(st, 2, 2.8f, 3.7f);
+  const float win_w = StyleParam(st, 3, 0.3f, 0.7f);
+  const float win_h = StyleParam(st, 4, 0.35f, 0.65f);
+  const float glass = StyleParam(st, 5, 0.06f, 0.28f);
+  const int kind = static_cast<int>(Mix(st ^ 0xABCDU) % 4U);
+  float a = base * (1.0f + 0.22f * Fbm2(u, v, 5.0f, 6, 0.6f, fp, seed ^ st));
+  // Brick / panel grain at fine scale.
+  a *= 1.0f + 0.12f * FilteredPulse(v / 0.3f + 0.5f * std::floor(u / 0.9f), 0.0f, 0.2f, fp / 0.3f) -
+       0.06f;
+  const float cu = u / period_u, cv = v / period_v;
+  float window = 0.0f;
+  if (kind == 0 || kind == 3) {  // window grid
+    const float lo_u = 0.5f - 0.5f * win_w, lo_v = 0.5f - 0.5f * win_h;
+    window = FilteredPulse(cu, lo_u, 1 - lo_u, fp / period_u) *
+             FilteredPulse(cv, lo_v, 1 - lo_v, fp / period_v);
+  } else if (kind == 1) {  // ribbon windows
+    window = FilteredPulse(cv, 0.25f, 0.25f + win_h, fp / period_v);
+    a *= 1.0f - 0.15f * FilteredPulse(cu, 0.0f, 0.06f, fp / period_u);  // mullions
+  } else {  // sparse tall windows
+    window = FilteredPulse(cu * 0.5f, 0.4f, 0.4f + 0.25f * win_w, fp / (2 * period_u)) *
+             FilteredPulse(cv, 0.15f, 0.85f, fp / period_v);
+  }
+  if (v < 0) window = 0.0f;
+  // Each window has its own curtains / reflections, so windows are not all alike.
+  const auto wi = static_cast<std::int32_t>(std::floor(cu)), wj = static_cast<std::int32_t>(std::floor(cv));
+  const float pane = glass * (0.7f + 0.6f * Unit(Hash2(wi, wj, st)));
+  const float glass_tex = pane * (1.0f + 0.3f * Fbm2(u, v, 1.0f, 3, 0.5f, fp, seed + 7));
+  a = Lerp(a, glass_tex, window);
+  // Ground-floor shop band and plinth.
+  if (kind == 3 && v < 3.2f) a = Lerp(a, glass * 0.8f, FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
+  a *= 1.0f - 0.25f * SmoothStep(0.6f, 0.0f, v);
+  return a;
+}
+
+float CarPaint(const Shape& s, const Eigen::Vector3f& p, float fp, std::uint32_t seed, bool cabin) {
+  const float paint = StyleParam(s.style, 0, 0.08f, 0.85f);
+  if (cabin) {
+    const float h = (s.y_bottom - p.y()) / std::max(0.1f, s.y_bottom - s.y_top);
+    const float glass = 0.1f + 0.08f * Fbm2(p.x() + p.z(), p.y(), 0.8f, 3, 0.5f, fp, seed);
+    return h > 0.85f ? paint : glass;
+  }
+  const float from_bottom = s.y_bottom - p.y();
+  if (from_bottom < 0.35f) return 0.07f;  // tyres and shadow
+  return paint * (1.0f + 0.08f * Fbm2(p.x(), p.z() + p.y(), 1.0f, 3, 0.5f, fp, seed));
+}
+
+}  // namespace
+
+StereoRenderer::StereoRenderer(std::shared_ptr<const World> world, const io::StereoCalib& calib,
+                               const PhotometricOptions& photometric)
+    : world_(std::move(world)),
+      calib_(calib),
+      photo_(photometric),
+      texture_seed_(Mix(static_cast<std::uint32_t>(world_->options().seed * 2654435761ULL) ^ 0x5EED)) {
+  if (calib_.width <= 0 || calib_.height <= 0 || calib_.fx <= 0 || calib_.fy <= 0) {
+    throw std::invalid_argument("synth::StereoRenderer: calibration needs positive size and focal");
+  }
+}
+
+float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
+  const WorldOptions& wo = world_->options();
+  const float x = p.x(), z = p.z();
+  const float d = world_->RouteDistance(x, z);
+  const float road = static_cast<float>(wo.road_half_width);
+  const float walk = static_cast<float>(wo.sidewalk_width);
+  const std::uint32_t seed = texture_seed_;
+  // Large-scale tone changes from street to street.
+  const float region = Value2(x / 70.0f, z / 70.0f, seed + 1);
+  // Asphalt: multi-scale grain, blotchy repairs, worn edge line.
+  float asphalt = (0.30f + 0.06f * region) * (1.0f + 0.35f * Fbm2(x, z, 8.0f, 8, 0.62f, fp, seed + 2));
+  const float blot = Value2(x / 3.0f, z / 3.0f, seed + 3);
+  asphalt *= 1.0f + 0.25f * SmoothStep(0.35f, 0.45f + fp, blot) - 0.12f * SmoothStep(-0.35f, -0.45f - fp, blot);
+  const float line = Clamp01(Pulse((d - (road - 0.6f)) / 0.18f, 0.0f, 1.0f, fp / 0.18f)) *
+                     (0.75f + 0.25f * Value2(x / 0.7f, z / 0.7f, seed + 4));
+  asphalt = Lerp(asphalt, 0.78f, line * Clamp01(1.5f - fp * 4));
+  // Sidewalk: slabs on a world-aligned grid, each slab its own tone, dark joints.
+  const float slab = 0.75f + 0.1f * StyleParam(Hash2(static_cast<int>(std::floor(x / 3.0f)),
+                                                     static_cast<int>(std::floor(z / 3.0f)), seed), 0, -1, 1);
+  const auto tx = static_cast<std::int32_t>(std::floor(x / 0.6f)), tz = static_cast<std::int32_t>(std::floor(z / 0.6f));
+  float walkway = 0.48f * slab * (1.0f + 0.14f * (Unit(Hash2(tx, tz, seed + 5)) - 0.5f) * Clamp01(1.2f - fp * 3));
+  walkway *= 1.0f - 0.3f * FilteredPulse(x / 0.6f, 0.0f, 0.06f, fp / 0.6f) -
+             0.3f * FilteredPulse(z / 0.6f, 0.0f, 0.06f, fp / 0.6f);
+  walkway *= 1.0f + 0.15f * Fbm2(x, z, 4.0f, 5, 0.55f, fp, seed + 6);
+  // Verge: grass / gravel / soil patches, distinct per region.
+  float verge = (0.34f + 0.1f * region) * (1.0f + 0.45f * Fbm2(x, z, 12.0f, 8, 0.65f, fp, seed + 8));
+  const float kerb = 0.62f + 0.1f * Value2(x / 0.5f, z / 0.5f, seed + 9);
+  const float edge = 0.05f + fp;
+  float a = Lerp(asphalt, kerb, SmoothStep(road - edge, road + edge, d));
+  a = Lerp(a, walkway, SmoothStep(road + 0.3f - edge, road + 0.3f + edge, d));
+  a = Lerp(a, verge, SmoothStep(road + walk - edge, road + walk + edge, d));
+  return a;
+}
+
+float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Vector3f& p,
+                                 float fp) const {
+  const std::uint32_t seed = texture_seed_;
+  const float lx = (p.x() - s.cx) * s.cos_yaw + (p.z() - s.cz) * s.sin_yaw;
+  const float lz = -(p.x() - s.cx) * s.sin_yaw + (p.z() - s.cz) * s.cos_yaw;
+  switch (s.material) {
+    case Material::kBuilding: {
+      if (hit.face == 2) return 0.25f * (1.0f + 0.3f * Fbm2(p.x(), p.z(), 4.0f, 4, 0.5f, fp, seed));
+      // Face coordinates: along the face and height above the street; faces differ by offset.
+      const float side = hit.face == 0 ? (lx > 0 ? 1.0f : 2.0f) : (lz > 0 ? 3.0f : 4.0f);
+      const float u = (hit.face == 0 ? lz : lx) + 53.0f * side;
+      const float v = (s.y_bottom - 1.0f) - p.y();
+      return Facade(s, u, v, fp, seed);
+    }
+    case Material::kWall: {
+      const float u = hit.face == 0 ? lz : lx;
+      const float v = s.y_bottom - p.y();
+      const float base = StyleParam(s.style, 0, 0.3f, 0.7f);
+      const float slats = FilteredPulse(u / StyleParam(s.style, 1, 0.12f, 0.4f), 0.0f, 0.3f,
+                                        fp / 0.12f);
+      return base * (1.0f + 0.3f * Fbm2(u, v, 2.0f, 5, 0.6f, fp, seed ^ s.style) - 0.25f * slats);
+    }
+    case Material::kCar:
+      return CarPaint(s, p, fp, seed ^ s.style, s.y_bottom - s.y_top < 0.8f);
+    case Material::kPole: {
+      const float v = s.y_bottom - p.y();
+      return 0.45f + 0.2f * FilteredPulse(v / 1.3f, 0.0f, 0.1f, fp / 1.3f) +
+             0.06f * Value2(std::atan2(lz, lx) * 2.0f, v * 3.0f, seed);
+    }
+    case Material::kTrunk:
+      return 0.22f * (1.0f + 0.4f * Fbm2(std::atan2(lz, lx) * s.half_x * 4.0f, p.y() * 0.5f, 0.6f, 3,
+                                         0.5f, fp, seed ^ s.style));
+    case Material::kCrown: {
+      const float base = StyleParam(s.style, 0, 0.22f, 0.4f);
+      return base * (1.0f + 0.6f * Fbm3(p.x(), p.y(), p.z(), 1.6f, 5, 0.6f, fp, seed ^ s.style));
+    }
+  }
+  return 0.5f;
+}
+
+float StereoRenderer::ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d) const {
+  const float up = -d.y() / d.norm();
+  float sky = Lerp(kSkyHorizon, kSkyZenith, Clamp01(up * 2.5f));
+  if (up > 0.02f) {
+    // Clouds on a plane 400 m above the camera: consistent 3D structure, fading at the horizon.
+    const float k = 400.0f / -d.y();
+    const float cx = o.x() + k * d.x(), cz = o.z() + k * d.z();
+    const float fp = k * d.norm() / static_cast<float>(calib_.fx);
+    const float cloud = Fbm2(cx, cz, 350.0f, 5, 0.55f, fp, texture_seed_ + 77);
+    sky += 0.16f * SmoothStep(-0.1f, 0.5f, cloud) * Clamp01((up - 0.02f) * 8.0f);
+  }
+  return 255.0f * sky;
+}
+
+float StereoRenderer::Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+                               float footprint_per_t, float* t_out) const {
+  const WorldOptions& wo = world_->options();
+  const float t_max = static_cast<float>(wo.max_distance) / d.norm();
+  const Hit hit = world_->Trace(o, d, t_max);
+  if (hit.kind == HitKind::kSky) {
+    *t_out = 0;
+    return ShadeSky(o, d);
+  }
+  *t_out = hit.t;
+  const Eigen::Vector3f p = o + hit.t * d;
+  const float cos_incidence = std::max(0.15f, std::abs(hit.normal.dot(d)) / d.norm());
+  const float fp = hit.t * footprint_per_t / cos_incidence;
+  const float albedo = hit.kind == HitKind::kGround
+                           ? ShadeGround(p, fp)
+                           : ShadeShape(world_->shapes()[hit.shape], hit, p, fp);
+  const float lit = 255.0f * std::min(albedo, 1.0f) * Lighting(hit.normal);
+  const float fog = SmoothStep(static_cast<float>(wo.fog_start), static_cast<float>(wo.max_distance),
+                               hit.t * d.norm());
+  return Lerp(lit, 255.0f * kSkyHorizon, 0.9f * fog);
+}
+
+Exposure StereoRenderer::ExposureAt(std::uint64_t frame_index) const {
+  Exposure e;
+  if (!photo_.exposure) return e;
+  // Two incommensurate slow sinusoids per parameter, phases from the seed.
+  const auto s = static_cast<std::uint32_t>(photo_.seed);
+  const float k = static_cast<float>(frame_index) / static_cast<float>(photo_.exposure_period);
+  auto wave = [&](int i) {
+    const float ph1 = kTwoPi * Unit(Mix(s * 7919U + 11U * i)), ph2 = kTwoPi * Unit(Mix(s * 104729U + 13U * i));
+    return 0.65f * std::sin(kTwoPi * k + ph1) + 0.35f * std::sin(kTwoPi * 2.618f * k + ph2);
+  };
+  e.gain = 1.0f + static_cast<float>(photo_.gain_amplitude) * wave(0);
+  e.bias = static_cast<float>(photo_.bias_amplitude) * wave(1);
+  return e;
+}
+
+cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
+                                   const Eigen::Isometry3d& T_w_cam, cv::Mat* depth) const {
+  const int w = calib_.width, h = calib_.height;
+  cv::Mat image(h, w, CV_8UC1);
+  if (depth) depth->create(h, w, CV_32F);
+  const Eigen::Matrix3f R = T_w_cam.linear().cast<float>();
+  const Eigen::Vector3f o = T_w_cam.translation().cast<float>();
+  const float fx = static_cast<float>(calib_.fx), fy = static_cast<float>(calib_.fy);
+  const float cx = static_cast<float>(calib_.cx), cy = static_cast<float>(calib_.cy);
+  const Exposure exposure = ExposureAt(frame_index);
+  const float r2_max = std::max(cx * cx, (w - cx) * (w - cx)) + std::max(cy * cy, (h - cy) * (h - cy));
+  const float vig = photo_.vignette ? static_cast<float>(photo_.vignette_strength) / r2_max : 0.0f;
+  const float sigma = photo_.noise ? static_cast<float>(photo_.noise_sigma) : 0.0f;
+  const std::uint32_t noise_seed =
+      Mix(static_cast<std::uint32_t>(photo_.seed) * 0x9E3779B1U ^
+          Mix(static_cast<std::uint32_t>(frame_index) * 2U + static_cast<std::uint32_t>(camera)));
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 4), [&](const tbb::blocked_range<int>& rows) {
+    for (int v = rows.begin(); v != rows.end(); ++v) {
+      auto* out = image.ptr<std::uint8_t>(v);
+      float* dout = depth ? depth->ptr<float>(v) : nullptr;
+      const float yn = (static_cast<float>(v) - cy) / fy;
+      for (int u = 0; u < w; ++u) {
+        const float xn = (static_cast<float>(u) - cx) / fx;
+        const Eigen::Vector3f d = R * Eigen::Vector3f(xn, yn, 1.0f);
+        float t;
+        float value = Radiance(o, d, d.norm() / fx, &t);
+        if (dout) dout[u] = t;
+        const float du = static_cast<float>(u) - cx, dv = static_cast<float>(v) - cy;
+        value *= 1.0f - vig * (du * du + dv * dv);
+        value = exposure.gain * value + exposure.bias;
+        if (sigma > 0) {
+          // Approximately Gaussian: sum of four uniform bytes (Irwin-Hall), unit variance.
+          const std::uint32_t hsh = Hash2(u, v, noise_seed);
+          const float sum = static_cast<float>((hsh & 255U) + ((hsh >> 8) & 255U) +
+                                               ((hsh >> 16) & 255U) + (hsh >> 24));
+          value += sigma * (sum - 510.0f) * (1.0f / 147.8f);
+        }
+        out[u] = static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+      }
+    }
+  });
+  return image;
+}
+
+StereoFrame StereoRenderer::Render(std::uint64_t frame_index, const Eigen::Isometry3d& T_w_c,
+                                   bool with_depth) const {
+  StereoFrame f;
+  Eigen::Isometry3d T_w_r = T_w_c;
+  T_w_r.translation() += T_w_c.linear() * Eigen::Vector3d(calib_.baseline, 0, 0);
+  f.left = RenderView(frame_index, 0, T_w_c, with_depth ? &f.depth : nullptr);
+  f.right = RenderView(frame_index, 1, T_w_r, nullptr);
+  return f;
+}
+
+}  // namespace cogmap::synth

@@ -1,0 +1,167 @@
+#pragma once
+// A DDS participant for one process, with typed writers and readers whose QoS come from the
+// named profiles in deploy/dds/profiles.xml. The only place (with idl/ and services/) that
+// knows Fast DDS.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cogmap/transport/topics.h"
+
+namespace cogmap::transport {
+
+class TransportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Path of the profiles file: $FASTRTPS_DEFAULT_PROFILES_FILE, else deploy/dds/profiles.xml
+// found next to the executable's source tree, else none (Fast DDS defaults).
+std::string ProfilesFile();
+
+template <typename T>
+class Writer {
+ public:
+  explicit Writer(eprosima::fastdds::dds::DataWriter* w) : writer_(w) {}
+  bool Write(const T& sample) { return writer_->write(const_cast<T*>(&sample)); }
+  int Matched() const;
+  // Waits until at least n readers are matched; false on timeout.
+  bool WaitForMatched(int n, std::chrono::milliseconds timeout) const;
+
+ private:
+  eprosima::fastdds::dds::DataWriter* writer_;
+};
+
+// Queues every received sample; Take() pops in arrival order.
+template <typename T>
+class Reader : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  bool Take(T* out, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!cv_.wait_for(lock, timeout, [&] { return !queue_.empty(); })) return false;
+    *out = std::move(queue_.front());
+    queue_.pop_front();
+    return true;
+  }
+  std::size_t Pending() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return queue_.size();
+  }
+  int Matched() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return matched_;
+  }
+  // Called (from the DDS thread) after each queued sample; set before samples can arrive.
+  void SetNotify(std::function<void()> notify) { notify_ = std::move(notify); }
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    T sample;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        queue_.push_back(sample);
+      }
+      cv_.notify_one();
+      if (notify_) notify_();
+    }
+  }
+  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    matched_ = s.current_count;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<T> queue_;
+  int matched_ = 0;
+  std::function<void()> notify_;
+};
+
+class Node {
+ public:
+  // Loads the XML profiles first (or the default QoS would silently ignore them).
+  Node(int domain_id, const std::string& name);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  template <typename T>
+  Writer<T> CreateWriter();
+  // The returned reader lives as long as the node.
+  template <typename T>
+  Reader<T>* CreateReader();
+  const std::string& name() const { return name_; }
+  eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
+
+ private:
+  eprosima::fastdds::dds::Topic* GetTopic(const std::string& name,
+                                          eprosima::fastdds::dds::TopicDataType* type);
+  std::string name_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::vector<std::shared_ptr<eprosima::fastdds::dds::DataReaderListener>> listeners_;
+};
+
+// ---- templates ----
+template <typename T>
+int Writer<T>::Matched() const {
+  eprosima::fastdds::dds::PublicationMatchedStatus s;
+  writer_->get_publication_matched_status(s);
+  return s.current_count;
+}
+
+template <typename T>
+bool Writer<T>::WaitForMatched(int n, std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (Matched() < n) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+template <typename T>
+Writer<T> Node::CreateWriter() {
+  using Traits = Topic<T>;
+  auto* topic = GetTopic(Traits::kName, new typename Traits::PubSub());
+  auto* w = publisher_->create_datawriter_with_profile(topic, Traits::kWriterProfile);
+  if (!w) throw TransportError(std::string("cannot create writer for ") + Traits::kName);
+  return Writer<T>(w);
+}
+
+template <typename T>
+Reader<T>* Node::CreateReader() {
+  using Traits = Topic<T>;
+  auto* topic = GetTopic(Traits::kName, new typename Traits::PubSub());
+  auto listener = std::make_shared<Reader<T>>();
+  auto* r = subscriber_->create_datareader_with_profile(topic, Traits::kReaderProfile,
+                                                        listener.get());
+  if (!r) throw TransportError(std::string("cannot create reader for ") + Traits::kName);
+  listeners_.push_back(listener);
+  return listener.get();
+}
+
+}  // namespace cogmap::transport

@@ -1,0 +1,77 @@
+#pragma once
+// Process plumbing shared by every service: signals, step timing, the Health heartbeat,
+// common command-line options.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cogmap/transport/node.h"
+
+namespace CLI {
+class App;
+}
+
+namespace cogmap::transport {
+
+// SIGINT/SIGTERM set a flag that the main loops poll: a clean shutdown, never a kill mid-step.
+void InstallSignalHandlers();
+bool ShutdownRequested();
+void RequestShutdown();
+
+// Rolling step-time statistics (last 2000 steps).
+class StepStats {
+ public:
+  void Add(double ms);
+  double Percentile(double p) const;
+  std::uint64_t count() const { return count_; }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<double> ring_;
+  std::size_t next_ = 0;
+  std::uint64_t count_ = 0;
+};
+
+// Publishes Health once per second from its own thread.
+class HealthReporter {
+ public:
+  HealthReporter(Node* node, std::string source);
+  ~HealthReporter();
+  void SetState(const std::string& state);
+  void StepDone(std::uint64_t frame_seq, double ms);
+  void AddDropped(std::uint64_t n) { dropped_ += n; }
+  void AddBad(std::uint64_t n = 1) { bad_ += n; }
+  std::uint64_t bad() const { return bad_; }
+  const StepStats& stats() const { return stats_; }
+  void PublishNow();
+
+ private:
+  void Loop();
+  Writer<msg::Health> writer_;
+  std::string source_;
+  std::mutex mutex_;
+  std::string state_ = "starting";
+  std::atomic<std::uint64_t> processed_{0}, last_frame_{0}, dropped_{0}, bad_{0};
+  StepStats stats_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+struct CommonArgs {
+  std::string config;     ///< whole-system YAML; the service reads its own section
+  int domain = 0;         ///< DDS domain id
+  std::string name;       ///< instance name (Header.source, Health)
+  std::string state_dir;  ///< where checkpoints are written on exit / read with --resume
+  bool resume = false;    ///< continue from the checkpoint in state_dir
+  bool check_config = false;  ///< validate the config and exit
+  bool realtime = false;  ///< free-running: skip frames instead of waiting
+};
+void AddCommonOptions(CLI::App& app, CommonArgs* args);
+
+double MillisecondsSince(std::chrono::steady_clock::time_point t0);
+
+}  // namespace cogmap::transport

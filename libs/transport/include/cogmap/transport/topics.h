@@ -1,0 +1,34 @@
+#pragma once
+// Topic names, types and QoS profiles of DESIGN.md §1: the same for every deployment.
+#include <cogmap.h>
+#include <cogmapPubSubTypes.h>
+
+namespace cogmap::transport {
+
+template <typename T>
+struct Topic;
+
+#define COGMAP_TOPIC(Type, topic_name, writer_profile, reader_profile) \
+  template <>                                                          \
+  struct Topic<msg::Type> {                                            \
+    using PubSub = msg::Type##PubSubType;                              \
+    static constexpr const char* kName = topic_name;                   \
+    static constexpr const char* kWriterProfile = writer_profile;      \
+    static constexpr const char* kReaderProfile = reader_profile;      \
+  };
+
+COGMAP_TOPIC(StereoFrame, "cogmap/frames/stereo", "cogmap_frames_writer", "cogmap_frames_reader")
+COGMAP_TOPIC(Odometry, "cogmap/vo/odometry", "cogmap_data_writer", "cogmap_data_reader")
+COGMAP_TOPIC(ViewActivation, "cogmap/localview/activation", "cogmap_data_writer",
+             "cogmap_data_reader")
+COGMAP_TOPIC(HdState, "cogmap/hd/state", "cogmap_data_writer", "cogmap_data_reader")
+COGMAP_TOPIC(GridState, "cogmap/grid/state", "cogmap_data_writer", "cogmap_data_reader")
+COGMAP_TOPIC(PlaceCode, "cogmap/dg/code", "cogmap_data_writer", "cogmap_data_reader")
+COGMAP_TOPIC(MapUpdate, "cogmap/map/update", "cogmap_map_writer", "cogmap_map_reader")
+COGMAP_TOPIC(FrameDone, "cogmap/control/frame_done", "cogmap_control_writer",
+             "cogmap_control_reader")
+COGMAP_TOPIC(Control, "cogmap/control/command", "cogmap_control_writer", "cogmap_control_reader")
+COGMAP_TOPIC(Health, "cogmap/health", "cogmap_health_writer", "cogmap_health_reader")
+#undef COGMAP_TOPIC
+
+}  // namespace cogmap::transport

@@ -1,0 +1,111 @@
+#include "cogmap/transport/process.h"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <csignal>
+
+namespace cogmap::transport {
+namespace {
+std::atomic<bool> g_shutdown{false};
+void OnSignal(int) { g_shutdown = true; }
+}  // namespace
+
+void InstallSignalHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+bool ShutdownRequested() { return g_shutdown; }
+void RequestShutdown() { g_shutdown = true; }
+
+void StepStats::Add(double ms) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  constexpr std::size_t kWindow = 2000;
+  if (ring_.size() < kWindow) {
+    ring_.push_back(ms);
+  } else {
+    ring_[next_] = ms;
+    next_ = (next_ + 1) % kWindow;
+  }
+  ++count_;
+}
+
+double StepStats::Percentile(double p) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (ring_.empty()) return 0.0;
+  std::vector<double> v = ring_;
+  const auto k = static_cast<std::size_t>(std::clamp(p, 0.0, 1.0) * (v.size() - 1) + 0.5);
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+HealthReporter::HealthReporter(Node* node, std::string source)
+    : writer_(node->CreateWriter<msg::Health>()), source_(std::move(source)) {
+  thread_ = std::thread([this] { Loop(); });
+}
+
+HealthReporter::~HealthReporter() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+void HealthReporter::SetState(const std::string& state) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    state_ = state;
+  }
+  PublishNow();
+}
+
+void HealthReporter::StepDone(std::uint64_t frame_seq, double ms) {
+  ++processed_;
+  last_frame_ = frame_seq;
+  stats_.Add(ms);
+}
+
+void HealthReporter::PublishNow() {
+  msg::Health h;
+  h.header().source(source_);
+  h.header().frame_seq(last_frame_);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    h.state(state_);
+  }
+  h.frames_processed(processed_);
+  h.last_frame(last_frame_);
+  h.frames_dropped(dropped_);
+  h.bad_messages(bad_);
+  h.step_ms_p50(stats_.Percentile(0.5));
+  h.step_ms_p99(stats_.Percentile(0.99));
+  writer_.Write(h);
+}
+
+void HealthReporter::Loop() {
+  auto next = std::chrono::steady_clock::now();
+  while (!stop_) {
+    next += std::chrono::seconds(1);
+    while (!stop_ && std::chrono::steady_clock::now() < next) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!stop_) PublishNow();
+  }
+}
+
+void AddCommonOptions(CLI::App& app, CommonArgs* a) {
+  app.add_option("--config", a->config, "whole-system YAML config (this service reads its section)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--domain", a->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  app.add_option("--name", a->name, "instance name used in headers and health");
+  app.add_option("--state-dir", a->state_dir, "checkpoint folder (written on exit)");
+  app.add_flag("--resume", a->resume, "resume from the checkpoint in --state-dir");
+  app.add_flag("--check-config", a->check_config, "validate the configuration and exit");
+  app.add_flag("--realtime", a->realtime, "free-running: drop frames instead of waiting");
+}
+
+double MillisecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace cogmap::transport

@@ -1,0 +1,116 @@
+#pragma once
+// Direct sparse stereo visual odometry after Stereo DSO (Wang et al. 2017), as the paper's
+// "Direct Sparse Stereo Visual Odometry" section describes it: static stereo initialisation,
+// frame-to-keyframe direct alignment, keyframe decision by optical flow and brightness change,
+// and a windowed joint optimisation of keyframe poses, affine brightness and inverse depths
+// with temporal and static-stereo residuals (Ceres).
+//
+// Per frame the caller hands a rectified stereo pair to StereoVo::Step and gets an Odometry:
+// dt, the paper's v and omega, the relative SE(3) T_prev_cur, a status and a quality.
+#include <cogmap/config/reader.h>
+#include <cogmap/core/types.h>
+#include <cogmap/io/kitti.h>
+#include <cogmap/vo/stereo_points.h>
+#include <cogmap/vo/tracker.h>
+#include <cogmap/vo/window_optimizer.h>
+
+#include <Eigen/Geometry>
+
+#include <deque>
+#include <memory>
+#include <vector>
+
+namespace cogmap::vo {
+
+struct KeyframeOptions {
+  double max_flow_t_px = 22.0;      ///< new keyframe when the translation-only rms flow exceeds this
+  double max_flow_px = 50.0;        ///< ... or the full rms flow exceeds this
+  double max_brightness = 0.25;     ///< ... or |relative affine a| (log exposure ratio) exceeds this
+  double min_visible = 0.75;        ///< ... or fewer of the reference points stay in view
+  int min_points = 150;             ///< a keyframe needs this many points with stereo depth
+};
+
+struct HealthOptions {
+  double min_inlier_fraction = 0.45;  ///< below: tracking lost
+  double max_rms = 22.0;              ///< grey levels; above: tracking lost
+  double degraded_rms = 12.0;         ///< grey levels; above: status degraded
+  int min_residuals = 400;            ///< level-0 residuals inside the image; below: lost
+  double max_speed = 60.0;            ///< m/s; faster motion is taken as a tracking failure
+  double max_rotation_rate = 3.0;     ///< rad/s; faster rotation is taken as a tracking failure
+};
+
+struct InputOptions {
+  double min_mean = 6.0;             ///< grey; a darker left image is "black"
+  double max_mean = 245.0;           ///< grey; a brighter one is "saturated"
+  double min_stddev = 2.0;           ///< grey; a flatter image carries no texture
+  double exposure_jump = 0.35;       ///< |change of a| between frames flagged as exposure jump
+};
+
+struct VoOptions {
+  int pyramid_levels = 4;            ///< image pyramid depth (1241x376 -> 155x47)
+  SelectionOptions selection;
+  StereoOptions stereo;
+  TrackerOptions tracker;
+  KeyframeOptions keyframe;
+  HealthOptions health;
+  InputOptions input;
+  WindowOptions window;
+};
+void ReadOptions(config::Reader& r, VoOptions* o);
+
+class StereoVo {
+ public:
+  StereoVo(const VoOptions& options, const io::StereoCalib& calib);
+  // Processes one rectified stereo pair (CV_8UC1 left/right). Never throws on bad images:
+  // they come back with status kBadInput, dt = 0 and zero motion.
+  Odometry Step(const io::StereoPair& pair);
+
+  // Pose of the last processed frame in the VO world frame (camera 0 of the first frame).
+  const Eigen::Isometry3d& T_w_c() const { return T_w_last_; }
+  std::size_t num_keyframes_created() const { return keyframes_created_; }
+  std::size_t window_size() const { return window_.size(); }
+  const std::deque<std::shared_ptr<Keyframe>>& window() const { return window_; }
+  // Diagnostics of the last tracked frame.
+  const TrackResult& last_track() const { return last_track_; }
+
+ private:
+  enum class InputCheck { kOk, kBad };
+  InputCheck CheckInput(const io::StereoPair& pair) const;
+  std::shared_ptr<Keyframe> MakeKeyframe(const io::StereoPair& pair, Pyramid left,
+                                         const Eigen::Isometry3d& T_w_c, double a, double b) const;
+  bool TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_last_cur, double dt) const;
+  TrackResult TrackFrame(const Pyramid& left);
+  void AddKeyframe(std::shared_ptr<Keyframe> kf);
+  void Reinitialise(const io::StereoPair& pair, Pyramid left, Odometry* odo);
+
+  VoOptions options_;
+  io::StereoCalib calib_;
+  PinholeCamera camera_;
+  FrameTracker tracker_;
+  WindowOptimizer optimizer_;
+  std::deque<std::shared_ptr<Keyframe>> window_;
+
+  bool has_frame_ = false;           ///< a frame has been processed (time and pose are set)
+  int width_ = 0, height_ = 0;       ///< image size fixed by the first good frame
+  std::int64_t last_t_ns_ = 0;
+  cv::Mat last_left_;                ///< for repeated-frame detection
+  Eigen::Isometry3d T_w_last_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_last_motion_ = Eigen::Isometry3d::Identity();  ///< T_prev_cur of the last frame
+  double last_a_ = 0, last_b_ = 0;   ///< relative affine of the last frame w.r.t. the reference
+  double last_mean_ = 0;             ///< mean grey of the last left image (exposure jumps)
+  TrackResult last_track_;
+  std::size_t keyframes_created_ = 0;
+};
+
+// The paper's velocity formulas on a relative motion T_prev_cur over dt seconds:
+// omega = atan2(R(2,0), sqrt(R(2,1)^2 + R(2,2)^2)) / dt (positive = turning left for KITTI's
+// camera, x right, y down, z forward), v = sqrt(t_x^2 + t_z^2) / dt, signed by t_z (reversing).
+void VelocityFromMotion(const Eigen::Isometry3d& T_prev_cur, double dt, double* v, double* omega);
+
+// Integrates odometry into T_w_c poses, one per message (first = identity); vo_poses.txt.
+io::Poses IntegrateOdometry(const std::vector<Odometry>& odometry);
+inline Eigen::Isometry3d Integrate(const Eigen::Isometry3d& T_w_prev, const Odometry& odo) {
+  return T_w_prev * odo.T_prev_cur;
+}
+
+}  // namespace cogmap::vo

@@ -1,0 +1,52 @@
+#pragma once
+// Windowed joint optimisation (Stereo DSO's back end, the paper's joint energy): keyframe poses,
+// per-keyframe affine brightness (a, b) and the inverse depths of the keyframes' points, with
+// temporal photometric residuals (host keyframe -> every other keyframe in the window) and
+// static-stereo residuals (host left -> host right, weight lambda), solved with Ceres.
+//
+// Old keyframes leave the window by "fix and drop" instead of marginalisation: the oldest
+// `fixed` keyframes are held constant (they fix the gauge and carry the information of
+// the dropped past as a hard anchor), and when the window is full the oldest keyframe and the
+// points it hosts are dropped. Evidence for the choice is in config/vo.yaml.
+#include <cogmap/vo/tracker.h>
+
+#include <deque>
+#include <memory>
+
+namespace cogmap::vo {
+
+struct WindowOptions {
+  bool enabled = true;               ///< run the joint optimisation at every new keyframe
+  int size = 6;                      ///< keyframes in the active window
+  int fixed = 1;                     ///< oldest keyframes held constant in the optimisation
+  int points_per_keyframe = 300;     ///< points per host keyframe entering the optimisation
+  int iterations = 6;                ///< Levenberg-Marquardt iterations per new keyframe
+  double stereo_weight = 1.0;        ///< lambda: static stereo vs temporal residuals
+  double huber = 9.0;                ///< grey levels per pixel (applied to each 8-pixel pattern)
+  double gradient_c = 50.0;          ///< c of the weight c^2 / (c^2 + |grad I|^2)
+  double max_idepth_change = 0.5;    ///< relative; larger changes are taken as outliers and undone
+};
+
+struct WindowStats {
+  int temporal_residuals = 0;
+  int stereo_residuals = 0;
+  int points = 0;
+  double initial_cost = 0, final_cost = 0;
+};
+
+class WindowOptimizer {
+ public:
+  WindowOptimizer(const WindowOptions& options, double baseline)
+      : options_(options), baseline_(baseline) {}
+  // Optimises the window in place (poses, a, b, idepths of the sampled points).
+  WindowStats Optimize(std::deque<std::shared_ptr<Keyframe>>* window);
+  double right_a() const { return ab_lr_[0]; }
+  double right_b() const { return ab_lr_[1]; }
+
+ private:
+  WindowOptions options_;
+  double baseline_ = 0;  ///< m
+  double ab_lr_[2] = {0, 0};  ///< affine of the right camera w.r.t. the left, shared over time
+};
+
+}  // namespace cogmap::vo

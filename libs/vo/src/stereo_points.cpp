@@ -1,0 +1,154 @@
+#include "cogmap/vo/stereo_points.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace cogmap::vo {
+namespace {
+
+// Per-block threshold on the gradient magnitude: median + offset, smoothed over 3x3 blocks so
+// that block borders do not show in the selection.
+std::vector<float> BlockThresholds(const std::vector<float>& grad, int w, int h, int block,
+                                   float offset, int* bw_out, int* bh_out) {
+  const int bw = (w + block - 1) / block;
+  const int bh = (h + block - 1) / block;
+  std::vector<float> thr(bw * bh);
+  std::array<int, 64> hist;
+  for (int by = 0; by < bh; ++by) {
+    for (int bx = 0; bx < bw; ++bx) {
+      hist.fill(0);
+      int n = 0;
+      for (int y = by * block; y < std::min(h, (by + 1) * block); ++y) {
+        for (int x = bx * block; x < std::min(w, (bx + 1) * block); ++x) {
+          hist[std::min(63, static_cast<int>(grad[y * w + x]))]++;
+          ++n;
+        }
+      }
+      int acc = 0, median = 0;
+      while (median < 63 && (acc += hist[median]) < n / 2) ++median;
+      thr[by * bw + bx] = static_cast<float>(median) + offset;
+    }
+  }
+  std::vector<float> smooth(thr.size());
+  for (int by = 0; by < bh; ++by) {
+    for (int bx = 0; bx < bw; ++bx) {
+      float sum = 0;
+      int n = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = bx + dx, y = by + dy;
+          if (x < 0 || y < 0 || x >= bw || y >= bh) continue;
+          sum += thr[y * bw + x];
+          ++n;
+        }
+      }
+      smooth[by * bw + bx] = sum / n;
+    }
+  }
+  *bw_out = bw;
+  *bh_out = bh;
+  return smooth;
+}
+
+std::vector<Eigen::Vector2i> SelectWithCell(const std::vector<float>& grad,
+                                            const std::vector<float>& thr, int bw, int w, int h,
+                                            int cell, const SelectionOptions& o) {
+  std::vector<Eigen::Vector2i> out;
+  for (int cy = o.border; cy + cell <= h - o.border; cy += cell) {
+    for (int cx = o.border; cx + cell <= w - o.border; cx += cell) {
+      float best = 0;
+      Eigen::Vector2i best_px(-1, -1);
+      for (int y = cy; y < cy + cell; ++y) {
+        for (int x = cx; x < cx + cell; ++x) {
+          const float g = grad[y * w + x];
+          const float t = thr[(y / o.block_size) * bw + x / o.block_size];
+          if (g > t && g > best) {
+            best = g;
+            best_px = {x, y};
+          }
+        }
+      }
+      if (best_px.x() >= 0) out.push_back(best_px);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2i> SelectPoints(const ImageLevel& image, const SelectionOptions& o) {
+  const int w = image.width, h = image.height;
+  std::vector<float> grad(static_cast<std::size_t>(w) * h);
+  for (std::size_t i = 0; i < grad.size(); ++i) {
+    grad[i] = std::sqrt(image.data[i][1] * image.data[i][1] + image.data[i][2] * image.data[i][2]);
+  }
+  int bw = 0, bh = 0;
+  const std::vector<float> thr = BlockThresholds(grad, w, h, o.block_size, o.grad_offset, &bw, &bh);
+  const float area = static_cast<float>((w - 2 * o.border) * (h - 2 * o.border));
+  float cell = std::sqrt(area / std::max(1, o.target_points));
+  std::vector<Eigen::Vector2i> points;
+  for (int pass = 0; pass < 3; ++pass) {
+    const int c = std::max(2, static_cast<int>(std::lround(cell)));
+    points = SelectWithCell(grad, thr, bw, w, h, c, o);
+    const float ratio = static_cast<float>(points.size()) / std::max(1, o.target_points);
+    if (ratio > 0.8f && ratio < 1.25f) break;
+    // Fewer cells pass the threshold than there are cells: shrink cells by the shortfall.
+    cell *= std::sqrt(std::max(0.05f, ratio));
+  }
+  return points;
+}
+
+float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
+                     const StereoOptions& o) {
+  const int r = o.patch_radius;
+  if (v - r < 0 || v + r >= left.rows || u - r < 0 || u + r >= left.cols) return -1;
+  const int n = (2 * r + 1) * (2 * r + 1);
+  int left_patch[121];
+  int sum_l = 0, k = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    const std::uint8_t* row = left.ptr<std::uint8_t>(v + dy);
+    for (int dx = -r; dx <= r; ++dx) sum_l += (left_patch[k++] = row[u + dx]);
+  }
+  const int d_max = std::min(static_cast<int>(o.max_disparity), u - r);
+  if (d_max < 1) return -1;
+  std::vector<float> cost(d_max + 1);
+  float best = std::numeric_limits<float>::max();
+  int best_d = -1;
+  for (int d = 0; d <= d_max; ++d) {
+    int ssd = 0, sum_r = 0;
+    k = 0;
+    for (int dy = -r; dy <= r; ++dy) {
+      const std::uint8_t* row = right.ptr<std::uint8_t>(v + dy) + (u - d);
+      for (int dx = -r; dx <= r; ++dx) {
+        const int rv = row[dx];
+        const int diff = left_patch[k++] - rv;
+        ssd += diff * diff;
+        sum_r += rv;
+      }
+    }
+    // Zero-mean SSD: removes a brightness offset between the two cameras.
+    const float mean_diff = static_cast<float>(sum_l - sum_r) / n;
+    cost[d] = static_cast<float>(ssd) - n * mean_diff * mean_diff;
+    if (cost[d] < best) {
+      best = cost[d];
+      best_d = d;
+    }
+  }
+  float second = std::numeric_limits<float>::max();
+  for (int d = 0; d <= d_max; ++d) {
+    if (std::abs(d - best_d) > 2) second = std::min(second, cost[d]);
+  }
+  if (best > o.uniqueness * second) return -1;
+  if (best > n * o.max_rms_error * o.max_rms_error) return -1;
+  if (best_d <= 0 || best_d >= d_max) return -1;  // no bracket for subpixel refinement
+  const float c0 = cost[best_d - 1], c1 = cost[best_d], c2 = cost[best_d + 1];
+  const float denom = c0 - 2 * c1 + c2;
+  const float offset = denom > 1e-6f ? 0.5f * (c0 - c2) / denom : 0.0f;
+  const float disparity = best_d + std::clamp(offset, -0.5f, 0.5f);
+  if (disparity < o.min_disparity) return -1;
+  return disparity;
+}
+
+}  // namespace cogmap::vo

@@ -1,0 +1,276 @@
+#include "cogmap/vo/vo.h"
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace cogmap::vo {
+
+void ReadOptions(config::Reader& r, VoOptions* o) {
+  r.Get("pyramid_levels", &o->pyramid_levels, 1, 6);
+  {
+    config::Reader s = r.Child("selection");
+    s.Get("target_points", &o->selection.target_points, 50, 20000);
+    s.Get("block_size", &o->selection.block_size, 8, 256);
+    s.Get("grad_offset", &o->selection.grad_offset, 0.0f, 100.0f);
+    s.Get("border", &o->selection.border, 4, 64);
+  }
+  {
+    config::Reader s = r.Child("stereo");
+    s.Get("patch_radius", &o->stereo.patch_radius, 1, 5);
+    s.Get("min_disparity", &o->stereo.min_disparity, 0.1f, 50.0f);
+    s.Get("max_disparity", &o->stereo.max_disparity, 8.0f, 512.0f);
+    s.Get("uniqueness", &o->stereo.uniqueness, 0.1f, 1.0f);
+    s.Get("max_rms_error", &o->stereo.max_rms_error, 1.0f, 255.0f);
+  }
+  {
+    config::Reader s = r.Child("tracker");
+    s.Get("huber", &o->tracker.huber, 0.5f, 100.0f);
+    s.Get("gradient_c", &o->tracker.gradient_c, 1.0f, 1000.0f);
+    s.Get("outlier_cutoff", &o->tracker.outlier_cutoff, 1.0f, 255.0f);
+    s.Get("min_step", &o->tracker.min_step, 0.0f, 1.0f);
+    s.Get("max_points_per_level", &o->tracker.max_points_per_level, 50, 100000);
+    s.Get("iterations", &o->tracker.iterations);
+    if (o->tracker.iterations.empty()) s.Fail("iterations", "needs at least one entry");
+    for (int it : o->tracker.iterations) {
+      if (it < 0 || it > 100) s.Fail("iterations", "entries must be in [0, 100]");
+    }
+  }
+  o->tracker.levels = o->pyramid_levels;
+  {
+    config::Reader s = r.Child("keyframe");
+    s.Get("max_flow_t_px", &o->keyframe.max_flow_t_px, 0.5, 500.0);
+    s.Get("max_flow_px", &o->keyframe.max_flow_px, 0.5, 500.0);
+    s.Get("max_brightness", &o->keyframe.max_brightness, 0.01, 5.0);
+    s.Get("min_visible", &o->keyframe.min_visible, 0.0, 1.0);
+    s.Get("min_points", &o->keyframe.min_points, 10, 100000);
+  }
+  {
+    config::Reader s = r.Child("health");
+    s.Get("min_inlier_fraction", &o->health.min_inlier_fraction, 0.0, 1.0);
+    s.Get("max_rms", &o->health.max_rms, 1.0, 255.0);
+    s.Get("degraded_rms", &o->health.degraded_rms, 1.0, 255.0);
+    s.Get("min_residuals", &o->health.min_residuals, 8, 1000000);
+    s.Get("max_speed", &o->health.max_speed, 0.1, 1000.0);
+    s.Get("max_rotation_rate", &o->health.max_rotation_rate, 0.01, 100.0);
+  }
+  {
+    config::Reader s = r.Child("input");
+    s.Get("min_mean", &o->input.min_mean, 0.0, 255.0);
+    s.Get("max_mean", &o->input.max_mean, 0.0, 255.0);
+    s.Get("min_stddev", &o->input.min_stddev, 0.0, 128.0);
+    s.Get("exposure_jump", &o->input.exposure_jump, 0.01, 10.0);
+    if (o->input.min_mean >= o->input.max_mean) s.Fail("min_mean", "must be below max_mean");
+  }
+  {
+    config::Reader s = r.Child("window");
+    s.Get("enabled", &o->window.enabled);
+    s.Get("size", &o->window.size, 2, 20);
+    s.Get("fixed", &o->window.fixed, 1, 19);
+    s.Get("points_per_keyframe", &o->window.points_per_keyframe, 10, 100000);
+    s.Get("iterations", &o->window.iterations, 1, 100);
+    s.Get("stereo_weight", &o->window.stereo_weight, 0.0, 100.0);
+    s.Get("huber", &o->window.huber, 0.5, 100.0);
+    s.Get("gradient_c", &o->window.gradient_c, 1.0, 1000.0);
+    s.Get("max_idepth_change", &o->window.max_idepth_change, 0.01, 10.0);
+    if (o->window.fixed >= o->window.size) s.Fail("fixed", "must be below window.size");
+  }
+}
+
+void VelocityFromMotion(const Eigen::Isometry3d& T_prev_cur, double dt, double* v, double* omega) {
+  *v = 0;
+  *omega = 0;
+  if (!(dt > 0)) return;
+  const Eigen::Matrix3d& R = T_prev_cur.linear();
+  const Eigen::Vector3d& t = T_prev_cur.translation();
+  // Yaw about the camera's -y (up) axis; R(2,0) = -sin(yaw about +y).
+  *omega = std::atan2(R(2, 0), std::hypot(R(2, 1), R(2, 2))) / dt;
+  const double planar = std::hypot(t.x(), t.z());
+  *v = (t.z() >= 0 ? planar : -planar) / dt;
+}
+
+io::Poses IntegrateOdometry(const std::vector<Odometry>& odometry) {
+  io::Poses poses;
+  poses.reserve(odometry.size());
+  Eigen::Isometry3d T_w_c = Eigen::Isometry3d::Identity();
+  for (const Odometry& odo : odometry) {
+    T_w_c = Integrate(T_w_c, odo);
+    poses.push_back(T_w_c);
+  }
+  return poses;
+}
+
+StereoVo::StereoVo(const VoOptions& options, const io::StereoCalib& calib)
+    : options_(options),
+      calib_(calib),
+      camera_(CameraFromCalib(calib)),
+      tracker_(options.tracker),
+      optimizer_(options.window, calib.baseline) {
+  options_.tracker.levels = options_.pyramid_levels;
+  tracker_ = FrameTracker(options_.tracker);
+}
+
+StereoVo::InputCheck StereoVo::CheckInput(const io::StereoPair& pair) const {
+  const cv::Mat& l = pair.left;
+  const cv::Mat& r = pair.right;
+  if (l.empty() || r.empty() || l.type() != CV_8UC1 || r.type() != CV_8UC1) return InputCheck::kBad;
+  if (l.size() != r.size()) return InputCheck::kBad;
+  if (width_ > 0 && (l.cols != width_ || l.rows != height_)) return InputCheck::kBad;
+  const int min_side = 16 << std::max(0, options_.pyramid_levels - 1);
+  if (l.cols < min_side || l.rows < min_side) return InputCheck::kBad;
+  if (has_frame_ && pair.t_ns <= last_t_ns_) return InputCheck::kBad;
+  for (const cv::Mat* img : {&l, &r}) {
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(*img, mean, stddev);
+    if (mean[0] < options_.input.min_mean || mean[0] > options_.input.max_mean) return InputCheck::kBad;
+    if (stddev[0] < options_.input.min_stddev) return InputCheck::kBad;
+  }
+  // A repeated frame (a stalled camera driver) would read as "standing still".
+  if (!last_left_.empty() && last_left_.size() == l.size() && cv::norm(l, last_left_, cv::NORM_L1) == 0) {
+    return InputCheck::kBad;
+  }
+  return InputCheck::kOk;
+}
+
+std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyramid left,
+                                                 const Eigen::Isometry3d& T_w_c, double a,
+                                                 double b) const {
+  auto kf = std::make_shared<Keyframe>();
+  kf->frame_seq = pair.frame_seq;
+  kf->t_ns = pair.t_ns;
+  kf->T_w_c = T_w_c;
+  kf->a = a;
+  kf->b = b;
+  kf->left = std::move(left);
+  kf->right = std::move(BuildPyramid(pair.right, camera_, 1)[0]);
+  const double fb = calib_.fx * calib_.baseline;
+  for (const Eigen::Vector2i& px : SelectPoints(kf->left[0], options_.selection)) {
+    const float d = MatchDisparity(pair.left, pair.right, px.x(), px.y(), options_.stereo);
+    if (d <= 0) continue;
+    KeyframePoint p;
+    p.u = static_cast<float>(px.x());
+    p.v = static_cast<float>(px.y());
+    p.idepth = p.idepth_stereo = static_cast<float>(d / fb);
+    kf->points.push_back(p);
+  }
+  return kf;
+}
+
+bool StereoVo::TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_last_cur, double dt) const {
+  if (!r.T_cur_ref.matrix().allFinite() || !std::isfinite(r.a) || !std::isfinite(r.b)) return false;
+  if (r.residuals < options_.health.min_residuals) return false;
+  if (r.inlier_fraction < options_.health.min_inlier_fraction) return false;
+  if (r.rms > options_.health.max_rms) return false;
+  if (dt > 0) {
+    if (T_last_cur.translation().norm() / dt > options_.health.max_speed) return false;
+    const double angle = Eigen::AngleAxisd(T_last_cur.linear()).angle();
+    if (angle / dt > options_.health.max_rotation_rate) return false;
+  }
+  return true;
+}
+
+TrackResult StereoVo::TrackFrame(const Pyramid& left) {
+  const Keyframe& ref = *window_.back();
+  const Eigen::Isometry3d T_ref_last = ref.T_w_c.inverse() * T_w_last_;
+  // Constant-velocity guess first, then "no motion" as DSO's first fallback.
+  const Eigen::Isometry3d guesses[2] = {(T_ref_last * T_last_motion_).inverse(), T_ref_last.inverse()};
+  TrackResult best;
+  double best_score = -1;
+  for (const Eigen::Isometry3d& guess : guesses) {
+    TrackResult r = tracker_.Track(left, guess, last_a_, last_b_);
+    const double score = r.inlier_fraction / std::max(1.0, r.rms);
+    if (score > best_score) {
+      best = r;
+      best_score = score;
+    }
+    const Eigen::Isometry3d T_last_cur = T_ref_last.inverse() * r.T_cur_ref.inverse();
+    if (TrackingHealthy(r, T_last_cur, 0.0) && r.rms < options_.health.degraded_rms) break;
+  }
+  return best;
+}
+
+void StereoVo::AddKeyframe(std::shared_ptr<Keyframe> kf) {
+  window_.push_back(std::move(kf));
+  ++keyframes_created_;
+  while (static_cast<int>(window_.size()) > options_.window.size) window_.pop_front();
+  optimizer_.Optimize(&window_);
+  tracker_.SetReference(*window_.back());
+}
+
+void StereoVo::Reinitialise(const io::StereoPair& pair, Pyramid left, Odometry* odo) {
+  window_.clear();
+  auto kf = MakeKeyframe(pair, std::move(left), T_w_last_, 0.0, 0.0);
+  if (static_cast<int>(kf->points.size()) >= options_.keyframe.min_points) AddKeyframe(std::move(kf));
+  last_a_ = last_b_ = 0;
+  odo->T_prev_cur = Eigen::Isometry3d::Identity();
+  odo->v = odo->omega = 0;
+  odo->quality = 0;
+}
+
+Odometry StereoVo::Step(const io::StereoPair& pair) {
+  Odometry odo;
+  odo.frame_seq = pair.frame_seq;
+  odo.t_ns = pair.t_ns;
+  if (CheckInput(pair) == InputCheck::kBad) {
+    odo.status = OdometryStatus::kBadInput;
+    odo.quality = 0;
+    return odo;
+  }
+  const double dt = has_frame_ ? 1e-9 * static_cast<double>(pair.t_ns - last_t_ns_) : 0.0;
+  odo.dt = dt;
+  Pyramid left = BuildPyramid(pair.left, camera_, options_.pyramid_levels);
+  const double mean = cv::mean(pair.left)[0];
+  if (window_.empty()) {
+    odo.status = OdometryStatus::kInitialising;
+    Reinitialise(pair, std::move(left), &odo);
+  } else {
+    // A sudden exposure change shifts the affine guess before alignment starts.
+    const double exposure_step = last_mean_ > 0 ? std::log(mean / last_mean_) : 0.0;
+    const bool exposure_jump = std::abs(exposure_step) > options_.input.exposure_jump;
+    if (exposure_jump) last_a_ += exposure_step;
+    const TrackResult r = TrackFrame(left);
+    const Keyframe& ref = *window_.back();
+    Eigen::Isometry3d T_w_cur = ref.T_w_c * r.T_cur_ref.inverse();
+    if (!TrackingHealthy(r, T_w_last_.inverse() * T_w_cur, dt)) {
+      odo.status = OdometryStatus::kLost;
+      Reinitialise(pair, std::move(left), &odo);
+    } else {
+      odo.status = (r.rms > options_.health.degraded_rms || exposure_jump) ? OdometryStatus::kDegraded
+                                                                           : OdometryStatus::kOk;
+      odo.quality = std::clamp(r.inlier_fraction * std::min(1.0, options_.health.degraded_rms / r.rms), 0.0, 1.0);
+      const KeyframeOptions& k = options_.keyframe;
+      const bool new_kf = r.flow_t_rms > k.max_flow_t_px || r.flow_rms > k.max_flow_px ||
+                          std::abs(r.a) > k.max_brightness || r.visible_fraction < k.min_visible ||
+                          exposure_jump;
+      last_a_ = r.a;
+      last_b_ = r.b;
+      if (new_kf) {
+        const double a_abs = ref.a + r.a;
+        const double b_abs = r.b + std::exp(r.a) * ref.b;
+        auto kf = MakeKeyframe(pair, std::move(left), T_w_cur, a_abs, b_abs);
+        if (static_cast<int>(kf->points.size()) >= k.min_points) {
+          AddKeyframe(std::move(kf));
+          T_w_cur = window_.back()->T_w_c;
+          last_a_ = last_b_ = 0;
+        }
+      }
+      odo.T_prev_cur = T_w_last_.inverse() * T_w_cur;
+      VelocityFromMotion(odo.T_prev_cur, dt, &odo.v, &odo.omega);
+      T_last_motion_ = odo.T_prev_cur;
+      T_w_last_ = T_w_cur;
+      last_track_ = r;
+    }
+  }
+  if (!has_frame_) {
+    width_ = pair.left.cols;
+    height_ = pair.left.rows;
+  }
+  has_frame_ = true;
+  last_t_ns_ = pair.t_ns;
+  last_mean_ = mean;
+  last_left_ = pair.left.clone();
+  return odo;
+}
+
+}  // namespace cogmap::vo

@@ -1,0 +1,114 @@
+// vo_run: runs StereoVo over a KITTI-layout dataset, writes the integrated poses (KITTI format),
+// prints ms per frame and, with ground truth, the devkit errors and the end-point drift.
+#include <cogmap/eval/metrics.h>
+#include <cogmap/io/kitti.h>
+#include <cogmap/vo/vo.h>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace {
+
+void PlotTrajectories(const std::string& path, const cogmap::io::Poses& gt, const cogmap::io::Poses& est,
+                      const std::string& title) {
+  double min_x = 1e9, max_x = -1e9, min_z = 1e9, max_z = -1e9;
+  for (const auto* poses : {&gt, &est}) {
+    for (const auto& T : *poses) {
+      min_x = std::min(min_x, T.translation().x());
+      max_x = std::max(max_x, T.translation().x());
+      min_z = std::min(min_z, T.translation().z());
+      max_z = std::max(max_z, T.translation().z());
+    }
+  }
+  const int size = 900, margin = 50;
+  const double span = std::max({max_x - min_x, max_z - min_z, 1.0});
+  const double s = (size - 2 * margin) / span;
+  cv::Mat img(size, size, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto to_px = [&](const Eigen::Isometry3d& T) {
+    return cv::Point(static_cast<int>(margin + (T.translation().x() - min_x) * s),
+                     static_cast<int>(size - margin - (T.translation().z() - min_z) * s));
+  };
+  for (std::size_t i = 1; i < gt.size(); ++i) cv::line(img, to_px(gt[i - 1]), to_px(gt[i]), {0, 0, 0}, 2);
+  for (std::size_t i = 1; i < est.size(); ++i) cv::line(img, to_px(est[i - 1]), to_px(est[i]), {0, 0, 255}, 2);
+  cv::putText(img, title, {10, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1);
+  cv::putText(img, "black: ground truth, red: VO  (x right, z forward; " +
+                       std::to_string(static_cast<int>(span)) + " m span)",
+              {10, size - 15}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1);
+  cv::imwrite(path, img);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Direct sparse stereo VO over a KITTI-layout dataset"};
+  std::string dataset_dir, out_path, config_path, plot_path;
+  std::size_t frames = 0;
+  app.add_option("--dataset", dataset_dir, "KITTI-layout folder")->required();
+  app.add_option("--out", out_path, "output poses (KITTI format)")->required();
+  app.add_option("--frames", frames, "number of frames (0 = all)");
+  app.add_option("--config", config_path, "VO options YAML (config/vo.yaml)");
+  app.add_option("--plot", plot_path, "trajectory plot PNG (needs poses.txt)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    cogmap::vo::VoOptions options;
+    if (!config_path.empty()) options = cogmap::config::ParseFile<cogmap::vo::VoOptions>(config_path);
+    const cogmap::io::KittiDataset data(dataset_dir);
+    const std::size_t n = frames == 0 ? data.size() : std::min(frames, data.size());
+    cogmap::vo::StereoVo vo(options, data.calib());
+    std::vector<cogmap::Odometry> odometry;
+    std::vector<double> ms;
+    std::map<int, int> status_count;
+    for (std::size_t i = 0; i < n; ++i) {
+      const cogmap::io::StereoPair pair = data.Load(i);
+      const auto t0 = std::chrono::steady_clock::now();
+      odometry.push_back(vo.Step(pair));
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ++status_count[static_cast<int>(odometry.back().status)];
+      if ((i + 1) % 500 == 0) std::fprintf(stderr, "frame %zu / %zu\n", i + 1, n);
+    }
+    const cogmap::io::Poses est = cogmap::vo::IntegrateOdometry(odometry);
+    cogmap::io::WriteKittiPoses(out_path, est);
+    std::vector<double> sorted = ms;
+    std::sort(sorted.begin(), sorted.end());
+    double total = 0;
+    for (double m : ms) total += m;
+    std::printf("frames %zu  keyframes %zu  ms/frame mean %.2f median %.2f max %.2f\n", n,
+                vo.num_keyframes_created(), total / n, sorted[n / 2], sorted.back());
+    std::printf("status ok %d initialising %d degraded %d lost %d bad_input %d\n", status_count[0],
+                status_count[1], status_count[2], status_count[3], status_count[4]);
+    if (data.has_poses() && data.poses().size() >= n) {
+      cogmap::io::Poses gt(data.poses().begin(), data.poses().begin() + n);
+      const Eigen::Isometry3d T0_inv = gt.front().inverse();
+      for (auto& T : gt) T = T0_inv * T;
+      const double length = cogmap::eval::PathLength(gt);
+      const double drift = (est.back().translation() - gt.back().translation()).norm();
+      std::printf("gt path %.2f m  end-point drift %.3f m = %.3f %%\n", length, drift,
+                  100.0 * drift / std::max(length, 1e-9));
+      const cogmap::eval::KittiErrors k = cogmap::eval::KittiDevkitErrors(gt, est);
+      std::printf("KITTI devkit: segments %d  t_err %.3f %%  r_err %.4f deg/100m\n", k.segments,
+                  k.t_err_pct, k.r_err_deg_per_100m);
+      for (const auto& l : k.per_length) {
+        std::printf("  L=%4.0f m  segments %5d  t_err %.3f %%  r_err %.4f deg/100m\n", l.length_m,
+                    l.segments, l.t_err_pct, l.r_err_deg_per_100m);
+      }
+      if (!plot_path.empty()) {
+        char title[200];
+        std::snprintf(title, sizeof(title), "%s: %zu frames, drift %.2f %%, t_err %.2f %%",
+                      dataset_dir.c_str(), n, 100.0 * drift / std::max(length, 1e-9), k.t_err_pct);
+        PlotTrajectories(plot_path, gt, est, title);
+      }
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vo_run: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

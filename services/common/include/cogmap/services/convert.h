@@ -1,0 +1,36 @@
+#pragma once
+// Free conversions between the libraries' plain structs and the IDL types. FromMsg returns an
+// empty string on success, otherwise why the sample is malformed (the service drops and counts
+// it in Health; it never crashes on a bad message).
+#include <cogmap.h>
+#include <cogmap/core/types.h>
+#include <cogmap/io/kitti.h>
+
+#include <string>
+
+namespace cogmap::services {
+
+std::uint32_t Crc32(const cv::Mat& left, const cv::Mat& right);
+
+msg::StereoFrame ToMsg(const io::StereoPair& pair, const io::StereoCalib& calib,
+                       const std::string& source);
+std::string FromMsg(const msg::StereoFrame& m, io::StereoPair* pair, io::StereoCalib* calib);
+
+msg::Odometry ToMsg(const Odometry& o, const std::string& source);
+std::string FromMsg(const msg::Odometry& m, Odometry* o);
+
+msg::ViewActivation ToMsg(const ViewActivation& v, const std::string& source);
+std::string FromMsg(const msg::ViewActivation& m, ViewActivation* v);
+
+msg::HdState ToMsg(const HdState& s, const std::string& source);
+std::string FromMsg(const msg::HdState& m, HdState* s);
+
+msg::GridState ToMsg(const GridState& s, const std::string& source);
+std::string FromMsg(const msg::GridState& m, GridState* s);
+
+msg::PlaceCode ToMsg(const PlaceCode& c, const std::string& impl, const std::string& source);
+std::string FromMsg(const msg::PlaceCode& m, PlaceCode* c);
+
+msg::Header MakeHeader(std::uint64_t frame_seq, std::int64_t t_ns, const std::string& source);
+
+}  // namespace cogmap::services

@@ -1,0 +1,126 @@
+#pragma once
+// The loop every region service runs: drain its readers into a FrameJoiner, step on each
+// complete frame in frame_seq order, publish, report Health; stop on the player's "end"
+// (after the last frame) or on SIGINT/SIGTERM, then write outputs/checkpoint.
+#include <cogmap/transport/joiner.h>
+#include <cogmap/transport/process.h>
+#include <spdlog/spdlog.h>
+
+#include <condition_variable>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace cogmap::services {
+
+enum class StopReason { kEndOfStream, kSignal };
+
+template <typename Set>
+class Region {
+ public:
+  using StepFn = std::function<void(std::uint64_t frame_seq, Set& inputs)>;
+
+  Region(transport::Node* node, const transport::CommonArgs& args,
+         transport::HealthReporter* health)
+      : node_(node), args_(args), health_(health), control_(node->CreateReader<msg::Control>()) {
+    control_->SetNotify([this] { Wake(); });
+  }
+
+  // Adds an input topic. fill(msg, set) stores the sample in the frame's set and returns "" ,
+  // "duplicate" or why the sample is malformed (dropped and counted as bad).
+  template <typename Msg>
+  void Input(std::function<std::string(const Msg&, Set*)> fill) {
+    auto* reader = node_->CreateReader<Msg>();
+    reader->SetNotify([this] { Wake(); });
+    pollers_.push_back([this, reader, fill] {
+      Msg m;
+      bool any = false;
+      while (reader->Take(&m, std::chrono::milliseconds(0))) {
+        any = true;
+        Set* slot = joiner_.Slot(m.header().frame_seq());
+        if (!slot) continue;
+        const std::string err = fill(m, slot);
+        if (err == "duplicate") {
+          joiner_.CountDuplicate();
+        } else if (!err.empty()) {
+          health_->AddBad();
+          spdlog::warn("dropped malformed sample from {} (frame {}): {}", m.header().source(),
+                       m.header().frame_seq(), err);
+        }
+      }
+      return any;
+    });
+  }
+
+  transport::FrameJoiner<Set>& joiner() { return joiner_; }
+
+  // Runs until the end of the stream or a signal; returns why it stopped.
+  StopReason Run(const StepFn& step) {
+    health_->SetState("running");
+    auto idle_since = std::chrono::steady_clock::now();
+    while (true) {
+      if (transport::ShutdownRequested()) return StopReason::kSignal;
+      bool progressed = false;
+      for (auto& poll : pollers_) progressed |= poll();
+      PollControl();
+      while (auto ready = joiner_.PopReady(args_.realtime)) {
+        const auto t0 = std::chrono::steady_clock::now();
+        step(ready->first, ready->second);
+        health_->StepDone(ready->first, transport::MillisecondsSince(t0));
+        progressed = true;
+        if (transport::ShutdownRequested()) return StopReason::kSignal;
+      }
+      ReportDrops();
+      if (progressed) idle_since = std::chrono::steady_clock::now();
+      if (end_frame_ && Finished(idle_since)) return StopReason::kEndOfStream;
+      WaitForWork();
+    }
+  }
+
+ private:
+  void Wake() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++wakeups_;
+    }
+    cv_.notify_one();
+  }
+  void WaitForWork() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait_for(lock, std::chrono::milliseconds(50), [&] { return wakeups_ != seen_; });
+    seen_ = wakeups_;
+  }
+  void PollControl() {
+    msg::Control c;
+    while (control_->Take(&c, std::chrono::milliseconds(0))) {
+      if (c.command() == "end") end_frame_ = c.last_frame();
+    }
+  }
+  // Done when every frame up to the announced last one was stepped, or (free-running, or the
+  // stream ended early) when nothing arrived for a while.
+  bool Finished(std::chrono::steady_clock::time_point idle_since) const {
+    if (joiner_.next() && *joiner_.next() > *end_frame_) return true;
+    return std::chrono::steady_clock::now() - idle_since > std::chrono::seconds(3);
+  }
+  void ReportDrops() {
+    const auto& c = joiner_.counters();
+    if (c.dropped > reported_drops_) {
+      health_->AddDropped(c.dropped - reported_drops_);
+      reported_drops_ = c.dropped;
+    }
+  }
+
+  transport::Node* node_;
+  transport::CommonArgs args_;
+  transport::HealthReporter* health_;
+  transport::Reader<msg::Control>* control_;
+  transport::FrameJoiner<Set> joiner_;
+  std::vector<std::function<bool()>> pollers_;
+  std::optional<std::uint64_t> end_frame_;
+  std::uint64_t reported_drops_ = 0;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::uint64_t wakeups_ = 0, seen_ = 0;
+};
+
+}  // namespace cogmap::services

@@ -1,0 +1,242 @@
+#include "cogmap/services/convert.h"
+
+#include <zlib.h>
+
+#include <cmath>
+
+namespace cogmap::services {
+namespace {
+
+void PoseToArray(const Eigen::Isometry3d& T, std::array<double, 12>* a) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) (*a)[r * 4 + c] = T.matrix()(r, c);
+}
+
+Eigen::Isometry3d PoseFromArray(const std::array<double, 12>& a) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T.matrix()(r, c) = a[r * 4 + c];
+  return T;
+}
+
+bool AllFinite(const std::vector<float>& v) {
+  for (float x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+void CopyImage(const cv::Mat& img, std::vector<uint8_t>* out) {
+  out->resize(img.total());
+  if (img.isContinuous()) {
+    std::memcpy(out->data(), img.data, img.total());
+  } else {
+    for (int r = 0; r < img.rows; ++r) std::memcpy(out->data() + r * img.cols, img.ptr(r), img.cols);
+  }
+}
+
+}  // namespace
+
+msg::Header MakeHeader(std::uint64_t frame_seq, std::int64_t t_ns, const std::string& source) {
+  msg::Header h;
+  h.frame_seq(frame_seq);
+  h.stamp_ns(t_ns);
+  h.source(source);
+  return h;
+}
+
+std::uint32_t Crc32(const cv::Mat& left, const cv::Mat& right) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  for (const cv::Mat* img : {&left, &right}) {
+    for (int r = 0; r < img->rows; ++r) crc = crc32(crc, img->ptr(r), img->cols);
+  }
+  return static_cast<std::uint32_t>(crc);
+}
+
+msg::StereoFrame ToMsg(const io::StereoPair& pair, const io::StereoCalib& calib,
+                       const std::string& source) {
+  msg::StereoFrame m;
+  m.header(MakeHeader(pair.frame_seq, pair.t_ns, source));
+  m.width(pair.left.cols);
+  m.height(pair.left.rows);
+  m.fx(calib.fx);
+  m.fy(calib.fy);
+  m.cx(calib.cx);
+  m.cy(calib.cy);
+  m.baseline(calib.baseline);
+  CopyImage(pair.left, &m.left());
+  CopyImage(pair.right, &m.right());
+  m.checksum(Crc32(pair.left, pair.right));
+  return m;
+}
+
+std::string FromMsg(const msg::StereoFrame& m, io::StereoPair* pair, io::StereoCalib* calib) {
+  const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
+  if (m.width() == 0 || m.height() == 0 || m.width() > 8192 || m.height() > 8192) {
+    return "StereoFrame: bad image size " + std::to_string(m.width()) + "x" +
+           std::to_string(m.height());
+  }
+  if (m.left().size() != n || m.right().size() != n) {
+    return "StereoFrame: pixel count does not match width x height";
+  }
+  if (!(m.fx() > 0) || !(m.baseline() > 0)) return "StereoFrame: bad calibration";
+  pair->frame_seq = m.header().frame_seq();
+  pair->t_ns = m.header().stamp_ns();
+  pair->left = cv::Mat(m.height(), m.width(), CV_8UC1, const_cast<uint8_t*>(m.left().data())).clone();
+  pair->right =
+      cv::Mat(m.height(), m.width(), CV_8UC1, const_cast<uint8_t*>(m.right().data())).clone();
+  if (Crc32(pair->left, pair->right) != m.checksum()) return "StereoFrame: checksum mismatch";
+  calib->fx = m.fx();
+  calib->fy = m.fy();
+  calib->cx = m.cx();
+  calib->cy = m.cy();
+  calib->baseline = m.baseline();
+  calib->width = static_cast<int>(m.width());
+  calib->height = static_cast<int>(m.height());
+  return "";
+}
+
+msg::Odometry ToMsg(const Odometry& o, const std::string& source) {
+  msg::Odometry m;
+  m.header(MakeHeader(o.frame_seq, o.t_ns, source));
+  m.dt(o.dt);
+  m.v(o.v);
+  m.omega(o.omega);
+  PoseToArray(o.T_prev_cur, &m.T_prev_cur());
+  m.status(static_cast<uint8_t>(o.status));
+  m.quality(o.quality);
+  m.oracle(o.oracle);
+  return m;
+}
+
+std::string FromMsg(const msg::Odometry& m, Odometry* o) {
+  if (!std::isfinite(m.dt()) || !std::isfinite(m.v()) || !std::isfinite(m.omega()) || m.dt() < 0) {
+    return "Odometry: non-finite or negative values";
+  }
+  if (m.status() > static_cast<uint8_t>(OdometryStatus::kBadInput)) return "Odometry: bad status";
+  o->frame_seq = m.header().frame_seq();
+  o->t_ns = m.header().stamp_ns();
+  o->dt = m.dt();
+  o->v = m.v();
+  o->omega = m.omega();
+  o->T_prev_cur = PoseFromArray(m.T_prev_cur());
+  o->status = static_cast<OdometryStatus>(m.status());
+  o->quality = m.quality();
+  o->oracle = m.oracle();
+  return "";
+}
+
+msg::ViewActivation ToMsg(const ViewActivation& v, const std::string& source) {
+  msg::ViewActivation m;
+  m.header(MakeHeader(v.frame_seq, v.t_ns, source));
+  m.view_id(v.view_id);
+  m.novel(v.novel);
+  m.score(v.score);
+  m.second_score(v.second_score);
+  m.valid(v.valid);
+  return m;
+}
+
+std::string FromMsg(const msg::ViewActivation& m, ViewActivation* v) {
+  v->frame_seq = m.header().frame_seq();
+  v->t_ns = m.header().stamp_ns();
+  v->view_id = m.view_id();
+  v->novel = m.novel();
+  v->score = m.score();
+  v->second_score = m.second_score();
+  v->valid = m.valid();
+  return "";
+}
+
+msg::HdState ToMsg(const HdState& s, const std::string& source) {
+  msg::HdState m;
+  m.header(MakeHeader(s.frame_seq, s.t_ns, source));
+  m.heading(s.heading);
+  m.omega(s.omega);
+  m.n_theta(s.n_theta);
+  m.n_nu(s.n_nu);
+  m.activity(s.activity);
+  m.calibrated(s.calibrated);
+  return m;
+}
+
+std::string FromMsg(const msg::HdState& m, HdState* s) {
+  if (m.activity().size() != static_cast<std::size_t>(m.n_theta()) * m.n_nu()) {
+    return "HdState: activity size does not match its shape";
+  }
+  if (!std::isfinite(m.heading()) || !AllFinite(m.activity())) return "HdState: non-finite values";
+  s->frame_seq = m.header().frame_seq();
+  s->t_ns = m.header().stamp_ns();
+  s->heading = m.heading();
+  s->omega = m.omega();
+  s->n_theta = static_cast<int>(m.n_theta());
+  s->n_nu = static_cast<int>(m.n_nu());
+  s->activity = m.activity();
+  s->calibrated = m.calibrated();
+  return "";
+}
+
+msg::GridState ToMsg(const GridState& s, const std::string& source) {
+  msg::GridState m;
+  m.header(MakeHeader(s.frame_seq, s.t_ns, source));
+  m.grid_module(static_cast<uint32_t>(s.module));
+  m.phase_x(s.phase_x);
+  m.phase_y(s.phase_y);
+  m.n_theta(s.n_theta);
+  m.n_nu(s.n_nu);
+  m.sheet(s.sheet);
+  m.activity(s.activity);
+  m.calibrated(s.calibrated);
+  return m;
+}
+
+std::string FromMsg(const msg::GridState& m, GridState* s) {
+  const std::size_t nt = m.n_theta(), nn = m.n_nu();
+  if (m.sheet().size() != nt * nt) return "GridState: sheet size does not match its shape";
+  if (!m.activity().empty() && m.activity().size() != nt * nt * nn * nn) {
+    return "GridState: activity size does not match its shape";
+  }
+  if (m.grid_module() > 15) return "GridState: bad module index";
+  if (!AllFinite(m.sheet())) return "GridState: non-finite values";
+  s->frame_seq = m.header().frame_seq();
+  s->t_ns = m.header().stamp_ns();
+  s->module = static_cast<int>(m.grid_module());
+  s->phase_x = m.phase_x();
+  s->phase_y = m.phase_y();
+  s->n_theta = static_cast<int>(nt);
+  s->n_nu = static_cast<int>(nn);
+  s->sheet = m.sheet();
+  s->activity = m.activity();
+  s->calibrated = m.calibrated();
+  return "";
+}
+
+msg::PlaceCode ToMsg(const PlaceCode& c, const std::string& impl, const std::string& source) {
+  msg::PlaceCode m;
+  m.header(MakeHeader(c.frame_seq, c.t_ns, source));
+  m.ids(c.ids);
+  m.rates(c.rates);
+  m.sparsity(c.sparsity);
+  m.mean(c.mean);
+  m.n_cells(c.n_cells);
+  m.impl(impl);
+  return m;
+}
+
+std::string FromMsg(const msg::PlaceCode& m, PlaceCode* c) {
+  if (m.ids().size() != m.rates().size()) return "PlaceCode: ids and rates differ in length";
+  for (std::size_t i = 0; i < m.ids().size(); ++i) {
+    if (m.ids()[i] >= m.n_cells() || (i && m.ids()[i] <= m.ids()[i - 1])) {
+      return "PlaceCode: ids must be ascending and below n_cells";
+    }
+  }
+  c->frame_seq = m.header().frame_seq();
+  c->t_ns = m.header().stamp_ns();
+  c->ids = m.ids();
+  c->rates = m.rates();
+  c->sparsity = m.sparsity();
+  c->mean = m.mean();
+  c->n_cells = m.n_cells();
+  return "";
+}
+
+}  // namespace cogmap::services

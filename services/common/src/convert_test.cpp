@@ -1,0 +1,96 @@
+#include "cogmap/services/convert.h"
+
+#include <gtest/gtest.h>
+
+namespace cogmap::services {
+namespace {
+
+TEST(Convert, StereoFrameRoundTripAndChecksum) {
+  io::StereoPair p;
+  p.frame_seq = 7;
+  p.t_ns = 123456789;
+  p.left = cv::Mat(37, 53, CV_8UC1);
+  p.right = cv::Mat(37, 53, CV_8UC1);
+  cv::randu(p.left, 0, 255);
+  cv::randu(p.right, 0, 255);
+  io::StereoCalib c;
+  auto m = ToMsg(p, c, "player");
+  io::StereoPair q;
+  io::StereoCalib d;
+  ASSERT_EQ(FromMsg(m, &q, &d), "");
+  EXPECT_EQ(q.frame_seq, 7u);
+  EXPECT_EQ(q.t_ns, 123456789);
+  EXPECT_EQ(cv::norm(p.left, q.left, cv::NORM_INF), 0.0);
+  EXPECT_EQ(d.width, 53);
+  m.left()[5] ^= 1;
+  EXPECT_NE(FromMsg(m, &q, &d), "");
+  m.left().pop_back();
+  EXPECT_NE(FromMsg(m, &q, &d), "");
+}
+
+TEST(Convert, OdometryRoundTrip) {
+  Odometry o;
+  o.frame_seq = 3;
+  o.dt = 0.1;
+  o.v = 9.5;
+  o.omega = -0.2;
+  o.T_prev_cur.translation() << 0.1, 0.2, 0.95;
+  o.status = OdometryStatus::kDegraded;
+  o.oracle = true;
+  Odometry b;
+  ASSERT_EQ(FromMsg(ToMsg(o, "vo"), &b), "");
+  EXPECT_EQ(b.v, o.v);
+  EXPECT_EQ(b.status, o.status);
+  EXPECT_TRUE(b.T_prev_cur.isApprox(o.T_prev_cur));
+  EXPECT_TRUE(b.oracle);
+  auto bad = ToMsg(o, "vo");
+  bad.v(std::nan(""));
+  EXPECT_NE(FromMsg(bad, &b), "");
+}
+
+TEST(Convert, NeuralStatesRoundTripAndShapeCheck) {
+  HdState h;
+  h.n_theta = 4;
+  h.n_nu = 2;
+  h.activity = {1, 2, 3, 4, 5, 6, 7, 8};
+  h.heading = 0.5;
+  HdState hb;
+  ASSERT_EQ(FromMsg(ToMsg(h, "hd"), &hb), "");
+  EXPECT_EQ(hb.activity, h.activity);
+  auto hm = ToMsg(h, "hd");
+  hm.n_nu(3);
+  EXPECT_NE(FromMsg(hm, &hb), "");
+
+  GridState g;
+  g.module = 2;
+  g.n_theta = 2;
+  g.n_nu = 1;
+  g.sheet = {1, 2, 3, 4};
+  g.activity = {1, 2, 3, 4};
+  g.phase_x = 1.0;
+  GridState gb;
+  ASSERT_EQ(FromMsg(ToMsg(g, "grid2"), &gb), "");
+  EXPECT_EQ(gb.module, 2);
+  EXPECT_EQ(gb.sheet, g.sheet);
+
+  PlaceCode c;
+  c.ids = {1, 5, 9};
+  c.rates = {0.1f, 0.2f, 0.3f};
+  c.n_cells = 6400;
+  PlaceCode cb;
+  ASSERT_EQ(FromMsg(ToMsg(c, "learned", "dg"), &cb), "");
+  EXPECT_EQ(cb.ids, c.ids);
+  auto cm = ToMsg(c, "learned", "dg");
+  cm.ids()[1] = 0;
+  EXPECT_NE(FromMsg(cm, &cb), "");
+
+  ViewActivation v;
+  v.view_id = 42;
+  v.novel = true;
+  ViewActivation vb;
+  ASSERT_EQ(FromMsg(ToMsg(v, "lv"), &vb), "");
+  EXPECT_EQ(vb.view_id, 42u);
+}
+
+}  // namespace
+}  // namespace cogmap::services

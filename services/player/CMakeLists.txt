@@ -1,0 +1,1 @@
+cogmap_executable(NAME cogmap-player SOURCES main.cpp DEPS cogmap_services_common spdlog::spdlog)

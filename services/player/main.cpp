@@ -1,0 +1,198 @@
+// cogmap-player: publishes a KITTI-layout folder as StereoFrames. Lockstep (default): frame k+1
+// only after FrameDone(k), with a timeout that names the late region. Free-running
+// (--realtime): at the dataset's rate times --rate.
+#include <CLI/CLI.hpp>
+#include <cogmap/io/kitti.h>
+#include <cogmap/services/convert.h>
+#include <cogmap/services/progress.h>
+#include <cogmap/transport/process.h>
+#include <spdlog/spdlog.h>
+
+#include <map>
+#include <sstream>
+
+namespace cogmap {
+namespace {
+
+using namespace std::chrono_literals;
+using transport::Reader;
+using transport::Writer;
+
+struct PlayerArgs {
+  transport::CommonArgs common;
+  std::string dataset;
+  std::int64_t frames = -1;
+  std::int64_t start = 0;
+  double rate = 1.0;
+  double timeout_s = 30.0;
+  double startup_timeout_s = 120.0;
+  int wait_subscribers = 1;
+  bool progress = false;
+};
+
+struct RegionHealth {
+  msg::Health last;
+  std::chrono::steady_clock::time_point seen;
+};
+
+class Player {
+ public:
+  Player(const PlayerArgs& args, transport::Node* node)
+      : args_(args),
+        dataset_(args.dataset),
+        frames_(node->CreateWriter<msg::StereoFrame>()),
+        control_(node->CreateWriter<msg::Control>()),
+        done_(node->CreateReader<msg::FrameDone>()),
+        health_(node->CreateReader<msg::Health>()) {}
+
+  int Run() {
+    const std::uint64_t first = static_cast<std::uint64_t>(args_.start);
+    std::uint64_t last = dataset_.size();
+    if (args_.frames >= 0) last = std::min<std::uint64_t>(last, first + args_.frames);
+    if (first >= last) {
+      spdlog::error("{}: no frames to play (start {}, {} frames)", args_.dataset, first,
+                    dataset_.size());
+      return 1;
+    }
+    spdlog::info("playing {} frames {}..{} of {} ({})", args_.dataset, first, last - 1,
+                 dataset_.size(), args_.common.realtime ? "free-running" : "lockstep");
+    if (!frames_.WaitForMatched(args_.wait_subscribers, Seconds(args_.startup_timeout_s))) {
+      spdlog::error("no subscriber for {} after {} s", transport::Topic<msg::StereoFrame>::kName,
+                    args_.startup_timeout_s);
+      return 2;
+    }
+    services::ProgressBar bar("cogmap", last - first, args_.progress);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t k = first; k < last; ++k) {
+      if (transport::ShutdownRequested()) return Stop(k, "interrupted", 130);
+      io::StereoPair pair;
+      try {
+        pair = dataset_.Load(k);
+      } catch (const io::IoError& e) {
+        spdlog::error("{}", e.what());
+        return Stop(k, "bad input", 1);
+      }
+      if (args_.common.realtime) PaceTo(k, first, t0);
+      frames_.Write(services::ToMsg(pair, dataset_.calib(), args_.common.name));
+      if (!args_.common.realtime) {
+        const double timeout = k == first ? args_.startup_timeout_s : args_.timeout_s;
+        if (!WaitDone(k, timeout)) {
+          spdlog::error("lockstep timeout at frame {} after {} s: {}", k, timeout, LateRegions(k));
+          return Stop(k, "timeout", 2);
+        }
+      }
+      bar.Update(k + 1 - first);
+    }
+    if (args_.common.realtime) WaitDone(last - 1, 5.0);
+    bar.Finish();
+    const double secs = transport::MillisecondsSince(t0) / 1000.0;
+    spdlog::info("played {} frames in {:.2f} s ({:.2f} frames/s)", last - first, secs,
+                 (last - first) / secs);
+    return Stop(last, "done", 0);
+  }
+
+ private:
+  static std::chrono::milliseconds Seconds(double s) {
+    return std::chrono::milliseconds(static_cast<std::int64_t>(s * 1000));
+  }
+
+  void PaceTo(std::uint64_t k, std::uint64_t first, std::chrono::steady_clock::time_point t0) {
+    const double dt = (dataset_.times()[k] - dataset_.times()[first]) / args_.rate;
+    std::this_thread::sleep_until(t0 + std::chrono::microseconds(static_cast<long>(dt * 1e6)));
+  }
+
+  // Waits for FrameDone(k); keeps health up to date meanwhile.
+  bool WaitDone(std::uint64_t k, double timeout_s) {
+    const auto deadline = std::chrono::steady_clock::now() + Seconds(timeout_s);
+    msg::FrameDone done;
+    while (std::chrono::steady_clock::now() < deadline) {
+      DrainHealth();
+      if (transport::ShutdownRequested()) return false;
+      if (done_->Take(&done, 20ms) && done.header().frame_seq() >= k) return true;
+    }
+    return false;
+  }
+
+  void DrainHealth() {
+    msg::Health h;
+    while (health_->Take(&h, 0ms)) {
+      health_by_source_[h.header().source()] = {h, std::chrono::steady_clock::now()};
+    }
+  }
+
+  std::string LateRegions(std::uint64_t k) {
+    DrainHealth();
+    std::ostringstream os;
+    const auto now = std::chrono::steady_clock::now();
+    for (const auto& [source, rh] : health_by_source_) {
+      if (source == args_.common.name) continue;
+      const double silent = std::chrono::duration<double>(now - rh.seen).count();
+      if (silent > 3.0) {
+        os << source << " (silent for " << static_cast<int>(silent) << " s, last frame "
+           << rh.last.last_frame() << ") ";
+      } else if (rh.last.frames_processed() == 0 || rh.last.last_frame() < k) {
+        os << source << " (last frame "
+           << (rh.last.frames_processed() ? std::to_string(rh.last.last_frame()) : "none")
+           << ", " << rh.last.state() << ") ";
+      }
+    }
+    const std::string s = os.str();
+    return s.empty() ? "no region reported health: is the pipeline running?"
+                     : "late region(s): " + s;
+  }
+
+  // Announces the end of the stream: regions write their outputs for frames before `next`.
+  int Stop(std::uint64_t next, const std::string& why, int code) {
+    msg::Control c;
+    c.header(services::MakeHeader(next, 0, args_.common.name));
+    c.command("end");
+    c.last_frame(next == 0 ? 0 : next - 1);
+    control_.Write(c);
+    spdlog::info("end of stream ({}), last frame {}", why, c.last_frame());
+    // Give reliable delivery a moment before the participant goes away.
+    std::this_thread::sleep_for(300ms);
+    return code;
+  }
+
+  PlayerArgs args_;
+  io::KittiDataset dataset_;
+  Writer<msg::StereoFrame> frames_;
+  Writer<msg::Control> control_;
+  Reader<msg::FrameDone>* done_;
+  Reader<msg::Health>* health_;
+  std::map<std::string, RegionHealth> health_by_source_;
+};
+
+}  // namespace
+}  // namespace cogmap
+
+int main(int argc, char** argv) {
+  using namespace cogmap;
+  PlayerArgs args;
+  args.common.name = "player";
+  CLI::App app{"cogmap-player: publishes a KITTI odometry folder as StereoFrames"};
+  transport::AddCommonOptions(app, &args.common);
+  app.add_option("--dataset", args.dataset, "KITTI-layout folder")->required();
+  app.add_option("--frames", args.frames, "number of frames (default: all)");
+  app.add_option("--start", args.start, "first frame")->check(CLI::NonNegativeNumber);
+  app.add_option("--rate", args.rate, "free-running speed factor")->check(CLI::PositiveNumber);
+  app.add_option("--timeout", args.timeout_s, "lockstep timeout per frame, s");
+  app.add_option("--startup-timeout", args.startup_timeout_s, "timeout for the first frame, s");
+  app.add_option("--wait-subscribers", args.wait_subscribers, "frame subscribers to wait for");
+  app.add_flag("--progress", args.progress, "force the progress bar even when not a terminal");
+  CLI11_PARSE(app, argc, argv);
+  transport::InstallSignalHandlers();
+  try {
+    transport::Node node(args.common.domain, args.common.name);
+    transport::HealthReporter health(&node, args.common.name);
+    Player player(args, &node);
+    if (args.common.check_config) return 0;
+    health.SetState("running");
+    const int rc = player.Run();
+    health.SetState("stopping");
+    return rc;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
