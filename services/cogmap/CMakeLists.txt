@@ -1,0 +1,3 @@
+find_package(ZLIB REQUIRED)
+cogmap_executable(NAME cogmap SOURCES main.cpp launcher.cpp echo.cpp run.cpp
+  DEPS cogmap_services_common cogmap_io yaml-cpp CLI11::CLI11 ZLIB::ZLIB spdlog::spdlog)

@@ -1,0 +1,184 @@
+#include "launcher.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace cogmap::cli {
+namespace {
+
+volatile sig_atomic_t g_interrupted = 0;
+void OnSignal(int) { g_interrupted = 1; }
+
+std::string Substitute(std::string s, const std::map<std::string, std::string>& vars,
+                       const std::string& file) {
+  std::size_t pos;
+  while ((pos = s.find("${")) != std::string::npos) {
+    const std::size_t end = s.find('}', pos);
+    if (end == std::string::npos) throw std::runtime_error(file + ": unterminated ${ in '" + s + "'");
+    const std::string key = s.substr(pos + 2, end - pos - 2);
+    auto it = vars.find(key);
+    if (it == vars.end()) throw std::runtime_error(file + ": unknown variable ${" + key + "}");
+    s.replace(pos, end - pos + 1, it->second);
+  }
+  return s;
+}
+
+struct Child {
+  ProcessSpec spec;
+  pid_t pid = -1;
+  bool exited = false;
+  int status = 0;
+};
+
+pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o) {
+  std::vector<std::string> argv = spec.argv;
+  if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
+  const std::string log = o.log_dir + "/" + spec.name + ".log";
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> args;
+    for (auto& a : argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    std::fprintf(stderr, "cannot execute %s\n", args[0]);
+    _exit(127);
+  }
+  return pid;
+}
+
+std::string Describe(int status) {
+  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
+  return "stopped";
+}
+
+bool Failed(int status) { return !WIFEXITED(status) || WEXITSTATUS(status) != 0; }
+
+void Reap(std::vector<Child>& children) {
+  for (auto& c : children) {
+    if (c.exited) continue;
+    if (waitpid(c.pid, &c.status, WNOHANG) == c.pid) c.exited = true;
+  }
+}
+
+bool AllExited(const std::vector<Child>& children) {
+  for (const auto& c : children)
+    if (!c.exited) return false;
+  return true;
+}
+
+void StopAll(std::vector<Child>& children) {
+  for (auto& c : children)
+    if (!c.exited) kill(c.pid, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!AllExited(children) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    Reap(children);
+  }
+  for (auto& c : children) {
+    if (!c.exited) {
+      kill(c.pid, SIGKILL);
+      waitpid(c.pid, &c.status, 0);
+      c.exited = true;
+    }
+  }
+}
+
+}  // namespace
+
+std::string SelfDir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? "." : exe.parent_path().string();
+}
+
+Graph ReadGraph(const std::string& path, const std::map<std::string, std::string>& vars) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  if (!root["processes"] || !root["processes"].IsSequence()) {
+    throw std::runtime_error(path + ": needs a 'processes' list");
+  }
+  Graph g;
+  for (const auto& p : root["processes"]) {
+    ProcessSpec spec;
+    if (!p["name"] || !p["cmd"] || !p["cmd"].IsSequence() || p["cmd"].size() == 0) {
+      throw std::runtime_error(path + ":" + std::to_string(p.Mark().line + 1) +
+                               ": each process needs 'name' and a non-empty 'cmd' list");
+    }
+    for (const auto& kv : p) {
+      const std::string key = kv.first.as<std::string>();
+      if (key != "name" && key != "cmd" && key != "ends_run") {
+        throw std::runtime_error(path + ":" + std::to_string(kv.first.Mark().line + 1) +
+                                 ": unknown key '" + key + "'");
+      }
+    }
+    spec.name = p["name"].as<std::string>();
+    for (const auto& a : p["cmd"]) spec.argv.push_back(Substitute(a.as<std::string>(), vars, path));
+    spec.ends_run = p["ends_run"] && p["ends_run"].as<bool>();
+    g.processes.push_back(spec);
+  }
+  return g;
+}
+
+LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
+  fs::create_directories(o.log_dir);
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::vector<Child> children;
+  for (const auto& spec : graph.processes) children.push_back({spec, Spawn(spec, o)});
+  LaunchResult result;
+  std::optional<std::chrono::steady_clock::time_point> ending;
+  while (!AllExited(children)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (o.on_tick) o.on_tick();
+    Reap(children);
+    if (g_interrupted) {
+      StopAll(children);
+      return {130, "", "interrupted: all processes stopped"};
+    }
+    for (const auto& c : children) {
+      if (!c.exited || !Failed(c.status)) continue;
+      StopAll(children);
+      return {1, c.spec.name,
+              "process '" + c.spec.name + "' " + Describe(c.status) + " (log: " + o.log_dir + "/" +
+                  c.spec.name + ".log); stopped all others"};
+    }
+    for (const auto& c : children)
+      if (c.exited && c.spec.ends_run && !ending) ending = std::chrono::steady_clock::now();
+    if (ending && std::chrono::steady_clock::now() - *ending >
+                      std::chrono::milliseconds(static_cast<long>(o.finish_timeout_s * 1000))) {
+      std::string late;
+      for (const auto& c : children)
+        if (!c.exited) late += (late.empty() ? "" : ", ") + c.spec.name;
+      StopAll(children);
+      return {1, late, "processes did not finish after the end of stream: " + late};
+    }
+  }
+  return result;
+}
+
+}  // namespace cogmap::cli

@@ -1,0 +1,45 @@
+#pragma once
+// Starts and supervises the processes of a graph: one log per process, a clean stop of all when
+// one fails, a non-zero exit naming it.
+#include <sys/types.h>
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace cogmap::cli {
+
+struct ProcessSpec {
+  std::string name;
+  std::vector<std::string> argv;  ///< argv[0] is resolved against the bin folder
+  bool ends_run = false;          ///< when it exits 0, the others finish by themselves
+};
+
+struct Graph {
+  std::vector<ProcessSpec> processes;
+};
+
+// Reads deploy/local/*.yaml: `processes: [{name, cmd: [...], ends_run: bool}]`; ${var} in cmd
+// is replaced from `vars`. Throws std::runtime_error naming the file and the problem.
+Graph ReadGraph(const std::string& path, const std::map<std::string, std::string>& vars);
+
+struct LaunchOptions {
+  std::string bin_dir;
+  std::string log_dir;
+  double finish_timeout_s = 120.0;  ///< after the run-ending process exits
+  std::function<void()> on_tick;    ///< called every ~100 ms while running (progress)
+};
+
+struct LaunchResult {
+  int exit_code = 0;
+  std::string failed;  ///< name of the process that failed, if any
+  std::string message;
+};
+
+LaunchResult Launch(const Graph& graph, const LaunchOptions& options);
+
+// Folder of the running executable (build/bin).
+std::string SelfDir();
+
+}  // namespace cogmap::cli

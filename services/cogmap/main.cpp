@@ -1,0 +1,120 @@
+// cogmap: the umbrella command. `cogmap run|launch|topics|echo|swap` are built in; any other
+// subcommand X runs the program cogmap-X next to this one (synth, eval, report, ...).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <set>
+
+#include "echo.h"
+#include "launcher.h"
+#include "run.h"
+
+namespace fs = std::filesystem;
+using namespace cogmap::cli;
+
+namespace {
+
+int Passthrough(const std::string& sub, int argc, char** argv) {
+  const std::string exe = SelfDir() + "/cogmap-" + sub;
+  if (!fs::exists(exe)) {
+    std::cerr << "cogmap: unknown command '" << sub << "' (see cogmap --help)\n";
+    return 2;
+  }
+  std::vector<char*> args{const_cast<char*>(exe.c_str())};
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  args.push_back(nullptr);
+  execv(exe.c_str(), args.data());
+  std::cerr << "cogmap: cannot execute " << exe << "\n";
+  return 127;
+}
+
+int LaunchCommand(const std::string& graph_file, const std::vector<std::string>& sets,
+                  const std::string& out) {
+  std::map<std::string, std::string> vars{{"bin", SelfDir()}, {"out", out}};
+  for (const auto& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos) {
+      std::cerr << "cogmap launch: --set expects NAME=VALUE, got '" << s << "'\n";
+      return 2;
+    }
+    vars[s.substr(0, eq)] = s.substr(eq + 1);
+  }
+  try {
+    const Graph graph = ReadGraph(graph_file, vars);
+    LaunchOptions o;
+    o.bin_dir = SelfDir();
+    o.log_dir = out + "/logs";
+    const LaunchResult r = Launch(graph, o);
+    if (r.exit_code != 0) std::cerr << "cogmap launch: " << r.message << "\n";
+    return r.exit_code;
+  } catch (const std::exception& e) {
+    std::cerr << "cogmap launch: " << e.what() << "\n";
+    return 2;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  static const std::set<std::string> builtin{"run", "launch", "topics", "echo", "-h", "--help"};
+  if (argc >= 2 && argv[1][0] != '-' && !builtin.count(argv[1])) {
+    return Passthrough(argv[1], argc, argv);
+  }
+  CLI::App app{
+      "cogmap: brain-inspired cognitive mapping (HD, grid, DG place cells, local view cells, "
+      "experience map), one Fast DDS process per brain region.\n"
+      "Other commands: synth (render a stereo dataset), eval (trajectory metrics), report."};
+  app.require_subcommand(1);
+
+  RunArgs run;
+  auto* run_cmd = app.add_subcommand("run", "run every region as its own process on a dataset");
+  run_cmd->add_option("--dataset", run.dataset, "KITTI odometry folder")->required();
+  run_cmd->add_option("--out", run.out, "output folder")->required();
+  run_cmd->add_option("--frames", run.frames, "number of frames (default: all)");
+  run_cmd->add_option("--start", run.start, "first frame");
+  run_cmd->add_option("--config", run.config, "system YAML (default config/default.yaml)");
+  run_cmd->add_flag("--realtime", run.realtime, "free-running at the dataset's rate");
+  run_cmd->add_option("--rate", run.rate, "free-running speed factor");
+  run_cmd->add_option("--odometry", run.odometry, "vo or oracle (from poses.txt)")
+      ->check(CLI::IsMember({"vo", "oracle"}));
+  run_cmd->add_option("--oracle-v-noise", run.oracle_v_noise, "oracle speed noise, m/s");
+  run_cmd->add_option("--oracle-omega-noise", run.oracle_omega_noise, "oracle yaw-rate noise");
+  run_cmd->add_option("--load-map", run.load_map, "continue from a saved map.pb");
+  run_cmd->add_flag("--localise", run.localise, "with --load-map: localise only, learn nothing");
+  run_cmd->add_option("--dg-impl", run.dg_impl, "learned or flyhash")
+      ->check(CLI::IsMember({"learned", "flyhash"}));
+  run_cmd->add_option("--domain", run.domain, "DDS domain id")->check(CLI::Range(0, 232));
+  run_cmd->add_option("--timeout", run.timeout_s, "lockstep timeout per frame, s");
+  run_cmd->add_flag("--no-report", run.no_report, "skip metrics.json and report/");
+
+  std::string graph_file, launch_out = "out";
+  std::vector<std::string> sets;
+  auto* launch_cmd = app.add_subcommand("launch", "start and supervise a process graph");
+  launch_cmd->add_option("graph", graph_file, "deploy/local/<graph>.yaml")->required();
+  launch_cmd->add_option("--set", sets, "NAME=VALUE for ${NAME} in the graph");
+  launch_cmd->add_option("--out", launch_out, "output folder (logs go to OUT/logs)");
+
+  int domain = 0, count = -1;
+  double wait_s = 2.0, timeout_s = 0;
+  bool full = false;
+  std::string topic;
+  auto* topics_cmd = app.add_subcommand("topics", "list live topics with their types");
+  topics_cmd->add_option("--domain", domain, "DDS domain id");
+  topics_cmd->add_option("--wait", wait_s, "discovery time, s");
+  auto* echo_cmd = app.add_subcommand("echo", "print samples of a topic as JSON lines");
+  echo_cmd->add_option("topic", topic, "topic name, e.g. cogmap/hd/state")->required();
+  echo_cmd->add_option("--count", count, "stop after N samples");
+  echo_cmd->add_option("--domain", domain, "DDS domain id");
+  echo_cmd->add_option("--timeout", timeout_s, "give up after S seconds (0: never)");
+  echo_cmd->add_flag("--full", full, "print whole arrays and images");
+
+  CLI11_PARSE(app, argc, argv);
+  if (*run_cmd) return Run(run);
+  if (*launch_cmd) return LaunchCommand(graph_file, sets, launch_out);
+  if (*topics_cmd) return Topics(domain, wait_s);
+  if (*echo_cmd) return Echo(domain, topic, count, full, timeout_s);
+  return 2;
+}

@@ -1,0 +1,228 @@
+#include "run.h"
+
+#include <cogmap/io/kitti.h>
+#include <cogmap/services/progress.h>
+#include <cogmap/transport/node.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+
+#include "launcher.h"
+
+namespace fs = std::filesystem;
+
+namespace cogmap::cli {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string DefaultConfig() {
+  for (const fs::path& p : {fs::path(SelfDir()) / "../../config/default.yaml",
+                            fs::path(SelfDir()) / "../share/cogmap/default.yaml"}) {
+    if (fs::exists(p)) return fs::canonical(p).string();
+  }
+  return "";
+}
+
+// Watches FrameDone for the progress bar and keeps the last Health of every region.
+class RunMonitor {
+ public:
+  RunMonitor(int domain, std::uint64_t total)
+      : node_(domain, "cogmap-run"),
+        done_(node_.CreateReader<msg::FrameDone>()),
+        health_(node_.CreateReader<msg::Health>()),
+        bar_("cogmap run", total) {}
+  void Tick() {
+    msg::FrameDone d;
+    while (done_->Take(&d, 0ms)) {
+      ++frames_done_;
+      last_done_ = d.header().frame_seq();
+    }
+    msg::Health h;
+    while (health_->Take(&h, 0ms)) health_by_source_[h.header().source()] = h;
+    bar_.Update(frames_done_);
+  }
+  void Finish() { bar_.Finish(); }
+  std::uint64_t frames_done() const { return frames_done_; }
+  void WriteHealth(const std::string& path) const {
+    std::ofstream out(path);
+    out << "{\n";
+    bool first = true;
+    for (const auto& [src, h] : health_by_source_) {
+      out << (first ? "" : ",\n") << "  \"" << src << "\": {\"frames_processed\": "
+          << h.frames_processed() << ", \"frames_dropped\": " << h.frames_dropped()
+          << ", \"bad_messages\": " << h.bad_messages() << ", \"step_ms_p50\": " << h.step_ms_p50()
+          << ", \"step_ms_p99\": " << h.step_ms_p99() << "}";
+      first = false;
+    }
+    out << "\n}\n";
+  }
+
+ private:
+  transport::Node node_;
+  transport::Reader<msg::FrameDone>* done_;
+  transport::Reader<msg::Health>* health_;
+  services::ProgressBar bar_;
+  std::uint64_t frames_done_ = 0, last_done_ = 0;
+  std::map<std::string, msg::Health> health_by_source_;
+};
+
+std::vector<std::string> Common(const RunArgs& a, const std::string& config, const std::string& name) {
+  std::vector<std::string> v{"--config", config, "--domain", std::to_string(a.domain), "--name",
+                             name, "--state-dir", a.out + "/state"};
+  if (a.realtime) v.push_back("--realtime");
+  if (!a.load_map.empty()) {
+    v.push_back("--load-map");
+    v.push_back(a.load_map);
+  }
+  if (a.localise) v.push_back("--localise");
+  return v;
+}
+
+ProcessSpec Spec(const std::string& name, const std::string& exe, std::vector<std::string> common,
+                 std::vector<std::string> extra = {}) {
+  ProcessSpec s{name, {exe}, false};
+  s.argv.insert(s.argv.end(), common.begin(), common.end());
+  s.argv.insert(s.argv.end(), extra.begin(), extra.end());
+  return s;
+}
+
+Graph BuildGraph(const RunArgs& a, const std::string& config) {
+  Graph g;
+  auto common = [&](const std::string& name) { return Common(a, config, name); };
+  const std::vector<std::string> frames{"--dataset", a.dataset, "--start", std::to_string(a.start)};
+  if (a.odometry == "oracle") {
+    auto extra = frames;
+    extra.insert(extra.end(), {"--v-noise", std::to_string(a.oracle_v_noise), "--omega-noise",
+                               std::to_string(a.oracle_omega_noise)});
+    g.processes.push_back(Spec("oracle", "cogmap-oracle", common("oracle"), extra));
+  } else {
+    g.processes.push_back(Spec("vo", "cogmap-vo", common("vo")));
+  }
+  g.processes.push_back(Spec("localview", "cogmap-localview", common("localview")));
+  g.processes.push_back(Spec("hd", "cogmap-hd", common("hd")));
+  for (int m = 0; m < 3; ++m) {
+    const std::string name = "grid" + std::to_string(m);
+    g.processes.push_back(Spec(name, "cogmap-grid", common(name), {"--module", std::to_string(m)}));
+  }
+  g.processes.push_back(Spec("dg", "cogmap-dg", common("dg"), {"--impl", a.dg_impl}));
+  g.processes.push_back(Spec("expmap", "cogmap-expmap", common("expmap"),
+                             {"--out", a.out, "--odometry-source", a.odometry}));
+  std::vector<std::string> player{"cogmap-player", "--dataset", a.dataset, "--start",
+                                  std::to_string(a.start), "--domain", std::to_string(a.domain),
+                                  "--name", "player", "--wait-subscribers", "2", "--timeout",
+                                  std::to_string(a.timeout_s)};
+  if (a.frames >= 0) player.insert(player.end(), {"--frames", std::to_string(a.frames)});
+  if (a.realtime) player.insert(player.end(), {"--realtime", "--rate", std::to_string(a.rate)});
+  g.processes.push_back({"player", player, true});
+  return g;
+}
+
+// Every service validates its own section first: all configuration errors before anything runs.
+bool CheckConfigs(const Graph& g) {
+  bool ok = true;
+  for (const auto& p : g.processes) {
+    std::string cmd = SelfDir() + "/" + p.argv[0];
+    for (std::size_t i = 1; i < p.argv.size(); ++i) cmd += " '" + p.argv[i] + "'";
+    const int rc = std::system((cmd + " --check-config").c_str());
+    if (rc != 0) {
+      std::cerr << "cogmap run: " << p.name << " rejected its configuration (see above)\n";
+      ok = false;
+    }
+  }
+  return ok;
+}
+
+bool MissingExecutables(const Graph& g) {
+  bool missing = false;
+  for (const auto& p : g.processes) {
+    if (!fs::exists(SelfDir() + "/" + p.argv[0])) {
+      std::cerr << "cogmap run: " << p.argv[0] << " is not built (expected in " << SelfDir()
+                << ")\n";
+      missing = true;
+    }
+  }
+  return missing;
+}
+
+int RunTool(const std::vector<std::string>& argv) {
+  std::string cmd = SelfDir() + "/" + argv[0];
+  for (std::size_t i = 1; i < argv.size(); ++i) cmd += " '" + argv[i] + "'";
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+}
+
+void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {
+  std::ofstream out(a.out + "/run_info.json");
+  out << std::setprecision(6) << "{\n  \"dataset\": \"" << a.dataset << "\",\n  \"odometry\": \""
+      << a.odometry << "\",\n  \"oracle_odometry\": " << (a.odometry == "oracle" ? "true" : "false")
+      << ",\n  \"dg_impl\": \"" << a.dg_impl << "\",\n  \"mode\": \""
+      << (a.realtime ? "realtime" : "lockstep") << "\",\n  \"frames\": " << frames
+      << ",\n  \"wall_s\": " << secs << ",\n  \"frames_per_s\": " << (secs > 0 ? frames / secs : 0)
+      << "\n}\n";
+}
+
+}  // namespace
+
+int Run(const RunArgs& a) {
+  std::size_t total = 0;
+  try {
+    io::KittiDataset ds(a.dataset);
+    if (a.odometry == "oracle" && !ds.has_poses()) {
+      std::cerr << "cogmap run: --odometry oracle needs " << a.dataset << "/poses.txt\n";
+      return 2;
+    }
+    total = ds.size() > static_cast<std::size_t>(a.start) ? ds.size() - a.start : 0;
+    if (a.frames >= 0) total = std::min<std::size_t>(total, a.frames);
+  } catch (const std::exception& e) {
+    std::cerr << "cogmap run: " << e.what() << "\n";
+    return 2;
+  }
+  const std::string config = a.config.empty() ? DefaultConfig() : a.config;
+  if (config.empty() || !fs::exists(config)) {
+    std::cerr << "cogmap run: config file not found: " << (config.empty() ? "config/default.yaml" : config) << "\n";
+    return 2;
+  }
+  fs::create_directories(a.out + "/logs");
+  fs::create_directories(a.out + "/state");
+  const Graph graph = BuildGraph(a, config);
+  if (MissingExecutables(graph) || !CheckConfigs(graph)) return 2;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  RunMonitor monitor(a.domain, total);
+  LaunchOptions o;
+  o.bin_dir = SelfDir();
+  o.log_dir = a.out + "/logs";
+  o.on_tick = [&] { monitor.Tick(); };
+  const LaunchResult r = Launch(graph, o);
+  monitor.Tick();
+  monitor.Finish();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  monitor.WriteHealth(a.out + "/health.json");
+  WriteRunInfo(a, monitor.frames_done(), secs);
+  if (r.exit_code != 0) {
+    std::cerr << "cogmap run: " << r.message << "\n";
+    return r.exit_code;
+  }
+  std::cerr << "cogmap run: " << monitor.frames_done() << " frames in " << std::fixed
+            << std::setprecision(1) << secs << " s (" << monitor.frames_done() / secs
+            << " frames/s), outputs in " << a.out << "\n";
+  if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb"}) != 0) {
+    std::cerr << "cogmap run: could not assemble " << a.out << "/map.pb\n";
+    return 1;
+  }
+  const std::string gt = a.dataset + "/poses.txt";
+  if (!a.no_report && fs::exists(gt)) {
+    if (RunTool({"cogmap-report", "--run", a.out, "--gt", gt}) != 0) {
+      std::cerr << "cogmap run: report failed\n";
+      return 1;
+    }
+  }
+  return 0;
+}
+
+}  // namespace cogmap::cli

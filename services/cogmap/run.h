@@ -1,0 +1,27 @@
+#pragma once
+#include <string>
+
+namespace cogmap::cli {
+
+struct RunArgs {
+  std::string dataset;
+  std::string out;
+  long frames = -1;
+  long start = 0;
+  std::string config;
+  bool realtime = false;
+  double rate = 1.0;
+  std::string odometry = "vo";  ///< vo | oracle
+  double oracle_v_noise = 0.0;
+  double oracle_omega_noise = 0.0;
+  std::string load_map;
+  bool localise = false;        ///< with --load-map: learning off, no new templates
+  std::string dg_impl = "learned";
+  int domain = 0;
+  double timeout_s = 60.0;
+  bool no_report = false;
+};
+
+int Run(const RunArgs& args);
+
+}  // namespace cogmap::cli
