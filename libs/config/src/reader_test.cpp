@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 namespace cogmap::config {
 namespace {
 
@@ -96,5 +98,24 @@ TEST(Config, InvalidYamlAndMissingFile) {
   }
 }
 
+}  // namespace
+}  // namespace cogmap::config
+
+namespace cogmap::config {
+namespace {
+TEST(Config, SectionOfSystemFile) {
+  const std::string path = ::testing::TempDir() + "/system.yaml";
+  {
+    std::ofstream out(path);
+    out << "hd:\n  n: 7\ngrid:\n  anything: 1\n";
+  }
+  auto o = ParseSection<Options>(path, "hd");
+  EXPECT_EQ(o.n, 7);
+  {
+    std::ofstream out(path);
+    out << "hd:\n  n: 7\ngirdd:\n  x: 1\n";
+  }
+  EXPECT_THROW(ParseSection<Options>(path, "hd"), ConfigError);
+}
 }  // namespace
 }  // namespace cogmap::config

@@ -63,9 +63,15 @@ void HealthReporter::StepDone(std::uint64_t frame_seq, double ms) {
   ++processed_;
   last_frame_ = frame_seq;
   stats_.Add(ms);
+  // Besides the 1 Hz heartbeat, report progress soon after steps so that the lockstep player
+  // can name a region that died young.
+  const auto now = std::chrono::steady_clock::now();
+  if (processed_ == 1 || now - last_publish_ > std::chrono::milliseconds(250)) PublishNow();
 }
 
 void HealthReporter::PublishNow() {
+  std::lock_guard<std::mutex> publish_lock(publish_mutex_);
+  last_publish_ = std::chrono::steady_clock::now();
   msg::Health h;
   h.header().source(source_);
   h.header().frame_seq(last_frame_);

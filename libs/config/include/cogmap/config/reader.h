@@ -4,6 +4,7 @@
 // reported all at once by Reader::Check(), before anything starts.
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <limits>
 #include <map>
 #include <memory>
@@ -108,13 +109,19 @@ T ParseFile(const std::string& path) {
 }
 // Parses the section `section` of a whole-system config file; other top-level sections are
 // left to their own parsers (but must be known region names: see KnownSections()).
+inline const std::vector<std::string>& KnownSections() {
+  static const std::vector<std::string> kSections{"player", "vo", "oracle", "localview", "hd",
+                                                  "grid", "dg", "expmap", "synth", "viz"};
+  return kSections;
+}
 template <typename T>
 T ParseSection(const std::string& path, const std::string& section) {
   Reader r = path.empty() ? Reader::Empty() : Reader::FromFile(path);
   Reader child = r.Child(section);
   T options = Parse<T>(child);
   for (const auto& k : r.Keys()) {
-    if (k != section) r.Skip(k);
+    const auto& known = KnownSections();
+    if (k != section && std::find(known.begin(), known.end(), k) != known.end()) r.Skip(k);
   }
   r.Check();
   return options;

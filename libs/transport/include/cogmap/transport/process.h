@@ -58,6 +58,8 @@ class HealthReporter {
   std::atomic<std::uint64_t> processed_{0}, last_frame_{0}, dropped_{0}, bad_{0};
   StepStats stats_;
   std::atomic<bool> stop_{false};
+  std::mutex publish_mutex_;
+  std::chrono::steady_clock::time_point last_publish_;
   std::thread thread_;
 };
 

@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The test command: installs what is missing, builds, runs every unit, multi-process and
+# end-to-end test with ctest.
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+"$ROOT/scripts/build.sh"
+cd "$ROOT/build"
+# Stale shared-memory segments of killed runs would confuse Fast DDS.
+fastdds shm clean >/dev/null 2>&1 || true
+ctest --output-on-failure -j2 "$@"
