@@ -5,6 +5,6 @@ cogmap_library(NAME cogmap_expmap
   DEPS cogmap_core cogmap_config cogmap_expmap_proto Ceres::ceres)
 cogmap_test(NAME expmap_test
   SOURCES src/experience_map_test.cpp src/map_file_test.cpp src/outputs_test.cpp
-  DEPS cogmap_expmap cogmap_eval)
+  DEPS cogmap_expmap cogmap_eval cogmap_io)
 cogmap_executable(NAME cogmap-expmap-compare SOURCES app/compare_main.cpp
-  DEPS cogmap_expmap cogmap_eval CLI11::CLI11)
+  DEPS cogmap_expmap cogmap_eval cogmap_io CLI11::CLI11)

@@ -8,3 +8,8 @@ endif()
 cogmap_benchmark(NAME bench_grid SOURCES src/grid_bench.cpp DEPS cogmap_grid)
 cogmap_executable(NAME grid_evidence SOURCES src/grid_evidence.cpp
   DEPS cogmap_grid cogmap_oracle cogmap_io CLI11::CLI11 opencv_core opencv_imgproc opencv_imgcodecs)
+# The neural core's hot loop gains ~2x from AVX2/FMA; off by default for portable binaries.
+option(COGMAP_GRID_AVX2 "Compile the grid core with -mavx2 -mfma" OFF)
+if(COGMAP_GRID_AVX2)
+  target_compile_options(cogmap_grid PRIVATE -mavx2 -mfma)
+endif()

@@ -201,10 +201,9 @@ PlaceCode DentateGyrus::FlyHash(const Eigen::VectorXf& m) {
   order_.resize(M);
   std::iota(order_.begin(), order_.end(), 0u);
   const float* h = h_.data();
-  std::nth_element(order_.begin(), order_.begin() + (winners_ - 1), order_.end(),
-                   [h](std::uint32_t i, std::uint32_t j) {
-                     return h[i] > h[j] || (h[i] == h[j] && i < j);
-                   });
+  std::nth_element(
+      order_.begin(), order_.begin() + (winners_ - 1), order_.end(),
+      [h](std::uint32_t i, std::uint32_t j) { return h[i] > h[j] || (h[i] == h[j] && i < j); });
   PlaceCode code;
   code.n_cells = static_cast<std::uint32_t>(M);
   code.ids.assign(order_.begin(), order_.begin() + winners_);

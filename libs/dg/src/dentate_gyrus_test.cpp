@@ -45,6 +45,14 @@ TEST(DgOptions, ParsesYamlStrictly) {
   EXPECT_THROW(config::ParseString<DgOptions>("learning_rat: 1\n"), config::ConfigError);
 }
 
+TEST(DgOptions, DefaultConfigFileParses) {
+  // ctest runs in the source root; config/dg.yaml must hold every option, valid.
+  const auto o = config::ParseFile<DgOptions>("config/dg.yaml");
+  EXPECT_EQ(o.n_cells, 6400);
+  EXPECT_EQ(o.n_inputs, 1200);
+  EXPECT_DOUBLE_EQ(o.learning_rate, 1e-6);
+}
+
 TEST(DentateGyrus, InitialWeightsAreUnitNonNegativeRows) {
   DentateGyrus dg(Small("learned"));
   const auto& w = dg.weights();
@@ -56,16 +64,20 @@ TEST(DentateGyrus, InitialWeightsAreUnitNonNegativeRows) {
 }
 
 TEST(DentateGyrus, LearnedCodeHasConfiguredSparsityAndMean) {
-  DentateGyrus dg(DgOptions{});
-  for (int f = 0; f < 5; ++f) {
-    const PlaceCode c = StepAt(&dg, 7.0 * f, -3.0 * f, f);
-    EXPECT_EQ(c.frame_seq, static_cast<std::uint64_t>(f));
-    EXPECT_EQ(c.n_cells, 6400u);
-    EXPECT_NEAR(c.sparsity, 0.01, 1e-6);
-    EXPECT_NEAR(c.mean, 0.01, 1e-6);
-    ASSERT_EQ(c.ids.size(), c.rates.size());
-    EXPECT_TRUE(std::is_sorted(c.ids.begin(), c.ids.end()));
-    for (float r : c.rates) EXPECT_GT(r, 0.0f);
+  for (double a : {0.005, 0.02}) {
+    DgOptions o;
+    o.sparsity = a;
+    DentateGyrus dg(o);
+    for (int f = 0; f < 3; ++f) {
+      const PlaceCode c = StepAt(&dg, 7.0 * f, -3.0 * f, f);
+      EXPECT_EQ(c.frame_seq, static_cast<std::uint64_t>(f));
+      EXPECT_EQ(c.n_cells, 6400u);
+      EXPECT_NEAR(c.sparsity, a, 1e-6);
+      EXPECT_NEAR(c.mean, a, 1e-6);
+      ASSERT_EQ(c.ids.size(), c.rates.size());
+      EXPECT_TRUE(std::is_sorted(c.ids.begin(), c.ids.end()));
+      for (float r : c.rates) EXPECT_GT(r, 0.0f);
+    }
   }
 }
 

@@ -2,7 +2,9 @@
 // code overlap against ground-truth distance, overlap at revisits and at far places, firing-rate
 // maps of one place unit and one grid unit (paper Fig. 8 B, C), learned vs fly hash.
 //
-// Input: idealised grid sheets (IdealGridStates) at the true planar position of every frame.
+// Input (--grid): `ideal` = idealised grid sheets (IdealGridStates) at the true planar position of
+// every frame; `real` (only in the dg_evidence_grid build, COGMAP_DG_WITH_GRID) = the three
+// libs/grid attractor modules driven by cogmap::oracle odometry and the true heading, no views.
 // Overlap everywhere = CodeOverlap = |A n B| / sqrt(|A| |B|) of the active sets.
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -28,14 +30,18 @@
 #include "cogmap/dg/dentate_gyrus.h"
 #include "cogmap/dg/ideal_grid.h"
 #include "cogmap/io/kitti.h"
+#ifdef COGMAP_DG_WITH_GRID
+#include "cogmap/grid/grid_module.h"
+#include "cogmap/oracle/oracle_odometry.h"
+#endif
 
 namespace cogmap::dg {
 namespace {
 
-constexpr int kRevisitLag = 300;        // frames: a revisit is >= this many frames later
-constexpr double kRevisitRadius = 3.0;  // m
-constexpr double kFarDistance = 20.0;   // m
-constexpr double kNearPairRange = 30.0; // m: all pairs closer than this are measured
+constexpr int kRevisitLag = 300;         // frames: a revisit is >= this many frames later
+constexpr double kRevisitRadius = 3.0;   // m
+constexpr double kFarDistance = 20.0;    // m
+constexpr double kNearPairRange = 30.0;  // m: all pairs closer than this are measured
 
 struct Xy {
   double x = 0.0, y = 0.0;
@@ -103,16 +109,51 @@ struct Run {
   int winners = 0;
 };
 
-Run RunDg(const std::string& name, const DgOptions& options, const IdealGridOptions& grid,
-          const std::vector<Xy>& xy) {
+using FrameInput = std::vector<GridState>;  // the three modules of one frame, sheets only
+
+std::vector<FrameInput> IdealInputs(const IdealGridOptions& grid, const std::vector<Xy>& xy) {
+  std::vector<FrameInput> in;
+  for (std::size_t f = 0; f < xy.size(); ++f)
+    in.push_back(IdealGridStates(grid, xy[f].x, xy[f].y, f));
+  return in;
+}
+
+#ifdef COGMAP_DG_WITH_GRID
+std::vector<FrameInput> RealGridInputs(const io::Poses& poses, const std::vector<double>& times,
+                                       const std::string& grid_config) {
+  const grid::GridOptions go =
+      grid_config.empty() ? grid::GridOptions{} : config::ParseFile<grid::GridOptions>(grid_config);
+  std::vector<grid::GridModule> modules;
+  for (int k = 0; k < static_cast<int>(go.modules.size()); ++k) modules.emplace_back(go, k);
+  const auto odo = oracle::OracleSequence(poses, times, oracle::OracleOptions{});
+  std::vector<FrameInput> in;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t f = 0; f < poses.size(); ++f) {
+    const double heading = PlanarFromCamera(poses[f]).yaw;  // true heading (HD not in the loop)
+    FrameInput frame;
+    for (auto& m : modules) {
+      GridState g = m.Step(odo[f], heading, nullptr);
+      g.activity.clear();  // 19,600 floats per module: not needed by the DG
+      g.activity.shrink_to_fit();
+      frame.push_back(std::move(g));
+    }
+    in.push_back(std::move(frame));
+  }
+  std::cout << "real grid modules: " << poses.size() << " frames in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+            << " s\n";
+  return in;
+}
+#endif
+
+Run RunDg(const std::string& name, const DgOptions& options, const std::vector<FrameInput>& in) {
   Run run;
   run.name = name;
   DentateGyrus dg(options);
   const WeightMatrix w0 = dg.weights();
   run.winners = dg.winners();
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::size_t f = 0; f < xy.size(); ++f) {
-    const auto grids = IdealGridStates(grid, xy[f].x, xy[f].y, f);
+  for (const FrameInput& grids : in) {
     std::vector<const GridState*> ptrs;
     for (const auto& g : grids) ptrs.push_back(&g);
     run.codes.push_back(dg.Step(ptrs));
@@ -125,7 +166,7 @@ Run RunDg(const std::string& name, const DgOptions& options, const IdealGridOpti
 // ---- metrics ----
 
 struct Metrics {
-  Stats sparsity, mean_rate, active, near_1m, revisit, far;
+  Stats sparsity, mean_rate, active, near_1m, revisit, far, band_20_30;
   double sparsity_max_dev = 0.0;  // max |s - a| / a
   double revisit_frac50 = 0.0, far_frac50 = 0.0;
   double revisit_best_match_correct = 0.0;  // best earlier match (>= lag) within 10 m
@@ -179,7 +220,8 @@ Metrics Measure(const Run& run, const std::vector<Xy>& xy, const std::vector<Pai
     sp.push_back(c.sparsity);
     mr.push_back(c.mean);
     act.push_back(static_cast<double>(c.ids.size()));
-    if (threshold_linear) m.sparsity_max_dev = std::max(m.sparsity_max_dev, std::abs(c.sparsity - a) / a);
+    if (threshold_linear)
+      m.sparsity_max_dev = std::max(m.sparsity_max_dev, std::abs(c.sparsity - a) / a);
     for (auto id : c.ids) ever[id] = 1;
   }
   m.units_ever_active = std::accumulate(ever.begin(), ever.end(), 0);
@@ -191,15 +233,25 @@ Metrics Measure(const Run& run, const std::vector<Xy>& xy, const std::vector<Pai
   const auto bins = DistanceBins();
   std::vector<std::vector<double>> per_bin(bins.size());
   std::vector<double> near1, far;
-  auto add = [&](const Pair& p) {
-    const double o = CodeOverlap(codes[p.i], codes[p.j]);
+  // Bins below kNearPairRange use every pair (near_pairs); above, the uniform random pairs. The
+  // far mean uses only the uniform random pairs, so it is the mean over all pairs >= 20 m apart.
+  std::vector<double> band;
+  auto bin = [&](const Pair& p, double o) {
     for (std::size_t b = 0; b < bins.size(); ++b)
       if (p.d >= bins[b].lo && p.d < bins[b].hi) per_bin[b].push_back(o);
-    if (p.d < 1.0 && p.j - p.i < kRevisitLag) near1.push_back(o);
-    if (p.d >= kFarDistance) far.push_back(o);
   };
-  for (const auto& p : near_pairs) add(p);
-  for (const auto& p : random_pairs) add(p);
+  for (const auto& p : near_pairs) {
+    const double o = CodeOverlap(codes[p.i], codes[p.j]);
+    bin(p, o);
+    if (p.d < 1.0 && p.j - p.i < kRevisitLag) near1.push_back(o);
+    if (p.d >= kFarDistance) band.push_back(o);
+  }
+  for (const auto& p : random_pairs) {
+    const double o = CodeOverlap(codes[p.i], codes[p.j]);
+    if (p.d >= kNearPairRange) bin(p, o);
+    if (p.d >= kFarDistance) far.push_back(o);
+  }
+  m.band_20_30 = Summarise(band);
   for (std::size_t b = 0; b < bins.size(); ++b) {
     if (per_bin[b].size() < 20) continue;
     auto v = per_bin[b];
@@ -376,16 +428,25 @@ int main(int argc, char** argv) {
   CLI::App app{"Dentate-gyrus evidence along a KITTI ground-truth trajectory"};
   std::string poses_path, config_path, out_dir = "docs";
   int frames = 0, n_random = 300000;
-  double learning_rate = -1.0;
+  double learning_rate = -1.0, sparsity = -1.0;
+  int connections = 0;
   IdealGridOptions grid;
+  std::string grid_source = "ideal", grid_config;
   app.add_option("--poses", poses_path, "KITTI pose file (default: shared kitti/poses/00.txt)");
   app.add_option("--config", config_path, "dg options YAML (default: built-in defaults)");
   app.add_option("--out-dir", out_dir, "where the dg_*.png / dg_evidence.md go");
   app.add_option("--frames", frames, "first N frames only (0 = all)");
   app.add_option("--random-pairs", n_random, "random frame pairs for the overlap curve");
   app.add_option("--learning-rate", learning_rate, "override epsilon of the learned code");
+  app.add_option("--sparsity", sparsity, "override the sparsity a");
+  app.add_option("--connections", connections, "override flyhash.connections");
   app.add_option("--sigma", grid.sigma_cells, "idealised bump std-dev, fraction of lattice cell");
   app.add_option("--amplitude", grid.amplitude, "idealised bump peak");
+#ifdef COGMAP_DG_WITH_GRID
+  app.add_option("--grid", grid_source, "ideal | real (libs/grid modules, oracle odometry)")
+      ->check(CLI::IsMember({"ideal", "real"}));
+  app.add_option("--grid-config", grid_config, "grid options YAML for --grid real");
+#endif
   CLI11_PARSE(app, argc, argv);
 
   if (poses_path.empty()) {
@@ -400,17 +461,35 @@ int main(int argc, char** argv) {
   if (!config_path.empty()) learned_opts = config::ParseFile<DgOptions>(config_path);
   learned_opts.impl = "learned";
   if (learning_rate >= 0.0) learned_opts.learning_rate = learning_rate;
+  if (sparsity > 0.0) learned_opts.sparsity = sparsity;
+  if (connections > 0) learned_opts.flyhash.connections = connections;
   DgOptions fly_opts = learned_opts;
   fly_opts.impl = "flyhash";
 
-  const io::Poses poses = io::ReadKittiPoses(poses_path);
+  io::Poses poses = io::ReadKittiPoses(poses_path);
+  if (frames > 0 && static_cast<std::size_t>(frames) < poses.size()) poses.resize(frames);
   std::vector<Xy> xy;
   for (const auto& T : poses) {
     const Pose2 p = PlanarFromCamera(T);
     xy.push_back({p.x, p.y});
-    if (frames > 0 && static_cast<int>(xy.size()) >= frames) break;
   }
   std::cout << "poses: " << poses_path << ", frames used: " << xy.size() << "\n";
+  std::vector<FrameInput> inputs;
+  std::string source_label;
+  const std::string suffix = grid_source == "real" ? "_realgrid" : "";
+  if (grid_source == "ideal") {
+    inputs = IdealInputs(grid, xy);
+    source_label = "idealised grid sheets (sigma " + Fmt(grid.sigma_cells, 2) + " cell)";
+  } else {
+#ifdef COGMAP_DG_WITH_GRID
+    const std::string times_path =
+        poses_path.substr(0, poses_path.rfind("/poses/")) + "/sequences/00/times.txt";
+    std::vector<double> times;
+    if (poses_path.find("/poses/00.txt") != std::string::npos) times = io::ReadTimes(times_path);
+    inputs = RealGridInputs(poses, times, grid_config);
+    source_label = "libs/grid modules, oracle odometry + true heading, no views";
+#endif
+  }
 
   const auto near_pairs = PairsWithin(xy, kNearPairRange);
   std::vector<Pair> random_pairs;
@@ -420,57 +499,60 @@ int main(int argc, char** argv) {
     int i = pick(rng), j = pick(rng);
     if (i == j) continue;
     if (i > j) std::swap(i, j);
-    const double d = Dist(xy[i], xy[j]);
-    if (d >= kNearPairRange) random_pairs.push_back({i, j, d});  // nearer pairs: all counted
+    random_pairs.push_back({i, j, Dist(xy[i], xy[j])});
   }
 
   std::vector<Run> runs;
-  runs.push_back(RunDg("learned", learned_opts, grid, xy));
+  runs.push_back(RunDg("learned", learned_opts, inputs));
   // The fly hash gets the learned code's median active count, measured on the same frames.
   std::vector<std::size_t> counts;
   for (const auto& c : runs[0].codes) counts.push_back(c.ids.size());
   std::nth_element(counts.begin(), counts.begin() + counts.size() / 2, counts.end());
-  if (fly_opts.flyhash.winners == 0) fly_opts.flyhash.winners = static_cast<int>(counts[counts.size() / 2]);
+  if (fly_opts.flyhash.winners == 0)
+    fly_opts.flyhash.winners = static_cast<int>(counts[counts.size() / 2]);
   std::cout << "fly hash winners = learned median active count = " << fly_opts.flyhash.winners
             << " (Gaussian-input model would give " << FlyHashWinners(learned_opts) << ")\n";
-  runs.push_back(RunDg("flyhash", fly_opts, grid, xy));
+  runs.push_back(RunDg("flyhash", fly_opts, inputs));
 
   std::vector<std::pair<std::string, Metrics>> metrics;
   for (const auto& r : runs) {
     metrics.push_back({r.name, Measure(r, xy, near_pairs, random_pairs, learned_opts.sparsity,
                                        r.name == "learned")});
   }
-  const std::string subtitle = "idealised grid sheets (sigma " + Fmt(grid.sigma_cells, 2) +
-                               " cell), " + std::to_string(xy.size()) + " frames, a = " +
-                               Fmt(learned_opts.sparsity, 4) + ", eps = " +
-                               Fmt(learned_opts.learning_rate * 1e6, 2) + "e-6";
-  DrawOverlapCurve(metrics, out_dir + "/dg_overlap.png", subtitle);
+  const std::string subtitle = source_label + ", " + std::to_string(xy.size()) +
+                               " frames, a = " + Fmt(learned_opts.sparsity, 4) +
+                               ", eps = " + Fmt(learned_opts.learning_rate * 1e6, 2) + "e-6";
+  DrawOverlapCurve(metrics, out_dir + "/dg_overlap" + suffix + ".png", subtitle);
 
   // Firing-rate maps (paper Fig. 8 B, C).
+  const std::string tag = grid_source == "real" ? ", real grid modules" : ", idealised grid";
   const std::uint32_t unit = PickPlaceUnit(runs[0].codes);
   DrawRateMap(xy, UnitRates(runs[0].codes, unit),
-              "learned place unit " + std::to_string(unit) + " over KITTI 00",
-              out_dir + "/dg_place_unit.png");
+              "learned place unit " + std::to_string(unit) + " over KITTI 00" + tag,
+              out_dir + "/dg_place_unit" + suffix + ".png");
   const std::uint32_t fly_unit = PickPlaceUnit(runs[1].codes);
   DrawRateMap(xy, UnitRates(runs[1].codes, fly_unit),
-              "fly-hash unit " + std::to_string(fly_unit) + " over KITTI 00",
-              out_dir + "/dg_place_unit_flyhash.png");
+              "fly-hash unit " + std::to_string(fly_unit) + " over KITTI 00" + tag,
+              out_dir + "/dg_place_unit_flyhash" + suffix + ".png");
   {
     const int gx = 5, gy = 5;  // module 0 (spacing 20.24 m)
     std::vector<double> g;
-    for (const auto& p : xy) g.push_back(IdealGridStates(grid, p.x, p.y)[0].sheet[gy * grid.side + gx]);
-    DrawRateMap(xy, g, "grid unit (5,5) of module 0 (20.24 m) over KITTI 00",
-                out_dir + "/dg_grid_unit.png");
+    for (const auto& frame : inputs) g.push_back(frame[0].sheet[gy * frame[0].n_theta + gx]);
+    DrawRateMap(xy, g, "grid unit (5,5) of module 0 (spacing ~20 m) over KITTI 00" + tag,
+                out_dir + "/dg_grid_unit" + suffix + ".png");
   }
 
   // Table.
   std::ostringstream t;
   t << "# Dentate gyrus evidence\n\n"
-    << "Generated by `dg_evidence` (libs/dg/src/dg_evidence.cpp). Input: " << subtitle
-    << ", along " << poses_path << " (ground truth, planar x/y).\n"
+    << "Generated by `dg_evidence` (libs/dg/src/dg_evidence.cpp). Input: " << subtitle << ", along "
+    << poses_path << " (ground truth, planar x/y).\n"
     << "Overlap = |A n B| / sqrt(|A| |B|) of the active sets. Revisit = a frame and the nearest "
-       "frame >= 300 frames earlier within 3 m. Far = pairs >= 20 m apart (all pairs < 30 m plus "
-    << random_pairs.size() << " random pairs >= 30 m).\n\n";
+       "frame >= 300 frames earlier within 3 m. Far = uniformly drawn frame pairs >= 20 m apart "
+       "(from "
+    << random_pairs.size()
+    << " random pairs); the overlap curve uses every pair below 30 m and "
+       "the random pairs above.\n\n";
   t << "| metric | learned | flyhash |\n|---|---|---|\n";
   auto cells = [&](auto fn) {
     std::vector<std::string> c;
@@ -485,13 +567,14 @@ int main(int argc, char** argv) {
              return r.name == "learned" ? Fmt(m.sparsity_max_dev * 100, 5) + " %"
                                         : std::string("n/a (binary k/M)");
            }));
-  t << Row("mean rate mean", cells([](const Run&, const Metrics& m) { return Fmt(m.mean_rate.mean, 5); }));
+  t << Row("mean rate mean",
+           cells([](const Run&, const Metrics& m) { return Fmt(m.mean_rate.mean, 5); }));
   t << Row("active cells mean / min / max", cells([](const Run&, const Metrics& m) {
-             return Fmt(m.active.mean, 1) + " / " + Fmt(m.active.min, 0) + " / " + Fmt(m.active.max, 0);
+             return Fmt(m.active.mean, 1) + " / " + Fmt(m.active.min, 0) + " / " +
+                    Fmt(m.active.max, 0);
            }));
-  t << Row("units ever active (of M)", cells([](const Run&, const Metrics& m) {
-             return std::to_string(m.units_ever_active);
-           }));
+  t << Row("units ever active (of M)",
+           cells([](const Run&, const Metrics& m) { return std::to_string(m.units_ever_active); }));
   t << Row("overlap, same pass < 1 m (mean)", cells([](const Run&, const Metrics& m) {
              return Fmt(m.near_1m.mean) + " (n=" + std::to_string(m.near_1m.n) + ")";
            }));
@@ -502,14 +585,21 @@ int main(int argc, char** argv) {
              return Fmt(100 * m.revisit_frac50, 1) + " % of " + std::to_string(m.revisit.n) +
                     " (mean dist " + Fmt(m.revisit_distance_mean, 2) + " m)";
            }));
-  t << Row("revisits whose best earlier match is <= 10 m away", cells([](const Run&, const Metrics& m) {
+  t << Row("revisits whose best earlier match is <= 10 m away",
+           cells([](const Run&, const Metrics& m) {
              return Fmt(100 * m.revisit_best_match_correct, 1) + " %";
            }));
   t << Row("far (>= 20 m) overlap mean (bar <= 0.05)", cells([](const Run&, const Metrics& m) {
              return Fmt(m.far.mean, 4) + " (n=" + std::to_string(m.far.n) + ")";
            }));
+  t << Row("overlap at 20-30 m, all such pairs (mean / p99)",
+           cells([](const Run&, const Metrics& m) {
+             return Fmt(m.band_20_30.mean, 4) + " / " + Fmt(m.band_20_30.p99) +
+                    " (n=" + std::to_string(m.band_20_30.n) + ")";
+           }));
   t << Row("far overlap 99th pct / max / share >= 0.5", cells([](const Run&, const Metrics& m) {
-             return Fmt(m.far.p99) + " / " + Fmt(m.far.max) + " / " + Fmt(100 * m.far_frac50, 3) + " %";
+             return Fmt(m.far.p99) + " / " + Fmt(m.far.max) + " / " + Fmt(100 * m.far_frac50, 3) +
+                    " %";
            }));
   t << Row("step time per frame (whole run, wall)", cells([](const Run& r, const Metrics&) {
              return Fmt(1e3 * r.seconds / r.codes.size(), 2) + " ms";
@@ -522,6 +612,6 @@ int main(int argc, char** argv) {
     << " (the learned code's median active count on these frames), connections = "
     << fly_opts.flyhash.connections << ".\n";
   std::cout << t.str();
-  std::ofstream(out_dir + "/dg_evidence.md") << t.str();
+  std::ofstream(out_dir + "/dg_evidence" + suffix + ".md") << t.str();
   return 0;
 }

@@ -12,7 +12,7 @@ double WrapCell(double d) { return d - std::round(d); }
 std::vector<GridState> IdealGridStates(const IdealGridOptions& o, double x, double y,
                                        std::uint64_t frame_seq, std::int64_t t_ns) {
   const double c = std::cos(o.orientation), s = std::sin(o.orientation);
-  const double u = c * x + s * y, v = -s * x + c * y;  // position in lattice axes
+  const double u = c * x + s * y, v = -s * x + c * y;           // position in lattice axes
   const double cell_units = static_cast<double>(o.side) / o.k;  // neurons per lattice cell
   std::vector<GridState> out;
   for (std::size_t mod = 0; mod < o.spacings.size(); ++mod) {

@@ -38,7 +38,8 @@ std::vector<float> Draw(const std::string& kind, int M, std::uint64_t seed) {
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   std::exponential_distribution<float> expo(2.0f);
   std::vector<float> h(M);
-  for (float& v : h) v = kind == "normal" ? normal(rng) : kind == "uniform" ? uniform(rng) : expo(rng);
+  for (float& v : h)
+    v = kind == "normal" ? normal(rng) : kind == "uniform" ? uniform(rng) : expo(rng);
   return h;
 }
 

@@ -107,7 +107,8 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   Match best;
   if (static_cast<int>(code.ids.size()) < options_.loop_min_active) return best;
   const std::size_t n = vertices_.size();
-  const std::size_t recent = std::min<std::size_t>(n, static_cast<std::size_t>(options_.loop_exclude_recent));
+  const std::size_t recent =
+      std::min<std::size_t>(n, static_cast<std::size_t>(options_.loop_exclude_recent));
   const std::uint32_t newest_allowed = static_cast<std::uint32_t>(n - recent);  // ids below
   // Shared-unit counts through the inverted index; a sorted list keeps the order deterministic.
   std::unordered_map<std::uint32_t, int> shared;
@@ -123,8 +124,8 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   double best_dist = 0.0;
   for (const auto& [v, count] : counts) {
     const Vertex& vx = vertices_[v];
-    const double overlap = static_cast<double>(count) /
-                           static_cast<double>(std::max(code.ids.size(), vx.code.size()));
+    const double overlap =
+        static_cast<double>(count) / static_cast<double>(std::max(code.ids.size(), vx.code.size()));
     if (static_cast<int>(vx.code.size()) < options_.loop_min_active) continue;
     if (options_.loop_require_view &&
         !(view.valid && vx.view_valid && vx.view_id == view.view_id)) {
@@ -187,9 +188,8 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
     const Vertex& cur = vertices_[current_];
     const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||
                      std::fabs(offset_.yaw) > options_.vertex_turn_rad;
-    const bool code_changed =
-        static_cast<int>(sorted.ids.size()) >= options_.loop_min_active &&
-        CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
+    const bool code_changed = static_cast<int>(sorted.ids.size()) >= options_.loop_min_active &&
+                              CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
     if (m.vertex != kNoVertex && m.vertex != current_) {
       CloseLoop(m, odo.frame_seq, &r);
     } else if (far || code_changed) {

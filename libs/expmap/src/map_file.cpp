@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "cogmap/expmap/experience_map.h"
-#include "expmap.pb.h"
+#include "proto/expmap.pb.h"
 
 namespace cogmap::expmap {
 namespace {
@@ -28,7 +28,8 @@ std::array<std::uint32_t, 256> CrcTable() {
 
 template <typename T>
 void PutLe(std::string* out, T v) {
-  for (std::size_t i = 0; i < sizeof(T); ++i) out->push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
+  for (std::size_t i = 0; i < sizeof(T); ++i)
+    out->push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
 }
 
 template <typename T>

@@ -57,14 +57,16 @@ void ReadCsv(const std::string& path, const std::string& header, std::size_t fie
   std::string line;
   if (!std::getline(in, line)) throw OutputError(path + ": empty file, expected header " + header);
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line != header) throw OutputError(path + ":1: expected header '" + header + "', got '" + line + "'");
+  if (line != header)
+    throw OutputError(path + ":1: expected header '" + header + "', got '" + line + "'");
   int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty() || line == "\r") continue;
     const auto f = SplitCsv(line);
     if (f.size() != fields) {
-      Bad(path, lineno, "expected " + std::to_string(fields) + " fields, got " + std::to_string(f.size()));
+      Bad(path, lineno,
+          "expected " + std::to_string(fields) + " fields, got " + std::to_string(f.size()));
     }
     row(f, lineno);
   }

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "cogmap/expmap/experience_map.h"
-#include "expmap.pb.h"
+#include "proto/expmap.pb.h"
 
 namespace cogmap::expmap {
 namespace {
@@ -92,7 +92,8 @@ void ExperienceMap::DeserializeState(const std::string& bytes) {
     v.pose = FromPb(pv.pose(), "vertex " + std::to_string(i));
     v.code.assign(pv.code().begin(), pv.code().end());
     for (std::size_t k = 1; k < v.code.size(); ++k) {
-      if (v.code[k] <= v.code[k - 1]) Corrupt("vertex " + std::to_string(i) + " code not ascending");
+      if (v.code[k] <= v.code[k - 1])
+        Corrupt("vertex " + std::to_string(i) + " code not ascending");
     }
     v.view_id = pv.view_id();
     v.view_valid = pv.view_valid();
@@ -102,7 +103,8 @@ void ExperienceMap::DeserializeState(const std::string& bytes) {
   }
   for (int i = 0; i < m.links_size(); ++i) {
     const pb::Link& pl = m.links(i);
-    if (pl.from() >= n || pl.to() >= n) Corrupt("link " + std::to_string(i) + " names a missing vertex");
+    if (pl.from() >= n || pl.to() >= n)
+      Corrupt("link " + std::to_string(i) + " names a missing vertex");
     fresh.links_.push_back({pl.from(), pl.to(), FromPb(pl.delta(), "link " + std::to_string(i)),
                             pl.loop(), pl.frame_seq()});
   }

@@ -21,12 +21,23 @@ double LatticeDistance(double d, int k) {
   return r - 0.5 * period;
 }
 
+// Forward Euler on one row of units: m += alpha (f(h + c + i) - m), f = [.]_+ .
+void UpdateRow(const float* __restrict h, const float* __restrict inj, float c, float alpha,
+               int len, float* __restrict m) {
+  for (int i = 0; i < len; ++i) {
+    const float x = h[i] + c + inj[i];
+    const float rate = x > 0.f ? x : 0.f;
+    m[i] += alpha * (rate - m[i]);
+  }
+}
+
 }  // namespace
 
 GridDynamics::GridDynamics(const GridOptions& o) : o_(o) {
   if (o.k < 1 || o.n_theta % o.k != 0 || o.n_theta / o.k < 2) {
-    throw std::invalid_argument("grid: n_theta must be a multiple of k with at least 2 units per "
-                                "lattice period");
+    throw std::invalid_argument(
+        "grid: n_theta must be a multiple of k with at least 2 units per "
+        "lattice period");
   }
   if (o.n_nu < 1) throw std::invalid_argument("grid: n_nu must be >= 1");
   N_ = o.n_theta;
@@ -56,7 +67,8 @@ GridDynamics::GridDynamics(const GridOptions& o) : o_(o) {
   hy_.resize(ny_, V_ * 2 * hx_);
   z_.resize(2 * n_, V_ * 2 * hx_);
   g2_.resize(n_ * V_, 2 * hx_);
-  hfold_.resize(n_ * V_, n_);
+  hfold_.resize(n_ * V_, N_);
+  zero_view_.assign(static_cast<std::size_t>(N_) * N_, 0.f);
   SetVelocity(0.0, 0.0);
 }
 
@@ -67,15 +79,17 @@ GridDynamics::GridDynamics(const GridOptions& o) : o_(o) {
 void GridDynamics::BuildTransforms() {
   const int qmax = hx_ - 1;
   ex_.resize(n_, 2 * hx_);
-  rx_.resize(2 * hx_, n_);
+  rx_.resize(2 * hx_, N_);  // tiled k times: the last GEMM writes whole rows
   for (int j = 0; j < n_; ++j) {
     for (int q = 0; q < hx_; ++q) {
       const double a = kTwoPi * q * j / n_;
       const double c = q == 0 ? 1.0 : 2.0;
       ex_(j, q) = static_cast<float>(std::cos(a));
       ex_(j, hx_ + q) = static_cast<float>(-std::sin(a));
-      rx_(q, j) = static_cast<float>(c * std::cos(a));
-      rx_(hx_ + q, j) = static_cast<float>(-c * std::sin(a));
+      for (int t = j; t < N_; t += n_) {
+        rx_(q, t) = static_cast<float>(c * std::cos(a));
+        rx_(hx_ + q, t) = static_cast<float>(-c * std::sin(a));
+      }
     }
   }
   ey_.resize(2 * ny_, n_);
@@ -208,15 +222,15 @@ void GridDynamics::ApplyOperator() {
   }
   // Shift by nu' and the low-rank projection, per bin: P_r = sum_v W[r][v] M[v].
   for (int r = 0; r < rank_; ++r) {
-    float* pr = &p_(r, 0);
-    float* pi = pr + nbs_;
+    float* __restrict pr = &p_(r, 0);
+    float* __restrict pi = pr + nbs_;
     std::fill(pr, pr + 2 * nbs_, 0.f);
     for (int v = 0; v < V_; ++v) {
       const std::size_t off = (static_cast<std::size_t>(r) * V_ + v) * nbs_;
-      const float* wr = &w_re_[off];
-      const float* wi = &w_im_[off];
-      const float* mr = &m_re_[static_cast<std::size_t>(v) * nbs_];
-      const float* mi = &m_im_[static_cast<std::size_t>(v) * nbs_];
+      const float* __restrict wr = &w_re_[off];
+      const float* __restrict wi = &w_im_[off];
+      const float* __restrict mr = &m_re_[static_cast<std::size_t>(v) * nbs_];
+      const float* __restrict mi = &m_im_[static_cast<std::size_t>(v) * nbs_];
       for (int b = 0; b < nbs_; ++b) {
         pr[b] += wr[b] * mr[b] - wi[b] * mi[b];
         pi[b] += wr[b] * mi[b] + wi[b] * mr[b];
@@ -254,7 +268,7 @@ void GridDynamics::ApplyOperator() {
 void GridDynamics::Run(int n, double h, const float* i_view) {
   if (n <= 0) return;
   const float alpha = static_cast<float>(h / o_.tau);
-  const int k = o_.k;
+  const float* inj = i_view ? i_view : zero_view_.data();
   Fold();
   for (int step = 0; step < n; ++step) {
     ApplyOperator();
@@ -264,20 +278,11 @@ void GridDynamics::Run(int n, double h, const float* i_view) {
       float* mv = &m_[static_cast<std::size_t>(v) * N_ * N_];
       for (int ty = 0; ty < N_; ++ty) {
         const int row = (ty % n_) * V_ + v;
-        const float* hrow = &hfold_(row, 0);
-        float* frow = &f_(row, 0);
-        float* mrow = mv + ty * N_;
-        const float* irow = i_view ? i_view + ty * N_ : nullptr;
-        for (int a = 0; a < k; ++a) {
-          float* mt = mrow + a * n_;
-          const float* it = irow ? irow + a * n_ : nullptr;
-          for (int j = 0; j < n_; ++j) {
-            const float x = hrow[j] + cv + (it ? it[j] : 0.f);
-            const float rate = x > 0.f ? x : 0.f;
-            const float mn = mt[j] + alpha * (rate - mt[j]);
-            mt[j] = mn;
-            frow[j] += mn;
-          }
+        UpdateRow(&hfold_(row, 0), inj + ty * N_, cv, alpha, N_, mv + ty * N_);
+        float* __restrict frow = &f_(row, 0);
+        const float* __restrict mrow = mv + ty * N_;
+        for (int a = 0; a < N_; a += n_) {
+          for (int j = 0; j < n_; ++j) frow[j] += mrow[a + j];
         }
       }
     }
@@ -293,7 +298,7 @@ std::vector<float> GridDynamics::RecurrentInput() {
     for (int ty = 0; ty < N_; ++ty) {
       for (int tx = 0; tx < N_; ++tx) {
         h[(static_cast<std::size_t>(v) * N_ + ty) * N_ + tx] =
-            hfold_((ty % n_) * V_ + v, tx % n_) + bias_;
+            hfold_((ty % n_) * V_ + v, tx) + bias_;
       }
     }
   }

@@ -35,7 +35,7 @@ class GridDynamics {
   void ApplyOperator();  // F_ -> hfold_
 
   GridOptions o_;
-  int N_, n_, nn_, V_;  // n_theta, folded side, n_nu, n_nu^2
+  int N_, n_, nn_, V_;      // n_theta, folded side, n_nu, n_nu^2
   int hx_, ny_, nb_, nbs_;  // half-spectrum x bins, y bins, bins, padded bin stride
   int rank_ = 0;
   std::vector<float> nu_;  // velocity coordinates of one axis
@@ -45,8 +45,10 @@ class GridDynamics {
   MatF ex_, ey_, u_, einv_, rx_;
   std::vector<float> w_re_, w_im_;  // [r][v][b]
   // Work buffers.
-  MatF f_, g_, y_, p_, hc_, hy_, z_, g2_, hfold_;
+  MatF f_, g_, y_, p_, hc_, hy_, z_, g2_;
+  MatF hfold_;                      // recurrent input, rows (ty mod n, v), all n_theta columns
   std::vector<float> m_re_, m_im_;  // [v][b]
+  std::vector<float> zero_view_;    // I_view when nothing is injected
 };
 
 }  // namespace cogmap::grid

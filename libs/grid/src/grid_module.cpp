@@ -95,8 +95,7 @@ double GridModule::NeuralVelocity(double V) const {
          options_.k;
 }
 
-void GridModule::Integrate(double seconds, double ux, double uy,
-                           const std::vector<float>& i_view) {
+void GridModule::Integrate(double seconds, double ux, double uy, const std::vector<float>& i_view) {
   if (!(seconds > 0)) return;
   const int n = static_cast<int>(std::ceil(seconds / options_.max_substep - 1e-9));
   dynamics_->SetVelocity(ux, uy);

@@ -145,6 +145,59 @@ void SpeedLaw(const HdOptions& base) {
   std::printf("  worst |speed/V - 1| = %.3f %%\n", 100 * worst);
 }
 
+// Checks of the constants taken from notes/attractor-parameters.md.
+void Sensitivity(const HdOptions& base) {
+  std::printf("[sensitivity] bump formation (20 random starts, 1 s at V = 0) vs step h/tau\n");
+  for (double ratio : {0.5, 0.6, 0.7, 0.72, 0.75, 0.83, 1.0}) {
+    int formed = 0;
+    for (int seed = 1; seed <= 20; ++seed) {
+      HdNetwork net(RandomStart(base, seed));
+      const double h = ratio * base.tau;
+      net.Integrate(std::round(1.0 / h) * h, 0.0, nullptr, static_cast<int>(std::round(1.0 / h)));
+      const auto m = net.activity();
+      const bool finite = std::all_of(m.begin(), m.end(), [](float x) { return std::isfinite(x); });
+      formed += finite && Formed(net);
+    }
+    std::printf("  h = %.2f tau: %2d / 20 formed one bump\n", ratio, formed);
+  }
+  std::printf("[sensitivity] low-rate speed law vs n_theta (bump pinned by the theta samples)\n");
+  for (int nt : {128, 192, 256}) {
+    HdOptions o = base;
+    o.n_theta = nt;
+    std::printf("  n_theta %3d: speed/V", nt);
+    for (double V : {0.005, 0.01, 0.02}) {
+      HdNetwork net(o);
+      net.Integrate(0.5, V, nullptr);
+      double total = 0, prev = net.Heading();
+      for (int i = 0; i < 100; ++i) {
+        net.Integrate(0.1, V, nullptr);
+        total += WrapAngle(net.Heading() - prev);
+        prev = net.Heading();
+      }
+      std::printf("  V=%.3f: %.4f", V, total / 10.0 / V);
+    }
+    std::printf("\n");
+  }
+  std::printf("[sensitivity] bumps along nu vs lambda * L_r (V = 0, 2 s from random start 1)\n");
+  for (double lL : {0.5 * M_PI, 0.75 * M_PI, M_PI, 1.25 * M_PI}) {
+    HdOptions o = RandomStart(base, 1);
+    o.lambda = lL / o.L_r;
+    HdNetwork net(o);
+    net.Integrate(2.0, 0.0, nullptr);
+    // Count runs above half max along nu of the row sums.
+    std::vector<float> rows(o.n_nu, 0.f);
+    for (int k = 0; k < o.n_nu; ++k) {
+      for (int j = 0; j < o.n_theta; ++j) rows[k] += net.activity()[k * o.n_theta + j];
+    }
+    const float peak = *std::max_element(rows.begin(), rows.end());
+    int runs = 0;
+    for (int k = 0; k < o.n_nu; ++k)
+      runs += rows[k] > 0.5f * peak && (k == 0 || rows[k - 1] <= 0.5f * peak);
+    std::printf("  lambda L_r = %.2f pi: %d bump(s) along nu, theta bumps %d\n", lL / M_PI, runs,
+                CountBumps(net.ThetaProfile()));
+  }
+}
+
 struct Kitti {
   std::vector<cogmap::Odometry> odo;
   std::vector<double> yaw;  // unwrapped integrated yaw of the ground truth
@@ -223,7 +276,7 @@ void SubstepConvergence(const HdOptions& base, const Kitti& k) {
   HdOptions ref_o = base;
   ref_o.max_substep = 0.0003125;
   const Trace ref = RunKitti(ref_o, k);
-  for (double h : {0.0071, 0.005, 0.0025, 0.00125, 0.000625}) {
+  for (double h : {0.007, 0.005, 0.0025, 0.00125, 0.000625}) {
     HdOptions o = base;
     o.max_substep = h;
     const Trace tr = RunKitti(o, k);
@@ -336,13 +389,13 @@ void Figures(const HdOptions& o, const Kitti* k, const Args& a) {
   cv::imwrite(path, out);
   std::printf("[figures] wrote %s\n", path.c_str());
 
-  HdNetwork net(RandomStart(o, 1));
+  HdNetwork net(RandomStart(o, 6));
   std::vector<cv::Mat> steps;
   double t = 0;
   for (double until : {0.0, 0.05, 0.1, 0.2, 0.4}) {
     net.Integrate(until - t, 0.0, nullptr);
     t = until;
-    std::snprintf(buf, sizeof buf, "random start (seed 1), t = %.2f s", t);
+    std::snprintf(buf, sizeof buf, "random start (seed 6), t = %.2f s", t);
     steps.push_back(Panel(net.activity(), o.n_theta, o.n_nu, buf));
   }
   cv::vconcat(steps, out);
@@ -370,10 +423,12 @@ int main(int argc, char** argv) {
   app.add_option("--drift-seconds", a.drift_seconds, "simulated time of the drift run");
   app.add_option("--formation-seeds", a.formation_seeds, "random starts to try");
   app.add_option("--sections", sections,
-                 "formation drift speed substep kitti calib figures (default: all)");
+                 "formation sensitivity drift speed substep kitti calib figures (default: all)");
   CLI11_PARSE(app, argc, argv);
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   if (sections.empty()) {
-    sections = {"formation", "drift", "speed", "substep", "kitti", "calib", "figures"};
+    sections = {"formation", "sensitivity", "drift", "speed",
+                "substep",   "kitti",       "calib", "figures"};
   }
   a.sections.insert(sections.begin(), sections.end());
   const HdOptions o =
@@ -386,6 +441,7 @@ int main(int argc, char** argv) {
   const bool have_kitti = !a.poses.empty() && !a.times.empty();
   if (have_kitti && (has("kitti") || has("substep") || has("figures"))) kitti = LoadKitti(a);
   if (has("formation")) Formation(o, a.formation_seeds);
+  if (has("sensitivity")) Sensitivity(o);
   if (has("drift")) Drift(o, a.drift_seconds);
   if (has("speed")) SpeedLaw(o);
   if (has("substep") && have_kitti) SubstepConvergence(o, kitti);

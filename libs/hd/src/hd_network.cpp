@@ -129,12 +129,16 @@ void HdNetwork::VelocityInput(double V, std::vector<float>* input_nu) const {
   }
 }
 
-void HdNetwork::Integrate(double duration, double V, const std::vector<float>* injection) {
+void HdNetwork::Integrate(double duration, double V, const std::vector<float>* injection,
+                          int substeps) {
   if (!(duration > 0)) return;
   if (injection != nullptr && static_cast<int>(injection->size()) != nt_) {
     throw std::invalid_argument("HdNetwork::Integrate: injection must have n_theta values");
   }
-  const int n = std::max(1, static_cast<int>(std::ceil(duration / options_.max_substep - 1e-9)));
+  const int n =
+      substeps > 0
+          ? substeps
+          : std::max(1, static_cast<int>(std::ceil(duration / options_.max_substep - 1e-9)));
   const float rate = static_cast<float>(duration / n / options_.tau);
   std::vector<float> input_nu;
   VelocityInput(V, &input_nu);

@@ -241,19 +241,26 @@ TEST(HdNetwork, CalibrationReturnsDisplacedBumpLikeFig6) {
   ASSERT_NEAR(std::abs(WrapAngle(net.Heading() - stored)), 90 * kDeg, 1 * kDeg);
   HdNetwork control = net;
 
+  // The view recurs on three consecutive frames, as when a car passes a known place.
   ViewActivation seen;
   seen.view_id = 42;
   const HdState s1 = net.Step(Odo(20, 0.1, 0.0), &seen);
   EXPECT_TRUE(s1.calibrated);
   EXPECT_EQ(net.injection_frames_left(), net.options().injection.frames - 1);
-  for (int i = 21; i < 21 + net.options().injection.frames; ++i)
-    net.Step(Odo(i, 0.1, 0.0), nullptr);
-  std::cout << "after " << net.options().injection.frames << " frames of injection: error "
-            << WrapAngle(net.Heading() - stored) / kDeg << " deg\n";
-  EXPECT_NEAR(WrapAngle(net.Heading() - stored), 0.0, 1 * kDeg);
+  const double after_one = WrapAngle(net.Heading() - stored);
+  net.Step(Odo(21, 0.1, 0.0), &seen);
+  net.Step(Odo(22, 0.1, 0.0), &seen);
+  const double after_three = WrapAngle(net.Heading() - stored);
+  std::cout << "error after 1 frame of injection " << after_one / kDeg << " deg, after 3 "
+            << after_three / kDeg << " deg\n";
+  EXPECT_NEAR(after_one, 0.0, 2 * kDeg);
+  EXPECT_NEAR(after_three, 0.0, 0.1 * kDeg);
   EXPECT_EQ(CountBumps(net.ThetaProfile()), 1);
+  for (int i = 23; i < 23 + net.options().injection.frames; ++i)
+    net.Step(Odo(i, 0.1, 0.0), nullptr);
   EXPECT_EQ(net.injection_frames_left(), 0);
   EXPECT_FALSE(net.Step(Odo(30, 0.1, 0.0), nullptr).calibrated);
+  EXPECT_NEAR(WrapAngle(net.Heading() - stored), 0.0, 0.1 * kDeg);
 
   // Control: an invalid view, or an unknown one, does not calibrate.
   ViewActivation invalid = seen;
@@ -266,7 +273,9 @@ TEST(HdNetwork, CalibrationReturnsDisplacedBumpLikeFig6) {
 }
 
 TEST(HdNetwork, SerializeRoundTripContinuesBitIdentically) {
-  HdNetwork a(HdOptions{});
+  HdOptions o;
+  o.injection.frames = 3;
+  HdNetwork a(o);
   ViewActivation v;
   for (int i = 1; i <= 30; ++i) {
     v.view_id = static_cast<std::uint32_t>(i % 7);
@@ -276,7 +285,9 @@ TEST(HdNetwork, SerializeRoundTripContinuesBitIdentically) {
   ASSERT_GT(a.injection_frames_left(), 0);  // checkpoint in the middle of an injection
   const std::string bytes = a.SerializeState();
 
-  HdNetwork b(RandomStart(99));
+  HdOptions ob = RandomStart(99);
+  ob.injection.frames = 3;
+  HdNetwork b(ob);
   b.DeserializeState(bytes);
   EXPECT_EQ(b.SerializeState(), bytes);
   for (int i = 31; i <= 60; ++i) {

@@ -25,11 +25,24 @@ LocalViewOptions BenchOptions() {
   return o;
 }
 
+// Fixed per-frame cost: bad-image check + crop + downsample + blur + patch normalisation.
+void BM_MakeTemplate(benchmark::State& state) {
+  const LocalViewOptions o = BenchOptions();
+  const cv::Mat img = RandomScene(42, {1241, 376});
+  for (auto _ : state) {
+    const ImageQuality q = CheckImage(img(CropRect(img.size(), o)), o);
+    benchmark::DoNotOptimize(q);
+    benchmark::DoNotOptimize(MakeTemplate(img, o));
+  }
+  state.SetLabel("1241x376 input");
+}
+
 void BM_StepSynthetic(benchmark::State& state) {
   const LocalViewOptions o = BenchOptions();
   LocalViewCells cells(o);
   const int n = static_cast<int>(state.range(0));
-  for (int i = 0; i < n; ++i) cells.AddCellForTesting(i, MakeTemplate(RandomScene(i, {320, 96}), o));
+  for (int i = 0; i < n; ++i)
+    cells.AddCellForTesting(i, MakeTemplate(RandomScene(i, {320, 96}), o));
   const cv::Mat query = RandomScene(123456, {1241, 376});
   std::uint64_t seq = n;
   for (auto _ : state) {
@@ -92,6 +105,7 @@ void RunReal(benchmark::State& state, bool pruning) {
 void BM_StepRealKitti(benchmark::State& state) { RunReal(state, true); }
 void BM_NoPruning(benchmark::State& state) { RunReal(state, false); }
 
+BENCHMARK(BM_MakeTemplate)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepSynthetic)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepRealKitti)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoPruning)->Arg(3000)->Unit(benchmark::kMillisecond);

@@ -17,6 +17,7 @@ void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("crop_bottom", &o->crop_bottom, 0.0, 1.0);
   r.Get("template_width", &o->template_width, 8, 1024);
   r.Get("template_height", &o->template_height, 1, 256);
+  r.Get("smoothing_sigma", &o->smoothing_sigma, 0.0, 8.0);
   r.Get("patch_radius", &o->patch_radius, 0, 32);
   r.Get("max_shift", &o->max_shift, 0, 512);
   r.Get("shift_step", &o->shift_step, 1, 64);
@@ -53,8 +54,8 @@ bool LocalViewCells::Competes(const ViewCell& c, const ViewCell& best) const {
   return d > static_cast<std::uint64_t>(options_.competitor_exclusion_frames);
 }
 
-void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_seq,
-                              Candidate* best, Candidate* second) const {
+void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_seq, Candidate* best,
+                              Candidate* second) const {
   constexpr double kNone = std::numeric_limits<double>::infinity();
   const std::uint32_t npos = std::numeric_limits<std::uint32_t>::max();
   *best = {npos, kNone, 0};
@@ -67,8 +68,8 @@ void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_s
   for (std::uint32_t i = 0; i < cells_.size(); ++i) {
     if (!Eligible(cells_[i], frame_seq)) continue;
     eligible.push_back(i);
-    matches[i] = MatchShifted(current, cells_[i].view, options_.max_shift, options_.shift_step,
-                              best->score);
+    matches[i] =
+        MatchShifted(current, cells_[i].view, options_.max_shift, options_.shift_step, best->score);
     if (matches[i].exact && matches[i].score < best->score)
       *best = {i, matches[i].score, matches[i].shift};
   }
@@ -114,8 +115,18 @@ ViewActivation LocalViewCells::Evaluate(std::uint64_t frame_seq, std::int64_t t_
     return out;
   }
   *current = MakeTemplate(left, options_);
+  return Decide(frame_seq, t_ns, *current, shift);
+}
+
+ViewActivation LocalViewCells::Decide(std::uint64_t frame_seq, std::int64_t t_ns,
+                                      const ViewTemplate& current, int* shift) const {
+  ViewActivation out;
+  out.frame_seq = frame_seq;
+  out.t_ns = t_ns;
+  out.score = 1.0;
+  out.second_score = 1.0;
   Candidate best, second;
-  FindBest(*current, frame_seq, &best, &second);
+  FindBest(current, frame_seq, &best, &second);
   if (std::isfinite(best.score)) out.score = best.score;
   if (std::isfinite(second.score)) out.second_score = second.score;
   *shift = best.shift;
@@ -140,7 +151,18 @@ ViewActivation LocalViewCells::Peek(std::uint64_t frame_seq, std::int64_t t_ns,
 ViewActivation LocalViewCells::Step(std::uint64_t frame_seq, std::int64_t t_ns,
                                     const cv::Mat& left) {
   ViewTemplate current;
-  const ViewActivation out = Evaluate(frame_seq, t_ns, left, &current, &last_quality_, &last_shift_);
+  const ViewActivation out =
+      Evaluate(frame_seq, t_ns, left, &current, &last_quality_, &last_shift_);
+  if (out.novel) cells_.push_back({out.view_id, frame_seq, t_ns, false, std::move(current)});
+  return out;
+}
+
+ViewActivation LocalViewCells::StepTemplate(std::uint64_t frame_seq, std::int64_t t_ns,
+                                            ViewTemplate current) {
+  if (current.width != options_.template_width || current.height != options_.template_height)
+    throw std::invalid_argument("LocalViewCells::StepTemplate: template size differs from options");
+  last_quality_ = ImageQuality::kOk;
+  const ViewActivation out = Decide(frame_seq, t_ns, current, &last_shift_);
   if (out.novel) cells_.push_back({out.view_id, frame_seq, t_ns, false, std::move(current)});
   return out;
 }
@@ -155,7 +177,8 @@ std::string LocalViewCells::SerializeState() const {
   state.set_version(1);
   state.set_template_width(static_cast<std::uint32_t>(options_.template_width));
   state.set_template_height(static_cast<std::uint32_t>(options_.template_height));
-  const std::size_t n = static_cast<std::size_t>(options_.template_width) * options_.template_height;
+  const std::size_t n =
+      static_cast<std::size_t>(options_.template_width) * options_.template_height;
   for (const ViewCell& c : cells_) {
     proto::ViewCell* p = state.add_cells();
     p->set_id(c.id);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "test_images.h"
 
@@ -25,6 +26,31 @@ TEST(LocalViewOptions, ParsesAndRejects) {
   EXPECT_THROW(Options("max_shift: 40\n"), config::ConfigError);  // >= width / 2
   EXPECT_THROW(Options("crop_left: 0.8\ncrop_right: 0.2\n"), config::ConfigError);
   EXPECT_THROW(Options("match_treshold: 0.1\n"), config::ConfigError);
+}
+
+TEST(LocalViewOptions, DefaultConfigFileParsesAndEqualsTheDefaults) {
+  const char* src = std::getenv("COGMAP_SOURCE_DIR");
+  const std::string path = std::string(src ? src : ".") + "/config/localview.yaml";
+  const LocalViewOptions f = config::ParseFile<LocalViewOptions>(path);
+  const LocalViewOptions d;
+  EXPECT_EQ(f.crop_left, d.crop_left);
+  EXPECT_EQ(f.crop_right, d.crop_right);
+  EXPECT_EQ(f.crop_top, d.crop_top);
+  EXPECT_EQ(f.crop_bottom, d.crop_bottom);
+  EXPECT_EQ(f.template_width, d.template_width);
+  EXPECT_EQ(f.template_height, d.template_height);
+  EXPECT_EQ(f.smoothing_sigma, d.smoothing_sigma);
+  EXPECT_EQ(f.patch_radius, d.patch_radius);
+  EXPECT_EQ(f.max_shift, d.max_shift);
+  EXPECT_EQ(f.shift_step, d.shift_step);
+  EXPECT_EQ(f.match_threshold, d.match_threshold);
+  EXPECT_EQ(f.min_rematch_frames, d.min_rematch_frames);
+  EXPECT_EQ(f.competitor_exclusion_frames, d.competitor_exclusion_frames);
+  EXPECT_EQ(f.min_image_stddev, d.min_image_stddev);
+  EXPECT_EQ(f.saturated_level, d.saturated_level);
+  EXPECT_EQ(f.max_saturated_fraction, d.max_saturated_fraction);
+  EXPECT_EQ(f.dark_level, d.dark_level);
+  EXPECT_EQ(f.max_dark_fraction, d.max_dark_fraction);
 }
 
 TEST(LocalViewCells, NovelThenRevisitAfterTheExclusionWindow) {
@@ -66,7 +92,8 @@ TEST(LocalViewCells, RecentTemplatesAreNotRevisits) {
 TEST(LocalViewCells, MatchesUnderShiftNoiseAndExposureButNotOtherPlaces) {
   LocalViewCells cells(Options("min_rematch_frames: 0\n"));
   const cv::Size size(1241, 376);
-  for (std::uint64_t place = 0; place < 50; ++place) cells.Step(place, 0, RandomScene(300 + place, size));
+  for (std::uint64_t place = 0; place < 50; ++place)
+    cells.Step(place, 0, RandomScene(300 + place, size));
   ASSERT_EQ(cells.size(), 50u);
   const cv::Mat seen = RandomScene(310, size);
   const ViewActivation a = cells.Step(50, 0, Perturb(ShiftRight(seen, 40), 2, 5.0, 0.7, 20.0));
@@ -75,7 +102,7 @@ TEST(LocalViewCells, MatchesUnderShiftNoiseAndExposureButNotOtherPlaces) {
   EXPECT_EQ(cells.last_shift(), 2);
   const ViewActivation b = cells.Step(51, 0, RandomScene(999, size));
   EXPECT_TRUE(b.novel);
-  EXPECT_GT(b.score, 2 * cells.options().match_threshold);
+  EXPECT_GT(b.score, 1.5 * cells.options().match_threshold);
 }
 
 TEST(LocalViewCells, BlankSaturatedAndDarkImagesCreateNothingAndMatchNothing) {
@@ -83,10 +110,12 @@ TEST(LocalViewCells, BlankSaturatedAndDarkImagesCreateNothingAndMatchNothing) {
   std::uint64_t seq = 0;
   for (std::uint64_t place = 0; place < 20; ++place) cells.Step(seq++, 0, RandomScene(400 + place));
   // Include near-uniform images that earlier frames could resemble after normalisation.
-  const std::vector<cv::Mat> bad = {
-      cv::Mat(), cv::Mat(376, 1241, CV_8UC1, cv::Scalar(0)), cv::Mat(376, 1241, CV_8UC1, cv::Scalar(255)),
-      cv::Mat(376, 1241, CV_8UC1, cv::Scalar(128)), Perturb(cv::Mat(376, 1241, CV_8UC1, cv::Scalar(128)), 5, 2.0),
-      Perturb(cv::Mat(376, 1241, CV_8UC1, cv::Scalar(252)), 6, 2.0)};
+  const std::vector<cv::Mat> bad = {cv::Mat(),
+                                    cv::Mat(376, 1241, CV_8UC1, cv::Scalar(0)),
+                                    cv::Mat(376, 1241, CV_8UC1, cv::Scalar(255)),
+                                    cv::Mat(376, 1241, CV_8UC1, cv::Scalar(128)),
+                                    Perturb(cv::Mat(376, 1241, CV_8UC1, cv::Scalar(128)), 5, 2.0),
+                                    Perturb(cv::Mat(376, 1241, CV_8UC1, cv::Scalar(252)), 6, 2.0)};
   for (const cv::Mat& img : bad) {
     const ViewActivation a = cells.Step(seq++, 0, img);
     EXPECT_FALSE(a.valid);

@@ -37,19 +37,32 @@ cv::Rect CropRect(cv::Size size, const LocalViewOptions& o) {
   const int y1 = static_cast<int>(std::ceil(o.crop_bottom * size.height));
   const int x = std::clamp(x0, 0, std::max(size.width - 1, 0));
   const int y = std::clamp(y0, 0, std::max(size.height - 1, 0));
-  return {x, y, std::max(1, std::min(x1, size.width) - x), std::max(1, std::min(y1, size.height) - y)};
+  return {x, y, std::max(1, std::min(x1, size.width) - x),
+          std::max(1, std::min(y1, size.height) - y)};
 }
 
 ImageQuality CheckImage(const cv::Mat& cropped, const LocalViewOptions& o) {
   if (cropped.empty()) return ImageQuality::kEmpty;
+  // One pass: a grey-level histogram gives the saturated and dark fractions and the contrast.
+  std::uint64_t hist[256] = {};
+  for (int y = 0; y < cropped.rows; ++y) {
+    const std::uint8_t* p = cropped.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cropped.cols; ++x) ++hist[p[x]];
+  }
   const double n = static_cast<double>(cropped.total());
-  const double saturated = cv::countNonZero(cropped >= o.saturated_level) / n;
-  if (saturated > o.max_saturated_fraction) return ImageQuality::kSaturated;
-  const double dark = cv::countNonZero(cropped <= o.dark_level) / n;
-  if (dark > o.max_dark_fraction) return ImageQuality::kDark;
-  cv::Scalar mean, stddev;
-  cv::meanStdDev(cropped, mean, stddev);
-  if (stddev[0] < o.min_image_stddev) return ImageQuality::kUniform;
+  std::uint64_t saturated = 0, dark = 0;
+  double sum = 0, sum_sq = 0;
+  for (int v = 0; v < 256; ++v) {
+    if (v >= o.saturated_level) saturated += hist[v];
+    if (v <= o.dark_level) dark += hist[v];
+    sum += static_cast<double>(v) * hist[v];
+    sum_sq += static_cast<double>(v) * v * hist[v];
+  }
+  if (saturated / n > o.max_saturated_fraction) return ImageQuality::kSaturated;
+  if (dark / n > o.max_dark_fraction) return ImageQuality::kDark;
+  const double mean = sum / n;
+  const double stddev = std::sqrt(std::max(0.0, sum_sq / n - mean * mean));
+  if (stddev < o.min_image_stddev) return ImageQuality::kUniform;
   return ImageQuality::kOk;
 }
 
@@ -59,12 +72,19 @@ ViewTemplate MakeTemplate(const cv::Mat& left, const LocalViewOptions& o) {
   cv::resize(crop, small, cv::Size(o.template_width, o.template_height), 0, 0, cv::INTER_AREA);
   cv::Mat f;
   small.convertTo(f, CV_32F);
+  // Area averaging alone aliases: a scene moved by half a template column changes many values
+  // by half their range. A little blur makes the score degrade smoothly with sub-column shifts.
+  if (o.smoothing_sigma > 0)
+    cv::GaussianBlur(f, f, cv::Size(0, 0), o.smoothing_sigma, o.smoothing_sigma,
+                     cv::BORDER_REFLECT);
   ViewTemplate t;
   t.width = o.template_width;
   t.height = o.template_height;
   t.pixels.assign(static_cast<std::size_t>(t.width) * t.height + 16, 0);
   if (o.patch_radius <= 0) {
-    for (int y = 0; y < t.height; ++y) std::copy_n(small.ptr<std::uint8_t>(y), t.width, &t.pixels[y * t.width]);
+    for (int y = 0; y < t.height; ++y)
+      for (int x = 0; x < t.width; ++x)
+        t.pixels[y * t.width + x] = cv::saturate_cast<std::uint8_t>(f.at<float>(y, x));
     return t;
   }
   // Patch normalisation: each pixel relative to the mean and spread of its neighbourhood, which
@@ -127,16 +147,20 @@ std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored
     }
     if (has_tail) {
       // Reads up to 15 bytes past the row: the next row or the buffer's padding, masked off.
-      const __m128i va = _mm_and_si128(mask, _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 16 * full)));
-      const __m128i vb = _mm_and_si128(mask, _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * full)));
+      const __m128i va =
+          _mm_and_si128(mask, _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 16 * full)));
+      const __m128i vb =
+          _mm_and_si128(mask, _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * full)));
       acc = _mm_add_epi64(acc, _mm_sad_epu8(va, vb));
     }
     if ((y & 3) == 3) {  // early termination every 4 rows
-      sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+      sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) +
+                                       _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
       if (sum > bound) return sum;
     }
   }
-  sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+  sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) +
+                                   _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
 #else
   for (int y = 0; y < current.height; ++y) {
     const std::uint8_t* a = current.row(y) + a_off;
@@ -162,9 +186,8 @@ ShiftMatch MatchShifted(const ViewTemplate& current, const ViewTemplate& stored,
       const int shift = sign * k;
       const double norm = 255.0 * OverlapPixels(current, shift);
       const double sad_bound = bound * norm;
-      const std::uint32_t bound_int =
-          sad_bound >= 4.0e9 ? std::numeric_limits<std::uint32_t>::max()
-                             : static_cast<std::uint32_t>(sad_bound);
+      const std::uint32_t bound_int = sad_bound >= 4.0e9 ? std::numeric_limits<std::uint32_t>::max()
+                                                         : static_cast<std::uint32_t>(sad_bound);
       const std::uint32_t sad = ShiftedSad(current, stored, shift, bound_int);
       const double score = sad / norm;
       if (sad <= bound_int) {

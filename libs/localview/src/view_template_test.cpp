@@ -45,7 +45,8 @@ TEST(ViewTemplate, SimdSadEqualsReferenceForEveryShiftAndWidth) {
     const ViewTemplate b = MakeTemplate(RandomScene(3), o);
     for (int s = -width / 2 + 1; s < width / 2; ++s) {
       const std::uint32_t big = 1u << 30;
-      EXPECT_EQ(ShiftedSad(a, b, s, big), ReferenceSad(a, b, s)) << "width " << width << " shift " << s;
+      EXPECT_EQ(ShiftedSad(a, b, s, big), ReferenceSad(a, b, s))
+          << "width " << width << " shift " << s;
     }
   }
 }
@@ -82,8 +83,8 @@ TEST(ViewTemplate, PatchNormalisationRemovesGainAndOffset) {
   const ViewTemplate darker = MakeTemplate(Perturb(img, 8, 0.0, 0.6, 10.0), o);
   EXPECT_LT(MatchShifted(darker, a, 0, 1, 2.0).score, 0.01);
   o.patch_radius = 0;  // without it the same change is a large difference
-  EXPECT_GT(MatchShifted(MakeTemplate(Perturb(img, 8, 0.0, 0.6, 10.0), o), MakeTemplate(img, o), 0, 1,
-                         2.0)
+  EXPECT_GT(MatchShifted(MakeTemplate(Perturb(img, 8, 0.0, 0.6, 10.0), o), MakeTemplate(img, o), 0,
+                         1, 2.0)
                 .score,
             0.1);
 }

@@ -16,13 +16,18 @@ inline std::uint32_t Mix(std::uint32_t h) {
   return h;
 }
 
+constexpr std::uint32_t kPrimeX = 0x8DA6B343U, kPrimeY = 0xD8163841U, kPrimeZ = 0xCB1AB31FU;
+
+// Lattice hash; one finaliser over a linear combination keeps it cheap (it is evaluated four
+// times per noise octave per pixel).
 inline std::uint32_t Hash2(std::int32_t x, std::int32_t y, std::uint32_t seed) {
-  return Mix(static_cast<std::uint32_t>(x) * 0x9E3779B1U ^
-             Mix(static_cast<std::uint32_t>(y) * 0x85EBCA77U ^ seed));
+  return Mix(static_cast<std::uint32_t>(x) * kPrimeX + static_cast<std::uint32_t>(y) * kPrimeY +
+             seed * 0x9E3779B1U);
 }
 
 inline std::uint32_t Hash3(std::int32_t x, std::int32_t y, std::int32_t z, std::uint32_t seed) {
-  return Hash2(x, y, Mix(static_cast<std::uint32_t>(z) * 0xC2B2AE3DU ^ seed));
+  return Mix(static_cast<std::uint32_t>(x) * kPrimeX + static_cast<std::uint32_t>(y) * kPrimeY +
+             static_cast<std::uint32_t>(z) * kPrimeZ + seed * 0x9E3779B1U);
 }
 
 // Uniform in [0, 1).
@@ -40,8 +45,10 @@ inline float Value2(float x, float y, std::uint32_t seed) {
   const float fx = std::floor(x), fy = std::floor(y);
   const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy);
   const float tx = Smooth(x - fx), ty = Smooth(y - fy);
-  const float a = Signed(Hash2(ix, iy, seed)), b = Signed(Hash2(ix + 1, iy, seed));
-  const float c = Signed(Hash2(ix, iy + 1, seed)), d = Signed(Hash2(ix + 1, iy + 1, seed));
+  const std::uint32_t base = static_cast<std::uint32_t>(ix) * kPrimeX +
+                             static_cast<std::uint32_t>(iy) * kPrimeY + seed * 0x9E3779B1U;
+  const float a = Signed(Mix(base)), b = Signed(Mix(base + kPrimeX));
+  const float c = Signed(Mix(base + kPrimeY)), d = Signed(Mix(base + kPrimeX + kPrimeY));
   return Lerp(Lerp(a, b, tx), Lerp(c, d, tx), ty);
 }
 
@@ -51,11 +58,13 @@ inline float Value3(float x, float y, float z, std::uint32_t seed) {
   const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy),
              iz = static_cast<std::int32_t>(fz);
   const float tx = Smooth(x - fx), ty = Smooth(y - fy), tz = Smooth(z - fz);
+  std::uint32_t base = static_cast<std::uint32_t>(ix) * kPrimeX +
+                       static_cast<std::uint32_t>(iy) * kPrimeY +
+                       static_cast<std::uint32_t>(iz) * kPrimeZ + seed * 0x9E3779B1U;
   float layer[2];
-  for (int k = 0; k < 2; ++k) {
-    const float a = Signed(Hash3(ix, iy, iz + k, seed)), b = Signed(Hash3(ix + 1, iy, iz + k, seed));
-    const float c = Signed(Hash3(ix, iy + 1, iz + k, seed));
-    const float d = Signed(Hash3(ix + 1, iy + 1, iz + k, seed));
+  for (int k = 0; k < 2; ++k, base += kPrimeZ) {
+    const float a = Signed(Mix(base)), b = Signed(Mix(base + kPrimeX));
+    const float c = Signed(Mix(base + kPrimeY)), d = Signed(Mix(base + kPrimeX + kPrimeY));
     layer[k] = Lerp(Lerp(a, b, tx), Lerp(c, d, tx), ty);
   }
   return Lerp(layer[0], layer[1], tz);

@@ -32,8 +32,6 @@ void ReadOptions(config::Reader& r, PhotometricOptions* o) {
 }
 
 void ReadOptions(config::Reader& r, CityOptions* o) {
-  r.Get("blocks_x", &o->blocks_x, 3, 20);
-  r.Get("blocks_z", &o->blocks_z, 2, 20);
   r.Get("block_size", &o->block_size, 40.0, 1000.0);
   r.Get("turn_radius", &o->turn_radius, 3.0, 30.0);
   r.Get("min_speed", &o->min_speed, 1.0, 30.0);

@@ -31,9 +31,7 @@ constexpr float kSkyZenith = 0.58f;
 float Lighting(const Eigen::Vector3f& n) { return 0.58f + 0.5f * std::max(0.0f, n.dot(kSun)); }
 
 // Style parameter k (0..7) of a shape, uniform in [lo, hi].
-float StyleParam(std::uint32_t style, int k, float lo, float hi) {
-  return lo + (hi - lo) * Unit(Mix(style + 0x51ED27U * (k + 1)));
-}
+float StyleParam(const Shape& s, int k, float lo, float hi) { return lo + (hi - lo) * s.param[k]; }
 
 // A pulse that fades to its mean when the period gets smaller than a few pixels.
 float FilteredPulse(float x, float a, float b, float width) {
@@ -43,15 +41,16 @@ float FilteredPulse(float x, float a, float b, float width) {
 
 float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
   const std::uint32_t st = s.style;
-  const float base = StyleParam(st, 0, 0.32f, 0.78f);
-  const float period_u = StyleParam(st, 1, 1.8f, 3.6f);
-  const float period_v = StyleParam(st, 2, 2.8f, 3.7f);
-  const float win_w = StyleParam(st, 3, 0.3f, 0.7f);
-  const float win_h = StyleParam(st, 4, 0.35f, 0.65f);
-  const float glass = StyleParam(st, 5, 0.06f, 0.28f);
+  const float base = StyleParam(s, 0, 0.32f, 0.78f);
+  const float period_u = StyleParam(s, 1, 1.8f, 3.6f);
+  const float period_v = StyleParam(s, 2, 2.8f, 3.7f);
+  const float win_w = StyleParam(s, 3, 0.3f, 0.7f);
+  const float win_h = StyleParam(s, 4, 0.35f, 0.65f);
+  const float glass = StyleParam(s, 5, 0.14f, 0.45f);
   const int kind = static_cast<int>(Mix(st ^ 0xABCDU) % 4U);
-  float a = base * (1.0f + 0.22f * Fbm2(u, v, 5.0f, 6, 0.6f, fp, seed ^ st));
-  // Brick / panel grain at fine scale.
+  float a = base * (1.0f + 0.3f * Fbm2(u, v, 4.0f, 6, 0.72f, fp, seed ^ st));
+  // Plaster grain and brick / panel joints at fine scale (texture for stereo and direct VO).
+  a *= 1.0f + 0.18f * Fbm2(u, v, 0.6f, 3, 0.7f, fp, seed + 11);
   a *= 1.0f + 0.12f * FilteredPulse(v / 0.3f + 0.5f * std::floor(u / 0.9f), 0.0f, 0.2f, fp / 0.3f) -
        0.06f;
   const float cu = u / period_u, cv = v / period_v;
@@ -71,16 +70,16 @@ float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
   // Each window has its own curtains / reflections, so windows are not all alike.
   const auto wi = static_cast<std::int32_t>(std::floor(cu)), wj = static_cast<std::int32_t>(std::floor(cv));
   const float pane = glass * (0.7f + 0.6f * Unit(Hash2(wi, wj, st)));
-  const float glass_tex = pane * (1.0f + 0.3f * Fbm2(u, v, 1.0f, 3, 0.5f, fp, seed + 7));
+  const float glass_tex = pane * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7));
   a = Lerp(a, glass_tex, window);
   // Ground-floor shop band and plinth.
-  if (kind == 3 && v < 3.2f) a = Lerp(a, glass * 0.8f, FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
+  if (kind == 3 && v < 3.2f) a = Lerp(a, glass_tex, FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
   a *= 1.0f - 0.25f * SmoothStep(0.6f, 0.0f, v);
   return a;
 }
 
 float CarPaint(const Shape& s, const Eigen::Vector3f& p, float fp, std::uint32_t seed, bool cabin) {
-  const float paint = StyleParam(s.style, 0, 0.08f, 0.85f);
+  const float paint = StyleParam(s, 0, 0.08f, 0.85f);
   if (cabin) {
     const float h = (s.y_bottom - p.y()) / std::max(0.1f, s.y_bottom - s.y_top);
     const float glass = 0.1f + 0.08f * Fbm2(p.x() + p.z(), p.y(), 0.8f, 3, 0.5f, fp, seed);
@@ -88,7 +87,7 @@ float CarPaint(const Shape& s, const Eigen::Vector3f& p, float fp, std::uint32_t
   }
   const float from_bottom = s.y_bottom - p.y();
   if (from_bottom < 0.35f) return 0.07f;  // tyres and shadow
-  return paint * (1.0f + 0.08f * Fbm2(p.x(), p.z() + p.y(), 1.0f, 3, 0.5f, fp, seed));
+  return paint * (1.0f + 0.22f * Fbm2(p.x() - p.y(), p.z() + p.y(), 0.8f, 3, 0.6f, fp, seed));
 }
 
 }  // namespace
@@ -111,30 +110,46 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
   const float road = static_cast<float>(wo.road_half_width);
   const float walk = static_cast<float>(wo.sidewalk_width);
   const std::uint32_t seed = texture_seed_;
+  const float edge = 0.05f + fp;
+  // Blend weights of asphalt | kerb | sidewalk | verge across the street; only the layers with
+  // a non-zero weight are evaluated.
+  const float w_kerb = SmoothStep(road - edge, road + edge, d);
+  const float w_walk = SmoothStep(road + 0.3f - edge, road + 0.3f + edge, d);
+  const float w_verge = SmoothStep(road + walk - edge, road + walk + edge, d);
   // Large-scale tone changes from street to street.
   const float region = Value2(x / 70.0f, z / 70.0f, seed + 1);
-  // Asphalt: multi-scale grain, blotchy repairs, worn edge line.
-  float asphalt = (0.30f + 0.06f * region) * (1.0f + 0.35f * Fbm2(x, z, 8.0f, 8, 0.62f, fp, seed + 2));
-  const float blot = Value2(x / 3.0f, z / 3.0f, seed + 3);
-  asphalt *= 1.0f + 0.25f * SmoothStep(0.35f, 0.45f + fp, blot) - 0.12f * SmoothStep(-0.35f, -0.45f - fp, blot);
-  const float line = Clamp01(Pulse((d - (road - 0.6f)) / 0.18f, 0.0f, 1.0f, fp / 0.18f)) *
-                     (0.75f + 0.25f * Value2(x / 0.7f, z / 0.7f, seed + 4));
-  asphalt = Lerp(asphalt, 0.78f, line * Clamp01(1.5f - fp * 4));
-  // Sidewalk: slabs on a world-aligned grid, each slab its own tone, dark joints.
-  const float slab = 0.75f + 0.1f * StyleParam(Hash2(static_cast<int>(std::floor(x / 3.0f)),
-                                                     static_cast<int>(std::floor(z / 3.0f)), seed), 0, -1, 1);
-  const auto tx = static_cast<std::int32_t>(std::floor(x / 0.6f)), tz = static_cast<std::int32_t>(std::floor(z / 0.6f));
-  float walkway = 0.48f * slab * (1.0f + 0.14f * (Unit(Hash2(tx, tz, seed + 5)) - 0.5f) * Clamp01(1.2f - fp * 3));
-  walkway *= 1.0f - 0.3f * FilteredPulse(x / 0.6f, 0.0f, 0.06f, fp / 0.6f) -
-             0.3f * FilteredPulse(z / 0.6f, 0.0f, 0.06f, fp / 0.6f);
-  walkway *= 1.0f + 0.15f * Fbm2(x, z, 4.0f, 5, 0.55f, fp, seed + 6);
-  // Verge: grass / gravel / soil patches, distinct per region.
-  float verge = (0.34f + 0.1f * region) * (1.0f + 0.45f * Fbm2(x, z, 12.0f, 8, 0.65f, fp, seed + 8));
-  const float kerb = 0.62f + 0.1f * Value2(x / 0.5f, z / 0.5f, seed + 9);
-  const float edge = 0.05f + fp;
-  float a = Lerp(asphalt, kerb, SmoothStep(road - edge, road + edge, d));
-  a = Lerp(a, walkway, SmoothStep(road + 0.3f - edge, road + 0.3f + edge, d));
-  a = Lerp(a, verge, SmoothStep(road + walk - edge, road + walk + edge, d));
+  float a = 0.0f;
+  if (w_kerb < 1.0f) {
+    // Asphalt: multi-scale grain, blotchy repairs and a worn edge line.
+    float asphalt = (0.30f + 0.06f * region) * (1.0f + 0.75f * Fbm2(x, z, 3.0f, 6, 0.85f, fp, seed + 2));
+    const float blot = Value2(x / 3.0f, z / 3.0f, seed + 3);
+    asphalt *= 1.0f + 0.25f * SmoothStep(0.35f, 0.45f + fp, blot) -
+               0.15f * SmoothStep(-0.35f, -0.45f - fp, blot);
+    const float c = road - 0.5f, hw = 0.08f + 0.5f * fp;
+    const float line = SmoothStep(c - 0.09f - hw, c - 0.09f + hw, d) * SmoothStep(c + 0.09f + hw, c + 0.09f - hw, d);
+    asphalt = Lerp(asphalt, 0.7f + 0.1f * Value2(x / 0.7f, z / 0.7f, seed + 4), line * Clamp01(1.5f - fp * 4));
+    a = asphalt;
+  }
+  if (w_kerb > 0.0f && w_walk < 1.0f) {
+    const float kerb = 0.62f + 0.1f * Value2(x / 0.5f, z / 0.5f, seed + 9);
+    a = Lerp(a, kerb, w_kerb);
+  }
+  if (w_walk > 0.0f && w_verge < 1.0f) {
+    // Sidewalk: slabs on a world-aligned grid, each slab its own tone, dark joints.
+    const float slab = 0.75f + 0.1f * Value2(x / 3.0f, z / 3.0f, seed + 10);
+    const auto tx = static_cast<std::int32_t>(std::floor(x / 0.6f)),
+               tz = static_cast<std::int32_t>(std::floor(z / 0.6f));
+    float walkway = 0.5f * slab * (1.0f + 0.2f * (Unit(Hash2(tx, tz, seed + 5)) - 0.5f) * Clamp01(1.2f - fp * 3));
+    walkway *= 1.0f - 0.3f * FilteredPulse(x / 0.6f, 0.0f, 0.06f, fp / 0.6f) -
+               0.3f * FilteredPulse(z / 0.6f, 0.0f, 0.06f, fp / 0.6f);
+    walkway *= 1.0f + 0.15f * Fbm2(x, z, 4.0f, 4, 0.55f, fp, seed + 6);
+    a = Lerp(a, walkway, w_walk);
+  }
+  if (w_verge > 0.0f) {
+    // Verge: grass / gravel / soil patches, distinct per region.
+    const float verge = (0.34f + 0.1f * region) * (1.0f + 0.5f * Fbm2(x, z, 8.0f, 7, 0.7f, fp, seed + 8));
+    a = Lerp(a, verge, w_verge);
+  }
   return a;
 }
 
@@ -155,8 +170,8 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
     case Material::kWall: {
       const float u = hit.face == 0 ? lz : lx;
       const float v = s.y_bottom - p.y();
-      const float base = StyleParam(s.style, 0, 0.3f, 0.7f);
-      const float slats = FilteredPulse(u / StyleParam(s.style, 1, 0.12f, 0.4f), 0.0f, 0.3f,
+      const float base = StyleParam(s, 0, 0.3f, 0.7f);
+      const float slats = FilteredPulse(u / StyleParam(s, 1, 0.12f, 0.4f), 0.0f, 0.3f,
                                         fp / 0.12f);
       return base * (1.0f + 0.3f * Fbm2(u, v, 2.0f, 5, 0.6f, fp, seed ^ s.style) - 0.25f * slats);
     }
@@ -171,8 +186,8 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
       return 0.22f * (1.0f + 0.4f * Fbm2(std::atan2(lz, lx) * s.half_x * 4.0f, p.y() * 0.5f, 0.6f, 3,
                                          0.5f, fp, seed ^ s.style));
     case Material::kCrown: {
-      const float base = StyleParam(s.style, 0, 0.22f, 0.4f);
-      return base * (1.0f + 0.6f * Fbm3(p.x(), p.y(), p.z(), 1.6f, 5, 0.6f, fp, seed ^ s.style));
+      const float base = StyleParam(s, 0, 0.22f, 0.4f);
+      return base * (1.0f + 1.1f * Fbm3(p.x(), p.y(), p.z(), 1.2f, 5, 0.7f, fp, seed ^ s.style));
     }
   }
   return 0.5f;
@@ -186,7 +201,7 @@ float StereoRenderer::ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& 
     const float k = 400.0f / -d.y();
     const float cx = o.x() + k * d.x(), cz = o.z() + k * d.z();
     const float fp = k * d.norm() / static_cast<float>(calib_.fx);
-    const float cloud = Fbm2(cx, cz, 350.0f, 5, 0.55f, fp, texture_seed_ + 77);
+    const float cloud = Fbm2(cx, cz, 350.0f, 4, 0.55f, fp, texture_seed_ + 77);
     sky += 0.16f * SmoothStep(-0.1f, 0.5f, cloud) * Clamp01((up - 0.02f) * 8.0f);
   }
   return 255.0f * sky;
@@ -203,8 +218,10 @@ float StereoRenderer::Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& 
   }
   *t_out = hit.t;
   const Eigen::Vector3f p = o + hit.t * d;
-  const float cos_incidence = std::max(0.15f, std::abs(hit.normal.dot(d)) / d.norm());
-  const float fp = hit.t * footprint_per_t / cos_incidence;
+  // Footprint between the isotropic and the fully anisotropic one: keeps detail across the
+  // view direction on grazing surfaces (the road) at the price of mild aliasing along it.
+  const float cos_incidence = std::max(0.05f, std::abs(hit.normal.dot(d)) / d.norm());
+  const float fp = hit.t * footprint_per_t / std::sqrt(cos_incidence);
   const float albedo = hit.kind == HitKind::kGround
                            ? ShadeGround(p, fp)
                            : ShadeShape(world_->shapes()[hit.shape], hit, p, fp);
@@ -266,7 +283,7 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
                                                ((hsh >> 16) & 255U) + (hsh >> 24));
           value += sigma * (sum - 510.0f) * (1.0f / 147.8f);
         }
-        out[u] = static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+        out[u] = static_cast<std::uint8_t>(std::clamp(value, 0.0f, 255.0f) + 0.5f);
       }
     }
   });

@@ -90,19 +90,6 @@ void FootprintBounds(const Shape& s, float grow, float* x0, float* x1, float* z0
 
 }  // namespace
 
-float World::Raster::Sample(float x, float z, float* ddx, float* ddz) const {
-  const float gx = std::clamp((x - x0) / step, 0.0f, static_cast<float>(values.cols - 1) - 1e-3f);
-  const float gz = std::clamp((z - z0) / step, 0.0f, static_cast<float>(values.rows - 1) - 1e-3f);
-  const int ix = static_cast<int>(gx), iz = static_cast<int>(gz);
-  const float tx = gx - ix, tz = gz - iz;
-  const float* r0 = values.ptr<float>(iz) + ix;
-  const float* r1 = values.ptr<float>(iz + 1) + ix;
-  const float a = r0[0], b = r0[1], c = r1[0], d = r1[1];
-  if (ddx) *ddx = ((b - a) * (1 - tz) + (d - c) * tz) / step;
-  if (ddz) *ddz = ((c - a) * (1 - tx) + (d - b) * tx) / step;
-  return (a + (b - a) * tx) * (1 - tz) + (c + (d - c) * tx) * tz;
-}
-
 World::World(const std::vector<Eigen::Isometry3d>& route, const WorldOptions& options)
     : World(route, options, {}) {}
 
@@ -175,11 +162,15 @@ void World::BuildRasters() {
   const int gnz = static_cast<int>(std::ceil((max_z_ - min_z_ + 2 * kMargin) / ground_.step)) + 2;
   cv::Mat sum = cv::Mat::zeros(gnz, gnx, CV_32F), weight = cv::Mat::zeros(gnz, gnx, CV_32F);
   const float h = static_cast<float>(options_.camera_height);
-  for (const auto& p : points_) {
-    const int ix = static_cast<int>(std::lround((p.x() - ground_.x0) / ground_.step));
-    const int iz = static_cast<int>(std::lround((p.z() - ground_.z0) / ground_.step));
-    sum.at<float>(iz, ix) += p.y() + h;
-    weight.at<float>(iz, ix) += 1.0f;
+  for (const auto& p : points_) {  // bilinear splat: no quantisation of the positions
+    const float gx = (p.x() - ground_.x0) / ground_.step, gz = (p.z() - ground_.z0) / ground_.step;
+    const int ix = static_cast<int>(gx), iz = static_cast<int>(gz);
+    const float tx = gx - static_cast<float>(ix), tz = gz - static_cast<float>(iz);
+    const float w[4] = {(1 - tx) * (1 - tz), tx * (1 - tz), (1 - tx) * tz, tx * tz};
+    for (int k = 0; k < 4; ++k) {
+      sum.at<float>(iz + k / 2, ix + k % 2) += w[k] * (p.y() + h);
+      weight.at<float>(iz + k / 2, ix + k % 2) += w[k];
+    }
   }
   const double sigma = std::max(0.5, options_.ground_smoothing / ground_.step);
   cv::GaussianBlur(sum, sum, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
@@ -223,13 +214,9 @@ void World::BuildRasters() {
   mask.at<uchar>(to_px(points_[0])) = 0;
   cv::distanceTransform(mask, distance_.values, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   distance_.values *= distance_.step;
+  ground_.Finish();
+  distance_.Finish();
 }
-
-float World::GroundY(float x, float z, float* dydx, float* dydz) const {
-  return ground_.Sample(x, z, dydx, dydz);
-}
-
-float World::RouteDistance(float x, float z) const { return distance_.Sample(x, z); }
 
 float World::ShapeClearance(const Shape& s) const {
   float best = kInf;
@@ -270,6 +257,13 @@ bool World::TryAdd(const Shape& s, float clearance, bool check_overlap) {
   if (check_overlap && Overlaps(s)) return false;
   const int id = static_cast<int>(shapes_.size());
   shapes_.push_back(s);
+  for (int k = 0; k < 8; ++k) {
+    std::uint32_t h = s.style + 0x51ED27U * static_cast<std::uint32_t>(k + 1);
+    h = (h ^ (h >> 16)) * 0x7feb352dU;
+    h = (h ^ (h >> 15)) * 0x846ca68bU;
+    h ^= h >> 16;
+    shapes_.back().param[k] = static_cast<float>(h >> 8) * (1.0f / 16777216.0f);
+  }
   FootprintBounds(s, 0.0f, &x0, &x1, &z0, &z1);
   for (int iz = static_cast<int>((z0 - grid_z0_) / cell_); iz <= static_cast<int>((z1 - grid_z0_) / cell_); ++iz)
     for (int ix = static_cast<int>((x0 - grid_x0_) / cell_); ix <= static_cast<int>((x1 - grid_x0_) / cell_); ++ix)
@@ -510,24 +504,53 @@ bool World::IntersectShape(const Shape& s, const Eigen::Vector3f& o, const Eigen
 }
 
 float World::TraceGround(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const {
+  // f(t) = ray_y(t) - ground_y(t) (y down): negative above the ground, f(0) < 0.
+  auto f = [&](float t) {
+    const Eigen::Vector3f p = o + t * d;
+    return p.y() - GroundY(p.x(), p.z());
+  };
   float gx, gz;
   const float g0 = GroundY(o.x(), o.z(), &gx, &gz);
+  if (o.y() >= g0) return kInf;  // below the ground: nothing sensible to see
+  // Bracket the first crossing, starting from the hit with the local tangent plane.
   const float slope0 = d.y() - gx * d.x() - gz * d.z();
-  if (slope0 <= 1e-6f) return kInf;
-  float t = (g0 - o.y()) / slope0;
-  if (t > 1.5f * t_max) return kInf;
-  // Newton on f(t) = ray_y(t) - ground_y(t), from the hit with the local tangent plane.
-  for (int it = 0; it < 5; ++it) {
-    const Eigen::Vector3f p = o + t * d;
-    const float g = GroundY(p.x(), p.z(), &gx, &gz);
-    const float f = p.y() - g;
-    const float fp = d.y() - gx * d.x() - gz * d.z();
-    if (fp <= 1e-6f) break;
-    const float step = f / fp;
-    t = std::max(1e-3f, t - step);
-    if (std::abs(step) < 1e-4f * t) break;
+  float lo = 0, f_lo = o.y() - g0, hi, f_hi;
+  const float t_plane = slope0 > 1e-7f ? (g0 - o.y()) / slope0 : kInf;
+  if (t_plane < t_max) {
+    hi = t_plane;
+    f_hi = f(hi);
+    if (std::abs(f_hi) < 1e-3f) return hi;  // locally planar ground: the usual case
+    while (f_hi < 0) {
+      if (hi >= t_max) return kInf;
+      lo = hi;
+      f_lo = f_hi;
+      hi = std::min(t_max, hi * 1.25f + 0.5f);
+      f_hi = f(hi);
+    }
+  } else {
+    hi = t_max;
+    f_hi = f(hi);
+    if (f_hi < 0) return kInf;
   }
-  return t <= t_max ? t : kInf;
+  // Illinois regula falsi: converges fast on the smooth height field, never leaves the bracket.
+  int side = 0;
+  for (int it = 0; it < 10 && hi - lo > 2e-4f * hi; ++it) {
+    const float t = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+    const float ft = f(t);
+    if (ft < 0) {
+      lo = t;
+      f_lo = ft;
+      if (side == -1) f_hi *= 0.5f;
+      side = -1;
+    } else {
+      hi = t;
+      f_hi = ft;
+      if (side == 1) f_lo *= 0.5f;
+      side = 1;
+    }
+    if (std::abs(ft) < 1e-3f) return t;  // 1 mm
+  }
+  return f_hi - f_lo != 0 ? (lo * f_hi - hi * f_lo) / (f_hi - f_lo) : hi;
 }
 
 Hit World::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const {
@@ -559,7 +582,7 @@ Hit World::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max
     int mailbox[16];
     int mail_count = 0;
     float t_in = t0;
-    Eigen::Vector3f n;
+    Eigen::Vector3f n(0, -1, 0);
     int face = 0;
     while (t_in < best) {
       const float t_out = std::min(next_x, next_z);
@@ -576,7 +599,7 @@ Hit World::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max
           if (seen) continue;
           mailbox[mail_count++ & 15] = j;
           float t;
-          Eigen::Vector3f nn;
+          Eigen::Vector3f nn(0, -1, 0);
           int ff;
           if (IntersectShape(shapes_[j], o, d, best, &t, &nn, &ff)) {
             best = t;

@@ -8,8 +8,8 @@ PinholeCamera PinholeCamera::Scaled(int level) const {
 }
 
 PinholeCamera CameraFromCalib(const io::StereoCalib& calib) {
-  return {static_cast<float>(calib.fx), static_cast<float>(calib.fy),
-          static_cast<float>(calib.cx), static_cast<float>(calib.cy)};
+  return {static_cast<float>(calib.fx), static_cast<float>(calib.fy), static_cast<float>(calib.cx),
+          static_cast<float>(calib.cy)};
 }
 
 namespace {

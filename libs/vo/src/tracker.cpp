@@ -9,7 +9,8 @@ namespace cogmap::vo {
 namespace {
 
 // Left-multiplied update: T <- exp(delta) * T with delta = (translation, rotation vector).
-Eigen::Isometry3d ApplyUpdate(const Eigen::Matrix<double, 6, 1>& delta, const Eigen::Isometry3d& T) {
+Eigen::Isometry3d ApplyUpdate(const Eigen::Matrix<double, 6, 1>& delta,
+                              const Eigen::Isometry3d& T) {
   Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d w = delta.tail<3>();
   const double angle = w.norm();
@@ -38,7 +39,9 @@ void FrameTracker::SetReference(const Keyframe& kf) {
       const float v = (p.v + 0.5f) * scale - 0.5f;
       if (!img.Inside(u, v, 3)) continue;
       // Coarse levels: one point per pixel is enough, the rest would repeat the same residuals.
-      if (l > 0 && !taken.insert(static_cast<int>(v + 0.5f) * img.width + static_cast<int>(u + 0.5f)).second) {
+      if (l > 0 &&
+          !taken.insert(static_cast<int>(v + 0.5f) * img.width + static_cast<int>(u + 0.5f))
+               .second) {
         continue;
       }
       RefPoint rp;
@@ -120,16 +123,19 @@ TrackResult FrameTracker::Track(const Pyramid& frame, const Eigen::Isometry3d& T
                                 double a_guess, double b_guess) const {
   Eigen::Isometry3d T = T_cur_ref_guess;
   double a = a_guess, b = b_guess;
-  const int n_levels = std::min<int>(static_cast<int>(levels_.size()), static_cast<int>(frame.size()));
+  const int n_levels =
+      std::min<int>(static_cast<int>(levels_.size()), static_cast<int>(frame.size()));
   Accumulator last;
   for (int l = n_levels - 1; l >= 0; --l) {
-    const int iterations =
-        l < static_cast<int>(options_.iterations.size()) ? options_.iterations[l] : options_.iterations.back();
+    const int iterations = l < static_cast<int>(options_.iterations.size())
+                               ? options_.iterations[l]
+                               : options_.iterations.back();
     float cutoff = options_.outlier_cutoff;
     Accumulator acc;
     Linearize(l, frame[l], T, a, b, cutoff, &acc);
     // As DSO: when most residuals are outliers the basin is far; widen the cutoff once or twice.
-    for (int widen = 0; widen < 2 && acc.residuals > 0 && acc.inliers < 0.6 * acc.residuals; ++widen) {
+    for (int widen = 0; widen < 2 && acc.residuals > 0 && acc.inliers < 0.6 * acc.residuals;
+         ++widen) {
       cutoff *= 2;
       acc = Accumulator();
       Linearize(l, frame[l], T, a, b, cutoff, &acc);
@@ -170,8 +176,9 @@ TrackResult FrameTracker::Track(const Pyramid& frame, const Eigen::Isometry3d& T
   r.residuals = last.residuals;
   r.inlier_fraction = last.residuals > 0 ? static_cast<double>(last.inliers) / last.residuals : 0.0;
   r.rms = last.inliers > 0 ? std::sqrt(last.inlier_sq / last.inliers) : 1e9;
-  r.visible_fraction =
-      levels_.empty() || levels_[0].empty() ? 0.0 : static_cast<double>(last.visible) / levels_[0].size();
+  r.visible_fraction = levels_.empty() || levels_[0].empty()
+                           ? 0.0
+                           : static_cast<double>(last.visible) / levels_[0].size();
   ComputeFlow(T, &r);
   return r;
 }

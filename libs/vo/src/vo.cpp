@@ -9,6 +9,8 @@ namespace cogmap::vo {
 
 void ReadOptions(config::Reader& r, VoOptions* o) {
   r.Get("pyramid_levels", &o->pyramid_levels, 1, 6);
+  r.Get("init_forward_guesses", &o->init_forward_guesses);
+  if (o->init_forward_guesses.empty()) r.Fail("init_forward_guesses", "needs at least one entry");
   {
     config::Reader s = r.Child("selection");
     s.Get("target_points", &o->selection.target_points, 50, 20000);
@@ -74,6 +76,8 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("huber", &o->window.huber, 0.5, 100.0);
     s.Get("gradient_c", &o->window.gradient_c, 1.0, 1000.0);
     s.Get("max_idepth_change", &o->window.max_idepth_change, 0.01, 10.0);
+    s.GetChoice("linear_solver", &o->window.linear_solver,
+                {"dense_schur", "sparse_schur", "sparse_normal_cholesky"});
     if (o->window.fixed >= o->window.size) s.Fail("fixed", "must be below window.size");
   }
 }
@@ -123,11 +127,13 @@ StereoVo::InputCheck StereoVo::CheckInput(const io::StereoPair& pair) const {
   for (const cv::Mat* img : {&l, &r}) {
     cv::Scalar mean, stddev;
     cv::meanStdDev(*img, mean, stddev);
-    if (mean[0] < options_.input.min_mean || mean[0] > options_.input.max_mean) return InputCheck::kBad;
+    if (mean[0] < options_.input.min_mean || mean[0] > options_.input.max_mean)
+      return InputCheck::kBad;
     if (stddev[0] < options_.input.min_stddev) return InputCheck::kBad;
   }
   // A repeated frame (a stalled camera driver) would read as "standing still".
-  if (!last_left_.empty() && last_left_.size() == l.size() && cv::norm(l, last_left_, cv::NORM_L1) == 0) {
+  if (!last_left_.empty() && last_left_.size() == l.size() &&
+      cv::norm(l, last_left_, cv::NORM_L1) == 0) {
     return InputCheck::kBad;
   }
   return InputCheck::kOk;
@@ -157,7 +163,8 @@ std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyr
   return kf;
 }
 
-bool StereoVo::TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_last_cur, double dt) const {
+bool StereoVo::TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_last_cur,
+                               double dt) const {
   if (!r.T_cur_ref.matrix().allFinite() || !std::isfinite(r.a) || !std::isfinite(r.b)) return false;
   if (r.residuals < options_.health.min_residuals) return false;
   if (r.inlier_fraction < options_.health.min_inlier_fraction) return false;
@@ -173,19 +180,31 @@ bool StereoVo::TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_
 TrackResult StereoVo::TrackFrame(const Pyramid& left) {
   const Keyframe& ref = *window_.back();
   const Eigen::Isometry3d T_ref_last = ref.T_w_c.inverse() * T_w_last_;
-  // Constant-velocity guess first, then "no motion" as DSO's first fallback.
-  const Eigen::Isometry3d guesses[2] = {(T_ref_last * T_last_motion_).inverse(), T_ref_last.inverse()};
+  // With a motion prior: constant velocity, then "no motion" (DSO's first fallback). Without
+  // one (after (re)initialisation) the car may already move fast, beyond the pyramid's basin:
+  // try a fan of forward speeds and keep the best alignment.
+  std::vector<Eigen::Isometry3d> motions;
+  if (has_motion_prior_) {
+    motions = {T_last_motion_, Eigen::Isometry3d::Identity()};
+  } else {
+    for (double z : options_.init_forward_guesses) {
+      Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+      M.translation() = Eigen::Vector3d(0, 0, z);
+      motions.push_back(M);
+    }
+  }
   TrackResult best;
   double best_score = -1;
-  for (const Eigen::Isometry3d& guess : guesses) {
-    TrackResult r = tracker_.Track(left, guess, last_a_, last_b_);
+  for (const Eigen::Isometry3d& motion : motions) {
+    TrackResult r = tracker_.Track(left, (T_ref_last * motion).inverse(), last_a_, last_b_);
     const double score = r.inlier_fraction / std::max(1.0, r.rms);
     if (score > best_score) {
       best = r;
       best_score = score;
     }
-    const Eigen::Isometry3d T_last_cur = T_ref_last.inverse() * r.T_cur_ref.inverse();
-    if (TrackingHealthy(r, T_last_cur, 0.0) && r.rms < options_.health.degraded_rms) break;
+    if (has_motion_prior_ && TrackingHealthy(r, motion, 0.0) &&
+        r.rms < options_.health.degraded_rms)
+      break;
   }
   return best;
 }
@@ -194,15 +213,17 @@ void StereoVo::AddKeyframe(std::shared_ptr<Keyframe> kf) {
   window_.push_back(std::move(kf));
   ++keyframes_created_;
   while (static_cast<int>(window_.size()) > options_.window.size) window_.pop_front();
-  optimizer_.Optimize(&window_);
+  last_window_stats_ = optimizer_.Optimize(&window_);
   tracker_.SetReference(*window_.back());
 }
 
 void StereoVo::Reinitialise(const io::StereoPair& pair, Pyramid left, Odometry* odo) {
   window_.clear();
   auto kf = MakeKeyframe(pair, std::move(left), T_w_last_, 0.0, 0.0);
-  if (static_cast<int>(kf->points.size()) >= options_.keyframe.min_points) AddKeyframe(std::move(kf));
+  if (static_cast<int>(kf->points.size()) >= options_.keyframe.min_points)
+    AddKeyframe(std::move(kf));
   last_a_ = last_b_ = 0;
+  has_motion_prior_ = false;
   odo->T_prev_cur = Eigen::Isometry3d::Identity();
   odo->v = odo->omega = 0;
   odo->quality = 0;
@@ -236,9 +257,11 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
       odo.status = OdometryStatus::kLost;
       Reinitialise(pair, std::move(left), &odo);
     } else {
-      odo.status = (r.rms > options_.health.degraded_rms || exposure_jump) ? OdometryStatus::kDegraded
-                                                                           : OdometryStatus::kOk;
-      odo.quality = std::clamp(r.inlier_fraction * std::min(1.0, options_.health.degraded_rms / r.rms), 0.0, 1.0);
+      odo.status = (r.rms > options_.health.degraded_rms || exposure_jump)
+                       ? OdometryStatus::kDegraded
+                       : OdometryStatus::kOk;
+      odo.quality = std::clamp(
+          r.inlier_fraction * std::min(1.0, options_.health.degraded_rms / r.rms), 0.0, 1.0);
       const KeyframeOptions& k = options_.keyframe;
       const bool new_kf = r.flow_t_rms > k.max_flow_t_px || r.flow_rms > k.max_flow_px ||
                           std::abs(r.a) > k.max_brightness || r.visible_fraction < k.min_visible ||
@@ -258,6 +281,7 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
       odo.T_prev_cur = T_w_last_.inverse() * T_w_cur;
       VelocityFromMotion(odo.T_prev_cur, dt, &odo.v, &odo.omega);
       T_last_motion_ = odo.T_prev_cur;
+      has_motion_prior_ = true;
       T_w_last_ = T_w_cur;
       last_track_ = r;
     }

@@ -1,2 +1,260 @@
+#include <cogmap/config/reader.h>
+#include <cogmap/io/kitti.h>
+#include <cogmap/vo/vo.h>
 #include <gtest/gtest.h>
-TEST(Vo, Placeholder) {}
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+
+namespace cogmap::vo {
+namespace {
+
+// The real KITTI 06 clip (51 frames), loaded once for all tests.
+struct Clip {
+  std::unique_ptr<io::KittiDataset> data;
+  std::vector<io::StereoPair> pairs;
+};
+
+const Clip& RealClip() {
+  static Clip clip = [] {
+    Clip c;
+    const auto shared = io::SharedDataDir();
+    if (!shared) return c;
+    c.data = std::make_unique<io::KittiDataset>(*shared + "/kitti/images/KITTI_sequence_1");
+    for (std::size_t i = 0; i < c.data->size(); ++i) c.pairs.push_back(c.data->Load(i));
+    return c;
+  }();
+  return clip;
+}
+
+#define REQUIRE_CLIP()                           \
+  if (RealClip().pairs.empty())                  \
+  GTEST_SKIP() << "shared KITTI data not found " \
+                  "(kitti/images/KITTI_sequence_1)"
+
+io::Poses GroundTruthFromFirst(const io::KittiDataset& data, std::size_t n) {
+  io::Poses gt;
+  const Eigen::Isometry3d T0_inv = data.poses()[0].inverse();
+  for (std::size_t i = 0; i < n; ++i) gt.push_back(T0_inv * data.poses()[i]);
+  return gt;
+}
+
+double PathLength(const io::Poses& p) {
+  double l = 0;
+  for (std::size_t i = 1; i < p.size(); ++i)
+    l += (p[i].translation() - p[i - 1].translation()).norm();
+  return l;
+}
+
+TEST(Velocity, PaperFormulaSignsFollowTheCogmapConvention) {
+  // Camera turning left (CCW seen from above) = rotation about the camera's -y axis.
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(0.05, -Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(-0.03, 0.01, 1.2);
+  double v = 0, omega = 0;
+  VelocityFromMotion(T, 0.1, &v, &omega);
+  EXPECT_NEAR(omega, 0.5, 1e-9);
+  EXPECT_NEAR(v, std::hypot(0.03, 1.2) / 0.1, 1e-9);  // the vertical component is ignored
+  T.translation() = Eigen::Vector3d(0, 0, -0.5);
+  VelocityFromMotion(T, 0.1, &v, &omega);
+  EXPECT_NEAR(v, -5.0, 1e-9);
+  VelocityFromMotion(T, 0.0, &v, &omega);
+  EXPECT_EQ(v, 0.0);
+  EXPECT_EQ(omega, 0.0);
+}
+
+TEST(Velocity, IntegrateComposesRelativeMotions) {
+  std::vector<Odometry> odo(3);
+  odo[1].T_prev_cur.translation() = Eigen::Vector3d(0, 0, 1);
+  odo[2].T_prev_cur.linear() =
+      Eigen::AngleAxisd(M_PI / 2, -Eigen::Vector3d::UnitY()).toRotationMatrix();
+  odo[2].T_prev_cur.translation() = Eigen::Vector3d(0, 0, 1);
+  const io::Poses poses = IntegrateOdometry(odo);
+  ASSERT_EQ(poses.size(), 3u);
+  EXPECT_TRUE(poses[0].isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_NEAR(poses[2].translation().z(), 2.0, 1e-12);
+  // After a left turn the camera's forward axis points to world -x.
+  EXPECT_NEAR((poses[2].linear() * Eigen::Vector3d::UnitZ()).x(), -1.0, 1e-12);
+}
+
+TEST(Options, DefaultConfigFileParsesAndBadValuesAreRejected) {
+  const VoOptions o = config::ParseFile<VoOptions>("config/vo.yaml");
+  const VoOptions d;
+  EXPECT_EQ(o.pyramid_levels, d.pyramid_levels);
+  EXPECT_EQ(o.window.size, d.window.size);
+  EXPECT_EQ(o.tracker.iterations, d.tracker.iterations);
+  EXPECT_THROW(config::ParseString<VoOptions>("window:\n  size: 3\n  fixed: 3\n"),
+               config::ConfigError);
+  EXPECT_THROW(config::ParseString<VoOptions>("tracker:\n  hubr: 3\n"), config::ConfigError);
+  EXPECT_EQ(config::ParseString<VoOptions>("tracker:\n  huber: 5\n").tracker.huber, 5.0f);
+}
+
+TEST(Stereo, RecoversAKnownSubpixelShiftOnRealImage) {
+  REQUIRE_CLIP();
+  const cv::Mat& left = RealClip().pairs[0].left;
+  // Right image = left shifted by 12.5 px (average of two integer shifts), so the true
+  // disparity of every pixel is 12.5.
+  cv::Mat right(left.size(), CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < left.rows; ++y) {
+    for (int x = 0; x + 13 < left.cols; ++x) {
+      right.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(
+          (left.at<std::uint8_t>(y, x + 12) + left.at<std::uint8_t>(y, x + 13) + 1) / 2);
+    }
+  }
+  const auto cam = CameraFromCalib(RealClip().data->calib());
+  const auto pyr = BuildPyramid(left, cam, 1);
+  const StereoOptions so;
+  int matched = 0, within_tenth = 0, gross = 0;
+  std::vector<float> ds;
+  const auto points = SelectPoints(pyr[0], SelectionOptions());
+  ASSERT_GT(points.size(), 1000u);
+  for (const auto& px : points) {
+    const float d = MatchDisparity(left, right, px.x(), px.y(), so);
+    if (d < 0) continue;
+    ++matched;
+    within_tenth += std::abs(d - 12.5f) < 0.1f;
+    gross += std::abs(d - 12.5f) > 1.0f;
+    ds.push_back(d);
+  }
+  ASSERT_GT(matched, static_cast<int>(points.size() / 2));
+  std::sort(ds.begin(), ds.end());
+  EXPECT_NEAR(ds[ds.size() / 2], 12.5f, 0.02f);               // median: no subpixel bias
+  EXPECT_GT(within_tenth, static_cast<int>(0.75 * matched));  // most within 0.1 px
+  EXPECT_LT(gross, static_cast<int>(0.01 * matched) + 1);     // few mismatches (> 1 px)
+}
+
+TEST(Tracker, AlignsTheSecondRealFrameToGroundTruth) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  VoOptions o;
+  o.window.enabled = false;
+  StereoVo vo(o, clip.data->calib());
+  EXPECT_EQ(vo.Step(clip.pairs[0]).status, OdometryStatus::kInitialising);
+  const Odometry odo = vo.Step(clip.pairs[1]);
+  EXPECT_EQ(odo.status, OdometryStatus::kOk);
+  const Eigen::Isometry3d gt = clip.data->poses()[0].inverse() * clip.data->poses()[1];
+  EXPECT_LT((odo.T_prev_cur.translation() - gt.translation()).norm(), 0.04);
+  EXPECT_LT(Eigen::AngleAxisd(odo.T_prev_cur.linear().transpose() * gt.linear()).angle(), 0.003);
+  EXPECT_NEAR(odo.dt, clip.data->times()[1] - clip.data->times()[0], 1e-6);
+  EXPECT_GT(odo.v, 10.0);  // KITTI 06 starts at about 12 m/s
+}
+
+TEST(Vo, RealKitti06ClipEndPointDriftBelowTwoPercent) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  StereoVo vo(config::ParseFile<VoOptions>("config/vo.yaml"), clip.data->calib());
+  std::vector<Odometry> odo;
+  for (const auto& p : clip.pairs) odo.push_back(vo.Step(p));
+  const io::Poses est = IntegrateOdometry(odo);
+  const io::Poses gt = GroundTruthFromFirst(*clip.data, clip.pairs.size());
+  const double drift = (est.back().translation() - gt.back().translation()).norm();
+  const double length = PathLength(gt);
+  RecordProperty("drift_percent", std::to_string(100 * drift / length));
+  EXPECT_LT(drift, 0.02 * length) << "drift " << drift << " m over " << length << " m";
+  for (std::size_t i = 1; i < odo.size(); ++i) EXPECT_EQ(odo[i].status, OdometryStatus::kOk) << i;
+  EXPECT_GT(vo.num_keyframes_created(), 3u);
+}
+
+TEST(Vo, BadInputIsFlaggedAndTrackingRecovers) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  StereoVo vo(VoOptions(), clip.data->calib());
+  const std::size_t n = 24;
+  std::vector<Odometry> odo;
+  std::vector<OdometryStatus> expected_bad;
+  for (std::size_t i = 0; i < n; ++i) {
+    io::StereoPair p = clip.pairs[i];
+    p.left = p.left.clone();
+    p.right = p.right.clone();
+    if (i >= 16) {  // exposure jump: 40 % darker from frame 16 on
+      p.left.convertTo(p.left, CV_8UC1, 0.6);
+      p.right.convertTo(p.right, CV_8UC1, 0.6);
+    }
+    odo.push_back(vo.Step(p));
+    // Inject a bad pair after frames 4, 7, 10, 12, 13 (same timestamps +1 ns).
+    io::StereoPair bad = p;
+    bad.t_ns += 1;
+    bool inject = true;
+    if (i == 4) {
+      bad.left = cv::Mat::zeros(p.left.size(), CV_8UC1);  // black
+    } else if (i == 7) {
+      bad.left = cv::Mat(p.left.size(), CV_8UC1, cv::Scalar(255));  // saturated
+      bad.right = bad.left.clone();
+    } else if (i == 10) {
+      // repeated frame (same content, later time stamp)
+    } else if (i == 12) {
+      bad.right = p.right(cv::Rect(0, 0, p.right.cols - 2, p.right.rows)).clone();  // sizes
+    } else if (i == 13) {
+      cv::resize(p.left, bad.left, cv::Size(640, 200));
+      cv::resize(p.right, bad.right, cv::Size(640, 200));  // consistent, but not the stream's size
+    } else {
+      inject = false;
+    }
+    if (inject) {
+      const Odometry b = vo.Step(bad);
+      EXPECT_EQ(b.status, OdometryStatus::kBadInput) << "after frame " << i;
+      EXPECT_EQ(b.dt, 0.0);
+      EXPECT_EQ(b.v, 0.0);
+      EXPECT_TRUE(b.T_prev_cur.isApprox(Eigen::Isometry3d::Identity()));
+    }
+  }
+  // Every real frame after the first is still tracked (the exposure jump may degrade one).
+  for (std::size_t i = 1; i < n; ++i) {
+    EXPECT_TRUE(odo[i].status == OdometryStatus::kOk ||
+                (i == 16 && odo[i].status == OdometryStatus::kDegraded))
+        << "frame " << i << " status " << static_cast<int>(odo[i].status);
+  }
+  const io::Poses est = IntegrateOdometry(odo);
+  const io::Poses gt = GroundTruthFromFirst(*clip.data, n);
+  EXPECT_LT((est.back().translation() - gt.back().translation()).norm(), 0.03 * PathLength(gt));
+}
+
+TEST(Vo, TrackingLossIsReportedAndReinitialisedFromStereo) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  StereoVo vo(VoOptions(), clip.data->calib());
+  for (std::size_t i = 0; i < 6; ++i) vo.Step(clip.pairs[i]);
+  // A textured but unrelated image pair (noise): passes the input check, cannot be tracked.
+  io::StereoPair noise = clip.pairs[6];
+  std::mt19937 rng(3);
+  noise.left = cv::Mat(clip.pairs[6].left.size(), CV_8UC1);
+  noise.right = cv::Mat(clip.pairs[6].left.size(), CV_8UC1);
+  for (cv::Mat* m : {&noise.left, &noise.right}) {
+    for (int y = 0; y < m->rows; ++y) {
+      for (int x = 0; x < m->cols; ++x)
+        m->at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(rng() % 256);
+    }
+  }
+  const Odometry lost = vo.Step(noise);
+  EXPECT_EQ(lost.status, OdometryStatus::kLost);
+  EXPECT_EQ(lost.v, 0.0);
+  EXPECT_EQ(lost.omega, 0.0);
+  // Frame 7 cannot be tracked against the noise keyframe either: lost again, re-initialised
+  // from its stereo pair; frames 8.. track normally again with a sane speed.
+  std::vector<Odometry> after;
+  for (std::size_t i = 7; i < 14; ++i) after.push_back(vo.Step(clip.pairs[i]));
+  EXPECT_NE(after[0].status, OdometryStatus::kOk);
+  for (std::size_t k = 2; k < after.size(); ++k) {
+    EXPECT_EQ(after[k].status, OdometryStatus::kOk) << "frame " << 7 + k;
+    EXPECT_NEAR(after[k].v, 12.0, 1.0);
+  }
+}
+
+TEST(Vo, DeterministicForTheSameInput) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  StereoVo a(VoOptions(), clip.data->calib()), b(VoOptions(), clip.data->calib());
+  for (std::size_t i = 0; i < 6; ++i) {
+    const Odometry oa = a.Step(clip.pairs[i]), ob = b.Step(clip.pairs[i]);
+    EXPECT_EQ(oa.T_prev_cur.matrix(), ob.T_prev_cur.matrix());
+    EXPECT_EQ(oa.v, ob.v);
+  }
+}
+
+}  // namespace
+}  // namespace cogmap::vo

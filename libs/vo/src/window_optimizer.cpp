@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <vector>
 
@@ -79,8 +82,8 @@ void ZeroOut(double* residuals, double** jacobians, const std::vector<int>& size
 // Poses: T_w_k = T0_w_k * exp(delta_k), translation first.
 class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1> {
  public:
-  TemporalCost(const HostPatch& host, const Eigen::Isometry3d& T0_w_h, const Eigen::Isometry3d& T0_w_t,
-               const ImageLevel* target)
+  TemporalCost(const HostPatch& host, const Eigen::Isometry3d& T0_w_h,
+               const Eigen::Isometry3d& T0_w_t, const ImageLevel* target)
       : host_(host), T0_w_h_(T0_w_h), T0_w_t_(T0_w_t), target_(target) {}
 
   bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
@@ -108,12 +111,14 @@ class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1
     if (jacobians[0]) {
       Eigen::Matrix<double, 3, 6> dX;
       dX << R_th, -R_th * Skew(X_h);
-      Eigen::Map<Eigen::Matrix<double, kPatternSize, 6, Eigen::RowMajor>>(jacobians[0]) = dr_dX * dX;
+      Eigen::Map<Eigen::Matrix<double, kPatternSize, 6, Eigen::RowMajor>> J(jacobians[0]);
+      J = dr_dX * dX;
     }
     if (jacobians[1]) {
       Eigen::Matrix<double, 3, 6> dX;
       dX << -Eigen::Matrix3d::Identity(), Skew(X_t);
-      Eigen::Map<Eigen::Matrix<double, kPatternSize, 6, Eigen::RowMajor>>(jacobians[1]) = dr_dX * dX;
+      Eigen::Map<Eigen::Matrix<double, kPatternSize, 6, Eigen::RowMajor>> J(jacobians[1]);
+      J = dr_dX * dX;
     }
     for (int k = 0; k < kPatternSize; ++k) {
       const double sw = host_.sqrt_weight[k];
@@ -153,7 +158,8 @@ class StereoCost : public ceres::SizedCostFunction<kPatternSize, 2, 1> {
     const Eigen::Vector3d X_r = host_.bearing / id - Eigen::Vector3d(baseline_, 0, 0);
     const double e = std::exp(a);
     Eigen::Matrix<double, kPatternSize, 3> dr_dX;
-    if (!SamplePattern(*right_, X_r, host_, e, b, sqrt_lambda_, residuals, jacobians ? &dr_dX : nullptr)) {
+    if (!SamplePattern(*right_, X_r, host_, e, b, sqrt_lambda_, residuals,
+                       jacobians ? &dr_dX : nullptr)) {
       ZeroOut(residuals, jacobians, {2, 1});
       return true;
     }
@@ -175,7 +181,8 @@ class StereoCost : public ceres::SizedCostFunction<kPatternSize, 2, 1> {
   const ImageLevel* right_;
 };
 
-bool ProjectsInto(const Keyframe& target, const Eigen::Isometry3d& T_t_h, const Eigen::Vector3d& X_h) {
+bool ProjectsInto(const Keyframe& target, const Eigen::Isometry3d& T_t_h,
+                  const Eigen::Vector3d& X_h) {
   const Eigen::Vector3d X = T_t_h * X_h;
   if (X.z() <= 0.1) return false;
   const ImageLevel& img = target.left[0];
@@ -242,7 +249,8 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   }
   if (stats.temporal_residuals == 0) return stats;
   for (int k = 0; k < std::min(n, std::max(1, options_.fixed)); ++k) {
-    if (problem.HasParameterBlock(deltas[k].data())) problem.SetParameterBlockConstant(deltas[k].data());
+    if (problem.HasParameterBlock(deltas[k].data()))
+      problem.SetParameterBlockConstant(deltas[k].data());
     if (problem.HasParameterBlock(ab[k].data())) problem.SetParameterBlockConstant(ab[k].data());
   }
   auto* ordering = new ceres::ParameterBlockOrdering;
@@ -250,19 +258,32 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
     if (problem.HasParameterBlock(&pr.idepth)) ordering->AddElementToGroup(&pr.idepth, 0);
   }
   for (int k = 0; k < n; ++k) {
-    if (problem.HasParameterBlock(deltas[k].data())) ordering->AddElementToGroup(deltas[k].data(), 1);
+    if (problem.HasParameterBlock(deltas[k].data()))
+      ordering->AddElementToGroup(deltas[k].data(), 1);
     if (problem.HasParameterBlock(ab[k].data())) ordering->AddElementToGroup(ab[k].data(), 1);
   }
   if (problem.HasParameterBlock(ab_lr_)) ordering->AddElementToGroup(ab_lr_, 1);
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.linear_solver_ordering.reset(ordering);
+  if (options_.linear_solver == "sparse_normal_cholesky") {
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    delete ordering;
+  } else {
+    so.linear_solver_type =
+        options_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
+    so.linear_solver_ordering.reset(ordering);
+  }
   so.max_num_iterations = options_.iterations;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;
+  const auto t0 = std::chrono::steady_clock::now();
   ceres::Solve(so, &problem, &summary);
+  stats.solve_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  stats.iterations = static_cast<int>(summary.iterations.size());
+  if (std::getenv("COGMAP_VO_CERES_REPORT"))
+    std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
   stats.initial_cost = summary.initial_cost;
   stats.final_cost = summary.final_cost;
   if (!summary.IsSolutionUsable()) return stats;
@@ -276,7 +297,8 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   for (const PointRef& pr : points) {
     KeyframePoint& p = window[pr.host]->points[pr.index];
     const double change = std::abs(pr.idepth - p.idepth) / p.idepth;
-    if (pr.idepth > 0 && change < options_.max_idepth_change) p.idepth = static_cast<float>(pr.idepth);
+    if (pr.idepth > 0 && change < options_.max_idepth_change)
+      p.idepth = static_cast<float>(pr.idepth);
   }
   return stats;
 }

@@ -17,8 +17,8 @@
 
 namespace {
 
-void PlotTrajectories(const std::string& path, const cogmap::io::Poses& gt, const cogmap::io::Poses& est,
-                      const std::string& title) {
+void PlotTrajectories(const std::string& path, const cogmap::io::Poses& gt,
+                      const cogmap::io::Poses& est, const std::string& title) {
   double min_x = 1e9, max_x = -1e9, min_z = 1e9, max_z = -1e9;
   for (const auto* poses : {&gt, &est}) {
     for (const auto& T : *poses) {
@@ -32,15 +32,20 @@ void PlotTrajectories(const std::string& path, const cogmap::io::Poses& gt, cons
   const double span = std::max({max_x - min_x, max_z - min_z, 1.0});
   const double s = (size - 2 * margin) / span;
   cv::Mat img(size, size, CV_8UC3, cv::Scalar(255, 255, 255));
+  // Centre the shorter axis.
+  const double off_x = 0.5 * (span - (max_x - min_x)), off_z = 0.5 * (span - (max_z - min_z));
   auto to_px = [&](const Eigen::Isometry3d& T) {
-    return cv::Point(static_cast<int>(margin + (T.translation().x() - min_x) * s),
-                     static_cast<int>(size - margin - (T.translation().z() - min_z) * s));
+    return cv::Point(static_cast<int>(margin + (T.translation().x() - min_x + off_x) * s),
+                     static_cast<int>(size - margin - (T.translation().z() - min_z + off_z) * s));
   };
-  for (std::size_t i = 1; i < gt.size(); ++i) cv::line(img, to_px(gt[i - 1]), to_px(gt[i]), {0, 0, 0}, 2);
-  for (std::size_t i = 1; i < est.size(); ++i) cv::line(img, to_px(est[i - 1]), to_px(est[i]), {0, 0, 255}, 2);
+  for (std::size_t i = 1; i < gt.size(); ++i)
+    cv::line(img, to_px(gt[i - 1]), to_px(gt[i]), {0, 0, 0}, 2);
+  for (std::size_t i = 1; i < est.size(); ++i)
+    cv::line(img, to_px(est[i - 1]), to_px(est[i]), {0, 0, 255}, 2);
   cv::putText(img, title, {10, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1);
-  cv::putText(img, "black: ground truth, red: VO  (x right, z forward; " +
-                       std::to_string(static_cast<int>(span)) + " m span)",
+  cv::putText(img,
+              "black: ground truth, red: VO  (x right, z forward; " +
+                  std::to_string(static_cast<int>(span)) + " m span)",
               {10, size - 15}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1);
   cv::imwrite(path, img);
 }
@@ -56,10 +61,13 @@ int main(int argc, char** argv) {
   app.add_option("--frames", frames, "number of frames (0 = all)");
   app.add_option("--config", config_path, "VO options YAML (config/vo.yaml)");
   app.add_option("--plot", plot_path, "trajectory plot PNG (needs poses.txt)");
+  bool verbose = false;
+  app.add_flag("--verbose", verbose, "per-frame tracking diagnostics on stderr");
   CLI11_PARSE(app, argc, argv);
   try {
     cogmap::vo::VoOptions options;
-    if (!config_path.empty()) options = cogmap::config::ParseFile<cogmap::vo::VoOptions>(config_path);
+    if (!config_path.empty())
+      options = cogmap::config::ParseFile<cogmap::vo::VoOptions>(config_path);
     const cogmap::io::KittiDataset data(dataset_dir);
     const std::size_t n = frames == 0 ? data.size() : std::min(frames, data.size());
     cogmap::vo::StereoVo vo(options, data.calib());
@@ -70,8 +78,27 @@ int main(int argc, char** argv) {
       const cogmap::io::StereoPair pair = data.Load(i);
       const auto t0 = std::chrono::steady_clock::now();
       odometry.push_back(vo.Step(pair));
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++status_count[static_cast<int>(odometry.back().status)];
+      if (verbose) {
+        const auto& o = odometry.back();
+        const auto& r = vo.last_track();
+        const auto& w = vo.last_window_stats();
+        double gt_step = 0;
+        if (data.has_poses() && i > 0) {
+          gt_step = (data.poses()[i - 1].inverse() * data.poses()[i]).translation().norm();
+        }
+        std::fprintf(
+            stderr,
+            "%4zu st %d q %.2f |t| %.3f (gt %.3f) v %.2f w %.4f rms %.2f inl %.2f vis %.2f "
+            "flow %.1f flow_t %.1f a %.3f b %.2f res %d kf %zu ms %.1f | ba pts %d tres %d it %d "
+            "%.1f ms cost %.0f->%.0f\n",
+            i, static_cast<int>(o.status), o.quality, o.T_prev_cur.translation().norm(), gt_step,
+            o.v, o.omega, r.rms, r.inlier_fraction, r.visible_fraction, r.flow_rms, r.flow_t_rms,
+            r.a, r.b, r.residuals, vo.num_keyframes_created(), ms.back(), w.points,
+            w.temporal_residuals, w.iterations, w.solve_ms, w.initial_cost, w.final_cost);
+      }
       if ((i + 1) % 500 == 0) std::fprintf(stderr, "frame %zu / %zu\n", i + 1, n);
     }
     const cogmap::io::Poses est = cogmap::vo::IntegrateOdometry(odometry);
@@ -96,13 +123,21 @@ int main(int argc, char** argv) {
       std::printf("KITTI devkit: segments %d  t_err %.3f %%  r_err %.4f deg/100m\n", k.segments,
                   k.t_err_pct, k.r_err_deg_per_100m);
       for (const auto& l : k.per_length) {
+        if (l.segments == 0) continue;
         std::printf("  L=%4.0f m  segments %5d  t_err %.3f %%  r_err %.4f deg/100m\n", l.length_m,
                     l.segments, l.t_err_pct, l.r_err_deg_per_100m);
       }
       if (!plot_path.empty()) {
         char title[200];
-        std::snprintf(title, sizeof(title), "%s: %zu frames, drift %.2f %%, t_err %.2f %%",
-                      dataset_dir.c_str(), n, 100.0 * drift / std::max(length, 1e-9), k.t_err_pct);
+        if (k.segments > 0) {
+          std::snprintf(title, sizeof(title),
+                        "%zu frames, %.0f m: end drift %.2f %%, t_err %.2f %%, r_err %.3f deg/100m",
+                        n, length, 100.0 * drift / std::max(length, 1e-9), k.t_err_pct,
+                        k.r_err_deg_per_100m);
+        } else {
+          std::snprintf(title, sizeof(title), "%zu frames, %.0f m: end-point drift %.2f %%", n,
+                        length, 100.0 * drift / std::max(length, 1e-9));
+        }
         PlotTrajectories(plot_path, gt, est, title);
       }
     }

@@ -30,8 +30,7 @@ class DentateGyrus {
   // (missing/duplicate module, mixed frame_seq, wrong sheet size, non-finite values).
   PlaceCode Step(const std::vector<const GridState*>& modules);
   // The same on an already concatenated input (n_inputs values).
-  PlaceCode StepInput(const Eigen::VectorXf& m, std::uint64_t frame_seq = 0,
-                      std::int64_t t_ns = 0);
+  PlaceCode StepInput(const Eigen::VectorXf& m, std::uint64_t frame_seq = 0, std::int64_t t_ns = 0);
 
   // Stages of the learned step, public for benchmarks and tests.
   void Project(const Eigen::VectorXf& m, Eigen::VectorXf* h) const;
@@ -60,7 +59,7 @@ class DentateGyrus {
 
   DgOptions options_;
   int winners_ = 0;
-  WeightMatrix weights_;                   // learned: M x N, rows unit L2, entries >= 0
+  WeightMatrix weights_;                    // learned: M x N, rows unit L2, entries >= 0
   std::vector<std::uint32_t> connections_;  // flyhash: M x connections input ids
   std::uint64_t frames_ = 0;
   // Scratch, reused every frame.

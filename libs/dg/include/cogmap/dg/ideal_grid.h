@@ -11,11 +11,11 @@ namespace cogmap::dg {
 
 struct IdealGridOptions {
   std::vector<double> spacings{20.24, 28.33, 39.63};  ///< m, measured module spacings
-  int side = 20;               ///< n_theta
-  int k = 2;                   ///< bumps per axis
-  double orientation = 0.0;    ///< rad, lattice axes in the planar world frame
-  double sigma_cells = 0.17;   ///< bump std-dev as a fraction of the lattice cell
-  double amplitude = 1.0;      ///< peak value
+  int side = 20;                                      ///< n_theta
+  int k = 2;                                          ///< bumps per axis
+  double orientation = 0.0;   ///< rad, lattice axes in the planar world frame
+  double sigma_cells = 0.17;  ///< bump std-dev as a fraction of the lattice cell
+  double amplitude = 1.0;     ///< peak value
 };
 
 // Sheets of all modules at planar position (x, y).

@@ -23,22 +23,22 @@ struct ExpMapOptions {
   std::string odometry_source = "transform";  ///< transform (T_prev_cur) | velocity (v, omega, dt)
   double vertex_distance_m = 3.0;             ///< new vertex when this far from the current one
   double vertex_turn_rad = 0.5;               ///< ... or turned this much relative to it
-  double vertex_code_overlap = 0.5;  ///< ... or code overlap with the current vertex below this
-  double loop_overlap = 0.35;        ///< loop closure when code overlap with a vertex >= this
-  int loop_min_active = 4;           ///< codes with fewer active units never match
-  bool loop_require_view = false;    ///< a closure also needs the vertex's view id to agree
-  int loop_exclude_recent = 30;      ///< the newest N vertices are never loop candidates
-  std::string loop_heading = "along_or_against";  ///< along_or_against | keep: yaw on a closure
-  std::string optimizer = "relaxation";           ///< relaxation | ceres
-  double relax_correction = 0.5;      ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
-  int relax_iterations_per_frame = 20;  ///< relaxation sweeps after every frame
-  int relax_iterations_final = 2000;    ///< sweeps in Finish()
-  int ceres_max_iterations = 100;       ///< LM iterations per optimisation
-  double odom_sigma_xy = 0.05;          ///< std-dev of an odometric link's translation, m
-  double odom_sigma_yaw = 0.005;        ///< std-dev of an odometric link's rotation, rad
-  double loop_sigma_xy = 1.0;           ///< std-dev of a loop link's translation, m
-  double loop_sigma_yaw = 0.05;         ///< std-dev of a loop link's rotation, rad
-  double loop_cauchy_scale = 0.0;       ///< Cauchy loss on loop links (0 = plain least squares)
+  double vertex_code_overlap = 0.5;      ///< ... or code overlap with the current vertex below this
+  double loop_overlap = 0.35;            ///< loop closure when code overlap with a vertex >= this
+  int loop_min_active = 4;               ///< codes with fewer active units never match
+  bool loop_require_view = false;        ///< a closure also needs the vertex's view id to agree
+  int loop_exclude_recent = 30;          ///< the newest N vertices are never loop candidates
+  std::string loop_heading = "keep";     ///< along_or_against | keep: yaw on a closure
+  std::string optimizer = "relaxation";  ///< relaxation | ceres
+  double relax_correction = 0.5;         ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
+  int relax_iterations_per_frame = 20;   ///< relaxation sweeps after every frame
+  int relax_iterations_final = 2000;     ///< sweeps in Finish()
+  int ceres_max_iterations = 100;        ///< LM iterations per optimisation
+  double odom_sigma_xy = 0.05;           ///< std-dev of an odometric link's translation, m
+  double odom_sigma_yaw = 0.005;         ///< std-dev of an odometric link's rotation, rad
+  double loop_sigma_xy = 1.0;            ///< std-dev of a loop link's translation, m
+  double loop_sigma_yaw = 0.05;          ///< std-dev of a loop link's rotation, rad
+  double loop_cauchy_scale = 0.0;        ///< Cauchy loss on loop links (0 = plain least squares)
 };
 void ReadOptions(config::Reader& r, ExpMapOptions* o);
 
@@ -86,9 +86,9 @@ struct FrameResult {
   std::uint64_t frame_seq = 0;
   std::uint32_t vertex = kNoVertex;
   Pose2 offset;
-  Pose2 pose;                 ///< the frame's pose in the map as it is now
+  Pose2 pose;  ///< the frame's pose in the map as it is now
   bool new_vertex = false;
-  bool relocalised = false;   ///< moved to an older vertex already linked to the current one
+  bool relocalised = false;  ///< moved to an older vertex already linked to the current one
   std::optional<LoopEvent> loop;
   double best_overlap = 0.0;  ///< best code overlap among the loop candidates
   std::size_t vertices = 0;

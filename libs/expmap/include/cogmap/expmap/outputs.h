@@ -40,7 +40,7 @@ struct TraceRow {
   bool view_novel = false;
   std::array<double, 3> grid_px{};  ///< rad, lattice phase of module 0..2
   std::array<double, 3> grid_py{};
-  int dg_active = 0;        ///< active place units
+  int dg_active = 0;         ///< active place units
   std::int64_t vertex = -1;  ///< experience-map vertex of the frame (-1: none)
 };
 // A row from one frame's inputs and result; `grids` in module order (missing modules give 0).

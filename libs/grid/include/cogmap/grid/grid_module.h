@@ -37,7 +37,7 @@ namespace cogmap::grid {
 
 struct ModuleOptions {
   double S = 20.0;                ///< velocity scale S of u(V), m: the module's lattice spacing
-  double time_compression = 2.5;  ///< beta >= 1: feed beta*V, integrate dt/beta per frame
+  double time_compression = 1.4;  ///< beta >= 1: feed beta*V, integrate dt/beta per frame
 };
 void ReadOptions(config::Reader& r, ModuleOptions* o);
 
@@ -60,7 +60,7 @@ struct GridOptions {
   double warmup = 0.5;             ///< s of network time without input run by the constructor
   std::uint64_t seed = 1;          ///< seed of the initial activity (module index is added)
   calib::InjectionOptions injection{0.5, 1};  ///< I_view = strength * I_t * m_stored / max
-  std::vector<ModuleOptions> modules{{20.0, 2.5}, {28.0, 3.5}, {39.2, 4.9}};  ///< per module
+  std::vector<ModuleOptions> modules{{20.0, 1.4}, {28.0, 1.96}, {39.2, 2.744}};  ///< per module
 };
 void ReadOptions(config::Reader& r, GridOptions* o);
 
@@ -94,13 +94,13 @@ class GridModule {
   // Current readouts and arrays (same definitions as in GridState).
   double phase_x() const;
   double phase_y() const;
-  std::vector<float> Sheet() const;                  ///< [ty][tx], sum over nu
-  const std::vector<float>& Activity() const;        ///< [nuy][nux][ty][tx]
-  void SetActivity(const std::vector<float>& m);     ///< for tests and tools; size checked
+  std::vector<float> Sheet() const;               ///< [ty][tx], sum over nu
+  const std::vector<float>& Activity() const;     ///< [nuy][nux][ty][tx]
+  void SetActivity(const std::vector<float>& m);  ///< for tests and tools; size checked
   const calib::SnapshotTable& table() const { return table_; }
   int module_index() const { return module_index_; }
   const GridOptions& options() const { return options_; }
-  double spacing() const { return module_.S; }       ///< design spacing, m
+  double spacing() const { return module_.S; }  ///< design spacing, m
 
   // Runs the network for `seconds` of network time with neural velocity input u (rad, not
   // compressed) and optional per-theta injection (size n_theta^2, or empty). For tests/tools.

@@ -37,7 +37,7 @@ struct HdOptions {
   bool init_bump_at_zero = true;  ///< start from a bump at psi = 0, else from random activity
   double settle_time = 0.5;       ///< s, relaxation at V = 0 in the constructor
   std::uint64_t seed = 1;         ///< seed of the random initial activity
-  calib::InjectionOptions injection{0.1, 2};  ///< I_view = strength * stored m(theta), frames
+  calib::InjectionOptions injection{0.1, 1};  ///< I_view = strength * stored m(theta), frames
 };
 void ReadOptions(config::Reader& r, HdOptions* o);
 // Throws std::invalid_argument naming the first inconsistent field.
@@ -55,8 +55,10 @@ class HdNetwork {
   HdState Step(const Odometry& odo, const ViewActivation* view);
 
   // Lower level (tools, tests): integrates `duration` s at angular velocity V, adding
-  // `injection` (n_theta values, or null) to the input of every nu row.
-  void Integrate(double duration, double V, const std::vector<float>* injection);
+  // `injection` (n_theta values, or null) to the input of every nu row, in equal substeps of at
+  // most max_substep, or in exactly `substeps` steps when > 0 (for step-size studies only:
+  // this bypasses the max_substep limit).
+  void Integrate(double duration, double V, const std::vector<float>* injection, int substeps = 0);
 
   double Heading() const;                   ///< psi in [0, 2 pi)
   double Phi() const;                       ///< phi, bump position on the nu axis

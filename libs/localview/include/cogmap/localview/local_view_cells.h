@@ -17,23 +17,24 @@
 namespace cogmap::localview {
 
 struct LocalViewOptions {
-  double crop_left = 0.0;     ///< crop, fraction of image width where the template starts
-  double crop_right = 1.0;    ///< crop, fraction of image width where it ends
-  double crop_top = 0.0;      ///< crop, fraction of image height where it starts
-  double crop_bottom = 0.65;  ///< crop, fraction of image height where it ends (drops the road)
-  int template_width = 64;    ///< downsampled template columns
-  int template_height = 16;   ///< downsampled template rows
-  int patch_radius = 2;       ///< patch normalisation half size, template pixels (0 = off)
-  int max_shift = 6;          ///< horizontal shift search range, +- template columns
-  int shift_step = 1;         ///< shift search step, template columns
+  double crop_left = 0.0;         ///< crop, fraction of image width where the template starts
+  double crop_right = 1.0;        ///< crop, fraction of image width where it ends
+  double crop_top = 0.0;          ///< crop, fraction of image height where it starts
+  double crop_bottom = 0.65;      ///< crop, fraction of image height where it ends (drops the road)
+  int template_width = 64;        ///< downsampled template columns
+  int template_height = 16;       ///< downsampled template rows
+  double smoothing_sigma = 0.8;   ///< Gaussian blur of the downsampled template, template pixels
+  int patch_radius = 4;           ///< patch normalisation half size, template pixels (0 = off)
+  int max_shift = 6;              ///< horizontal shift search range, +- template columns
+  int shift_step = 1;             ///< shift search step, template columns
   double match_threshold = 0.08;  ///< mean abs difference (0..1) below which a template matches
   int min_rematch_frames = 100;   ///< templates younger than this many frames are not candidates
   int competitor_exclusion_frames = 50;  ///< second_score skips templates this close to the best
-  double min_image_stddev = 6.0;      ///< grey levels; lower contrast = uniform image, refused
-  int saturated_level = 250;          ///< grey level counted as saturated
-  double max_saturated_fraction = 0.4;  ///< refuse images with more saturated pixels than this
-  int dark_level = 5;                   ///< grey level counted as black
-  double max_dark_fraction = 0.6;       ///< refuse images with more black pixels than this
+  double min_image_stddev = 6.0;         ///< grey levels; lower contrast = uniform image, refused
+  int saturated_level = 250;             ///< grey level counted as saturated
+  double max_saturated_fraction = 0.4;   ///< refuse images with more saturated pixels than this
+  int dark_level = 5;                    ///< grey level counted as black
+  double max_dark_fraction = 0.6;        ///< refuse images with more black pixels than this
 };
 void ReadOptions(config::Reader& r, LocalViewOptions* o);
 
@@ -55,6 +56,9 @@ class LocalViewCells {
   // nothing. Otherwise view_id is the re-activated cell (novel = false) or a new one
   // (novel = true, score = best candidate score or 1 when there was none).
   ViewActivation Step(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left);
+  // Step on a template made earlier by MakeTemplate with these options from an image that
+  // passed CheckImage (evidence sweeps over thresholds reuse the templates of a whole dataset).
+  ViewActivation StepTemplate(std::uint64_t frame_seq, std::int64_t t_ns, ViewTemplate current);
   // What Step would return, without storing anything (for tools and benchmarks).
   ViewActivation Peek(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left) const;
 
@@ -89,6 +93,8 @@ class LocalViewCells {
                 Candidate* second) const;
   ViewActivation Evaluate(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left,
                           ViewTemplate* current, ImageQuality* quality, int* shift) const;
+  ViewActivation Decide(std::uint64_t frame_seq, std::int64_t t_ns, const ViewTemplate& current,
+                        int* shift) const;
   bool Eligible(const ViewCell& c, std::uint64_t frame_seq) const;
   bool Competes(const ViewCell& c, const ViewCell& best) const;
 

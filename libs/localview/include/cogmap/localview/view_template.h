@@ -14,10 +14,10 @@ struct LocalViewOptions;
 // Why an image was refused (no template, no match).
 enum class ImageQuality : std::uint8_t {
   kOk = 0,
-  kEmpty = 1,       ///< no pixels
-  kUniform = 2,     ///< contrast below min_image_stddev (blank, lens cap, fog)
-  kSaturated = 3,   ///< too many pixels at the top of the range (sun, overexposure)
-  kDark = 4,        ///< too many pixels at the bottom of the range (night, covered lens)
+  kEmpty = 1,      ///< no pixels
+  kUniform = 2,    ///< contrast below min_image_stddev (blank, lens cap, fog)
+  kSaturated = 3,  ///< too many pixels at the top of the range (sun, overexposure)
+  kDark = 4,       ///< too many pixels at the bottom of the range (night, covered lens)
 };
 const char* ToString(ImageQuality q);
 
@@ -33,7 +33,9 @@ struct ViewTemplate {
   int width = 0;
   int height = 0;
   std::vector<std::uint8_t> pixels;  ///< width*height values + 16 padding bytes (zero)
-  const std::uint8_t* row(int y) const { return pixels.data() + static_cast<std::size_t>(y) * width; }
+  const std::uint8_t* row(int y) const {
+    return pixels.data() + static_cast<std::size_t>(y) * width;
+  }
 };
 
 // Crop, INTER_AREA downsample, patch normalisation ((I - local mean) / local std mapped from

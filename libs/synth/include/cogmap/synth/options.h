@@ -20,7 +20,7 @@ struct WorldOptions {
   double tree_density = 0.5;         ///< 0..1, probability of a tree per tree slot
   double car_density = 0.5;          ///< 0..1, probability of a parked car per car slot
   double pole_spacing = 28.0;        ///< m, mean distance between poles on each side
-  double ground_smoothing = 8.0;     ///< m, std-dev of the ground height smoothing along the route
+  double ground_smoothing = 4.0;     ///< m, std-dev of the ground height smoothing along the route
 };
 void ReadOptions(config::Reader& r, WorldOptions* o);
 
@@ -38,8 +38,6 @@ struct PhotometricOptions {
 void ReadOptions(config::Reader& r, PhotometricOptions* o);
 
 struct CityOptions {
-  int blocks_x = 3;            ///< street blocks across (grid has blocks_x + 1 streets)
-  int blocks_z = 2;            ///< street blocks along
   double block_size = 110.0;   ///< m between parallel streets
   double turn_radius = 11.0;   ///< m, radius of the rounded corners at intersections
   double min_speed = 5.0;      ///< m/s, target speed through turns

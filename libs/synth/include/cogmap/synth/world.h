@@ -11,6 +11,8 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -30,6 +32,7 @@ struct Shape {
   float y_top = 0, y_bottom = 0;   ///< vertical extent (y down)
   float cy = 0;                    ///< sphere centre y
   std::uint32_t style = 0;         ///< hash selecting colours and patterns
+  float param[8] = {};             ///< style parameters in [0, 1), derived from `style`
 };
 
 enum class HitKind : std::uint8_t { kSky, kGround, kShape };
@@ -55,9 +58,11 @@ class World {
   Hit Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const;
 
   // Ground surface y (down) and its gradient dy/dx, dy/dz at world (x, z).
-  float GroundY(float x, float z, float* dydx = nullptr, float* dydz = nullptr) const;
+  float GroundY(float x, float z, float* dydx = nullptr, float* dydz = nullptr) const {
+    return ground_.Sample(x, z, dydx, dydz);
+  }
   // 2D distance from (x, z) to the route centre line (clamped far from the route).
-  float RouteDistance(float x, float z) const;
+  float RouteDistance(float x, float z) const { return distance_.Sample(x, z); }
 
   const std::vector<Shape>& shapes() const { return shapes_; }
   const WorldOptions& options() const { return options_; }
@@ -68,7 +73,28 @@ class World {
   struct Raster {  // a scalar field sampled on a regular grid, bilinear lookup
     float x0 = 0, z0 = 0, step = 1;
     cv::Mat values;  // CV_32F, rows along z, cols along x
-    float Sample(float x, float z, float* ddx = nullptr, float* ddz = nullptr) const;
+    // Inline: this is called several times per pixel.
+    float Sample(float x, float z, float* ddx = nullptr, float* ddz = nullptr) const {
+      const float gx = std::clamp((x - x0) / step, 0.0f, max_gx);
+      const float gz = std::clamp((z - z0) / step, 0.0f, max_gz);
+      const int ix = static_cast<int>(gx), iz = static_cast<int>(gz);
+      const float tx = gx - static_cast<float>(ix), tz = gz - static_cast<float>(iz);
+      const float* r0 = data + static_cast<std::size_t>(iz) * stride + ix;
+      const float* r1 = r0 + stride;
+      const float a = r0[0], b = r0[1], c = r1[0], d = r1[1];
+      if (ddx) *ddx = ((b - a) * (1 - tz) + (d - c) * tz) / step;
+      if (ddz) *ddz = ((c - a) * (1 - tx) + (d - b) * tx) / step;
+      return (a + (b - a) * tx) * (1 - tz) + (c + (d - c) * tx) * tz;
+    }
+    void Finish() {  // call once `values` is final
+      data = values.ptr<float>(0);
+      stride = values.step1();
+      max_gx = static_cast<float>(values.cols - 1) - 1e-3f;
+      max_gz = static_cast<float>(values.rows - 1) - 1e-3f;
+    }
+    const float* data = nullptr;
+    std::size_t stride = 0;
+    float max_gx = 0, max_gz = 0;
   };
   void Densify(const std::vector<Eigen::Isometry3d>& route);
   void BuildRasters();

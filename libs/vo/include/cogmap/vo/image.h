@@ -36,7 +36,8 @@ struct ImageLevel {
     const float dx = u - x;
     const float dy = v - y;
     const Eigen::Vector3f* p = &data[y * width + x];
-    return (1 - dy) * ((1 - dx) * p[0] + dx * p[1]) + dy * ((1 - dx) * p[width] + dx * p[width + 1]);
+    return (1 - dy) * ((1 - dx) * p[0] + dx * p[1]) +
+           dy * ((1 - dx) * p[width] + dx * p[width + 1]);
   }
   // Intensity only.
   float InterpolateIntensity(float u, float v) const {

@@ -13,29 +13,29 @@
 namespace cogmap::vo {
 
 struct KeyframePoint {
-  float u = 0, v = 0;            ///< host pixel, level 0
-  float idepth = 0;              ///< inverse depth, 1/m (refined by the window optimisation)
-  float idepth_stereo = 0;       ///< from static stereo
+  float u = 0, v = 0;       ///< host pixel, level 0
+  float idepth = 0;         ///< inverse depth, 1/m (refined by the window optimisation)
+  float idepth_stereo = 0;  ///< from static stereo
 };
 
 struct Keyframe {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
   Eigen::Isometry3d T_w_c = Eigen::Isometry3d::Identity();
-  double a = 0, b = 0;           ///< affine brightness: I = exp(a) * I_0 + b w.r.t. the window's model
+  double a = 0, b = 0;  ///< affine brightness: I = exp(a) * I_0 + b w.r.t. the window's model
   Pyramid left;
-  ImageLevel right;              ///< level 0 of the right image (static stereo residuals)
+  ImageLevel right;  ///< level 0 of the right image (static stereo residuals)
   std::vector<KeyframePoint> points;
 };
 
 struct TrackerOptions {
-  int levels = 4;                       ///< pyramid levels used for tracking (coarse to fine)
-  std::vector<int> iterations = {10, 8, 6, 4};  ///< GN iterations, index = level (0 finest)
-  float huber = 9.0f;                   ///< grey levels, Huber threshold
-  float gradient_c = 50.0f;             ///< c of the weight c^2 / (c^2 + |grad I|^2)
-  float outlier_cutoff = 30.0f;         ///< grey levels, residuals beyond are outliers
-  float min_step = 1e-5f;               ///< convergence: norm of the pose update
-  int max_points_per_level = 2000;      ///< on coarse levels points are merged per pixel
+  int levels = 4;  ///< pyramid levels used for tracking (coarse to fine)
+  std::vector<int> iterations = {5, 6, 8, 10};  ///< GN iterations, index = level (0 finest)
+  float huber = 9.0f;                           ///< grey levels, Huber threshold
+  float gradient_c = 50.0f;                     ///< c of the weight c^2 / (c^2 + |grad I|^2)
+  float outlier_cutoff = 30.0f;                 ///< grey levels, residuals beyond are outliers
+  float min_step = 1e-5f;                       ///< convergence: norm of the pose update
+  int max_points_per_level = 2000;              ///< on coarse levels points are merged per pixel
 };
 
 struct TrackResult {

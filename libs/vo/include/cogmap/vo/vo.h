@@ -23,11 +23,11 @@
 namespace cogmap::vo {
 
 struct KeyframeOptions {
-  double max_flow_t_px = 22.0;      ///< new keyframe when the translation-only rms flow exceeds this
-  double max_flow_px = 50.0;        ///< ... or the full rms flow exceeds this
-  double max_brightness = 0.25;     ///< ... or |relative affine a| (log exposure ratio) exceeds this
-  double min_visible = 0.75;        ///< ... or fewer of the reference points stay in view
-  int min_points = 150;             ///< a keyframe needs this many points with stereo depth
+  double max_flow_t_px = 100.0;  ///< new keyframe when the translation-only rms flow exceeds this
+  double max_flow_px = 200.0;    ///< ... or the full rms flow exceeds this
+  double max_brightness = 0.25;  ///< ... or |relative affine a| (log exposure ratio) exceeds this
+  double min_visible = 0.6;      ///< ... or fewer of the reference points stay in view
+  int min_points = 150;          ///< a keyframe needs this many points with stereo depth
 };
 
 struct HealthOptions {
@@ -40,14 +40,16 @@ struct HealthOptions {
 };
 
 struct InputOptions {
-  double min_mean = 6.0;             ///< grey; a darker left image is "black"
-  double max_mean = 245.0;           ///< grey; a brighter one is "saturated"
-  double min_stddev = 2.0;           ///< grey; a flatter image carries no texture
-  double exposure_jump = 0.35;       ///< |change of a| between frames flagged as exposure jump
+  double min_mean = 6.0;        ///< grey; a darker left image is "black"
+  double max_mean = 245.0;      ///< grey; a brighter one is "saturated"
+  double min_stddev = 2.0;      ///< grey; a flatter image carries no texture
+  double exposure_jump = 0.35;  ///< |change of a| between frames flagged as exposure jump
 };
 
 struct VoOptions {
-  int pyramid_levels = 4;            ///< image pyramid depth (1241x376 -> 155x47)
+  int pyramid_levels = 4;  ///< image pyramid depth (1241x376 -> 155x47)
+  /// m per frame; forward motions tried when no motion prior exists (first frame after init)
+  std::vector<double> init_forward_guesses = {0.0, 0.5, 1.0, 1.5, 2.0, 2.5, -0.5};
   SelectionOptions selection;
   StereoOptions stereo;
   TrackerOptions tracker;
@@ -72,6 +74,8 @@ class StereoVo {
   const std::deque<std::shared_ptr<Keyframe>>& window() const { return window_; }
   // Diagnostics of the last tracked frame.
   const TrackResult& last_track() const { return last_track_; }
+  // Statistics of the last window optimisation.
+  const WindowStats& last_window_stats() const { return last_window_stats_; }
 
  private:
   enum class InputCheck { kOk, kBad };
@@ -90,15 +94,18 @@ class StereoVo {
   WindowOptimizer optimizer_;
   std::deque<std::shared_ptr<Keyframe>> window_;
 
-  bool has_frame_ = false;           ///< a frame has been processed (time and pose are set)
-  int width_ = 0, height_ = 0;       ///< image size fixed by the first good frame
+  bool has_frame_ = false;      ///< a frame has been processed (time and pose are set)
+  int width_ = 0, height_ = 0;  ///< image size fixed by the first good frame
   std::int64_t last_t_ns_ = 0;
-  cv::Mat last_left_;                ///< for repeated-frame detection
+  cv::Mat last_left_;  ///< for repeated-frame detection
   Eigen::Isometry3d T_w_last_ = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d T_last_motion_ = Eigen::Isometry3d::Identity();  ///< T_prev_cur of the last frame
-  double last_a_ = 0, last_b_ = 0;   ///< relative affine of the last frame w.r.t. the reference
-  double last_mean_ = 0;             ///< mean grey of the last left image (exposure jumps)
+  Eigen::Isometry3d T_last_motion_ =
+      Eigen::Isometry3d::Identity();  ///< T_prev_cur of the last frame
+  bool has_motion_prior_ = false;     ///< T_last_motion_ comes from a tracked frame
+  double last_a_ = 0, last_b_ = 0;    ///< relative affine of the last frame w.r.t. the reference
+  double last_mean_ = 0;              ///< mean grey of the last left image (exposure jumps)
   TrackResult last_track_;
+  WindowStats last_window_stats_;
   std::size_t keyframes_created_ = 0;
 };
 

@@ -12,19 +12,22 @@
 
 #include <deque>
 #include <memory>
+#include <string>
 
 namespace cogmap::vo {
 
 struct WindowOptions {
-  bool enabled = true;               ///< run the joint optimisation at every new keyframe
-  int size = 6;                      ///< keyframes in the active window
-  int fixed = 1;                     ///< oldest keyframes held constant in the optimisation
-  int points_per_keyframe = 300;     ///< points per host keyframe entering the optimisation
-  int iterations = 6;                ///< Levenberg-Marquardt iterations per new keyframe
-  double stereo_weight = 1.0;        ///< lambda: static stereo vs temporal residuals
-  double huber = 9.0;                ///< grey levels per pixel (applied to each 8-pixel pattern)
-  double gradient_c = 50.0;          ///< c of the weight c^2 / (c^2 + |grad I|^2)
-  double max_idepth_change = 0.5;    ///< relative; larger changes are taken as outliers and undone
+  bool enabled = true;            ///< run the joint optimisation at every new keyframe
+  int size = 6;                   ///< keyframes in the active window
+  int fixed = 1;                  ///< oldest keyframes held constant in the optimisation
+  int points_per_keyframe = 100;  ///< points per host keyframe entering the optimisation
+  int iterations = 4;             ///< Levenberg-Marquardt iterations per new keyframe
+  double stereo_weight = 1.0;     ///< lambda: static stereo vs temporal residuals
+  double huber = 9.0;             ///< grey levels per pixel (applied to each 8-pixel pattern)
+  double gradient_c = 50.0;       ///< c of the weight c^2 / (c^2 + |grad I|^2)
+  std::string linear_solver =
+      "dense_schur";               ///< dense_schur | sparse_schur | sparse_normal_cholesky
+  double max_idepth_change = 0.5;  ///< relative; larger changes are taken as outliers and undone
 };
 
 struct WindowStats {
@@ -32,6 +35,8 @@ struct WindowStats {
   int stereo_residuals = 0;
   int points = 0;
   double initial_cost = 0, final_cost = 0;
+  int iterations = 0;
+  double solve_ms = 0;  ///< wall time of ceres::Solve
 };
 
 class WindowOptimizer {
@@ -45,7 +50,7 @@ class WindowOptimizer {
 
  private:
   WindowOptions options_;
-  double baseline_ = 0;  ///< m
+  double baseline_ = 0;       ///< m
   double ab_lr_[2] = {0, 0};  ///< affine of the right camera w.r.t. the left, shared over time
 };
 

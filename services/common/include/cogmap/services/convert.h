@@ -6,6 +6,7 @@
 #include <cogmap/core/types.h>
 #include <cogmap/io/kitti.h>
 
+#include <optional>
 #include <string>
 
 namespace cogmap::services {
@@ -30,6 +31,17 @@ std::string FromMsg(const msg::GridState& m, GridState* s);
 
 msg::PlaceCode ToMsg(const PlaceCode& c, const std::string& impl, const std::string& source);
 std::string FromMsg(const msg::PlaceCode& m, PlaceCode* c);
+
+// Converts m and stores it in a joiner slot: "" on success, "duplicate", or why m is malformed.
+template <typename Msg, typename T>
+std::string FillSlot(const Msg& m, std::optional<T>* slot) {
+  T value;
+  const std::string err = FromMsg(m, &value);
+  if (!err.empty()) return err;
+  if (slot->has_value()) return "duplicate";
+  *slot = std::move(value);
+  return "";
+}
 
 msg::Header MakeHeader(std::uint64_t frame_seq, std::int64_t t_ns, const std::string& source);
 

@@ -1,0 +1,57 @@
+# Experience map (libs/expmap, cogmap::expmap::ExpMapOptions). Every option, with the evidence
+# for each value the paper leaves open. "synthetic route" = cogmap-expmap-compare (built-in
+# 1780-frame block route with known revisits, odometry with 1 % scale error, 3e-4 rad/m yaw bias).
+
+# transform: integrate Odometry.T_prev_cur (the full VO motion); velocity: integrate v, omega, dt
+# (the paper's readout). Both agree on a circular arc (expmap_test PlanarAlgebra); the transform
+# keeps the lateral component VO measures.
+odometry_source: transform
+
+# New vertex when the frame is this far from its vertex. OpenRatSLAM-like spacing; a KITTI car
+# moves ~1 m/frame, so ~3 frames per vertex (~1500 vertices on KITTI 00).
+vertex_distance_m: 3.0
+# ... or has turned this much relative to it (keeps corners represented).
+vertex_turn_rad: 0.5
+# ... or its place code overlaps the vertex's code less than this (the paper: a new place code
+# is a new place).
+vertex_code_overlap: 0.5
+
+# Loop closure when a stored vertex's code overlaps the frame's code at least this much
+# (overlap = |A ∩ B| / max(|A|, |B|)). DESIGN.md §5 asks codes >= 20 m apart to overlap <= 5 %
+# and the same place on revisit >= 50 %; 0.35 sits between with margin on both sides. On the
+# synthetic route (20-unit codes, 20 % dropout) 136/136 closures were correct at 0.35.
+loop_overlap: 0.35
+# Codes with fewer active units never match (an empty or nearly empty DG output says nothing).
+loop_min_active: 4
+# Also require the vertex's view id to equal the frame's (OpenRatSLAM matches on view + pose).
+# Off: the place code alone decides, as in the paper.
+loop_require_view: false
+# The newest N vertices are never candidates (they share the current code by construction).
+# 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
+loop_exclude_recent: 30
+# Heading on a closure: keep = translation-only constraint (keep the current heading estimate);
+# along_or_against = snap the heading to the matched vertex's (or its reverse). Synthetic
+# route (odometry ATE 14.0 m): keep gave map ATE 10.4 m (relaxation) / 4.7 m (Ceres),
+# along_or_against 25.8 / 12.4 m, because corners match at other headings.
+loop_heading: keep
+
+# relaxation: OpenRatSLAM's iterative correction (the paper's graph relaxation, Duckett 2002);
+# ceres: SE(2) pose-graph optimisation after every closure. Synthetic route, same input:
+# relaxation 10.4 m, Ceres 4.7 m map ATE (odometry 14.0 m). Relaxation stays the default as the
+# paper's method; use ceres for the better map.
+optimizer: relaxation
+# Share of a link's disagreement moved per sweep, per end (OpenRatSLAM EXP_CORRECTION = 0.5).
+relax_correction: 0.5
+# Sweeps per frame (OpenRatSLAM exp_loops is 20-100). 100 instead of 20: synthetic map ATE
+# 11.4 m instead of 10.4 m at 4x the run time (5.6 s vs 1.3 s for 1780 frames): no gain.
+relax_iterations_per_frame: 20
+# Sweeps at the end of the run (converges the long loops before map_poses.txt is written).
+relax_iterations_final: 2000
+
+# Ceres: iterations per optimisation and the link standard deviations.
+ceres_max_iterations: 100
+odom_sigma_xy: 0.05       # m per link (VO drift ~1 % of a 3 m link)
+odom_sigma_yaw: 0.005     # rad per link
+loop_sigma_xy: 1.0        # m: a code match says "same place" to about a code field's size
+loop_sigma_yaw: 0.05      # rad (loop_heading keep makes this constraint uninformative)
+loop_cauchy_scale: 0.0    # 0: plain least squares; > 0 damps wrong closures

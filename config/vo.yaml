@@ -1,0 +1,82 @@
+# cogmap-vo: direct sparse stereo visual odometry (after Stereo DSO). Every option is listed.
+# Evidence quoted below was measured with build-vo/bin/vo_run on the real KITTI 06 clip
+# (../shared/data/kitti/images/KITTI_sequence_1, 51 frames, 59.9 m) unless stated otherwise.
+
+# Image pyramid depth: 1226x370 -> 153x46 at level 3. With 4 levels and the constant-velocity
+# guess every frame of the clip (1.2 m/frame) converges.
+pyramid_levels: 4
+# m/frame; forward motions tried when there is no motion prior (first frame after (re)init).
+# KITTI 06 starts at 12 m/s: from a zero guess the first frames failed (lost twice, 12 % drift);
+# with this fan all 50 frames track.
+init_forward_guesses: [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, -0.5]
+
+selection:
+  target_points: 1500   # per keyframe, DSO uses 2000 at 640x480; 1500 keeps stereo matching < 10 ms
+  block_size: 32        # DSO's pixel selector uses 32x32 blocks for the median gradient
+  grad_offset: 7.0      # DSO's setting_minGradHistAdd
+  border: 8
+
+stereo:
+  patch_radius: 2       # 5x5 zero-mean SSD along the rectified row
+  min_disparity: 0.5    # px; beyond ~770 m depth is not observable
+  max_disparity: 160.0  # px; nearest depth f*b/160 = 2.4 m
+  uniqueness: 0.85      # best cost < 0.85 * best cost outside +-2 px
+  max_rms_error: 14.0   # grey levels
+
+tracker:
+  iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest
+  huber: 9.0                  # DSO's setting_huberTH
+  gradient_c: 50.0            # weight c^2/(c^2+|grad|^2), DSO's setting_outlierTHSumComponent = 50^2
+  outlier_cutoff: 30.0        # grey levels; widened x2 (twice at most) when < 60 % are inliers
+  min_step: 1.0e-5
+  max_points_per_level: 2000
+
+keyframe:
+  # DSO's criterion: rms optical flow of translation-only and full motion, |a|, visibility.
+  # At 12 m/s DSO's own thresholds (~36/71 px at this size) make every frame a keyframe (51 of
+  # 51): drift 0.99 % without and 0.88 % with the window. With these values 26 keyframes are
+  # made (visibility decides), drift 0.90 %, at half the CPU time (2.4 s vs 4.2 s for 51 frames).
+  max_flow_t_px: 100.0
+  max_flow_px: 200.0
+  max_brightness: 0.25
+  min_visible: 0.6
+  min_points: 150
+
+health:
+  min_inlier_fraction: 0.45   # good frames on the clip have 0.91-0.96
+  max_rms: 22.0               # good frames: 8-9.5 grey levels
+  degraded_rms: 12.0
+  min_residuals: 400
+  max_speed: 60.0             # m/s
+  max_rotation_rate: 3.0      # rad/s
+
+input:
+  min_mean: 6.0
+  max_mean: 245.0
+  min_stddev: 2.0
+  exposure_jump: 0.35         # |log mean ratio| between frames; ~ a 30 % exposure change
+
+# Windowed joint optimisation (Ceres). Old keyframes leave by "fix and drop" instead of
+# marginalisation: the oldest `fixed` keyframes are held constant (gauge + anchor to the past),
+# and the oldest keyframe and its points are dropped when the window is full. No Schur
+# marginalisation prior is kept, so nothing goes inconsistent after relinearisation (DSO needs
+# first-estimate Jacobians for that). Measured (real clip 51 frames | synthetic 00, 230 frames,
+# 160 m: end drift, devkit t_err, r_err, user CPU seconds of vo_run incl. PNG decoding):
+#   window off           0.99 % | 0.139 %, 0.108 %, 0.131 deg/100m | 1.2 s, 5.0 s
+#   size 4, fixed 1      0.89 % | 0.087 %, 0.118 %, 0.108 deg/100m | 1.7 s, 6.3 s
+#   size 6, fixed 1      0.90 % | 0.040 %, 0.075 %, 0.087 deg/100m | 2.3 s, 8.5 s   <- chosen
+#   size 6, fixed 2      0.91 % | 0.046 %, 0.070 %, 0.092 deg/100m | 2.1 s, 8.4 s
+#   size 8, fixed 1      0.90 % | 0.030 %, 0.079 %, 0.072 deg/100m | 3.2 s, 13.6 s
+# Size 6 cuts the synthetic r_err by a third against no window at 35 ms per 1241x376 pair
+# (bench_vo, CPU time); size 8 is slightly better but 60 % slower.
+window:
+  enabled: true
+  size: 6                     # keyframes (Stereo DSO: 7)
+  fixed: 1
+  points_per_keyframe: 100
+  iterations: 4
+  stereo_weight: 1.0          # lambda of the paper's joint energy
+  huber: 9.0
+  gradient_c: 50.0
+  linear_solver: dense_schur  # sparse_schur and sparse_normal_cholesky measured no faster
+  max_idepth_change: 0.5

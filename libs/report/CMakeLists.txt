@@ -1,0 +1,4 @@
+cogmap_library(NAME cogmap_report SOURCES src/report.cpp
+  DEPS cogmap_eval cogmap_expmap cogmap_plot cogmap_io cogmap_config)
+cogmap_executable(NAME cogmap-report SOURCES app/report_main.cpp DEPS cogmap_report CLI11::CLI11)
+cogmap_test(NAME report_test SOURCES src/report_test.cpp DEPS cogmap_report)

@@ -1,0 +1,417 @@
+#include "cogmap/report/report.h"
+
+#include <cogmap/eval/metrics.h>
+#include <cogmap/io/kitti.h>
+#include <cogmap/plot/figure.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numeric>
+
+namespace cogmap::report {
+namespace fs = std::filesystem;
+
+void ReadOptions(config::Reader& r, ReportOptions* o) {
+  r.Get("loop_correct_m", &o->loop_correct_m, 0.0, 1000.0);
+  r.Get("revisit_min_gap_frames", &o->revisit_min_gap_frames, 1, 1000000);
+  r.Get("revisit_radius_m", &o->revisit_radius_m, 0.0, 1000.0);
+  r.Get("stretch_merge_gap_frames", &o->stretch_merge_gap_frames, 1, 100000);
+  r.Get("code_far_m", &o->code_far_m, 0.0, 10000.0);
+  r.Get("code_pair_stride", &o->code_pair_stride, 1, 100000);
+  r.Get("hd_preferred_rad", &o->hd_preferred_rad, -10.0, 10.0);
+  r.Get("hd_kappa", &o->hd_kappa, 0.01, 1000.0);
+  r.Get("grid_module", &o->grid_module, 0, 2);
+  r.Get("grid_preferred_x", &o->grid_preferred_x, -10.0, 10.0);
+  r.Get("grid_preferred_y", &o->grid_preferred_y, -10.0, 10.0);
+  r.Get("grid_kappa", &o->grid_kappa, 0.01, 1000.0);
+  r.Get("place_unit", &o->place_unit, std::int64_t{-1}, std::int64_t{1} << 32);
+  r.Get("figures", &o->figures);
+}
+
+namespace {
+
+double Dist(const Pose2& a, const Pose2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+std::vector<Pose2> Planar(const io::Poses& poses) {
+  std::vector<Pose2> out;
+  for (const auto& T : poses) out.push_back(PlanarFromCamera(T));
+  return out;
+}
+
+void Xy(const std::vector<Pose2>& p, std::vector<double>* x, std::vector<double>* y) {
+  for (const auto& q : p) {
+    x->push_back(q.x);
+    y->push_back(q.y);
+  }
+}
+
+}  // namespace
+
+LoopScore ScoreLoops(const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
+                     double radius_m) {
+  LoopScore s;
+  for (const auto& e : loops) {
+    if (e.frame >= gt.size() || e.matched_frame >= gt.size()) continue;
+    ++s.total;
+    const double d = Dist(gt[e.frame], gt[e.matched_frame]);
+    if (d <= radius_m) {
+      ++s.correct;
+    } else {
+      s.incorrect.emplace_back(e, d);
+    }
+  }
+  return s;
+}
+
+RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
+                           const std::vector<std::int64_t>& vertex_of_frame,
+                           const std::vector<expmap::LoopEvent>& loops, const ReportOptions& o) {
+  RevisitScore s;
+  const int n = static_cast<int>(gt.size());
+  s.revisit_of.assign(static_cast<std::size_t>(n), -1);
+  for (int i = o.revisit_min_gap_frames; i < n; ++i) {
+    double best = o.revisit_radius_m;
+    for (int j = 0; j <= i - o.revisit_min_gap_frames; ++j) {
+      const double d = Dist(gt[static_cast<std::size_t>(i)], gt[static_cast<std::size_t>(j)]);
+      if (d <= best) {
+        best = d;
+        s.revisit_of[static_cast<std::size_t>(i)] = j;
+      }
+    }
+  }
+  // A vertex was created on the first frame that reports it.
+  std::map<std::int64_t, int> created;
+  for (int i = 0; i < static_cast<int>(vertex_of_frame.size()); ++i) {
+    created.emplace(vertex_of_frame[static_cast<std::size_t>(i)], i);
+  }
+  std::vector<bool> closed(static_cast<std::size_t>(n), false);
+  for (int i = 0; i < n; ++i) {
+    if (s.revisit_of[static_cast<std::size_t>(i)] < 0) continue;
+    ++s.revisit_frames;
+    if (i < static_cast<int>(vertex_of_frame.size())) {
+      const auto it = created.find(vertex_of_frame[static_cast<std::size_t>(i)]);
+      if (it != created.end() && it->second <= i - o.revisit_min_gap_frames &&
+          Dist(gt[static_cast<std::size_t>(i)], gt[static_cast<std::size_t>(it->second)]) <=
+              o.revisit_radius_m) {
+        closed[static_cast<std::size_t>(i)] = true;
+        ++s.closed_frames;
+      }
+    }
+  }
+  std::vector<bool> loop_at(static_cast<std::size_t>(n), false);
+  for (const auto& e : loops) {
+    if (e.frame < static_cast<std::uint64_t>(n)) loop_at[e.frame] = true;
+  }
+  int last = -1000000;
+  bool stretch_closed = false;
+  for (int i = 0; i < n; ++i) {
+    if (s.revisit_of[static_cast<std::size_t>(i)] < 0) continue;
+    if (i - last > o.stretch_merge_gap_frames) {
+      if (s.stretches > 0 && stretch_closed) ++s.closed_stretches;
+      ++s.stretches;
+      stretch_closed = false;
+    }
+    // Loop events between the previous and this revisit frame belong to the stretch too.
+    for (int k = std::max(last + 1, i - o.stretch_merge_gap_frames); k <= i; ++k) {
+      stretch_closed = stretch_closed || loop_at[static_cast<std::size_t>(k)];
+    }
+    stretch_closed = stretch_closed || closed[static_cast<std::size_t>(i)];
+    last = i;
+  }
+  if (s.stretches > 0 && stretch_closed) ++s.closed_stretches;
+  return s;
+}
+
+eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vector<Pose2>& gt,
+                     const RevisitScore& revisits, const ReportOptions& o) {
+  eval::Json j = eval::Json::Object();
+  const std::size_t n = std::min(codes.size(), gt.size());
+  if (n == 0) return j;
+  std::vector<double> active;
+  std::uint32_t max_id = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    active.push_back(static_cast<double>(codes[i].ids.size()));
+    for (auto id : codes[i].ids) max_id = std::max(max_id, id);
+  }
+  const auto mean = [](const std::vector<double>& v) {
+    return v.empty() ? 0.0
+                     : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
+  j["frames"] = static_cast<int>(n);
+  j["active_mean"] = mean(active);
+  j["active_min"] = *std::min_element(active.begin(), active.end());
+  j["active_max"] = *std::max_element(active.begin(), active.end());
+  j["max_unit_id"] = static_cast<int>(max_id);
+  std::vector<double> consecutive;
+  for (std::size_t i = 1; i < n; ++i)
+    consecutive.push_back(expmap::CodeOverlap(codes[i - 1].ids, codes[i].ids));
+  j["overlap_consecutive_mean"] = mean(consecutive);
+  std::vector<double> far;
+  const auto stride = static_cast<std::size_t>(o.code_pair_stride);
+  for (std::size_t a = 0; a < n; a += stride) {
+    for (std::size_t b = a + stride; b < n; b += stride) {
+      if (Dist(gt[a], gt[b]) >= o.code_far_m)
+        far.push_back(expmap::CodeOverlap(codes[a].ids, codes[b].ids));
+    }
+  }
+  j["overlap_far_pairs"] = static_cast<int>(far.size());
+  j["overlap_far_mean"] = mean(far);
+  j["overlap_far_max"] = far.empty() ? 0.0 : *std::max_element(far.begin(), far.end());
+  std::vector<double> rev;
+  for (std::size_t i = 0; i < n && i < revisits.revisit_of.size(); ++i) {
+    const int k = revisits.revisit_of[i];
+    if (k >= 0)
+      rev.push_back(expmap::CodeOverlap(codes[i].ids, codes[static_cast<std::size_t>(k)].ids));
+  }
+  j["overlap_revisit_frames"] = static_cast<int>(rev.size());
+  j["overlap_revisit_mean"] = mean(rev);
+  j["far_m"] = o.code_far_m;
+  return j;
+}
+
+namespace {
+
+eval::Json EvalOrNote(const io::Poses& gt, const io::Poses& est, const std::string& name) {
+  eval::Json j;
+  if (est.size() != gt.size()) {
+    j["error"] = name + " has " + std::to_string(est.size()) + " poses, ground truth " +
+                 std::to_string(gt.size());
+    return j;
+  }
+  return eval::ToJson(eval::Evaluate(gt, est));
+}
+
+void TrajectoryFigure(const std::string& path, const std::vector<Pose2>& gt,
+                      const std::vector<Pose2>& vo, const std::vector<Pose2>& map) {
+  plot::Figure f(900, 800, "Map vs ground truth (top view)");
+  f.XLabel("x [m] (forward at frame 0)");
+  f.YLabel("y [m] (left)");
+  f.EqualAspect();
+  std::vector<double> x, y;
+  Xy(gt, &x, &y);
+  f.Line(x, y, plot::kBlack, 2, "ground truth");
+  if (!vo.empty()) {
+    x.clear(), y.clear();
+    Xy(vo, &x, &y);
+    f.Line(x, y, plot::kBlue, 1, "visual odometry");
+  }
+  if (!map.empty()) {
+    x.clear(), y.clear();
+    Xy(map, &x, &y);
+    f.Line(x, y, plot::kRed, 1, "experience map");
+  }
+  f.Save(path);
+}
+
+void GraphFigure(const std::string& path, const std::vector<Pose2>& map,
+                 const std::vector<std::int64_t>& vertex_of_frame,
+                 const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
+                 double radius) {
+  plot::Figure f(900, 800, "Experience graph and loop closures");
+  f.XLabel("x [m]");
+  f.YLabel("y [m]");
+  f.EqualAspect();
+  // Vertices: the map pose of the frame that created them (offset zero there).
+  std::map<std::int64_t, std::size_t> created;
+  for (std::size_t i = 0; i < vertex_of_frame.size() && i < map.size(); ++i)
+    created.emplace(vertex_of_frame[i], i);
+  std::vector<cv::Vec4d> edges;
+  for (std::size_t i = 1; i < vertex_of_frame.size() && i < map.size(); ++i) {
+    const auto a = created.find(vertex_of_frame[i - 1]), b = created.find(vertex_of_frame[i]);
+    if (a->first == b->first) continue;
+    edges.emplace_back(map[a->second].x, map[a->second].y, map[b->second].x, map[b->second].y);
+  }
+  f.Segments(edges, plot::kGrey, 1, "links");
+  std::vector<double> vx, vy;
+  for (const auto& [v, frame] : created) {
+    vx.push_back(map[frame].x);
+    vy.push_back(map[frame].y);
+  }
+  f.Scatter(vx, vy, plot::kBlue, 2, "vertices");
+  std::vector<double> ok_x, ok_y, bad_x, bad_y;
+  for (const auto& e : loops) {
+    if (e.frame >= map.size() || e.matched_frame >= map.size()) continue;
+    const bool ok = e.frame < gt.size() && e.matched_frame < gt.size() &&
+                    Dist(gt[e.frame], gt[e.matched_frame]) <= radius;
+    (ok ? ok_x : bad_x).push_back(map[e.frame].x);
+    (ok ? ok_y : bad_y).push_back(map[e.frame].y);
+  }
+  f.Scatter(ok_x, ok_y, plot::kGreen, 5, "loop closure (correct)");
+  if (!bad_x.empty()) f.Scatter(bad_x, bad_y, plot::kRed, 6, "loop closure (wrong)");
+  f.Save(path);
+}
+
+void RateFigure(const std::string& path, const std::string& title, const std::vector<Pose2>& gt,
+                const std::vector<double>& rate, const std::string& bar) {
+  plot::Figure f(900, 800, title);
+  f.XLabel("x [m]");
+  f.YLabel("y [m]");
+  f.EqualAspect();
+  std::vector<double> x, y;
+  Xy(gt, &x, &y);
+  f.Line(x, y, plot::kGrey, 1);
+  const std::size_t n = std::min(gt.size(), rate.size());
+  // Low rates first so that the firing fields sit on top.
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return rate[a] < rate[b]; });
+  std::vector<double> sx, sy, sv;
+  for (const auto i : order) {
+    sx.push_back(gt[i].x);
+    sy.push_back(gt[i].y);
+    sv.push_back(rate[i]);
+  }
+  f.ScatterMapped(sx, sy, sv, 0.0, 1.0, 3, bar);
+  f.Save(path);
+}
+
+}  // namespace
+
+eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path,
+                          const ReportOptions& o) {
+  const fs::path dir(run_dir);
+  if (!fs::is_directory(dir)) throw std::runtime_error(run_dir + ": not a directory");
+  io::Poses gt = io::ReadKittiPoses(gt_path);
+  eval::Json j = eval::Json::Object();
+  j["run"] = run_dir;
+  j["gt"] = gt_path;
+  eval::Json missing = eval::Json::Array();
+  const auto has = [&](const char* name) {
+    const bool ok = fs::exists(dir / name);
+    if (!ok) missing.push_back(name);
+    return ok;
+  };
+  io::Poses vo, map;
+  if (has("vo_poses.txt")) vo = io::ReadKittiPoses((dir / "vo_poses.txt").string());
+  if (has("map_poses.txt")) map = io::ReadKittiPoses((dir / "map_poses.txt").string());
+  std::vector<expmap::LoopEvent> loops;
+  std::vector<expmap::TraceRow> trace;
+  std::vector<expmap::CodeRow> codes;
+  if (has("loops.csv")) loops = expmap::ReadLoopsCsv((dir / "loops.csv").string());
+  if (has("trace.csv")) trace = expmap::ReadTraceCsv((dir / "trace.csv").string());
+  if (has("codes.csv")) codes = expmap::ReadCodesCsv((dir / "codes.csv").string());
+  for (auto& c : codes) std::sort(c.ids.begin(), c.ids.end());  // overlaps need ascending ids
+  // A run over the first N frames is scored against the first N ground-truth poses.
+  const std::size_t frames = std::max(vo.size(), map.size());
+  if (frames > gt.size()) {
+    throw std::runtime_error(gt_path + ": " + std::to_string(gt.size()) +
+                             " ground-truth poses for a run of " + std::to_string(frames) +
+                             " frames");
+  }
+  if (frames > 0 && frames < gt.size()) {
+    gt.resize(frames);
+    j["gt_truncated_to"] = static_cast<int>(frames);
+  }
+  j["frames"] = static_cast<int>(gt.size());
+  j["missing"] = missing;
+  if (!vo.empty()) j["vo"] = EvalOrNote(gt, vo, "vo_poses.txt");
+  if (!map.empty()) j["map"] = EvalOrNote(gt, map, "map_poses.txt");
+
+  const std::vector<Pose2> gt2 = Planar(gt);
+  const LoopScore ls = ScoreLoops(loops, gt2, o.loop_correct_m);
+  eval::Json& jl = j["loops"];
+  jl["total"] = ls.total;
+  jl["correct"] = ls.correct;
+  jl["incorrect"] = ls.total - ls.correct;
+  jl["correct_within_m"] = o.loop_correct_m;
+  eval::Json wrong = eval::Json::Array();
+  for (const auto& [e, d] : ls.incorrect) {
+    eval::Json w = eval::Json::Object();
+    w["frame"] = e.frame;
+    w["matched_frame"] = e.matched_frame;
+    w["gt_distance_m"] = d;
+    wrong.push_back(w);
+  }
+  jl["incorrect_list"] = wrong;
+
+  std::vector<std::int64_t> vertex_of_frame;
+  for (const auto& t : trace) vertex_of_frame.push_back(t.vertex);
+  const RevisitScore rs = ScoreRevisits(gt2, vertex_of_frame, loops, o);
+  eval::Json& jr = j["revisits"];
+  jr["definition"] = "frame within " + std::to_string(o.revisit_radius_m) +
+                     " m (GT) of a frame >= " + std::to_string(o.revisit_min_gap_frames) +
+                     " frames earlier";
+  jr["frames"] = rs.revisit_frames;
+  jr["frames_closed"] = rs.closed_frames;
+  jr["frames_closed_fraction"] =
+      rs.revisit_frames ? static_cast<double>(rs.closed_frames) / rs.revisit_frames : 0.0;
+  jr["stretches"] = rs.stretches;
+  jr["stretches_closed"] = rs.closed_stretches;
+  jr["stretches_closed_fraction"] =
+      rs.stretches ? static_cast<double>(rs.closed_stretches) / rs.stretches : 0.0;
+  if (!codes.empty()) j["place_codes"] = CodeStats(codes, gt2, rs, o);
+  // The bars of DESIGN.md section 5 for the experience map.
+  eval::Json& bars = j["design_bars"];
+  if (!map.empty() && map.size() == gt.size()) {
+    bars["map_ate_se3_le_5m"] =
+        eval::AbsoluteTrajectoryError(gt, map, eval::AlignMode::kSe3).rmse <= 5.0;
+  }
+  bars["all_loop_closures_correct"] = ls.total == ls.correct;
+  bars["revisit_stretches_closed_ge_90pct"] =
+      rs.stretches > 0 && rs.closed_stretches >= 0.9 * rs.stretches;
+
+  if (o.figures) {
+    const fs::path out = dir / "report";
+    fs::create_directories(out);
+    eval::Json figs = eval::Json::Array();
+    const auto save = [&](const std::string& name) {
+      figs.push_back(name);
+      return (out / name).string();
+    };
+    TrajectoryFigure(save("map_vs_gt.png"), gt2, Planar(vo), Planar(map));
+    if (!map.empty() && map.size() == gt.size() && !trace.empty()) {
+      GraphFigure(save("experience_graph.png"), Planar(map), vertex_of_frame, loops, gt2,
+                  o.loop_correct_m);
+    }
+    if (!trace.empty()) {
+      std::vector<double> hd, grid;
+      const auto m = static_cast<std::size_t>(o.grid_module);
+      for (const auto& t : trace) {
+        hd.push_back(std::exp(o.hd_kappa * (std::cos(t.hd_heading - o.hd_preferred_rad) - 1.0)));
+        grid.push_back(
+            std::exp(o.grid_kappa * (std::cos(t.grid_px[m] - o.grid_preferred_x) +
+                                     std::cos(t.grid_py[m] - o.grid_preferred_y) - 2.0)));
+      }
+      RateFigure(
+          save("rate_hd_unit.png"),
+          "HD unit, preferred direction " +
+              std::to_string(static_cast<int>(std::lround(o.hd_preferred_rad * 180 / M_PI))) +
+              " deg",
+          gt2, hd, "rate");
+      RateFigure(save("rate_grid_unit.png"), "Grid unit, module " + std::to_string(o.grid_module),
+                 gt2, grid, "rate");
+    }
+    if (!codes.empty()) {
+      std::int64_t unit = o.place_unit;
+      if (unit < 0) {
+        std::map<std::uint32_t, int> count;
+        for (const auto& c : codes)
+          for (auto id : c.ids) ++count[id];
+        int best = 0;
+        for (const auto& [id, k] : count)
+          if (k > best) best = k, unit = id;
+      }
+      std::vector<double> rate;
+      for (const auto& c : codes) {
+        rate.push_back(
+            std::binary_search(c.ids.begin(), c.ids.end(),
+                               static_cast<std::uint32_t>(std::max<std::int64_t>(unit, 0)))
+                ? 1.0
+                : 0.0);
+      }
+      RateFigure(save("rate_place_unit.png"), "Place unit " + std::to_string(unit), gt2, rate,
+                 "active");
+      j["place_unit_plotted"] = unit;
+    }
+    j["figures"] = figs;
+  }
+  std::ofstream mj(dir / "metrics.json");
+  if (!mj) throw std::runtime_error((dir / "metrics.json").string() + ": cannot write");
+  mj << j.Dump(2) << "\n";
+  return j;
+}
+
+}  // namespace cogmap::report

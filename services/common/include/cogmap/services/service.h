@@ -1,0 +1,73 @@
+#pragma once
+// What every region service shares around its own step: command line, config section, DDS
+// node, Health, resuming from a checkpoint or a saved map, and writing the checkpoint on exit.
+#include <CLI/CLI.hpp>
+#include <cogmap/config/reader.h>
+#include <cogmap/services/checkpoint.h>
+#include <cogmap/services/region.h>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace cogmap::services {
+
+struct ServiceArgs : transport::CommonArgs {
+  std::string load_map;  ///< map.pb to continue from
+  bool localise = false; ///< with load_map: learn nothing new
+};
+
+inline void AddServiceOptions(CLI::App& app, ServiceArgs* a) {
+  transport::AddCommonOptions(app, a);
+  app.add_option("--load-map", a->load_map, "map.pb of an earlier run to continue from")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--localise", a->localise, "with --load-map: localise only, learn nothing");
+}
+
+// State hooks of a region: how to take and restore its state.
+struct StateHooks {
+  std::string part;  ///< name in map.pb / checkpoint file (hd, grid0, dg, ...)
+  std::function<std::string()> save;
+  std::function<void(const std::string& bytes, bool from_map)> restore;
+};
+
+// Restores state (checkpoint with --resume, else --load-map); returns the frame to continue after.
+std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHooks& hooks);
+// Writes the checkpoint if a state dir is given.
+void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last);
+
+// Runs a region: restore, loop, save. Returns the process exit code.
+template <typename Set>
+int RunRegion(const ServiceArgs& args, transport::Node* node, transport::HealthReporter* health,
+              Region<Set>* region, const StateHooks& hooks,
+              const typename Region<Set>::StepFn& step) {
+  const auto resumed = RestoreState(args, hooks);
+  if (resumed && args.resume) region->joiner().SetNext(*resumed + 1);
+  std::optional<std::uint64_t> last = resumed;
+  const StopReason why = region->Run([&](std::uint64_t seq, Set& in) {
+    step(seq, in);
+    last = seq;
+  });
+  health->SetState("stopping");
+  SaveState(args, hooks, last);
+  spdlog::info("{} stopped ({}), last frame {}", args.name,
+               why == StopReason::kSignal ? "signal" : "end of stream",
+               last ? std::to_string(*last) : "none");
+  (void)node;
+  return 0;
+}
+
+// Parses the region's section of the system config; on error prints every problem and returns
+// nullopt (the caller exits non-zero).
+template <typename Options>
+std::optional<Options> LoadOptions(const std::string& path, const std::string& section) {
+  try {
+    return config::ParseSection<Options>(path, section);
+  } catch (const config::ConfigError& e) {
+    spdlog::error("invalid configuration:\n{}", e.what());
+    return std::nullopt;
+  }
+}
+
+}  // namespace cogmap::services

@@ -1,0 +1,31 @@
+#include "cogmap/services/service.h"
+
+namespace cogmap::services {
+
+std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHooks& hooks) {
+  if (!hooks.restore) return std::nullopt;
+  if (args.resume) {
+    if (args.state_dir.empty()) throw CheckpointError("--resume needs --state-dir");
+    const std::string path = CheckpointPath(args.state_dir, hooks.part);
+    auto c = ReadCheckpoint(path);
+    if (!c) throw CheckpointError(path + ": no checkpoint to resume from");
+    hooks.restore(c->state, false);
+    spdlog::info("resumed {} from {} after frame {}", hooks.part, path, c->last_frame);
+    return c->last_frame;
+  }
+  if (!args.load_map.empty()) {
+    hooks.restore(MapPart(args.load_map, hooks.part), true);
+    spdlog::info("loaded {} state from {}", hooks.part, args.load_map);
+  }
+  return std::nullopt;
+}
+
+void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last) {
+  if (args.state_dir.empty() || !hooks.save) return;
+  Checkpoint c;
+  c.last_frame = last.value_or(0);
+  c.state = hooks.save();
+  WriteCheckpoint(CheckpointPath(args.state_dir, hooks.part), c);
+}
+
+}  // namespace cogmap::services

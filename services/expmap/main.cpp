@@ -1,0 +1,174 @@
+// cogmap-expmap: the experience map. Joins Odometry, PlaceCode, ViewActivation, HdState and the
+// three GridStates of a frame, steps the map, streams trace.csv / codes.csv, publishes MapUpdate
+// (transient-local) and FrameDone (lockstep); at the end writes vo_poses.txt, map_poses.txt and
+// loops.csv.
+#include <cogmap/expmap/experience_map.h>
+#include <cogmap/expmap/outputs.h>
+#include <cogmap/io/kitti.h>
+#include <cogmap/services/convert.h>
+#include <cogmap/services/service.h>
+
+#include <array>
+#include <filesystem>
+
+using namespace cogmap;
+
+namespace {
+
+struct Inputs {
+  std::optional<Odometry> odo;
+  std::optional<PlaceCode> code;
+  std::optional<ViewActivation> view;
+  std::optional<HdState> hd;
+  std::array<std::optional<GridState>, 3> grid;
+  bool Complete() const { return odo && code && view && hd && grid[0] && grid[1] && grid[2]; }
+};
+
+msg::MapUpdate ToMapUpdate(const expmap::ExperienceMap& map, const expmap::FrameResult& r,
+                           std::uint64_t seq, std::int64_t t_ns, const std::string& source) {
+  msg::MapUpdate m;
+  m.header(services::MakeHeader(seq, t_ns, source));
+  for (const auto& v : map.vertices()) {
+    msg::MapVertex mv;
+    mv.id(v.id);
+    mv.frame_seq(v.frame_seq);
+    mv.x(v.pose.x);
+    mv.y(v.pose.y);
+    mv.theta(v.pose.yaw);
+    mv.view_id(v.view_id);
+    m.vertices().push_back(mv);
+  }
+  for (const auto& l : map.links()) {
+    msg::MapLink ml;
+    ml.from_vertex(l.from);
+    ml.to_vertex(l.to);
+    ml.dx(l.delta.x);
+    ml.dy(l.delta.y);
+    ml.dtheta(l.delta.yaw);
+    ml.loop_closure(l.loop);
+    m.links().push_back(ml);
+  }
+  for (const auto& e : map.loops()) {
+    msg::LoopEvent le;
+    le.frame(e.frame);
+    le.matched_frame(e.matched_frame);
+    le.vertex(e.vertex);
+    le.matched_vertex(e.matched_vertex);
+    m.loops().push_back(le);
+  }
+  m.current_vertex(r.vertex);
+  m.x(r.pose.x);
+  m.y(r.pose.y);
+  m.theta(r.pose.yaw);
+  return m;
+}
+
+class MapService {
+ public:
+  MapService(const expmap::ExpMapOptions& options, const std::string& out)
+      : map_(options),
+        out_(out),
+        trace_(out + "/trace.csv", expmap::kTraceHeader),
+        codes_(out + "/codes.csv", "frame,ids") {}
+
+  expmap::FrameResult Step(std::uint64_t seq, Inputs& in) {
+    const auto r = map_.Step(*in.odo, *in.code, *in.view, *in.hd);
+    const std::vector<GridState> grids{*in.grid[0], *in.grid[1], *in.grid[2]};
+    trace_.WriteLine(expmap::FormatTraceRow(
+        expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, grids)));
+    codes_.WriteLine(expmap::FormatCodeRow({seq, in.code->ids}));
+    T_w_c_ = T_w_c_ * in.odo->T_prev_cur;
+    vo_poses_.push_back(T_w_c_);
+    return r;
+  }
+
+  void Finish() {
+    trace_.Flush();
+    codes_.Flush();
+    map_.Finish();
+    io::WriteKittiPoses(out_ + "/vo_poses.txt", vo_poses_);
+    expmap::WriteMapPoses(out_ + "/map_poses.txt", map_);
+    expmap::WriteLoopsCsv(out_ + "/loops.csv", map_.loops());
+  }
+  expmap::ExperienceMap& map() { return map_; }
+
+ private:
+  expmap::ExperienceMap map_;
+  std::string out_;
+  expmap::CsvStream trace_, codes_;
+  Eigen::Isometry3d T_w_c_ = Eigen::Isometry3d::Identity();
+  io::Poses vo_poses_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  services::ServiceArgs args;
+  args.name = "expmap";
+  std::string out, odometry_source = "vo";
+  int map_every = 10;
+  CLI::App app{"cogmap-expmap: experience map, run outputs and lockstep FrameDone"};
+  services::AddServiceOptions(app, &args);
+  app.add_option("--out", out, "run output folder")->required();
+  app.add_option("--odometry-source", odometry_source, "recorded in the outputs (vo or oracle)");
+  app.add_option("--map-every", map_every, "publish MapUpdate every N frames")
+      ->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  auto options = services::LoadOptions<expmap::ExpMapOptions>(args.config, "expmap");
+  if (!options) return 2;
+  if (args.check_config) return 0;
+  try {
+    std::filesystem::create_directories(out);
+    transport::InstallSignalHandlers();
+    transport::Node node(args.domain, args.name);
+    transport::HealthReporter health(&node, args.name);
+    auto done = node.CreateWriter<msg::FrameDone>();
+    auto updates = node.CreateWriter<msg::MapUpdate>();
+    services::Region<Inputs> region(&node, args, &health);
+    region.Input<msg::Odometry>([](const msg::Odometry& m, Inputs* in) {
+      return services::FillSlot(m, &in->odo);
+    });
+    region.Input<msg::PlaceCode>([](const msg::PlaceCode& m, Inputs* in) {
+      return services::FillSlot(m, &in->code);
+    });
+    region.Input<msg::ViewActivation>([](const msg::ViewActivation& m, Inputs* in) {
+      return services::FillSlot(m, &in->view);
+    });
+    region.Input<msg::HdState>(
+        [](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
+    region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
+      if (m.grid_module() > 2) return "GridState: module index " + std::to_string(m.grid_module());
+      return services::FillSlot(m, &in->grid[m.grid_module()]);
+    });
+    MapService service(*options, out);
+    services::StateHooks hooks{"expmap", [&] { return service.map().SerializeState(); },
+                               [&](const std::string& b, bool from_map) {
+                                 service.map().DeserializeState(b);
+                                 if (from_map) service.map().BeginSession();
+                               }};
+    expmap::FrameResult last;
+    std::int64_t last_t = 0;
+    const int rc = services::RunRegion<Inputs>(
+        args, &node, &health, &region, hooks, [&](std::uint64_t seq, Inputs& in) {
+          last = service.Step(seq, in);
+          last_t = in.odo->t_ns;
+          if (seq % map_every == 0 || last.loop) {
+            updates.Write(ToMapUpdate(service.map(), last, seq, last_t, args.name));
+          }
+          msg::FrameDone d;
+          d.header(services::MakeHeader(seq, last_t, args.name));
+          done.Write(d);
+        });
+    service.Finish();
+    updates.Write(ToMapUpdate(service.map(), last, last.frame_seq, last_t, args.name));
+    spdlog::info("map: {} vertices, {} links, {} loop closures ({} odometry)",
+                 service.map().vertices().size(), service.map().links().size(),
+                 service.map().loops().size(), odometry_source);
+    // The checkpoint above was taken before Finish(); save the relaxed map for map.pb.
+    services::SaveState(args, hooks, last.frame_seq);
+    return rc;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

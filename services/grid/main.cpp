@@ -1,0 +1,54 @@
+// cogmap-grid --module i: one grid-by-velocity attractor module. Joins Odometry, HdState (the
+// heading that turns speed into a 2-D velocity) and ViewActivation; publishes GridState.
+#include <cogmap/grid/grid_module.h>
+#include <cogmap/services/convert.h>
+#include <cogmap/services/service.h>
+
+using namespace cogmap;
+
+namespace {
+struct Inputs {
+  std::optional<Odometry> odo;
+  std::optional<HdState> hd;
+  std::optional<ViewActivation> view;
+  bool Complete() const { return odo && hd && view; }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  services::ServiceArgs args;
+  int module = 0;
+  CLI::App app{"cogmap-grid: one grid-by-velocity attractor module"};
+  services::AddServiceOptions(app, &args);
+  app.add_option("--module", module, "module index (0, 1, 2: gains x1.4 apart)")
+      ->check(CLI::Range(0, 2));
+  CLI11_PARSE(app, argc, argv);
+  if (args.name.empty()) args.name = "grid" + std::to_string(module);
+  auto options = services::LoadOptions<grid::GridOptions>(args.config, "grid");
+  if (!options) return 2;
+  try {
+    grid::GridModule network(*options, module);
+    if (args.check_config) return 0;
+    transport::InstallSignalHandlers();
+    transport::Node node(args.domain, args.name);
+    transport::HealthReporter health(&node, args.name);
+    auto writer = node.CreateWriter<msg::GridState>();
+    services::Region<Inputs> region(&node, args, &health);
+    region.Input<msg::Odometry>([](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
+    region.Input<msg::HdState>([](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
+    region.Input<msg::ViewActivation>(
+        [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
+    services::StateHooks hooks{"grid" + std::to_string(module),
+                               [&] { return network.SerializeState(); },
+                               [&](const std::string& b, bool) { network.DeserializeState(b); }};
+    return services::RunRegion<Inputs>(
+        args, &node, &health, &region, hooks, [&](std::uint64_t, Inputs& in) {
+          writer.Write(
+              services::ToMsg(network.Step(*in.odo, in.hd->heading, &*in.view), args.name));
+        });
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

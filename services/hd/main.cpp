@@ -1,0 +1,48 @@
+// cogmap-hd: the HD-by-velocity attractor network. Joins Odometry and ViewActivation of each
+// frame, publishes HdState with the full (theta x nu) activity.
+#include <cogmap/hd/hd_network.h>
+#include <cogmap/services/convert.h>
+#include <cogmap/services/service.h>
+
+using namespace cogmap;
+
+namespace {
+struct Inputs {
+  std::optional<Odometry> odo;
+  std::optional<ViewActivation> view;
+  bool Complete() const { return odo && view; }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  services::ServiceArgs args;
+  args.name = "hd";
+  CLI::App app{"cogmap-hd: head-direction-by-velocity attractor network"};
+  services::AddServiceOptions(app, &args);
+  CLI11_PARSE(app, argc, argv);
+  auto options = services::LoadOptions<hd::HdOptions>(args.config, "hd");
+  if (!options) return 2;
+  if (args.check_config) return 0;
+  try {
+    transport::InstallSignalHandlers();
+    transport::Node node(args.domain, args.name);
+    transport::HealthReporter health(&node, args.name);
+    auto writer = node.CreateWriter<msg::HdState>();
+    services::Region<Inputs> region(&node, args, &health);
+    region.Input<msg::Odometry>([](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
+    region.Input<msg::ViewActivation>(
+        [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
+    hd::HdNetwork network(*options);
+    services::StateHooks hooks{"hd", [&] { return network.SerializeState(); },
+                               [&](const std::string& b, bool) { network.DeserializeState(b); }};
+    return services::RunRegion<Inputs>(args, &node, &health, &region, hooks,
+                                       [&](std::uint64_t, Inputs& in) {
+                                         writer.Write(services::ToMsg(
+                                             network.Step(*in.odo, &*in.view), args.name));
+                                       });
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}

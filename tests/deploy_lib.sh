@@ -1,0 +1,166 @@
+# Shared helpers of the deployment tests (tests/deploy_*.sh). Source it; needs bash.
+# Exit code 77 = skipped (ctest SKIP_RETURN_CODE).
+
+DEPLOY_SKIP=77
+: "${COGMAP_SOURCE_DIR:=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
+: "${COGMAP_BIN_DIR:=$COGMAP_SOURCE_DIR/build/bin}"
+: "${COGMAP_SHARED_DATA:=$COGMAP_SOURCE_DIR/../shared/data}"
+COGMAP_TEST_BIN_DIR="$COGMAP_BIN_DIR/../tests"
+PLAYER="$COGMAP_BIN_DIR/cogmap-player"
+SINK="$COGMAP_TEST_BIN_DIR/frame_sink"
+
+deploy_log() { echo "[$(date +%H:%M:%S)] $*"; }
+deploy_fail() { echo "FAIL: $*" >&2; exit 1; }
+deploy_skip() { echo "SKIP: $*"; exit "$DEPLOY_SKIP"; }
+
+# The real clip every deployment test plays (first frames of KITTI_sequence_1).
+deploy_clip() {
+  local clip="$COGMAP_SHARED_DATA/kitti/images/KITTI_sequence_1"
+  [[ -d "$clip" ]] || deploy_skip "shared data absent: $clip"
+  echo "$clip"
+}
+
+deploy_require_bins() {
+  local b
+  for b in "$@"; do [[ -x "$b" ]] || deploy_fail "$b not built"; done
+}
+
+# Temporary folder removed at exit (with everything else registered in DEPLOY_CLEANUP).
+DEPLOY_CLEANUP=()
+# deploy_cleanup [MARK]: undoes (in reverse) what was registered since MARK (default: all).
+deploy_cleanup() {
+  local mark="${1:-0}" i
+  for ((i = ${#DEPLOY_CLEANUP[@]} - 1; i >= mark; i--)); do
+    eval "${DEPLOY_CLEANUP[$i]}" || true
+    unset "DEPLOY_CLEANUP[$i]"
+  done
+}
+deploy_mark() { DEPLOY_MARK=${#DEPLOY_CLEANUP[@]}; }
+trap 'deploy_cleanup 0' EXIT
+trap 'exit 130' INT TERM
+deploy_on_exit() { DEPLOY_CLEANUP+=("$1"); }
+
+# deploy_tmpdir NAME: sets DEPLOY_TMP (removed at exit unless COGMAP_KEEP_TMP is set).
+deploy_tmpdir() {
+  DEPLOY_TMP="$(mktemp -d "/tmp/cogmap_$1.XXXXXX")"
+  [[ -n "${COGMAP_KEEP_TMP:-}" ]] || deploy_on_exit "rm -rf '$DEPLOY_TMP'"
+}
+
+# Background processes started by deploy_bg are killed at exit (by pid, never by name).
+deploy_bg() {  # deploy_bg LOG CMD... ; sets DEPLOY_PID
+  local log="$1"; shift
+  "$@" > "$log" 2>&1 &
+  DEPLOY_PID=$!
+  deploy_on_exit "deploy_kill $DEPLOY_PID"
+}
+declare -A DEPLOY_REAPED=()
+deploy_kill() {  # only a child of ours that was not reaped yet (its pid cannot be reused)
+  [[ -n "${DEPLOY_REAPED[$1]:-}" ]] && return 0
+  kill -9 "$1" 2> /dev/null || true
+  wait "$1" 2> /dev/null || true
+  DEPLOY_REAPED[$1]=1
+}
+
+# deploy_wait PID TIMEOUT_S: sets DEPLOY_RC to the exit code of PID, or 124 after the timeout.
+# (Not in $(...): a subshell cannot wait for our children.)
+deploy_wait() {
+  local pid="$1" deadline=$((SECONDS + $2))
+  DEPLOY_RC=0
+  while kill -0 "$pid" 2> /dev/null && [[ "$(ps -o stat= -p "$pid")" != Z* ]]; do
+    if ((SECONDS >= deadline)); then DEPLOY_RC=124; return; fi
+    sleep 0.1
+  done
+  wait "$pid" || DEPLOY_RC=$?
+  DEPLOY_REAPED[$pid]=1
+}
+
+# ---- network namespaces: a LAN of hosts h1..hN on one bridge ("switch" namespace) ----
+
+deploy_require_netns() {
+  [[ "$(id -u)" == 0 ]] || deploy_skip "needs root to create network namespaces (uid $(id -u))"
+  command -v ip > /dev/null || deploy_skip "iproute2 ('ip') is not installed"
+  local probe="cogmap-probe-$$"
+  ip netns add "$probe" 2> /dev/null || deploy_skip "'ip netns add' is not permitted here"
+  ip netns del "$probe"
+}
+
+# deploy_lan_up PREFIX N: one subnet, hosts PREFIX-h1..hN on a bridge in namespace PREFIX-sw;
+# host i has eth0 = 10.60.0.i/24 and multicast (DDS's default discovery works).
+deploy_lan_up() {
+  local prefix="$1" n="$2" i h sw="$1-sw"
+  DEPLOY_NET=lan
+  ip netns add "$sw"
+  deploy_on_exit "ip netns del '$sw'"
+  ip -n "$sw" link add br0 type bridge
+  # No IGMP querier on this LAN: flood multicast instead of snooping.
+  ip -n "$sw" link set br0 type bridge mcast_snooping 0
+  ip -n "$sw" link set br0 up
+  for ((i = 1; i <= n; i++)); do
+    h="$prefix-h$i"
+    ip netns add "$h"
+    deploy_on_exit "ip netns del '$h'"
+    ip link add eth0 netns "$h" type veth peer name "p$i" netns "$sw"
+    ip -n "$sw" link set "p$i" master br0 up
+    ip -n "$h" link set lo up
+    ip -n "$h" addr add "10.60.0.$i/24" dev eth0
+    ip -n "$h" link set eth0 up
+    ip -n "$h" route add 224.0.0.0/4 dev eth0
+  done
+}
+
+# deploy_routed_up PREFIX N: hosts PREFIX-h1..hN each in its own subnet 10.60.i.0/24 (eth0 =
+# 10.60.i.2), joined by a router PREFIX-rt (10.60.i.1) that forwards unicast but not multicast:
+# DDS's multicast discovery cannot cross it, a discovery server can.
+deploy_routed_up() {
+  local prefix="$1" n="$2" i h rt="$1-rt"
+  DEPLOY_NET=routed
+  ip netns add "$rt"
+  deploy_on_exit "ip netns del '$rt'"
+  ip -n "$rt" link set lo up
+  ip netns exec "$rt" sysctl -q -w net.ipv4.ip_forward=1
+  for ((i = 1; i <= n; i++)); do
+    h="$prefix-h$i"
+    ip netns add "$h"
+    deploy_on_exit "ip netns del '$h'"
+    ip link add eth0 netns "$h" type veth peer name "p$i" netns "$rt"
+    ip -n "$rt" addr add "10.60.$i.1/24" dev "p$i"
+    ip -n "$rt" link set "p$i" up
+    ip -n "$h" link set lo up
+    ip -n "$h" addr add "10.60.$i.2/24" dev eth0
+    ip -n "$h" link set eth0 up
+    ip -n "$h" route add default via "10.60.$i.1"
+  done
+}
+
+# deploy_host_ip I: address of host I in the network made last.
+deploy_host_ip() {
+  if [[ "${DEPLOY_NET:-lan}" == routed ]]; then echo "10.60.$1.2"; else echo "10.60.0.$1"; fi
+}
+
+# Bytes received on a host's eth0 (to prove that data crossed the LAN, not shared memory).
+deploy_rx_bytes() { ip -n "$1" -j -s link show eth0 | sed -E 's/.*"rx":\{"bytes":([0-9]+).*/\1/'; }
+
+# ---- frames ----
+
+# deploy_check_frames GOT EXPECTED N: same lines, N of them.
+deploy_check_frames() {
+  local got="$1" want="$2" n="$3" lines
+  lines=$(wc -l < "$got")
+  [[ "$lines" == "$n" ]] || deploy_fail "$got has $lines frames, want $n"
+  diff -u "$want" "$got" > /dev/null || { diff -u "$want" "$got" | head -20 >&2; deploy_fail "$got differs from $want"; }
+}
+
+# deploy_local_run OUTDIR DOMAIN FRAMES: player + frame_sink on this host with the default
+# profile; writes OUTDIR/frames.txt (the reference for the other variants).
+deploy_local_run() {
+  local out="$1" domain="$2" frames="$3" clip
+  clip="$(deploy_clip)"
+  mkdir -p "$out"
+  deploy_bg "$out/sink.log" "$SINK" --domain "$domain" --out "$out/frames.txt"
+  local sink=$DEPLOY_PID
+  "$PLAYER" --dataset "$clip" --domain "$domain" --frames "$frames" --startup-timeout 30 \
+    > "$out/player.log" 2>&1 || deploy_fail "local player failed: $(tail -3 "$out/player.log")"
+  deploy_wait "$sink" 20
+  [[ "$DEPLOY_RC" == 0 ]] || deploy_fail "local sink exited $DEPLOY_RC: $(tail -3 "$out/sink.log")"
+  [[ "$(wc -l < "$out/frames.txt")" == "$frames" ]] || deploy_fail "local run got $(wc -l < "$out/frames.txt") frames"
+}
