@@ -37,6 +37,10 @@ shift_step: 1
 # Tuned on the synthetic KITTI 00 world (see README: precision >= 99 % target).
 match_threshold: 0.08
 
+# Ratio test: the best template must also score below ratio * second_score (the best other
+# place). 1.0 = off.
+max_score_ratio: 1.0
+
 # Templates younger than this many frames are not candidates: consecutive frames of a drive
 # never count as revisits (10 s at KITTI's 10 Hz; KITTI 00's revisits are >= 300 frames apart).
 min_rematch_frames: 100

@@ -3,3 +3,17 @@ cogmap_executable(NAME frame_sink SOURCES frame_sink.cpp DEPS cogmap_services_co
 set_target_properties(frame_sink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 cogmap_test(NAME transport_multiprocess_test SOURCES transport_test.cpp
   DEPS cogmap_services_common LABELS multiprocess TIMEOUT 400)
+
+# Deployment tests (deploy/, docker/): shell scripts using tests/deploy_lib.sh; exit 77 = skipped.
+function(cogmap_deploy_test name script timeout labels)
+  add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} SKIP_RETURN_CODE 77
+    LABELS "${labels}"
+    ENVIRONMENT "COGMAP_SHARED_DATA=${CMAKE_SOURCE_DIR}/../shared/data;COGMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};COGMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin")
+endfunction()
+if(TARGET cogmap-player AND TARGET frame_sink)
+  cogmap_deploy_test(deploy_profiles_test deploy_profiles.sh 60 "deploy")
+  cogmap_deploy_test(deploy_netns_test deploy_netns.sh 180 "deploy;multiprocess;netns")
+  cogmap_deploy_test(deploy_security_test deploy_security.sh 180 "deploy;multiprocess;security")
+endif()

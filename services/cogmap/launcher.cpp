@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -18,7 +19,9 @@ namespace cogmap::cli {
 namespace {
 
 volatile sig_atomic_t g_interrupted = 0;
+volatile sig_atomic_t g_swap = 0;
 void OnSignal(int) { g_interrupted = 1; }
+void OnSwap(int) { g_swap = 1; }
 
 std::string Substitute(std::string s, const std::map<std::string, std::string>& vars,
                        const std::string& file) {
@@ -39,12 +42,14 @@ struct Child {
   pid_t pid = -1;
   bool exited = false;
   int status = 0;
+  int generation = 0;  ///< how often it was swapped
 };
 
-pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o) {
+pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o, int generation = 0) {
   std::vector<std::string> argv = spec.argv;
   if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
-  const std::string log = o.log_dir + "/" + spec.name + ".log";
+  const std::string log = o.log_dir + "/" + spec.name +
+                          (generation ? "." + std::to_string(generation) : "") + ".log";
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
@@ -102,7 +107,49 @@ void StopAll(std::vector<Child>& children) {
   }
 }
 
+std::optional<SwapRequest> ReadSwapRequest(const std::string& dir) {
+  const std::string path = dir + "/swap";
+  std::ifstream in(path);
+  if (!in) return std::nullopt;
+  SwapRequest r;
+  std::getline(in, r.name);
+  std::string arg;
+  while (std::getline(in, arg))
+    if (!arg.empty()) r.extra_args.push_back(arg);
+  in.close();
+  fs::remove(path);
+  return r;
+}
+
+// Stops the child (SIGTERM: it finishes its step and checkpoints), then starts the replacement.
+std::string Swap(std::vector<Child>& children, const SwapRequest& r, const LaunchOptions& o) {
+  for (auto& c : children) {
+    if (c.spec.name != r.name || c.exited) continue;
+    kill(c.pid, SIGTERM);
+    waitpid(c.pid, &c.status, 0);
+    if (Failed(c.status)) return r.name + " " + Describe(c.status) + " while stopping for a swap";
+    c.spec.argv.push_back("--resume");
+    for (const auto& a : r.extra_args) c.spec.argv.push_back(a);
+    c.generation++;
+    c.pid = Spawn(c.spec, o, c.generation);
+    c.exited = false;
+    return "";
+  }
+  return "no running process named '" + r.name + "'";
+}
+
 }  // namespace
+
+void WriteSwapRequest(const std::string& control_dir, const SwapRequest& r) {
+  fs::create_directories(control_dir);
+  const std::string tmp = control_dir + "/swap.tmp";
+  {
+    std::ofstream out(tmp);
+    out << r.name << "\n";
+    for (const auto& a : r.extra_args) out << a << "\n";
+  }
+  fs::rename(tmp, control_dir + "/swap");
+}
 
 std::string SelfDir() {
   std::error_code ec;
@@ -148,6 +195,13 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
   sa.sa_handler = OnSignal;
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  struct sigaction su {};
+  su.sa_handler = OnSwap;
+  sigaction(SIGUSR1, &su, nullptr);
+  if (!o.control_dir.empty()) {
+    fs::create_directories(o.control_dir);
+    std::ofstream(o.control_dir + "/launcher.pid") << getpid() << "\n";
+  }
   std::vector<Child> children;
   for (const auto& spec : graph.processes) children.push_back({spec, Spawn(spec, o)});
   LaunchResult result;
@@ -159,6 +213,14 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     if (g_interrupted) {
       StopAll(children);
       return {130, "", "interrupted: all processes stopped"};
+    }
+    if (g_swap) {
+      g_swap = 0;
+      if (auto req = ReadSwapRequest(o.control_dir)) {
+        const std::string err = Swap(children, *req, o);
+        if (!err.empty()) std::fprintf(stderr, "\ncogmap: swap failed: %s\n", err.c_str());
+        else std::fprintf(stderr, "\ncogmap: swapped %s\n", req->name.c_str());
+      }
     }
     for (const auto& c : children) {
       if (!c.exited || !Failed(c.status)) continue;

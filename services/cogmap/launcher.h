@@ -29,7 +29,16 @@ struct LaunchOptions {
   std::string log_dir;
   double finish_timeout_s = 120.0;  ///< after the run-ending process exits
   std::function<void()> on_tick;    ///< called every ~100 ms while running (progress)
+  std::string control_dir;          ///< where `cogmap swap` leaves requests (with SIGUSR1)
 };
+
+// A request to replace a running region: stop it (it checkpoints), start `extra_args` appended
+// to its command line plus --resume.
+struct SwapRequest {
+  std::string name;
+  std::vector<std::string> extra_args;
+};
+void WriteSwapRequest(const std::string& control_dir, const SwapRequest& r);
 
 struct LaunchResult {
   int exit_code = 0;

@@ -1,9 +1,11 @@
 // cogmap: the umbrella command. `cogmap run|launch|topics|echo|swap` are built in; any other
 // subcommand X runs the program cogmap-X next to this one (synth, eval, report, ...).
+#include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <set>
@@ -56,10 +58,27 @@ int LaunchCommand(const std::string& graph_file, const std::vector<std::string>&
   }
 }
 
+int SwapCommand(const std::string& run, const std::string& region, const std::string& impl) {
+  const std::string control = run + "/control";
+  std::ifstream pid_file(control + "/launcher.pid");
+  long pid = 0;
+  if (!(pid_file >> pid) || kill(static_cast<pid_t>(pid), 0) != 0) {
+    std::cerr << "cogmap swap: no running `cogmap run` for " << run << "\n";
+    return 2;
+  }
+  SwapRequest req{region, {}};
+  if (!impl.empty()) req.extra_args = {"--impl", impl, "--position-only"};
+  WriteSwapRequest(control, req);
+  kill(static_cast<pid_t>(pid), SIGUSR1);
+  std::cerr << "cogmap swap: asked the launcher (pid " << pid << ") to replace " << region << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  static const std::set<std::string> builtin{"run", "launch", "topics", "echo", "-h", "--help"};
+  static const std::set<std::string> builtin{"run", "launch", "topics", "echo", "swap", "-h",
+                                             "--help"};
   if (argc >= 2 && argv[1][0] != '-' && !builtin.count(argv[1])) {
     return Passthrough(argv[1], argc, argv);
   }
@@ -111,7 +130,17 @@ int main(int argc, char** argv) {
   echo_cmd->add_option("--timeout", timeout_s, "give up after S seconds (0: never)");
   echo_cmd->add_flag("--full", full, "print whole arrays and images");
 
+  std::string swap_run, swap_region, swap_impl;
+  auto* swap_cmd = app.add_subcommand(
+      "swap", "replace a running region: it checkpoints and a new instance resumes from it");
+  swap_cmd->add_option("region", swap_region, "process name: dg, hd, grid0..2, localview, ...")
+      ->required();
+  swap_cmd->add_option("--run", swap_run, "output folder of the running `cogmap run`")->required();
+  swap_cmd->add_option("--impl", swap_impl, "dg only: start this implementation instead")
+      ->check(CLI::IsMember({"learned", "flyhash"}));
+
   CLI11_PARSE(app, argc, argv);
+  if (*swap_cmd) return SwapCommand(swap_run, swap_region, swap_impl);
   if (*run_cmd) return Run(run);
   if (*launch_cmd) return LaunchCommand(graph_file, sets, launch_out);
   if (*topics_cmd) return Topics(domain, wait_s);

@@ -198,6 +198,7 @@ int Run(const RunArgs& a) {
   o.bin_dir = SelfDir();
   o.log_dir = a.out + "/logs";
   o.on_tick = [&] { monitor.Tick(); };
+  o.control_dir = a.out + "/control";
   const LaunchResult r = Launch(graph, o);
   monitor.Tick();
   monitor.Finish();

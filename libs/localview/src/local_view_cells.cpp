@@ -22,6 +22,7 @@ void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("max_shift", &o->max_shift, 0, 512);
   r.Get("shift_step", &o->shift_step, 1, 64);
   r.Get("match_threshold", &o->match_threshold, 0.0, 1.0);
+  r.Get("max_score_ratio", &o->max_score_ratio, 0.0, 1.0);
   r.Get("min_rematch_frames", &o->min_rematch_frames, 0, 1000000);
   r.Get("competitor_exclusion_frames", &o->competitor_exclusion_frames, 0, 1000000);
   r.Get("min_image_stddev", &o->min_image_stddev, 0.0, 128.0);
@@ -130,7 +131,11 @@ ViewActivation LocalViewCells::Decide(std::uint64_t frame_seq, std::int64_t t_ns
   if (std::isfinite(best.score)) out.score = best.score;
   if (std::isfinite(second.score)) out.second_score = second.score;
   *shift = best.shift;
-  if (std::isfinite(best.score) && best.score < options_.match_threshold) {
+  // A place is recognised when its template is close enough and (optionally) clearly closer
+  // than any other place's: the ratio test rejects matches in look-alike streets.
+  const bool distinct = options_.max_score_ratio >= 1.0 || !std::isfinite(second.score) ||
+                        best.score < options_.max_score_ratio * second.score;
+  if (std::isfinite(best.score) && best.score < options_.match_threshold && distinct) {
     out.view_id = cells_[best.index].id;
     out.novel = false;
   } else {

@@ -44,6 +44,7 @@ TEST(LocalViewOptions, DefaultConfigFileParsesAndEqualsTheDefaults) {
   EXPECT_EQ(f.max_shift, d.max_shift);
   EXPECT_EQ(f.shift_step, d.shift_step);
   EXPECT_EQ(f.match_threshold, d.match_threshold);
+  EXPECT_EQ(f.max_score_ratio, d.max_score_ratio);
   EXPECT_EQ(f.min_rematch_frames, d.min_rematch_frames);
   EXPECT_EQ(f.competitor_exclusion_frames, d.competitor_exclusion_frames);
   EXPECT_EQ(f.min_image_stddev, d.min_image_stddev);

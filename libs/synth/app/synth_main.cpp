@@ -54,7 +54,7 @@ class ProgressBar {
 int main(int argc, char** argv) {
   CLI::App app{"cogmap-synth: render a KITTI-layout stereo dataset of a synthetic street world"};
   std::string poses_file, route, out_dir, calib_file, times_file, config_file, contact_sheet;
-  long frames = -1, start = 0;
+  long frames = -1, start = 0, stride = 1;
   double scale = 1.0;
   std::uint64_t seed = 0;
   int width = 1241, height = 376;
@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "output dataset directory")->required();
   app.add_option("--frames", frames, "number of frames to render (default: all)")->check(CLI::PositiveNumber);
   app.add_option("--start", start, "first frame of the pose file to render")->check(CLI::NonNegativeNumber);
+  app.add_option("--stride", stride, "render every N-th frame only (previews)")->check(CLI::PositiveNumber);
   app.add_option("--scale", scale, "scale factor of the trajectory translations")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "world and noise seed (default: from the config, 1)");
   app.add_option("--calib", calib_file, "KITTI calib.txt (P0, P1); default KITTI 00");
@@ -122,8 +123,8 @@ int main(int argc, char** argv) {
       throw cogmap::io::IoError(source + ": --start " + std::to_string(start) + " but only " +
                                 std::to_string(poses.size()) + " poses");
     }
-    const std::size_t count =
-        frames < 0 ? poses.size() - start : std::min<std::size_t>(frames, poses.size() - start);
+    const std::size_t available = (poses.size() - start + stride - 1) / stride;
+    const std::size_t count = frames < 0 ? available : std::min<std::size_t>(frames, available);
 
     // The world comes from the whole route, so any --start/--frames window sees the same world.
     const auto t0 = Clock::now();
@@ -133,9 +134,12 @@ int main(int argc, char** argv) {
                  world->shapes().size(), poses.size(), build_s);
     synth::StereoRenderer renderer(world, calib, options.photometric);
     synth::DatasetJob job;
-    job.poses.assign(poses.begin() + start, poses.begin() + start + count);
-    job.times.assign(times.begin() + start, times.begin() + start + count);
+    for (std::size_t k = 0; k < count; ++k) {
+      job.poses.push_back(poses[start + k * stride]);
+      job.times.push_back(times[start + k * stride]);
+    }
     job.first_frame_index = static_cast<std::uint64_t>(start);
+    job.frame_stride = static_cast<std::uint64_t>(stride);
     job.png_compression = options.png_compression;
     ProgressBar bar(count);
     synth::WriteDataset(renderer, job, out_dir, [&](std::size_t done, std::size_t) { bar.Update(done); });

@@ -33,9 +33,12 @@ float Lighting(const Eigen::Vector3f& n) { return 0.58f + 0.5f * std::max(0.0f, 
 // Style parameter k (0..7) of a shape, uniform in [lo, hi].
 float StyleParam(const Shape& s, int k, float lo, float hi) { return lo + (hi - lo) * s.param[k]; }
 
-// A pulse that fades to its mean when the period gets smaller than a few pixels.
+// A pulse that fades to its mean when the period, the pulse or the gap between pulses gets
+// narrower than ~2-3 pixels (`width` is the pixel footprint in periods): point sampling of
+// narrower features would alias and shift their apparent position between the two cameras.
 float FilteredPulse(float x, float a, float b, float width) {
-  const float fade = Clamp01(width * 3.0f - 0.5f);
+  const float narrow = std::min(b - a, 1.0f - (b - a)) / width;  // in pixels
+  const float fade = std::max(Clamp01(width * 3.0f - 0.5f), Clamp01(3.0f - narrow));
   return Lerp(Pulse(x, a, b, width), b - a, fade);
 }
 
@@ -51,8 +54,10 @@ float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
   float a = base * (1.0f + 0.3f * Fbm2(u, v, 4.0f, 6, 0.72f, fp, seed ^ st));
   // Plaster grain and brick / panel joints at fine scale (texture for stereo and direct VO).
   a *= 1.0f + 0.18f * Fbm2(u, v, 0.6f, 3, 0.7f, fp, seed + 11);
-  a *= 1.0f + 0.12f * FilteredPulse(v / 0.3f + 0.5f * std::floor(u / 0.9f), 0.0f, 0.2f, fp / 0.3f) -
-       0.06f;
+  // Stack-bond joints: both directions band-limited, no hard steps (they would quantise the
+  // stereo disparity of an edge to whole pixels).
+  a *= 1.0f - 0.12f * std::max(FilteredPulse(v / 0.3f, 0.0f, 0.15f, fp / 0.3f),
+                               FilteredPulse(u / 0.9f, 0.0f, 0.05f, fp / 0.9f));
   const float cu = u / period_u, cv = v / period_v;
   float window = 0.0f;
   if (kind == 0 || kind == 3) {  // window grid
@@ -60,20 +65,28 @@ float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
     window = FilteredPulse(cu, lo_u, 1 - lo_u, fp / period_u) *
              FilteredPulse(cv, lo_v, 1 - lo_v, fp / period_v);
   } else if (kind == 1) {  // ribbon windows
-    window = FilteredPulse(cv, 0.25f, 0.25f + win_h, fp / period_v);
-    a *= 1.0f - 0.15f * FilteredPulse(cu, 0.0f, 0.06f, fp / period_u);  // mullions
+    // Mullions interrupt the glass; the pane (below) changes in the middle of a mullion.
+    window = FilteredPulse(cv, 0.25f, 0.25f + win_h, fp / period_v) *
+             (1.0f - FilteredPulse(cu, 0.0f, 0.08f, fp / period_u));
   } else {  // sparse tall windows
     window = FilteredPulse(cu * 0.5f, 0.4f, 0.4f + 0.25f * win_w, fp / (2 * period_u)) *
              FilteredPulse(cv, 0.15f, 0.85f, fp / period_v);
   }
   if (v < 0) window = 0.0f;
-  // Each window has its own curtains / reflections, so windows are not all alike.
-  const auto wi = static_cast<std::int32_t>(std::floor(cu)), wj = static_cast<std::int32_t>(std::floor(cv));
+  // Each window has its own curtains / reflections. The pane index must change outside the
+  // glass (or under a mullion), never inside it: a hard step would quantise stereo disparity.
+  const float pane_u = kind == 1 ? cu - 0.04f : (kind == 2 ? cu * 0.5f : cu);
+  const auto wi = static_cast<std::int32_t>(std::floor(pane_u));
+  const auto wj = static_cast<std::int32_t>(std::floor(cv));
   const float pane = glass * (0.7f + 0.6f * Unit(Hash2(wi, wj, st)));
   const float glass_tex = pane * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7));
   a = Lerp(a, glass_tex, window);
+  if (kind == 3 && v < 3.2f) {
+    const float shop = glass * (0.7f + 0.6f * Unit(Hash2(static_cast<std::int32_t>(std::floor(u / 6.0f)), -7, st)));
+    a = Lerp(a, shop * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7)),
+             FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
+  }
   // Ground-floor shop band and plinth.
-  if (kind == 3 && v < 3.2f) a = Lerp(a, glass_tex, FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
   a *= 1.0f - 0.25f * SmoothStep(0.6f, 0.0f, v);
   return a;
 }
@@ -137,8 +150,9 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
   if (w_walk > 0.0f && w_verge < 1.0f) {
     // Sidewalk: slabs on a world-aligned grid, each slab its own tone, dark joints.
     const float slab = 0.75f + 0.1f * Value2(x / 3.0f, z / 3.0f, seed + 10);
-    const auto tx = static_cast<std::int32_t>(std::floor(x / 0.6f)),
-               tz = static_cast<std::int32_t>(std::floor(z / 0.6f));
+    // Tile index changes in the middle of a joint, where the joint hides the step.
+    const auto tx = static_cast<std::int32_t>(std::floor(x / 0.6f - 0.03f)),
+               tz = static_cast<std::int32_t>(std::floor(z / 0.6f - 0.03f));
     float walkway = 0.5f * slab * (1.0f + 0.2f * (Unit(Hash2(tx, tz, seed + 5)) - 0.5f) * Clamp01(1.2f - fp * 3));
     walkway *= 1.0f - 0.3f * FilteredPulse(x / 0.6f, 0.0f, 0.06f, fp / 0.6f) -
                0.3f * FilteredPulse(z / 0.6f, 0.0f, 0.06f, fp / 0.6f);

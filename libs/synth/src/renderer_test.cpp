@@ -32,23 +32,42 @@ PhotometricOptions Clean() {
   return p;
 }
 
-// Disparity at (u, v) by SSD block matching along the row, with parabolic sub-pixel refinement.
+// Disparity at (u, v) by SSD block matching along the row: integer search, then a 0.02 px
+// search on the linearly interpolated right image (a parabola fit is biased on sharp edges).
 double MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v, int max_d) {
   const int r = 5;
-  std::vector<double> cost(max_d + 1, 1e18);
-  for (int d = 0; d <= max_d; ++d) {
-    if (u - d - r < 0) break;
+  auto cost = [&](double d) {
     double c = 0;
-    for (int dv = -r; dv <= r; ++dv)
-      for (int du = -r; du <= r; ++du)
-        c += std::pow(left.at<uchar>(v + dv, u + du) - right.at<uchar>(v + dv, u - d + du), 2);
-    cost[d] = c;
+    for (int dv = -r; dv <= r; ++dv) {
+      for (int du = -r; du <= r; ++du) {
+        const double x = u + du - d;
+        const int x0 = static_cast<int>(std::floor(x));
+        const double t = x - x0;
+        const double rv = (1 - t) * right.at<uchar>(v + dv, x0) + t * right.at<uchar>(v + dv, x0 + 1);
+        c += std::pow(left.at<uchar>(v + dv, u + du) - rv, 2);
+      }
+    }
+    return c;
+  };
+  int best = 0;
+  double best_cost = 1e300;
+  for (int d = 0; d <= max_d && u - d - r - 1 >= 0; ++d) {
+    const double c = cost(d);
+    if (c < best_cost) {
+      best_cost = c;
+      best = d;
+    }
   }
-  const int best = static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
-  if (best == 0 || best == max_d || cost[best + 1] >= 1e18) return best;
-  const double a = cost[best - 1], b = cost[best], c = cost[best + 1];
-  const double denom = a - 2 * b + c;
-  return best + (denom > 0 ? 0.5 * (a - c) / denom : 0.0);
+  double refined = best;
+  for (double d = best - 1.0; d <= best + 1.0; d += 0.02) {
+    if (u - d - r - 1 < 0) break;
+    const double c = cost(d);
+    if (c < best_cost) {
+      best_cost = c;
+      refined = d;
+    }
+  }
+  return refined;
 }
 
 TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
@@ -67,7 +86,10 @@ TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
   const StereoRenderer renderer(world, SmallCalib(), Clean());
   const StereoFrame f = renderer.Render(0, Eigen::Isometry3d::Identity(), true);
   const double expected = 300.0 * 0.53716 / 8.0;
-  if (const char* dbg = std::getenv("SYNTH_TEST_DUMP")) cv::imwrite(std::string(dbg) + "/wall.png", f.left);
+  if (const char* dbg = std::getenv("SYNTH_TEST_DUMP")) {
+    cv::imwrite(std::string(dbg) + "/wall.png", f.left);
+    cv::imwrite(std::string(dbg) + "/wall_r.png", f.right);
+  }
   int checked = 0;
   for (int v = 8; v < 112; v += 4) {
     for (int u = 60; u < 310; u += 5) {

@@ -150,14 +150,14 @@ std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyr
   kf->b = b;
   kf->left = std::move(left);
   kf->right = std::move(BuildPyramid(pair.right, camera_, 1)[0]);
-  const double fb = calib_.fx * calib_.baseline;
   for (const Eigen::Vector2i& px : SelectPoints(kf->left[0], options_.selection)) {
     const float d = MatchDisparity(pair.left, pair.right, px.x(), px.y(), options_.stereo);
     if (d <= 0) continue;
     KeyframePoint p;
     p.u = static_cast<float>(px.x());
     p.v = static_cast<float>(px.y());
-    p.idepth = p.idepth_stereo = static_cast<float>(d / fb);
+    p.idepth = p.idepth_stereo =
+        static_cast<float>(IdepthFromDisparity(d, calib_.fx, calib_.baseline));
     kf->points.push_back(p);
   }
   return kf;

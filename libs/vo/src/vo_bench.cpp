@@ -6,6 +6,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <ctime>
 #include <memory>
 #include <vector>
 
@@ -50,13 +51,17 @@ void RunClip(benchmark::State& state, const VoOptions& options) {
     state.SkipWithError("shared KITTI data not found");
     return;
   }
+  // Process CPU time (one thread) per pair, printed as a plain number of milliseconds.
+  double cpu_ms = 0;
+  std::size_t pairs = 0;
   for (auto _ : state) {
+    const std::clock_t c0 = std::clock();
     StereoVo vo(options, clip->calib);
     for (const auto& p : clip->pairs) benchmark::DoNotOptimize(vo.Step(p));
+    cpu_ms += 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    pairs += clip->pairs.size();
   }
-  state.counters["ms_per_pair"] = benchmark::Counter(
-      1e-3 * static_cast<double>(clip->pairs.size()),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["cpu_ms_per_pair"] = cpu_ms / static_cast<double>(pairs);
 }
 
 // The full pipeline (tracking, keyframes, stereo, Ceres window) per stereo pair.

@@ -8,8 +8,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <random>
+#include <sstream>
+#include <string>
 
 namespace cogmap::vo {
 namespace {
@@ -126,6 +129,50 @@ TEST(Stereo, RecoversAKnownSubpixelShiftOnRealImage) {
   EXPECT_NEAR(ds[ds.size() / 2], 12.5f, 0.02f);               // median: no subpixel bias
   EXPECT_GT(within_tenth, static_cast<int>(0.75 * matched));  // most within 0.1 px
   EXPECT_LT(gross, static_cast<int>(0.01 * matched) + 1);     // few mismatches (> 1 px)
+}
+
+// Real 4-view matches of KITTI 00 (l1avgvo): triangulating the previous stereo pair and moving
+// the points by the ground-truth motion must land on the current left and right matches. This
+// checks the stereo conventions (disparity sign, baseline side, inverse depth) the VO uses.
+TEST(Stereo, TriangulationAgreesWithRealFourViewMatchesAndGroundTruth) {
+  const auto shared = io::SharedDataDir();
+  if (!shared) GTEST_SKIP() << "shared KITTI data not found";
+  const std::string dir = *shared + "/kitti/l1avgvo/seq00_part1/";
+  const io::Poses gt = io::ReadKittiPoses(*shared + "/kitti/poses/00.txt");
+  const PinholeCamera cam{718.856f, 718.856f, 607.1928f, 185.2157f};
+  const double baseline = 0.5372;
+  for (int k : {100, 150, 200, 250}) {
+    std::ifstream in(dir + std::to_string(k) + "_to_" + std::to_string(k + 1) + ".txt");
+    ASSERT_TRUE(in.good()) << k;
+    const Eigen::Isometry3d T_cur_prev = gt[k + 1].inverse() * gt[k];
+    std::vector<double> err_left, err_right, err_static;
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream ls(line);
+      std::vector<double> f;
+      for (double x; ls >> x;) f.push_back(x);
+      if (f.size() != 9 || f[0] - f[2] < 5) continue;  // malformed rows; far points are noise
+      const Eigen::Vector3d X_prev = TriangulateRectified(cam, baseline, f[0], f[1], f[2]);
+      const Eigen::Vector3d X_cur = T_cur_prev * X_prev;
+      err_left.push_back(
+          (ProjectRectified(cam, baseline, X_cur, false) - Eigen::Vector2d(f[4], f[5])).norm());
+      err_right.push_back(
+          (ProjectRectified(cam, baseline, X_cur, true) - Eigen::Vector2d(f[6], f[7])).norm());
+      err_static.push_back(
+          (ProjectRectified(cam, baseline, X_prev, false) - Eigen::Vector2d(f[4], f[5])).norm());
+    }
+    ASSERT_GT(err_left.size(), 100u) << k;
+    ASSERT_EQ(err_static.size(), err_left.size());
+    std::sort(err_left.begin(), err_left.end());
+    std::sort(err_right.begin(), err_right.end());
+    // Integer match coordinates: about a pixel of noise, amplified by depth from disparity.
+    EXPECT_LT(err_left[err_left.size() / 2], 2.0) << "frame " << k;
+    EXPECT_LT(err_right[err_right.size() / 2], 2.0) << "frame " << k;
+    // The check has teeth: ignoring the motion leaves much larger errors.
+    std::sort(err_static.begin(), err_static.end());
+    EXPECT_GT(err_static[err_static.size() / 2], 2 * err_left[err_left.size() / 2])
+        << "frame " << k;
+  }
 }
 
 TEST(Tracker, AlignsTheSecondRealFrameToGroundTruth) {

@@ -198,13 +198,21 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   auto& window = *window_ptr;
   const int n = static_cast<int>(window.size());
   if (!options_.enabled || n < 2) return stats;
-  std::vector<std::array<double, 6>> deltas(n, std::array<double, 6>{0, 0, 0, 0, 0, 0});
-  std::vector<std::array<double, 2>> ab(n);
+  // All keyframe parameters in one array, in window order: Ceres orders blocks of a group by
+  // address, so one allocation keeps the elimination order (and the result) deterministic.
+  std::vector<double> params(8 * n + 2, 0.0);
+  std::vector<double*> deltas(n), ab(n);
   std::vector<Eigen::Isometry3d> T0(n);
   for (int k = 0; k < n; ++k) {
-    ab[k] = {window[k]->a, window[k]->b};
+    deltas[k] = &params[8 * k];
+    ab[k] = &params[8 * k + 6];
+    ab[k][0] = window[k]->a;
+    ab[k][1] = window[k]->b;
     T0[k] = window[k]->T_w_c;
   }
+  double* ab_lr = &params[8 * n];
+  ab_lr[0] = ab_lr_[0];
+  ab_lr[1] = ab_lr_[1];
   struct PointRef {
     int host;
     int index;
@@ -236,33 +244,31 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
       if (t == pr.host) continue;
       if (!ProjectsInto(*window[t], T0[t].inverse() * T0[pr.host], X_h)) continue;
       problem.AddResidualBlock(new TemporalCost(patch, T0[pr.host], T0[t], &window[t]->left[0]),
-                               new ceres::HuberLoss(block_huber), deltas[pr.host].data(),
-                               deltas[t].data(), ab[pr.host].data(), ab[t].data(), &pr.idepth);
+                               new ceres::HuberLoss(block_huber), deltas[pr.host], deltas[t],
+                               ab[pr.host], ab[t], &pr.idepth);
       ++observations;
       ++stats.temporal_residuals;
     }
     if (observations == 0) continue;
     problem.AddResidualBlock(new StereoCost(patch, baseline, sqrt_lambda, &host.right),
-                             new ceres::HuberLoss(block_huber * sqrt_lambda), ab_lr_, &pr.idepth);
+                             new ceres::HuberLoss(block_huber * sqrt_lambda), ab_lr, &pr.idepth);
     ++stats.stereo_residuals;
     ++stats.points;
   }
   if (stats.temporal_residuals == 0) return stats;
   for (int k = 0; k < std::min(n, std::max(1, options_.fixed)); ++k) {
-    if (problem.HasParameterBlock(deltas[k].data()))
-      problem.SetParameterBlockConstant(deltas[k].data());
-    if (problem.HasParameterBlock(ab[k].data())) problem.SetParameterBlockConstant(ab[k].data());
+    if (problem.HasParameterBlock(deltas[k])) problem.SetParameterBlockConstant(deltas[k]);
+    if (problem.HasParameterBlock(ab[k])) problem.SetParameterBlockConstant(ab[k]);
   }
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (PointRef& pr : points) {
     if (problem.HasParameterBlock(&pr.idepth)) ordering->AddElementToGroup(&pr.idepth, 0);
   }
   for (int k = 0; k < n; ++k) {
-    if (problem.HasParameterBlock(deltas[k].data()))
-      ordering->AddElementToGroup(deltas[k].data(), 1);
-    if (problem.HasParameterBlock(ab[k].data())) ordering->AddElementToGroup(ab[k].data(), 1);
+    if (problem.HasParameterBlock(deltas[k])) ordering->AddElementToGroup(deltas[k], 1);
+    if (problem.HasParameterBlock(ab[k])) ordering->AddElementToGroup(ab[k], 1);
   }
-  if (problem.HasParameterBlock(ab_lr_)) ordering->AddElementToGroup(ab_lr_, 1);
+  if (problem.HasParameterBlock(ab_lr)) ordering->AddElementToGroup(ab_lr, 1);
   ceres::Solver::Options so;
   if (options_.linear_solver == "sparse_normal_cholesky") {
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -288,12 +294,14 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   stats.final_cost = summary.final_cost;
   if (!summary.IsSolutionUsable()) return stats;
   for (int k = 0; k < n; ++k) {
-    Eigen::Isometry3d T = T0[k] * Exp6(deltas[k].data());
+    Eigen::Isometry3d T = T0[k] * Exp6(deltas[k]);
     T.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
     window[k]->T_w_c = T;
     window[k]->a = ab[k][0];
     window[k]->b = ab[k][1];
   }
+  ab_lr_[0] = ab_lr[0];
+  ab_lr_[1] = ab_lr[1];
   for (const PointRef& pr : points) {
     KeyframePoint& p = window[pr.host]->points[pr.index];
     const double change = std::abs(pr.idepth - p.idepth) / p.idepth;

@@ -39,9 +39,9 @@ void PlotTrajectories(const std::string& path, const cogmap::io::Poses& gt,
                      static_cast<int>(size - margin - (T.translation().z() - min_z + off_z) * s));
   };
   for (std::size_t i = 1; i < gt.size(); ++i)
-    cv::line(img, to_px(gt[i - 1]), to_px(gt[i]), {0, 0, 0}, 2);
+    cv::line(img, to_px(gt[i - 1]), to_px(gt[i]), {0, 0, 0}, 5);
   for (std::size_t i = 1; i < est.size(); ++i)
-    cv::line(img, to_px(est[i - 1]), to_px(est[i]), {0, 0, 255}, 2);
+    cv::line(img, to_px(est[i - 1]), to_px(est[i]), {0, 0, 255}, 1);
   cv::putText(img, title, {10, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1);
   cv::putText(img,
               "black: ground truth, red: VO  (x right, z forward; " +

@@ -3,14 +3,19 @@
 namespace cogmap::services {
 
 std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHooks& hooks) {
-  if (!hooks.restore) return std::nullopt;
+  if (!hooks.restore && !args.resume) return std::nullopt;
   if (args.resume) {
     if (args.state_dir.empty()) throw CheckpointError("--resume needs --state-dir");
     const std::string path = CheckpointPath(args.state_dir, hooks.part);
     auto c = ReadCheckpoint(path);
     if (!c) throw CheckpointError(path + ": no checkpoint to resume from");
-    hooks.restore(c->state, false);
-    spdlog::info("resumed {} from {} after frame {}", hooks.part, path, c->last_frame);
+    if (args.position_only || !hooks.restore) {
+      spdlog::info("{}: fresh state, continuing after frame {} of {}", hooks.part, c->last_frame,
+                   path);
+    } else {
+      hooks.restore(c->state, false);
+      spdlog::info("resumed {} from {} after frame {}", hooks.part, path, c->last_frame);
+    }
     return c->last_frame;
   }
   if (!args.load_map.empty()) {

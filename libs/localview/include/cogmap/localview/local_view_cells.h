@@ -28,6 +28,7 @@ struct LocalViewOptions {
   int max_shift = 6;              ///< horizontal shift search range, +- template columns
   int shift_step = 1;             ///< shift search step, template columns
   double match_threshold = 0.08;  ///< mean abs difference (0..1) below which a template matches
+  double max_score_ratio = 1.0;  ///< also require score < ratio * second_score (1 = off)
   int min_rematch_frames = 100;   ///< templates younger than this many frames are not candidates
   int competitor_exclusion_frames = 50;  ///< second_score skips templates this close to the best
   double min_image_stddev = 6.0;         ///< grey levels; lower contrast = uniform image, refused

@@ -19,6 +19,7 @@ struct DatasetJob {
   std::vector<Eigen::Isometry3d> poses;  ///< T_w_c of the frames to render, written to poses.txt
   std::vector<double> times;             ///< s, one per pose, written to times.txt
   std::uint64_t first_frame_index = 0;   ///< frame index (noise, exposure) of poses[0]
+  std::uint64_t frame_stride = 1;        ///< frame index step between consecutive poses
   int png_compression = 1;               ///< cv::IMWRITE_PNG_COMPRESSION
 };
 

@@ -34,4 +34,22 @@ struct StereoOptions {
 float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
                      const StereoOptions& o);
 
+// Inverse depth (1/m) of a rectified left/right match with disparity d = u_left - u_right.
+inline double IdepthFromDisparity(double disparity, double fx, double baseline) {
+  return disparity / (fx * baseline);
+}
+// 3-D point in the left camera of a rectified match (x right, y down, z forward).
+inline Eigen::Vector3d TriangulateRectified(const PinholeCamera& cam, double baseline,
+                                            double u_left, double v_left, double u_right) {
+  const double idepth = IdepthFromDisparity(u_left - u_right, cam.fx, baseline);
+  return Eigen::Vector3d((u_left - cam.cx) / cam.fx, (v_left - cam.cy) / cam.fy, 1.0) / idepth;
+}
+// Pixel of a left-camera point in the left (right = false) or right camera of the rig.
+inline Eigen::Vector2d ProjectRectified(const PinholeCamera& cam, double baseline,
+                                        const Eigen::Vector3d& X_left, bool right) {
+  const Eigen::Vector3d X =
+      right ? Eigen::Vector3d(X_left - Eigen::Vector3d(baseline, 0, 0)) : X_left;
+  return {cam.fx * X.x() / X.z() + cam.cx, cam.fy * X.y() / X.z() + cam.cy};
+}
+
 }  // namespace cogmap::vo

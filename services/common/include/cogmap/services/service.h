@@ -16,6 +16,7 @@ namespace cogmap::services {
 struct ServiceArgs : transport::CommonArgs {
   std::string load_map;  ///< map.pb to continue from
   bool localise = false; ///< with load_map: learn nothing new
+  bool position_only = false;  ///< with --resume: continue after the checkpoint's frame, fresh state
 };
 
 inline void AddServiceOptions(CLI::App& app, ServiceArgs* a) {
@@ -23,6 +24,8 @@ inline void AddServiceOptions(CLI::App& app, ServiceArgs* a) {
   app.add_option("--load-map", a->load_map, "map.pb of an earlier run to continue from")
       ->check(CLI::ExistingFile);
   app.add_flag("--localise", a->localise, "with --load-map: localise only, learn nothing");
+  app.add_flag("--position-only", a->position_only,
+               "with --resume: take only the frame position (another implementation swapped in)");
 }
 
 // State hooks of a region: how to take and restore its state.

@@ -1,0 +1,16 @@
+#!/bin/sh
+# Runs the cogmap executable named by the first argument (cogmap, cogmap-vo, cogmap-grid, ...).
+set -e
+case "${1:-}" in
+  cogmap | cogmap-*) ;;
+  "") set -- cogmap --help ;;
+  *) echo "cogmap image: the command must be a cogmap executable (got '$1'); available:" >&2
+     ls /opt/cogmap/bin | grep -v entrypoint >&2
+     exit 2 ;;
+esac
+exe="/opt/cogmap/bin/$1"
+[ -x "$exe" ] || { echo "cogmap image: $1 is not in this image" >&2; exit 2; }
+shift
+# A region killed earlier in this container's /dev/shm leaves Fast DDS segments behind.
+if command -v fastdds > /dev/null 2>&1; then fastdds shm clean > /dev/null 2>&1 || true; fi
+exec "$exe" "$@"
