@@ -61,10 +61,23 @@ vo:
     min_stddev: 2.0
     exposure_jump: 0.35         # |log mean ratio| between frames; ~ a 30 % exposure change
 
+  # Windowed joint optimisation (Ceres). Old keyframes leave by "fix and drop" instead of
+  # marginalisation: the oldest `fixed` keyframes are held constant (gauge + anchor to the past),
+  # and the oldest keyframe and its points are dropped when the window is full. No Schur
+  # marginalisation prior is kept, so nothing goes inconsistent after relinearisation (DSO needs
+  # first-estimate Jacobians for that). Measured (real clip 51 frames | synthetic 00, 230 frames,
+  # 160 m: end drift, devkit t_err, r_err, user CPU seconds of vo_run incl. PNG decoding):
+  #   window off           0.99 % | 0.139 %, 0.108 %, 0.131 deg/100m | 1.2 s, 5.0 s
+  #   size 4, fixed 1      0.89 % | 0.087 %, 0.118 %, 0.108 deg/100m | 1.7 s, 6.3 s
+  #   size 6, fixed 1      0.90 % | 0.040 %, 0.075 %, 0.087 deg/100m | 2.3 s, 8.5 s   <- chosen
+  #   size 6, fixed 2      0.91 % | 0.046 %, 0.070 %, 0.092 deg/100m | 2.1 s, 8.4 s
+  #   size 8, fixed 1      0.90 % | 0.030 %, 0.079 %, 0.072 deg/100m | 3.2 s, 13.6 s
+  # Size 6 cuts the synthetic r_err by a third against no window at 35 ms per 1241x376 pair
+  # (bench_vo, CPU time); size 8 is slightly better but 60 % slower.
   window:
     enabled: true
     size: 6                     # keyframes (Stereo DSO: 7)
-    fixed: 1                    # "fix and drop" instead of marginalisation, see below
+    fixed: 1
     points_per_keyframe: 100
     iterations: 4
     stereo_weight: 1.0          # lambda of the paper's joint energy
@@ -118,6 +131,10 @@ localview:
   # A template re-activates when its mean absolute difference (0..1) is below this.
   # Tuned on the synthetic KITTI 00 world (see README: precision >= 99 % target).
   match_threshold: 0.08
+
+  # Ratio test: the best template must also score below ratio * second_score (the best other
+  # place). 1.0 = off.
+  max_score_ratio: 1.0
 
   # Templates younger than this many frames are not candidates: consecutive frames of a drive
   # never count as revisits (10 s at KITTI's 10 Hz; KITTI 00's revisits are >= 300 frames apart).
@@ -252,7 +269,9 @@ dg:
   # Model dentate gyrus (cogmap-dg, libs/dg): 3 grid sheets (N = 1200) -> sparse place code (M = 6400).
   # Paper: "Model from Grid Cells to Dentate Gyrus Granule Cells". Evidence numbers below come from
   # `dg_evidence` on idealised grid sheets along the ground truth of KITTI 00 (4541 frames); see
-  # docs/dg_evidence.md. Overlap = |A n B| / sqrt(|A| |B|) of the active sets.
+  # docs/dg_evidence.md (and docs/dg_evidence_realgrid.md for the libs/grid modules under oracle
+  # odometry). Overlap = |A n B| / sqrt(|A| |B|) of the active sets; revisit = nearest frame >= 300
+  # frames earlier within 3 m; far = uniformly drawn frame pairs >= 20 m apart.
 
   # learned: the paper's threshold-linear code with competitive Hebbian learning.
   # flyhash: the fruit-fly hash (Dasgupta et al. 2017) the paper compares against; same PlaceCode.
@@ -263,29 +282,32 @@ dg:
   n_inputs: 1200    # N = 3 x 20 x 20, paper
 
   # a: the paper fixes mean activity = sparsity = a but gives no value. Measured (idealised sheets,
-  # KITTI 00, eps 1e-6):
-  #   a = 0.005: 59 active cells (43..85), revisit overlap 0.882, far (>= 20 m) overlap 0.035
-  #   a = 0.01 : 117 active cells (95..154), revisit overlap 0.893, far overlap 0.045
-  #   a = 0.02 : 231 active cells (199..275), revisit overlap 0.902, far overlap 0.077 (fails <= 5 %)
-  # 0.005 keeps the revisit overlap and gives the far-place bar (<= 5 %) the widest margin.
+  # KITTI 00, eps 1e-6; far = mean over pairs >= 20 m, band = mean over all pairs 20-30 m apart):
+  #   a = 0.005: 59 active cells (43..85),    revisit 0.882, far 0.025, band 0.044
+  #   a = 0.01 : 117 active cells (95..154),  revisit 0.893, far 0.038, band 0.064
+  #   a = 0.02 : 231 active cells (199..275), revisit 0.902, far 0.060, band 0.093 (fails <= 5 %)
+  # 0.005 keeps the revisit overlap and gives the far-place bar (<= 5 %) the widest margin, also in
+  # the 20-30 m band where the 20/28/40 m grid periods partly realign.
   sparsity: 0.005
 
   # eps: paper value. Larger values hurt on KITTI 00 with unit-peak sheets (a = 0.005):
-  #   eps 1e-4: far overlap 0.100, revisit 0.757; eps 1e-3: far 0.133, revisit 0.638
-  # (winning rows align with the common bump shape and keep winning). The weight change scales with
-  # eps x sheet amplitude: with eps 1e-6 and unit-peak sheets W moves by 0.04 % over the whole run.
+  #   eps 1e-4: far 0.080, revisit 0.757; eps 1e-3: far 0.101, revisit 0.638, only 3508 units ever
+  #   fire (winning rows align with the common bump shape and keep winning).
+  # The weight change scales with eps x sheet amplitude: over the whole run W moves by 0.03 % with
+  # unit-peak idealised sheets and by 0.8 % with the libs/grid sheets (larger amplitude).
   learning_rate: 1.0e-6
   learning: true    # false: frozen weights, for localisation in a saved map
   seed: 1           # initial weights U[0,1] (row-normalised) / fly-hash connections
 
   flyhash:
     # Dasgupta et al.: each Kenyon cell samples ~6 of 50 projection neurons (12 %); 120 of 1200 is
-    # 10 %. Measured far overlap 0.029 / 0.029 / 0.028 for 40 / 120 / 400 connections (a = 0.005):
-    # insensitive.
+    # 10 %. Measured far overlap 0.0215 / 0.0216 / 0.0211 and revisit 0.875 / 0.873 / 0.877 for
+    # 40 / 120 / 400 connections (a = 0.005): insensitive.
     connections: 120
     # 0 = the active count of a threshold-linear code with sparsity a on Gaussian inputs
     # (ExpectedActiveFraction): 59 for a = 0.005, 117 for a = 0.01; the learned code's measured
-    # median active count on KITTI 00 is 58 and 116: the model matches within 2 %.
+    # median active count on KITTI 00 is 58 and 116 with idealised sheets (64 at a = 0.005 with the
+    # libs/grid sheets): the model matches within 2 % (8 %).
     winners: 0
 
 expmap:
@@ -314,9 +336,13 @@ expmap:
   loop_overlap: 0.35
   # Codes with fewer active units never match (an empty or nearly empty DG output says nothing).
   loop_min_active: 4
-  # Also require the vertex's view id to equal the frame's (OpenRatSLAM matches on view + pose).
-  # Off: the place code alone decides, as in the paper.
-  loop_require_view: false
+  # Also require the local view to agree: the frame's re-activated view cell must have been new
+  # within loop_view_window vertices of the candidate. Measured on 300 frames of the synthetic
+  # city with VO (no true revisit): the place code alone made 59 closures, all wrong, at ~82 m
+  # and ~200 m along straight streets where the three grid modules' phases nearly realign
+  # (4 x 20 = 80, 3 x 28 = 84, 2 x 39.2 = 78.4 m). The view check removes them (see README).
+  loop_require_view: true
+  loop_view_window: 5
   # The newest N vertices are never candidates (they share the current code by construction).
   # 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
   loop_exclude_recent: 30

@@ -23,9 +23,13 @@ vertex_code_overlap: 0.5
 loop_overlap: 0.35
 # Codes with fewer active units never match (an empty or nearly empty DG output says nothing).
 loop_min_active: 4
-# Also require the vertex's view id to equal the frame's (OpenRatSLAM matches on view + pose).
-# Off: the place code alone decides, as in the paper.
-loop_require_view: false
+# Also require the local view to agree: the frame's re-activated view cell must have been new
+# within loop_view_window vertices of the candidate. Measured on 300 frames of the synthetic
+# city with VO (no true revisit): the place code alone made 59 closures, all wrong, at ~82 m
+# and ~200 m along straight streets where the three grid modules' phases nearly realign
+# (4 x 20 = 80, 3 x 28 = 84, 2 x 39.2 = 78.4 m). The view check removes them (see README).
+loop_require_view: true
+loop_view_window: 5
 # The newest N vertices are never candidates (they share the current code by construction).
 # 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
 loop_exclude_recent: 30

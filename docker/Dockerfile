@@ -13,8 +13,7 @@ ARG BASE_IMAGE=debian:bookworm-slim
 FROM ${BASE_IMAGE} AS build
 ENV DEBIAN_FRONTEND=noninteractive
 COPY scripts/setup.sh /tmp/setup.sh
-RUN bash /tmp/setup.sh && apt-get install -y -qq --no-install-recommends file && \
-    rm -rf /var/lib/apt/lists/*
+RUN bash /tmp/setup.sh && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . /src
 ARG COGMAP_ONLY=""
@@ -25,13 +24,11 @@ RUN rm -rf /src/build* && \
       -DCOGMAP_BUILD_BENCHMARKS=OFF "-DCOGMAP_ONLY=${COGMAP_ONLY}" && \
     ninja -C /build -j"${JOBS}" ${TARGETS}
 # The runtime stage installs exactly the Debian packages that own the shared libraries the
-# executables load (ldd -> dpkg -S), nothing else.
+# executables load (docker/runtime-packages.sh: ldd -> dpkg -S), nothing else.
 RUN mkdir -p /out/bin && \
     find /build/bin -maxdepth 1 -type f -perm -u+x -exec cp {} /out/bin/ \; && \
-    for exe in /out/bin/*; do ldd "$exe" | awk '/=> \//{print $3}'; done | sort -u | \
-      xargs -r realpath | xargs -r dpkg -S 2> /dev/null | cut -d: -f1 | sort -u \
-      > /out/runtime-packages.txt && \
-    echo "runtime packages:" && cat /out/runtime-packages.txt
+    sh /src/docker/runtime-packages.sh /out/bin/* > /out/runtime-packages.txt && \
+    echo "runtime packages: $(tr '\n' ' ' < /out/runtime-packages.txt)"
 
 # ---- runtime stage: the executables and their shared libraries only ----
 FROM ${BASE_IMAGE} AS runtime

@@ -11,6 +11,4 @@ esac
 exe="/opt/cogmap/bin/$1"
 [ -x "$exe" ] || { echo "cogmap image: $1 is not in this image" >&2; exit 2; }
 shift
-# A region killed earlier in this container's /dev/shm leaves Fast DDS segments behind.
-if command -v fastdds > /dev/null 2>&1; then fastdds shm clean > /dev/null 2>&1 || true; fi
 exec "$exe" "$@"

@@ -1,18 +1,24 @@
 #!/bin/sh
 # Prints the Debian packages that own the shared libraries the given executables load
-# (ldd -> dpkg -S), one per line, sorted. Handles Debian 12's merged /usr, where dpkg may list a
-# library under /lib while ldd reports /usr/lib, or the other way round.
+# (ldd -> dpkg -S), one per line, sorted. Debian 12 has a merged /usr where dpkg may list a
+# library under /lib while ldd reports /usr/lib (or the other way round): both are asked, in one
+# dpkg call. Fails if a library has no owner.
 set -eu
-owner() {
-  for p in "$1" "$(realpath "$1")"; do
-    for q in "$p" "${p#/usr}" "/usr$p"; do
-      pkg="$(dpkg -S "$q" 2> /dev/null | head -n1 | cut -d: -f1)" || true
-      if [ -n "$pkg" ]; then echo "$pkg"; return 0; fi
-    done
-  done
-  echo "runtime-packages: no package owns $1" >&2
-  return 1
-}
-for exe in "$@"; do
-  ldd "$exe" | awk '/=> \// {print $3}'
-done | sort -u | while read -r lib; do owner "$lib"; done | sort -u
+libs="$(for exe in "$@"; do ldd "$exe" | awk '/=> \// {print $3}'; done | sort -u)"
+[ -n "$libs" ] || { echo "runtime-packages: no shared libraries found" >&2; exit 1; }
+candidates="$(for lib in $libs; do
+  for p in "$lib" "$(realpath "$lib")"; do echo "${p#/usr}"; echo "/usr${p#/usr}"; done
+done | sort -u)"
+# shellcheck disable=SC2086
+owners="$(dpkg -S $candidates 2> /dev/null || true)"
+missing=0
+for lib in $libs; do
+  real="$(realpath "$lib")"
+  if ! printf '%s\n' "$owners" | sed 's/^.*: //' | grep -q -x -F \
+    -e "${lib#/usr}" -e "/usr${lib#/usr}" -e "${real#/usr}" -e "/usr${real#/usr}"; then
+    echo "runtime-packages: no package owns $lib" >&2
+    missing=1
+  fi
+done
+[ "$missing" = 0 ] || exit 1
+printf '%s\n' "$owners" | cut -d: -f1 | tr ',' '\n' | sed 's/^ *//' | sort -u

@@ -59,7 +59,9 @@ if [[ ! -s "$TARBALL" || -n "$(find "$TARBALL" -mtime +30 2> /dev/null)" ]]; the
 else
   echo "using cached $TARBALL"
 fi
-if [[ "${1:-}" != "--tarball-only" ]] && [[ -n "${DOCKER_HOST:-}" || -S /var/run/docker.sock ]]; then
+if "$DOCKER" info > /dev/null 2>&1; then
   "$DOCKER" import -c 'CMD ["/bin/bash"]' "$TARBALL" "$TAG" > /dev/null
   echo "imported $TARBALL as $TAG"
+else
+  echo "no Docker engine answers (DOCKER_HOST=${DOCKER_HOST:-unset}): tarball only"
 fi

@@ -14,6 +14,7 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("loop_overlap", &o->loop_overlap, 0.0, 1.0);
   r.Get("loop_min_active", &o->loop_min_active, 1, 1000000);
   r.Get("loop_require_view", &o->loop_require_view);
+  r.Get("loop_view_window", &o->loop_view_window, 0, 1000000);
   r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
   r.GetChoice("loop_heading", &o->loop_heading, {"along_or_against", "keep"});
   r.GetChoice("optimizer", &o->optimizer, {"relaxation", "ceres"});
@@ -127,10 +128,7 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
     const double overlap =
         static_cast<double>(count) / static_cast<double>(std::max(code.ids.size(), vx.code.size()));
     if (static_cast<int>(vx.code.size()) < options_.loop_min_active) continue;
-    if (options_.loop_require_view &&
-        !(view.valid && vx.view_valid && vx.view_id == view.view_id)) {
-      continue;
-    }
+    if (options_.loop_require_view && !ViewAgrees(view, v)) continue;
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
     // Highest overlap wins; among equals the vertex nearest in the map.
     if (overlap > best.overlap || (overlap == best.overlap && dist < best_dist)) {
@@ -140,6 +138,16 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   }
   if (best.overlap < options_.loop_overlap) best.vertex = kNoVertex;
   return best;
+}
+
+bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const {
+  // A re-activated view cell says "I have been here": where the map stood when that view was
+  // new must be near the vertex the place code points to.
+  if (!view.valid || view.novel) return false;
+  const auto it = view_home_.find(view.view_id);
+  if (it == view_home_.end()) return false;
+  const long d = static_cast<long>(it->second) - static_cast<long>(vertex);
+  return std::labs(d) <= options_.loop_view_window;
 }
 
 void ExperienceMap::CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result) {
@@ -201,6 +209,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
     }
   }
   frames_.push_back({odo.frame_seq, current_, offset_});
+  if (view.valid && view.novel) view_home_[view.view_id] = current_;
   if (options_.optimizer == "ceres") {
     if (r.loop) Optimize(options_.ceres_max_iterations);
   } else {

@@ -69,6 +69,10 @@ std::string ExperienceMap::SerializeState() const {
   m.set_has_current(current_ != kNoVertex);
   m.set_current_vertex(current_ == kNoVertex ? 0 : current_);
   ToPb(offset_, m.mutable_offset());
+  for (const auto& [view, vertex] : view_home_) {
+    m.add_view_home_view(view);
+    m.add_view_home_vertex(vertex);
+  }
   std::string out;
   m.SerializeToString(&out);
   return out;
@@ -134,6 +138,11 @@ void ExperienceMap::DeserializeState(const std::string& bytes) {
     fresh.current_ = m.current_vertex();
   }
   fresh.offset_ = FromPb(m.offset(), "offset");
+  if (m.view_home_view_size() != m.view_home_vertex_size()) Corrupt("view homes are unpaired");
+  for (int i = 0; i < m.view_home_view_size(); ++i) {
+    if (m.view_home_vertex(i) >= n) Corrupt("view home names a missing vertex");
+    fresh.view_home_[m.view_home_view(i)] = m.view_home_vertex(i);
+  }
   fresh.RebuildIndex();
   *this = std::move(fresh);
 }

@@ -140,6 +140,28 @@ TEST(LocalViewCells, SecondScoreSkipsTheBestsNeighbours) {
   EXPECT_GT(a.second_score, 3 * a.score);
 }
 
+TEST(LocalViewCells, RatioTestRejectsAmbiguousMatches) {
+  // Two stored places A and B; the query is a 50/50 blend: both are about equally close.
+  const cv::Mat a = RandomScene(1100), b = RandomScene(1101);
+  cv::Mat blend;
+  cv::addWeighted(a, 0.5, b, 0.5, 0.0, blend);
+  for (double ratio : {1.0, 0.8}) {
+    LocalViewOptions o = Options("min_rematch_frames: 0\ncompetitor_exclusion_frames: 0\n");
+    o.match_threshold = 0.12;  // random scenes score ~0.16 against each other, the blend ~0.1
+    o.max_score_ratio = ratio;
+    LocalViewCells cells(o);
+    cells.Step(0, 0, a);
+    cells.Step(1, 0, b);
+    const ViewActivation x = cells.Step(2, 0, blend);
+    EXPECT_GT(x.score, 0.8 * x.second_score);  // ambiguous
+    EXPECT_EQ(x.novel, ratio < 1.0) << "ratio " << ratio;
+    // An unambiguous revisit passes the ratio test.
+    const ViewActivation y = cells.Step(3, 0, Perturb(a, 3, 3.0));
+    EXPECT_FALSE(y.novel);
+    EXPECT_EQ(y.view_id, 0u);
+  }
+}
+
 TEST(LocalViewCells, DeterministicAndStateRoundTrip) {
   const LocalViewOptions o = Options("min_rematch_frames: 3\n");
   LocalViewCells a(o), b(o);

@@ -13,8 +13,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 namespace {
@@ -24,6 +26,7 @@ using cogmap::localview::LocalViewOptions;
 using cogmap::localview::ViewTemplate;
 
 struct Frame {
+  std::size_t index = 0;             // frame number in the dataset
   double x = 0, z = 0, heading = 0;  // ground plane position and heading of the left camera
   bool valid = false;
   ViewTemplate view;
@@ -41,8 +44,9 @@ double AngleDiff(double a, double b) {
 void MarkRevisits(std::vector<Frame>* frames, int gap, double radius) {
   for (std::size_t i = 0; i < frames->size(); ++i) {
     Frame& f = (*frames)[i];
-    for (std::size_t j = 0; j + gap <= i; ++j) {
+    for (std::size_t j = 0; j < i; ++j) {
       const Frame& g = (*frames)[j];
+      if (g.index + gap > f.index) break;
       if (Distance(f, g) > radius) continue;
       f.revisit = true;
       if (AngleDiff(f.heading, g.heading) < M_PI / 2) f.revisit_same = true;
@@ -57,9 +61,10 @@ struct Result {
   double ms_mean = 0, ms_max = 0;
 };
 
-Result Run(const std::vector<Frame>& frames, LocalViewOptions o, double threshold, double radius,
-           std::ostream* csv) {
+Result Run(const std::vector<Frame>& frames, LocalViewOptions o, double threshold, double ratio,
+           double radius, std::ostream* csv) {
   o.match_threshold = threshold;
+  o.max_score_ratio = ratio;
   LocalViewCells cells(o);
   std::vector<std::size_t> cell_frame;  // view id -> frame index
   Result r;
@@ -73,11 +78,11 @@ Result Run(const std::vector<Frame>& frames, LocalViewOptions o, double threshol
     r.revisits += f.revisit;
     r.revisits_same += f.revisit_same;
     if (!f.valid) {
-      if (csv) *csv << i << ",0,,,,,,," << f.revisit << "\n";
+      if (csv) *csv << f.index << ",0,,,,,,," << f.revisit << "\n";
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const cogmap::ViewActivation a = cells.StepTemplate(i, 0, f.view);
+    const cogmap::ViewActivation a = cells.StepTemplate(f.index, 0, f.view);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ms_total += ms;
@@ -97,8 +102,9 @@ Result Run(const std::vector<Frame>& frames, LocalViewOptions o, double threshol
       r.recalled_same += ok && f.revisit_same;
     }
     if (csv)
-      *csv << i << ",1," << a.view_id << "," << a.novel << "," << a.score << "," << a.second_score
-           << "," << matched << "," << dist << "," << f.revisit << "\n";
+      *csv << f.index << ",1," << a.view_id << "," << a.novel << "," << a.score << ","
+           << a.second_score << "," << (matched < 0 ? -1L : long(frames[matched].index)) << ","
+           << dist << "," << f.revisit << "\n";
   }
   r.cells = cells.size();
   r.ms_mean = n_valid ? ms_total / n_valid : 0;
@@ -115,6 +121,7 @@ void PrintOffsetCurve(const std::vector<Frame>& frames, const LocalViewOptions& 
     int count = 0;
     for (std::size_t i = 0; i + k < frames.size(); ++i) {
       if (!frames[i].valid || !frames[i + k].valid) continue;
+      if (frames[i + k].index != frames[i].index + k) continue;  // a gap
       const double s = cogmap::localview::MatchShifted(frames[i + k].view, frames[i].view,
                                                        o.max_shift, o.shift_step, 2.0)
                            .score;
@@ -129,74 +136,115 @@ void PrintOffsetCurve(const std::vector<Frame>& frames, const LocalViewOptions& 
   }
 }
 
+std::string LeftPath(const std::string& dir, std::size_t i) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06zu.png", i);
+  for (const char* sub : {"image_0", "image_l"}) {
+    const std::filesystem::path p = std::filesystem::path(dir) / sub / name;
+    if (std::filesystem::is_directory(p.parent_path())) return p.string();
+  }
+  return (std::filesystem::path(dir) / "image_0" / name).string();
+}
+
+std::vector<double> ParseList(const std::string& arg, double fallback) {
+  std::vector<double> values;
+  std::stringstream ss(arg);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) values.push_back(std::stod(item));
+  if (values.empty()) values.push_back(fallback);
+  return values;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Precision/recall of local view cell re-activations against ground truth"};
-  std::string dataset, config_file, csv_file, thresholds_arg;
+  std::string dataset, config_file, csv_file, thresholds_arg, ratios_arg;
   std::size_t max_frames = 0;
   int gap = 300;
   int offset_curve = 0;
   double radius = 10.0;
+  bool allow_gaps = false;
   app.add_option("--dataset", dataset, "KITTI-layout folder with poses.txt")->required();
   app.add_option("--frames", max_frames, "use the first N frames (0 = all)");
   app.add_option("--config", config_file, "localview options YAML (default: built-in defaults)");
   app.add_option("--thresholds", thresholds_arg, "comma-separated match thresholds to sweep");
+  app.add_option("--ratios", ratios_arg, "comma-separated max_score_ratio values to sweep");
   app.add_option("--csv", csv_file, "per-frame CSV of the first threshold");
   app.add_option("--gap", gap, "frames between a revisit and the earlier visit");
   app.add_option("--radius", radius, "metres within which a re-activation is correct");
   app.add_option("--offset-curve", offset_curve,
                  "also print the template score between frames k apart, k = 1..K, vs distance");
+  app.add_flag("--allow-gaps", allow_gaps,
+               "use only the frames whose image_0/NNNNNN.png exists (a dataset still being "
+               "rendered); frame numbers and ground truth stay those of the full sequence");
   CLI11_PARSE(app, argc, argv);
   try {
     const LocalViewOptions o = config_file.empty()
                                    ? LocalViewOptions{}
                                    : cogmap::config::ParseFile<LocalViewOptions>(config_file);
-    std::vector<double> thresholds;
-    std::stringstream ss(thresholds_arg);
-    for (std::string item; std::getline(ss, item, ',');)
-      if (!item.empty()) thresholds.push_back(std::stod(item));
-    if (thresholds.empty()) thresholds.push_back(o.match_threshold);
+    const std::vector<double> thresholds = ParseList(thresholds_arg, o.match_threshold);
+    const std::vector<double> ratios = ParseList(ratios_arg, o.max_score_ratio);
 
     cogmap::io::KittiDataset ds(dataset);
     if (!ds.has_poses()) throw std::runtime_error(dataset + ": no poses.txt (ground truth needed)");
-    const std::size_t n = max_frames ? std::min(max_frames, ds.size()) : ds.size();
-    std::vector<Frame> frames(n);
+    // The dataset may trim poses to its image count; with gaps read the whole ground truth.
+    const cogmap::io::Poses gt =
+        allow_gaps ? cogmap::io::ReadKittiPoses(dataset + "/poses.txt") : ds.poses();
+    const std::size_t n_all = gt.size();
+    std::vector<std::size_t> indices;
+    if (allow_gaps) {
+      for (std::size_t i = 0; i < n_all && (!max_frames || i < max_frames); ++i)
+        if (std::filesystem::exists(LeftPath(dataset, i))) indices.push_back(i);
+    } else {
+      const std::size_t n = max_frames ? std::min(max_frames, ds.size()) : ds.size();
+      for (std::size_t i = 0; i < n; ++i) indices.push_back(i);
+    }
+    std::vector<Frame> frames;
     std::size_t invalid = 0;
     double template_ms = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const cv::Mat left = ds.Load(i).left;
-      const Eigen::Isometry3d& T_w_c = ds.poses()[i];
+    for (std::size_t i : indices) {
+      // With gaps the dataset's sorted file list does not match frame numbers: load by name.
+      const cv::Mat left =
+          allow_gaps ? cv::imread(LeftPath(dataset, i), cv::IMREAD_GRAYSCALE) : ds.Load(i).left;
+      if (left.empty()) continue;  // a file still being written
+      Frame f;
+      f.index = i;
+      const Eigen::Isometry3d& T_w_c = gt[i];
       const Eigen::Vector3d fwd = T_w_c.linear() * Eigen::Vector3d::UnitZ();
-      frames[i].x = T_w_c.translation().x();
-      frames[i].z = T_w_c.translation().z();
-      frames[i].heading = std::atan2(fwd.x(), fwd.z());
+      f.x = T_w_c.translation().x();
+      f.z = T_w_c.translation().z();
+      f.heading = std::atan2(fwd.x(), fwd.z());
       const auto t0 = std::chrono::steady_clock::now();
       const cv::Mat crop = left(cogmap::localview::CropRect(left.size(), o));
-      frames[i].valid =
-          cogmap::localview::CheckImage(crop, o) == cogmap::localview::ImageQuality::kOk;
-      if (frames[i].valid) frames[i].view = cogmap::localview::MakeTemplate(left, o);
+      f.valid = cogmap::localview::CheckImage(crop, o) == cogmap::localview::ImageQuality::kOk;
+      if (f.valid) f.view = cogmap::localview::MakeTemplate(left, o);
       template_ms +=
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      invalid += !frames[i].valid;
+      invalid += !f.valid;
+      frames.push_back(std::move(f));
     }
+    const std::size_t n = frames.size();
     MarkRevisits(&frames, gap, radius);
     std::printf(
         "dataset %s: %zu frames (%zu refused as bad images), template extraction %.2f ms/frame\n",
         dataset.c_str(), n, invalid, template_ms / std::max<std::size_t>(n, 1));
     if (offset_curve > 0) PrintOffsetCurve(frames, o, offset_curve);
-    std::printf("%9s %6s %7s %8s %9s %8s %8s %11s %8s %8s\n", "threshold", "cells", "react",
-                "correct", "precision", "revisits", "recall", "recall_same", "ms_mean", "ms_max");
-    for (std::size_t k = 0; k < thresholds.size(); ++k) {
+    std::printf("%6s %9s %6s %7s %8s %9s %8s %8s %11s %8s %8s\n", "ratio", "threshold", "cells",
+                "react", "correct", "precision", "revisits", "recall", "recall_same", "ms_mean",
+                "ms_max");
+    for (std::size_t k = 0; k < thresholds.size() * ratios.size(); ++k) {
       std::ofstream csv;
       if (k == 0 && !csv_file.empty()) csv.open(csv_file);
-      const Result r = Run(frames, o, thresholds[k], radius, csv.is_open() ? &csv : nullptr);
+      const double ratio = ratios[k % ratios.size()];
+      const Result r = Run(frames, o, thresholds[k / ratios.size()], ratio, radius,
+                           csv.is_open() ? &csv : nullptr);
       const double precision = r.reactivations ? double(r.correct) / r.reactivations : 1.0;
       const double recall = r.revisits ? double(r.recalled) / r.revisits : 0.0;
       const double recall_same = r.revisits_same ? double(r.recalled_same) / r.revisits_same : 0.0;
-      std::printf("%9.4f %6zu %7zu %8zu %8.2f%% %8zu %7.2f%% %10.2f%% %8.3f %8.3f\n", r.threshold,
-                  r.cells, r.reactivations, r.correct, 100 * precision, r.revisits, 100 * recall,
-                  100 * recall_same, r.ms_mean, r.ms_max);
+      std::printf("%6.2f %9.4f %6zu %7zu %8zu %8.2f%% %8zu %7.2f%% %10.2f%% %8.3f %8.3f\n", ratio,
+                  r.threshold, r.cells, r.reactivations, r.correct, 100 * precision, r.revisits,
+                  100 * recall, 100 * recall_same, r.ms_mean, r.ms_max);
       if (k == 0)
         std::printf(
             "          (revisit frames: %zu, of which seen before in the same direction: %zu)\n",

@@ -6,9 +6,9 @@
 #include <cogmap/synth/renderer.h>
 #include <cogmap/synth/world.h>
 
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -37,7 +37,8 @@ class ProgressBar {
     bar.append(width - filled, '-');
     std::fprintf(stderr, "%s[%s] %zu/%zu %5.1f%% %5.1f frames/s ETA %d:%02d%s", tty_ ? "\r" : "",
                  bar.c_str(), done, total_, 100.0 * done / std::max<std::size_t>(total_, 1), fps,
-                 static_cast<int>(eta) / 60, static_cast<int>(eta) % 60, (tty_ && !last) ? "" : "\n");
+                 static_cast<int>(eta) / 60, static_cast<int>(eta) % 60,
+                 (tty_ && !last) ? "" : "\n");
     std::fflush(stderr);
   }
   double Elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
@@ -59,22 +60,28 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 0;
   int width = 1241, height = 376;
   bool no_noise = false, no_vignette = false, no_exposure = false;
-  auto* poses_opt = app.add_option("--poses", poses_file, "KITTI pose file (T_w_c per line) to render along");
+  auto* poses_opt =
+      app.add_option("--poses", poses_file, "KITTI pose file (T_w_c per line) to render along");
   auto* route_opt = app.add_option("--route", route, "built-in route instead of --poses")
                         ->check(CLI::IsMember({"city"}));
   poses_opt->excludes(route_opt);
   app.add_option("--out", out_dir, "output dataset directory")->required();
-  app.add_option("--frames", frames, "number of frames to render (default: all)")->check(CLI::PositiveNumber);
-  app.add_option("--start", start, "first frame of the pose file to render")->check(CLI::NonNegativeNumber);
-  app.add_option("--stride", stride, "render every N-th frame only (previews)")->check(CLI::PositiveNumber);
-  app.add_option("--scale", scale, "scale factor of the trajectory translations")->check(CLI::PositiveNumber);
+  app.add_option("--frames", frames, "number of frames to render (default: all)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--start", start, "first frame of the pose file to render")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--stride", stride, "render every N-th frame only (previews)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--scale", scale, "scale factor of the trajectory translations")
+      ->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "world and noise seed (default: from the config, 1)");
   app.add_option("--calib", calib_file, "KITTI calib.txt (P0, P1); default KITTI 00");
   app.add_option("--width", width, "image width")->check(CLI::Range(16, 8192));
   app.add_option("--height", height, "image height")->check(CLI::Range(16, 8192));
   app.add_option("--times", times_file, "times.txt for the poses (default: 10 Hz)");
   app.add_option("--config", config_file, "YAML options (config/synth.yaml)");
-  app.add_option("--contact-sheet", contact_sheet, "also write a PNG contact sheet of sample frames");
+  app.add_option("--contact-sheet", contact_sheet,
+                 "also write a PNG contact sheet of sample frames");
   app.add_flag("--no-noise", no_noise, "disable sensor noise");
   app.add_flag("--no-vignette", no_vignette, "disable vignetting");
   app.add_flag("--no-exposure", no_exposure, "disable the exposure drift");
@@ -109,12 +116,13 @@ int main(int argc, char** argv) {
       if (!times_file.empty()) {
         times = cogmap::io::ReadTimes(times_file);
         if (times.size() < poses.size()) {
-          throw cogmap::io::IoError(times_file + ": " + std::to_string(times.size()) + " times for " +
-                                    std::to_string(poses.size()) + " poses");
+          throw cogmap::io::IoError(times_file + ": " + std::to_string(times.size()) +
+                                    " times for " + std::to_string(poses.size()) + " poses");
         }
         times.resize(poses.size());
       } else {
-        for (std::size_t i = 0; i < poses.size(); ++i) times.push_back(0.1 * static_cast<double>(i));
+        for (std::size_t i = 0; i < poses.size(); ++i)
+          times.push_back(0.1 * static_cast<double>(i));
       }
     }
     for (auto& T : poses) T.translation() *= scale;
@@ -142,7 +150,8 @@ int main(int argc, char** argv) {
     job.frame_stride = static_cast<std::uint64_t>(stride);
     job.png_compression = options.png_compression;
     ProgressBar bar(count);
-    synth::WriteDataset(renderer, job, out_dir, [&](std::size_t done, std::size_t) { bar.Update(done); });
+    synth::WriteDataset(renderer, job, out_dir,
+                        [&](std::size_t done, std::size_t) { bar.Update(done); });
     std::fprintf(stderr, "cogmap-synth: %zu stereo pairs (%dx%d) in %.1f s (%.2f pairs/s) -> %s\n",
                  count, width, height, bar.Elapsed(), count / bar.Elapsed(), out_dir.c_str());
     if (!contact_sheet.empty()) {

@@ -30,7 +30,8 @@ class Path {
   }
   double length() const { return length_; }
   // Position, unit tangent, signed curvature and cruise speed at arc length s.
-  void At(double s, Eigen::Vector2d* pos, Eigen::Vector2d* tan, double* curv, double* cruise) const {
+  void At(double s, Eigen::Vector2d* pos, Eigen::Vector2d* tan, double* curv,
+          double* cruise) const {
     s = std::clamp(s, 0.0, length_);
     std::size_t i = std::upper_bound(begins_.begin(), begins_.end(), s) - begins_.begin() - 1;
     i = std::min(i, pieces_.size() - 1);
@@ -108,8 +109,10 @@ std::vector<double> SpeedProfile(const Path& path, const CityOptions& o, double 
     v[i] = cruise;
   }
   v[0] = std::min(v[0], o.min_speed);
-  for (std::size_t i = 1; i < n; ++i) v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] + 2 * o.accel * ds));
-  for (std::size_t i = n - 1; i-- > 0;) v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2 * o.decel * ds));
+  for (std::size_t i = 1; i < n; ++i)
+    v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] + 2 * o.accel * ds));
+  for (std::size_t i = n - 1; i-- > 0;)
+    v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2 * o.decel * ds));
   // Moving average over +-8 m: bounded jerk, no kinks in the speed.
   const int half = static_cast<int>(8.0 / ds);
   std::vector<double> smooth(n);
@@ -157,7 +160,7 @@ Route MakeCityRoute(const CityOptions& o, double camera_height) {
   const double dt = 1.0 / o.rate;
   const Eigen::Vector3d origin = centre(0);
   const Eigen::Vector3d up(0, -1, 0);
-  for (double s = 0; s <= path.length(); ) {
+  for (double s = 0; s <= path.length();) {
     Eigen::Vector2d pos, tan;
     double curv, cruise;
     path.At(s, &pos, &tan, &curv, &cruise);

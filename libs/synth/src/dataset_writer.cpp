@@ -1,9 +1,9 @@
 #include <cogmap/synth/dataset_writer.h>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <atomic>
 #include <cstdio>
@@ -27,7 +27,8 @@ namespace {
 
 void WriteBytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
   if (!out) throw io::IoError(path.string() + ": cannot write image");
 }
 
@@ -42,8 +43,8 @@ std::string FrameName(std::size_t i) {
 void WriteDataset(const StereoRenderer& renderer, const DatasetJob& job, const std::string& out_dir,
                   const ProgressFn& progress) {
   if (job.poses.size() != job.times.size()) {
-    throw std::invalid_argument("WriteDataset: " + std::to_string(job.poses.size()) + " poses but " +
-                                std::to_string(job.times.size()) + " times");
+    throw std::invalid_argument("WriteDataset: " + std::to_string(job.poses.size()) +
+                                " poses but " + std::to_string(job.times.size()) + " times");
   }
   const fs::path root(out_dir);
   std::error_code ec;
@@ -58,7 +59,8 @@ void WriteDataset(const StereoRenderer& renderer, const DatasetJob& job, const s
   std::mutex progress_mutex;
   const std::size_t total = job.poses.size();
   tbb::parallel_for(std::size_t{0}, total, [&](std::size_t i) {
-    const StereoFrame f = renderer.Render(job.first_frame_index + i * job.frame_stride, job.poses[i]);
+    const StereoFrame f =
+        renderer.Render(job.first_frame_index + i * job.frame_stride, job.poses[i]);
     std::vector<std::uint8_t> left, right;
     tbb::parallel_invoke([&] { left = EncodePng(f.left, job.png_compression); },
                          [&] { right = EncodePng(f.right, job.png_compression); });
@@ -90,7 +92,8 @@ cv::Mat MakeContactSheet(const std::vector<cv::Mat>& images, int columns, int ti
   return sheet;
 }
 
-cv::Mat ContactSheetOfDataset(const std::string& dataset_dir, int count, int columns, int tile_width) {
+cv::Mat ContactSheetOfDataset(const std::string& dataset_dir, int count, int columns,
+                              int tile_width) {
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(fs::path(dataset_dir) / "image_0"))
     if (e.path().extension() == ".png") files.push_back(e.path().string());

@@ -35,6 +35,12 @@ inline float Unit(std::uint32_t h) { return static_cast<float>(h >> 8) * (1.0f /
 // Uniform in [-1, 1).
 inline float Signed(std::uint32_t h) { return Unit(h) * 2.0f - 1.0f; }
 
+// floor() without a libm call (x86-64 baseline has no SSE4.1 roundss); |x| < 2^31.
+inline float Floor(float x) {
+  const auto i = static_cast<float>(static_cast<std::int32_t>(x));
+  return i > x ? i - 1.0f : i;
+}
+
 inline float Smooth(float t) { return t * t * (3.0f - 2.0f * t); }
 inline float Lerp(float a, float b, float t) { return a + (b - a) * t; }
 inline float Clamp01(float x) { return x < 0.0f ? 0.0f : (x > 1.0f ? 1.0f : x); }
@@ -42,7 +48,7 @@ inline float SmoothStep(float a, float b, float x) { return Smooth(Clamp01((x - 
 
 // 2D value noise in [-1, 1], lattice spacing 1.
 inline float Value2(float x, float y, std::uint32_t seed) {
-  const float fx = std::floor(x), fy = std::floor(y);
+  const float fx = Floor(x), fy = Floor(y);
   const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy);
   const float tx = Smooth(x - fx), ty = Smooth(y - fy);
   const std::uint32_t base = static_cast<std::uint32_t>(ix) * kPrimeX +
@@ -54,7 +60,7 @@ inline float Value2(float x, float y, std::uint32_t seed) {
 
 // 3D value noise in [-1, 1], lattice spacing 1.
 inline float Value3(float x, float y, float z, std::uint32_t seed) {
-  const float fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+  const float fx = Floor(x), fy = Floor(y), fz = Floor(z);
   const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy),
              iz = static_cast<std::int32_t>(fz);
   const float tx = Smooth(x - fx), ty = Smooth(y - fy), tz = Smooth(z - fz);
@@ -104,7 +110,8 @@ inline float Fbm3(float x, float y, float z, float wavelength, int octaves, floa
     const float w = OctaveWeight(wavelength, footprint);
     if (w > 0.0f) {
       const float f = 1.0f / wavelength;
-      sum += w * amp * Value3(x * f + 5.7f * i, y * f + 3.3f * i, z * f - 7.9f * i, seed + 131U * i);
+      sum +=
+          w * amp * Value3(x * f + 5.7f * i, y * f + 3.3f * i, z * f - 7.9f * i, seed + 131U * i);
     }
     wavelength *= 0.5f;
     amp *= gain;
@@ -115,7 +122,7 @@ inline float Fbm3(float x, float y, float z, float wavelength, int octaves, floa
 // Box-filtered indicator of [a, b] on the unit period at coordinate `x` (in periods), for a
 // filter width `w` (in periods): anti-aliased window and tile patterns.
 inline float Pulse(float x, float a, float b, float w) {
-  const float f = x - std::floor(x);
+  const float f = x - Floor(x);
   const float hw = 0.5f * w + 1e-4f;
   return Clamp01((f - a) / (2.0f * hw) + 0.5f) - Clamp01((f - b) / (2.0f * hw) + 0.5f);
 }

@@ -76,13 +76,15 @@ float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
   // Each window has its own curtains / reflections. The pane index must change outside the
   // glass (or under a mullion), never inside it: a hard step would quantise stereo disparity.
   const float pane_u = kind == 1 ? cu - 0.04f : (kind == 2 ? cu * 0.5f : cu);
-  const auto wi = static_cast<std::int32_t>(std::floor(pane_u));
-  const auto wj = static_cast<std::int32_t>(std::floor(cv));
+  const auto wi = static_cast<std::int32_t>(noise::Floor(pane_u));
+  const auto wj = static_cast<std::int32_t>(noise::Floor(cv));
   const float pane = glass * (0.7f + 0.6f * Unit(Hash2(wi, wj, st)));
   const float glass_tex = pane * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7));
   a = Lerp(a, glass_tex, window);
   if (kind == 3 && v < 3.2f) {
-    const float shop = glass * (0.7f + 0.6f * Unit(Hash2(static_cast<std::int32_t>(std::floor(u / 6.0f)), -7, st)));
+    const float shop =
+        glass *
+        (0.7f + 0.6f * Unit(Hash2(static_cast<std::int32_t>(noise::Floor(u / 6.0f)), -7, st)));
     a = Lerp(a, shop * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7)),
              FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
   }
@@ -110,7 +112,8 @@ StereoRenderer::StereoRenderer(std::shared_ptr<const World> world, const io::Ste
     : world_(std::move(world)),
       calib_(calib),
       photo_(photometric),
-      texture_seed_(Mix(static_cast<std::uint32_t>(world_->options().seed * 2654435761ULL) ^ 0x5EED)) {
+      texture_seed_(
+          Mix(static_cast<std::uint32_t>(world_->options().seed * 2654435761ULL) ^ 0x5EED)) {
   if (calib_.width <= 0 || calib_.height <= 0 || calib_.fx <= 0 || calib_.fy <= 0) {
     throw std::invalid_argument("synth::StereoRenderer: calibration needs positive size and focal");
   }
@@ -134,13 +137,16 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
   float a = 0.0f;
   if (w_kerb < 1.0f) {
     // Asphalt: multi-scale grain, blotchy repairs and a worn edge line.
-    float asphalt = (0.30f + 0.06f * region) * (1.0f + 0.75f * Fbm2(x, z, 3.0f, 6, 0.85f, fp, seed + 2));
+    float asphalt =
+        (0.30f + 0.06f * region) * (1.0f + 0.75f * Fbm2(x, z, 3.0f, 6, 0.85f, fp, seed + 2));
     const float blot = Value2(x / 3.0f, z / 3.0f, seed + 3);
     asphalt *= 1.0f + 0.25f * SmoothStep(0.35f, 0.45f + fp, blot) -
                0.15f * SmoothStep(-0.35f, -0.45f - fp, blot);
     const float c = road - 0.5f, hw = 0.08f + 0.5f * fp;
-    const float line = SmoothStep(c - 0.09f - hw, c - 0.09f + hw, d) * SmoothStep(c + 0.09f + hw, c + 0.09f - hw, d);
-    asphalt = Lerp(asphalt, 0.7f + 0.1f * Value2(x / 0.7f, z / 0.7f, seed + 4), line * Clamp01(1.5f - fp * 4));
+    const float line = SmoothStep(c - 0.09f - hw, c - 0.09f + hw, d) *
+                       SmoothStep(c + 0.09f + hw, c + 0.09f - hw, d);
+    asphalt = Lerp(asphalt, 0.7f + 0.1f * Value2(x / 0.7f, z / 0.7f, seed + 4),
+                   line * Clamp01(1.5f - fp * 4));
     a = asphalt;
   }
   if (w_kerb > 0.0f && w_walk < 1.0f) {
@@ -151,9 +157,10 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
     // Sidewalk: slabs on a world-aligned grid, each slab its own tone, dark joints.
     const float slab = 0.75f + 0.1f * Value2(x / 3.0f, z / 3.0f, seed + 10);
     // Tile index changes in the middle of a joint, where the joint hides the step.
-    const auto tx = static_cast<std::int32_t>(std::floor(x / 0.6f - 0.03f)),
-               tz = static_cast<std::int32_t>(std::floor(z / 0.6f - 0.03f));
-    float walkway = 0.5f * slab * (1.0f + 0.2f * (Unit(Hash2(tx, tz, seed + 5)) - 0.5f) * Clamp01(1.2f - fp * 3));
+    const auto tx = static_cast<std::int32_t>(noise::Floor(x / 0.6f - 0.03f)),
+               tz = static_cast<std::int32_t>(noise::Floor(z / 0.6f - 0.03f));
+    float walkway = 0.5f * slab *
+                    (1.0f + 0.2f * (Unit(Hash2(tx, tz, seed + 5)) - 0.5f) * Clamp01(1.2f - fp * 3));
     walkway *= 1.0f - 0.3f * FilteredPulse(x / 0.6f, 0.0f, 0.06f, fp / 0.6f) -
                0.3f * FilteredPulse(z / 0.6f, 0.0f, 0.06f, fp / 0.6f);
     walkway *= 1.0f + 0.15f * Fbm2(x, z, 4.0f, 4, 0.55f, fp, seed + 6);
@@ -161,7 +168,8 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
   }
   if (w_verge > 0.0f) {
     // Verge: grass / gravel / soil patches, distinct per region.
-    const float verge = (0.34f + 0.1f * region) * (1.0f + 0.5f * Fbm2(x, z, 8.0f, 7, 0.7f, fp, seed + 8));
+    const float verge =
+        (0.34f + 0.1f * region) * (1.0f + 0.5f * Fbm2(x, z, 8.0f, 7, 0.7f, fp, seed + 8));
     a = Lerp(a, verge, w_verge);
   }
   return a;
@@ -185,8 +193,7 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
       const float u = hit.face == 0 ? lz : lx;
       const float v = s.y_bottom - p.y();
       const float base = StyleParam(s, 0, 0.3f, 0.7f);
-      const float slats = FilteredPulse(u / StyleParam(s, 1, 0.12f, 0.4f), 0.0f, 0.3f,
-                                        fp / 0.12f);
+      const float slats = FilteredPulse(u / StyleParam(s, 1, 0.12f, 0.4f), 0.0f, 0.3f, fp / 0.12f);
       return base * (1.0f + 0.3f * Fbm2(u, v, 2.0f, 5, 0.6f, fp, seed ^ s.style) - 0.25f * slats);
     }
     case Material::kCar:
@@ -197,8 +204,8 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
              0.06f * Value2(std::atan2(lz, lx) * 2.0f, v * 3.0f, seed);
     }
     case Material::kTrunk:
-      return 0.22f * (1.0f + 0.4f * Fbm2(std::atan2(lz, lx) * s.half_x * 4.0f, p.y() * 0.5f, 0.6f, 3,
-                                         0.5f, fp, seed ^ s.style));
+      return 0.22f * (1.0f + 0.4f * Fbm2(std::atan2(lz, lx) * s.half_x * 4.0f, p.y() * 0.5f, 0.6f,
+                                         3, 0.5f, fp, seed ^ s.style));
     case Material::kCrown: {
       const float base = StyleParam(s, 0, 0.22f, 0.4f);
       return base * (1.0f + 1.1f * Fbm3(p.x(), p.y(), p.z(), 1.2f, 5, 0.7f, fp, seed ^ s.style));
@@ -240,8 +247,8 @@ float StereoRenderer::Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& 
                            ? ShadeGround(p, fp)
                            : ShadeShape(world_->shapes()[hit.shape], hit, p, fp);
   const float lit = 255.0f * std::min(albedo, 1.0f) * Lighting(hit.normal);
-  const float fog = SmoothStep(static_cast<float>(wo.fog_start), static_cast<float>(wo.max_distance),
-                               hit.t * d.norm());
+  const float fog = SmoothStep(static_cast<float>(wo.fog_start),
+                               static_cast<float>(wo.max_distance), hit.t * d.norm());
   return Lerp(lit, 255.0f * kSkyHorizon, 0.9f * fog);
 }
 
@@ -252,7 +259,8 @@ Exposure StereoRenderer::ExposureAt(std::uint64_t frame_index) const {
   const auto s = static_cast<std::uint32_t>(photo_.seed);
   const float k = static_cast<float>(frame_index) / static_cast<float>(photo_.exposure_period);
   auto wave = [&](int i) {
-    const float ph1 = kTwoPi * Unit(Mix(s * 7919U + 11U * i)), ph2 = kTwoPi * Unit(Mix(s * 104729U + 13U * i));
+    const float ph1 = kTwoPi * Unit(Mix(s * 7919U + 11U * i)),
+                ph2 = kTwoPi * Unit(Mix(s * 104729U + 13U * i));
     return 0.65f * std::sin(kTwoPi * k + ph1) + 0.35f * std::sin(kTwoPi * 2.618f * k + ph2);
   };
   e.gain = 1.0f + static_cast<float>(photo_.gain_amplitude) * wave(0);
@@ -270,7 +278,8 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
   const float fx = static_cast<float>(calib_.fx), fy = static_cast<float>(calib_.fy);
   const float cx = static_cast<float>(calib_.cx), cy = static_cast<float>(calib_.cy);
   const Exposure exposure = ExposureAt(frame_index);
-  const float r2_max = std::max(cx * cx, (w - cx) * (w - cx)) + std::max(cy * cy, (h - cy) * (h - cy));
+  const float r2_max =
+      std::max(cx * cx, (w - cx) * (w - cx)) + std::max(cy * cy, (h - cy) * (h - cy));
   const float vig = photo_.vignette ? static_cast<float>(photo_.vignette_strength) / r2_max : 0.0f;
   const float sigma = photo_.noise ? static_cast<float>(photo_.noise_sigma) : 0.0f;
   const std::uint32_t noise_seed =

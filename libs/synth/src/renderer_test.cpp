@@ -4,9 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
-#include <opencv2/imgcodecs.hpp>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_util.h"
 
@@ -43,7 +44,8 @@ double MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v, i
         const double x = u + du - d;
         const int x0 = static_cast<int>(std::floor(x));
         const double t = x - x0;
-        const double rv = (1 - t) * right.at<uchar>(v + dv, x0) + t * right.at<uchar>(v + dv, x0 + 1);
+        const double rv =
+            (1 - t) * right.at<uchar>(v + dv, x0) + t * right.at<uchar>(v + dv, x0 + 1);
         c += std::pow(left.at<uchar>(v + dv, u + du) - rv, 2);
       }
     }
@@ -82,7 +84,8 @@ TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
   WorldOptions o;
   o.building_density = o.tree_density = o.car_density = 0;
   o.pole_spacing = 1000;
-  auto world = std::make_shared<const World>(testing::StraightRoute(2, 0.5), o, std::vector<Shape>{wall});
+  auto world =
+      std::make_shared<const World>(testing::StraightRoute(2, 0.5), o, std::vector<Shape>{wall});
   const StereoRenderer renderer(world, SmallCalib(), Clean());
   const StereoFrame f = renderer.Render(0, Eigen::Isometry3d::Identity(), true);
   const double expected = 300.0 * 0.53716 / 8.0;
@@ -119,7 +122,8 @@ TEST(Renderer, StereoGeometryOfTheGeneratedWorldIsExact) {
   const StereoRenderer renderer(world, c, Clean());
   const Eigen::Isometry3d T_w_c = city.poses[200];
   const StereoFrame f = renderer.Render(0, T_w_c, true);
-  if (const char* dbg = std::getenv("SYNTH_TEST_DUMP")) cv::imwrite(std::string(dbg) + "/city200.png", f.left);
+  if (const char* dbg = std::getenv("SYNTH_TEST_DUMP"))
+    cv::imwrite(std::string(dbg) + "/city200.png", f.left);
   Eigen::Isometry3d T_w_r = T_w_c;
   T_w_r.translation() += T_w_c.linear() * Eigen::Vector3d(c.baseline, 0, 0);
   cv::Mat depth_r;
@@ -156,6 +160,8 @@ TEST(Renderer, StereoGeometryOfTheGeneratedWorldIsExact) {
       good += std::abs(MatchDisparity(f.left, f.right, u, v, 90) - disparity) < 0.5;
     }
   }
+  std::printf("stereo check: %d pixels geometric, %d block-matched, %d within 0.5 px\n", geometric,
+              matched, good);
   EXPECT_GT(geometric, 500);
   ASSERT_GT(matched, 50);
   EXPECT_GT(static_cast<double>(good) / matched, 0.9) << good << " of " << matched;
@@ -174,7 +180,7 @@ TEST(Renderer, SameInputsAndSeedGiveIdenticalBytes) {
   const StereoFrame a = render(1, 1), b = render(1, 1), c = render(1, 2), d = render(2, 1);
   EXPECT_EQ(EncodePng(a.left, 1), EncodePng(b.left, 1));
   EXPECT_EQ(EncodePng(a.right, 1), EncodePng(b.right, 1));
-  EXPECT_GT(cv::norm(a.left, c.left, cv::NORM_L1), 0.0);  // other sensor noise
+  EXPECT_GT(cv::norm(a.left, c.left, cv::NORM_L1), 0.0);                   // other sensor noise
   EXPECT_GT(cv::norm(a.left, d.left, cv::NORM_L1) / a.left.total(), 5.0);  // other world
 }
 
@@ -199,7 +205,8 @@ TEST(Renderer, PhotometricEffectsAreSwitchable) {
   const StereoRenderer er(world, SmallCalib(), exposed);
   EXPECT_NEAR(er.ExposureAt(100).gain, er.ExposureAt(101).gain, 0.005);
   float spread = 0;
-  for (int k = 0; k < 300; k += 10) spread = std::max(spread, std::abs(er.ExposureAt(k).gain - 1.0f));
+  for (int k = 0; k < 300; k += 10)
+    spread = std::max(spread, std::abs(er.ExposureAt(k).gain - 1.0f));
   EXPECT_GT(spread, 0.03f);
 }
 

@@ -47,7 +47,7 @@ void BM_RenderPair(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_RenderPair)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderPair)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 void BM_EncodePngPair(benchmark::State& state) {
   const Fixture& f = Get();
@@ -65,7 +65,7 @@ BENCHMARK(BM_EncodePngPair)->Unit(benchmark::kMillisecond);
 void BM_DatasetPairs(benchmark::State& state) {
   const Fixture& f = Get();
   const std::string dir = (std::filesystem::temp_directory_path() / "cogmap_synth_bench").string();
-  const std::size_t n = 40;
+  const std::size_t n = 16;
   std::size_t k = 0;
   for (auto _ : state) {
     cogmap::synth::DatasetJob job;
@@ -78,6 +78,12 @@ void BM_DatasetPairs(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
   std::filesystem::remove_all(dir);
 }
-BENCHMARK(BM_DatasetPairs)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+// CPU column = whole-process CPU (all threads): on a shared, loaded machine the wall time
+// depends on the other jobs, CPU time per pair does not (2 cores -> pairs/s <= 2 / cpu_per_pair).
+BENCHMARK(BM_DatasetPairs)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime()
+    ->Iterations(2);
 
 }  // namespace

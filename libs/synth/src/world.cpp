@@ -136,7 +136,8 @@ void World::Densify(const std::vector<Eigen::Isometry3d>& route) {
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3f d = points_[std::min(n - 1, i + half)] - points_[std::max(0, i - half)];
     Eigen::Vector2f t(d.x(), d.z());
-    if (t.norm() < 1e-3f) t = Eigen::Vector2f(static_cast<float>(fwd.x()), static_cast<float>(fwd.z()));
+    if (t.norm() < 1e-3f)
+      t = Eigen::Vector2f(static_cast<float>(fwd.x()), static_cast<float>(fwd.z()));
     if (t.norm() < 1e-6f) t = Eigen::Vector2f(0, 1);
     tangents_.push_back(t.normalized());
     arc_.push_back(kPointSpacing * i);
@@ -193,10 +194,12 @@ void World::BuildRasters() {
   std::vector<float> label_value(static_cast<std::size_t>(gnx) * gnz + 1, 0.0f);
   for (int r = 0; r < gnz; ++r)
     for (int c = 0; c < gnx; ++c)
-      if (!invalid.at<uchar>(r, c)) label_value[labels.at<int>(r, c)] = ground_.values.at<float>(r, c);
+      if (!invalid.at<uchar>(r, c))
+        label_value[labels.at<int>(r, c)] = ground_.values.at<float>(r, c);
   for (int r = 0; r < gnz; ++r)
     for (int c = 0; c < gnx; ++c)
-      if (invalid.at<uchar>(r, c)) ground_.values.at<float>(r, c) = label_value[labels.at<int>(r, c)];
+      if (invalid.at<uchar>(r, c))
+        ground_.values.at<float>(r, c) = label_value[labels.at<int>(r, c)];
 
   // Distance to the route centre line, for road, kerb and sidewalk.
   distance_.step = std::max(0.5f, extent / 4000.0f);
@@ -265,8 +268,10 @@ bool World::TryAdd(const Shape& s, float clearance, bool check_overlap) {
     shapes_.back().param[k] = static_cast<float>(h >> 8) * (1.0f / 16777216.0f);
   }
   FootprintBounds(s, 0.0f, &x0, &x1, &z0, &z1);
-  for (int iz = static_cast<int>((z0 - grid_z0_) / cell_); iz <= static_cast<int>((z1 - grid_z0_) / cell_); ++iz)
-    for (int ix = static_cast<int>((x0 - grid_x0_) / cell_); ix <= static_cast<int>((x1 - grid_x0_) / cell_); ++ix)
+  for (int iz = static_cast<int>((z0 - grid_z0_) / cell_);
+       iz <= static_cast<int>((z1 - grid_z0_) / cell_); ++iz)
+    for (int ix = static_cast<int>((x0 - grid_x0_) / cell_);
+         ix <= static_cast<int>((x1 - grid_x0_) / cell_); ++ix)
       shape_buckets_[static_cast<std::size_t>(iz) * grid_nx_ + ix].push_back(id);
   return true;
 }
@@ -315,7 +320,8 @@ void World::PlaceObjects() {
           st.zone = Zone::kOpen;
         } else {
           const float v = rng.Uniform(0, 1);
-          st.zone = v < 0.35f ? Zone::kDowntown : (v < 0.8f ? Zone::kResidential : Zone::kIndustrial);
+          st.zone =
+              v < 0.35f ? Zone::kDowntown : (v < 0.8f ? Zone::kResidential : Zone::kIndustrial);
         }
         st.zone_end = s + rng.Uniform(60, 170);
       }
@@ -431,7 +437,8 @@ void World::BuildGrid() {
   }
   cell_items_.resize(cell_begin_[cells]);
   for (std::size_t c = 0; c < cells; ++c)
-    std::copy(shape_buckets_[c].begin(), shape_buckets_[c].end(), cell_items_.begin() + cell_begin_[c]);
+    std::copy(shape_buckets_[c].begin(), shape_buckets_[c].end(),
+              cell_items_.begin() + cell_begin_[c]);
 }
 
 bool World::IntersectShape(const Shape& s, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
@@ -571,7 +578,8 @@ Hit World::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max
     t1 = std::min(t1, b);
     return t0 < t1;
   };
-  if (clip(gx, inv_dx, static_cast<float>(grid_nx_)) && clip(gz, inv_dz, static_cast<float>(grid_nz_))) {
+  if (clip(gx, inv_dx, static_cast<float>(grid_nx_)) &&
+      clip(gz, inv_dz, static_cast<float>(grid_nz_))) {
     const float sx = gx + dx * t0, sz = gz + dz * t0;
     int ix = std::clamp(static_cast<int>(sx), 0, grid_nx_ - 1);
     int iz = std::clamp(static_cast<int>(sz), 0, grid_nz_ - 1);

@@ -53,7 +53,8 @@ TEST(World, LayoutIsDeterministicAndSeeded) {
   o.seed = 2;
   const World c(City().poses, o);
   bool differs = c.shapes().size() != a.shapes().size();
-  for (std::size_t i = 0; !differs && i < a.shapes().size(); ++i) differs = a.shapes()[i].cx != c.shapes()[i].cx;
+  for (std::size_t i = 0; !differs && i < a.shapes().size(); ++i)
+    differs = a.shapes()[i].cx != c.shapes()[i].cx;
   EXPECT_TRUE(differs);
 }
 
@@ -84,9 +85,7 @@ TEST(World, TraceFindsBoxAndGround) {
   EXPECT_EQ(world.Trace({0, 0, 0}, {0, -1, 1}, 200).kind, HitKind::kSky);
 }
 
-TEST(World, RejectsEmptyRoute) {
-  EXPECT_THROW(World({}, WorldOptions{}), std::invalid_argument);
-}
+TEST(World, RejectsEmptyRoute) { EXPECT_THROW(World({}, WorldOptions{}), std::invalid_argument); }
 
 }  // namespace
 }  // namespace cogmap::synth

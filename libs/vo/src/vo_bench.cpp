@@ -103,3 +103,32 @@ void BM_SelectAndStereo(benchmark::State& state) {
 BENCHMARK(BM_SelectAndStereo)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+namespace {
+
+// One windowed joint optimisation (Ceres) on a full 6-keyframe window of the real clip.
+void BM_WindowOptimize(benchmark::State& state) {
+  const Clip* clip = LoadClip();
+  if (clip->pairs.empty()) return state.SkipWithError("shared KITTI data not found");
+  VoOptions o;
+  o.window.enabled = false;  // collect keyframes without optimising them
+  StereoVo vo(o, clip->calib);
+  for (std::size_t i = 0; i < clip->pairs.size() && vo.num_keyframes_created() < 8; ++i) {
+    vo.Step(clip->pairs[i]);
+  }
+  int residuals = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::deque<std::shared_ptr<cogmap::vo::Keyframe>> window;
+    for (const auto& kf : vo.window())
+      window.push_back(std::make_shared<cogmap::vo::Keyframe>(*kf));
+    cogmap::vo::WindowOptimizer optimizer(VoOptions().window, clip->calib.baseline);
+    state.ResumeTiming();
+    residuals = optimizer.Optimize(&window).temporal_residuals;
+  }
+  state.counters["keyframes"] = static_cast<double>(vo.window().size());
+  state.counters["temporal_residuals"] = residuals;
+}
+BENCHMARK(BM_WindowOptimize)->Unit(benchmark::kMillisecond);
+
+}  // namespace

@@ -250,11 +250,11 @@ TEST(Vo, BadInputIsFlaggedAndTrackingRecovers) {
       EXPECT_TRUE(b.T_prev_cur.isApprox(Eigen::Isometry3d::Identity()));
     }
   }
-  // Every real frame after the first is still tracked (the exposure jump may degrade one).
+  // Every real frame after the first is still tracked; the exposure jump is flagged as degraded.
   for (std::size_t i = 1; i < n; ++i) {
-    EXPECT_TRUE(odo[i].status == OdometryStatus::kOk ||
-                (i == 16 && odo[i].status == OdometryStatus::kDegraded))
-        << "frame " << i << " status " << static_cast<int>(odo[i].status);
+    const OdometryStatus want = i == 16 ? OdometryStatus::kDegraded : OdometryStatus::kOk;
+    EXPECT_EQ(odo[i].status, want) << "frame " << i;
+    EXPECT_GT(odo[i].v, 10.0) << "frame " << i;  // 12 m/s throughout, also across the gaps
   }
   const io::Poses est = IntegrateOdometry(odo);
   const io::Poses gt = GroundTruthFromFirst(*clip.data, n);

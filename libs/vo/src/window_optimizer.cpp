@@ -228,8 +228,10 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   for (int h = 0; h < n; ++h) {
     const Keyframe& host = *window[h];
     const int count = static_cast<int>(host.points.size());
-    const int stride = std::max(1, count / std::max(1, options_.points_per_keyframe));
-    for (int i = 0; i < count; i += stride) {
+    // Evenly spread over the host's points (they are stored in image raster order).
+    const int wanted = std::min(count, options_.points_per_keyframe);
+    for (int j = 0; j < wanted; ++j) {
+      const int i = static_cast<int>((static_cast<long>(j) * count) / wanted);
       if (host.points[i].idepth > 0) points.push_back({h, i, host.points[i].idepth});
     }
   }

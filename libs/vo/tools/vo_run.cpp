@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <string>
 #include <vector>
@@ -72,12 +73,14 @@ int main(int argc, char** argv) {
     const std::size_t n = frames == 0 ? data.size() : std::min(frames, data.size());
     cogmap::vo::StereoVo vo(options, data.calib());
     std::vector<cogmap::Odometry> odometry;
-    std::vector<double> ms;
+    std::vector<double> ms, cpu_ms;  // wall and process CPU time of Step()
     std::map<int, int> status_count;
     for (std::size_t i = 0; i < n; ++i) {
       const cogmap::io::StereoPair pair = data.Load(i);
       const auto t0 = std::chrono::steady_clock::now();
+      const std::clock_t c0 = std::clock();
       odometry.push_back(vo.Step(pair));
+      cpu_ms.push_back(1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
       ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++status_count[static_cast<int>(odometry.back().status)];
@@ -109,6 +112,12 @@ int main(int argc, char** argv) {
     for (double m : ms) total += m;
     std::printf("frames %zu  keyframes %zu  ms/frame mean %.2f median %.2f max %.2f\n", n,
                 vo.num_keyframes_created(), total / n, sorted[n / 2], sorted.back());
+    std::vector<double> cpu_sorted = cpu_ms;
+    std::sort(cpu_sorted.begin(), cpu_sorted.end());
+    double cpu_total = 0;
+    for (double m : cpu_ms) cpu_total += m;
+    std::printf("cpu ms/frame mean %.2f median %.2f p95 %.2f max %.2f (one thread)\n",
+                cpu_total / n, cpu_sorted[n / 2], cpu_sorted[(95 * n) / 100], cpu_sorted.back());
     std::printf("status ok %d initialising %d degraded %d lost %d bad_input %d\n", status_count[0],
                 status_count[1], status_count[2], status_count[3], status_count[4]);
     if (data.has_poses() && data.poses().size() >= n) {

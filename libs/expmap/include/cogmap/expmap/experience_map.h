@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <map>
 #include <unordered_map>
 #include <vector>
 
@@ -26,7 +27,10 @@ struct ExpMapOptions {
   double vertex_code_overlap = 0.5;      ///< ... or code overlap with the current vertex below this
   double loop_overlap = 0.35;            ///< loop closure when code overlap with a vertex >= this
   int loop_min_active = 4;               ///< codes with fewer active units never match
-  bool loop_require_view = false;        ///< a closure also needs the vertex's view id to agree
+  bool loop_require_view = false;        ///< a closure also needs the local view to agree: the
+                                         ///< current (re-activated) view was first seen within
+                                         ///< loop_view_window vertices of the candidate
+  int loop_view_window = 5;              ///< vertices (about 3 m each) around a view's home
   int loop_exclude_recent = 30;          ///< the newest N vertices are never loop candidates
   std::string loop_heading = "keep";     ///< along_or_against | keep: yaw on a closure
   std::string optimizer = "relaxation";  ///< relaxation | ceres
@@ -140,6 +144,7 @@ class ExperienceMap {
   };
   Match FindMatch(const PlaceCode& code, const ViewActivation& view, const Pose2& pose) const;
   bool Linked(std::uint32_t a, std::uint32_t b) const;
+  bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
   void CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result);
   void RebuildIndex();
 
@@ -151,6 +156,7 @@ class ExperienceMap {
   std::vector<LoopEvent> loops_;
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> index_;  ///< unit -> vertices
   std::uint32_t current_ = kNoVertex;
+  std::map<std::uint32_t, std::uint32_t> view_home_;  ///< view id -> vertex where first seen
   Pose2 offset_;
   std::uint64_t step_frame_ = 0;  ///< frame being processed (stamps new vertices and links)
 };

@@ -38,6 +38,7 @@ std::vector<std::uint8_t> EncodePng(const cv::Mat& image, int compression);
 cv::Mat MakeContactSheet(const std::vector<cv::Mat>& images, int columns, int tile_width);
 
 // Reads evenly spaced left images (count of them) of a written dataset and tiles them.
-cv::Mat ContactSheetOfDataset(const std::string& dataset_dir, int count, int columns, int tile_width);
+cv::Mat ContactSheetOfDataset(const std::string& dataset_dir, int count, int columns,
+                              int tile_width);
 
 }  // namespace cogmap::synth

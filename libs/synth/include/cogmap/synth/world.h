@@ -39,10 +39,10 @@ enum class HitKind : std::uint8_t { kSky, kGround, kShape };
 
 struct Hit {
   HitKind kind = HitKind::kSky;
-  float t = 0;                 ///< ray parameter (= camera depth for the renderer's rays)
+  float t = 0;  ///< ray parameter (= camera depth for the renderer's rays)
   Eigen::Vector3f normal{0, -1, 0};
-  int shape = -1;              ///< index into shapes() when kind == kShape
-  int face = 0;                ///< box: 0 = local x faces, 1 = local z faces, 2 = top/bottom
+  int shape = -1;  ///< index into shapes() when kind == kShape
+  int face = 0;    ///< box: 0 = local x faces, 1 = local z faces, 2 = top/bottom
 };
 
 class World {
@@ -107,7 +107,7 @@ class World {
                       float t_max, float* t, Eigen::Vector3f* n, int* face) const;
 
   WorldOptions options_;
-  std::vector<Eigen::Vector3f> points_;   // densified route (camera centres)
+  std::vector<Eigen::Vector3f> points_;    // densified route (camera centres)
   std::vector<Eigen::Vector2f> tangents_;  // unit (x, z) direction of travel per point
   std::vector<float> arc_;                 // arc length per point
   float min_x_ = 0, max_x_ = 0, min_z_ = 0, max_z_ = 0;  // route bounds
