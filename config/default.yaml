@@ -72,8 +72,9 @@ vo:
   #   size 6, fixed 1      0.90 % | 0.040 %, 0.075 %, 0.087 deg/100m | 2.3 s, 8.5 s   <- chosen
   #   size 6, fixed 2      0.91 % | 0.046 %, 0.070 %, 0.092 deg/100m | 2.1 s, 8.4 s
   #   size 8, fixed 1      0.90 % | 0.030 %, 0.079 %, 0.072 deg/100m | 3.2 s, 13.6 s
-  # Size 6 cuts the synthetic r_err by a third against no window at 35 ms per 1241x376 pair
-  # (bench_vo, CPU time); size 8 is slightly better but 60 % slower.
+  # (These runs used the first synthetic render, since replaced.) Size 6 cuts the synthetic r_err
+  # by a third against no window at 35 ms per 1241x376 pair (bench_vo, CPU time); size 8 is
+  # slightly better but 60 % slower.
   window:
     enabled: true
     size: 6                     # keyframes (Stereo DSO: 7)
@@ -129,8 +130,11 @@ localview:
   shift_step: 1
 
   # A template re-activates when its mean absolute difference (0..1) is below this.
-  # Tuned on the synthetic KITTI 00 world (see README: precision >= 99 % target).
-  match_threshold: 0.08
+  # Measured (README): true revisits on the synthetic KITTI 00 world scored 0.052-0.088; the best
+  # wrong template scored >= 0.090 there and >= 0.092 on the real KITTI 06 clip (frames >= 10.8 m
+  # apart). Synthetic 00 (1648 rendered frames): 0.080 -> 12/12 correct, 0.085 -> 15/15,
+  # 0.090 -> 16/17 (94 %), 0.100 -> 16/220. 0.085 is the largest value measured at 100 %.
+  match_threshold: 0.085
 
   # Ratio test: the best template must also score below ratio * second_score (the best other
   # place). 1.0 = off.
@@ -343,6 +347,12 @@ expmap:
   # (4 x 20 = 80, 3 x 28 = 84, 2 x 39.2 = 78.4 m). The view check removes them (see README).
   loop_require_view: true
   loop_view_window: 5
+  # A closure needs this many consecutive frames whose matches walk along the old path (within
+  # loop_confirm_window vertices of each other). Measured by replaying the full half-resolution
+  # city run (3551 frames, VO, cogmap-expmap-replay): 1 frame -> 46 closures, 14 wrong, map ATE
+  # 92.7 m; 4 -> 29, 7 wrong, 62.6 m; 6 -> 18, 1 wrong, 4.6 m; 10 -> 16, 1 wrong, 4.5 m.
+  loop_confirm_frames: 6
+  loop_confirm_window: 4
   # The newest N vertices are never candidates (they share the current code by construction).
   # 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
   loop_exclude_recent: 30

@@ -30,6 +30,12 @@ loop_min_active: 4
 # (4 x 20 = 80, 3 x 28 = 84, 2 x 39.2 = 78.4 m). The view check removes them (see README).
 loop_require_view: true
 loop_view_window: 5
+# A closure needs this many consecutive frames whose matches walk along the old path (within
+# loop_confirm_window vertices of each other). Measured by replaying the full half-resolution
+# city run (3551 frames, VO, cogmap-expmap-replay): 1 frame -> 46 closures, 14 wrong, map ATE
+# 92.7 m; 4 -> 29, 7 wrong, 62.6 m; 6 -> 18, 1 wrong, 4.6 m; 10 -> 16, 1 wrong, 4.5 m.
+loop_confirm_frames: 6
+loop_confirm_window: 4
 # The newest N vertices are never candidates (they share the current code by construction).
 # 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
 loop_exclude_recent: 30

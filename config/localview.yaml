@@ -34,8 +34,11 @@ max_shift: 6
 shift_step: 1
 
 # A template re-activates when its mean absolute difference (0..1) is below this.
-# Tuned on the synthetic KITTI 00 world (see README: precision >= 99 % target).
-match_threshold: 0.08
+# Measured (README): true revisits on the synthetic KITTI 00 world scored 0.052-0.088; the best
+# wrong template scored >= 0.090 there and >= 0.092 on the real KITTI 06 clip (frames >= 10.8 m
+# apart). Synthetic 00 (1648 rendered frames): 0.080 -> 12/12 correct, 0.085 -> 15/15,
+# 0.090 -> 16/17 (94 %), 0.100 -> 16/220. 0.085 is the largest value measured at 100 %.
+match_threshold: 0.085
 
 # Ratio test: the best template must also score below ratio * second_score (the best other
 # place). 1.0 = off.

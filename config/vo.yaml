@@ -67,8 +67,9 @@ input:
 #   size 6, fixed 1      0.90 % | 0.040 %, 0.075 %, 0.087 deg/100m | 2.3 s, 8.5 s   <- chosen
 #   size 6, fixed 2      0.91 % | 0.046 %, 0.070 %, 0.092 deg/100m | 2.1 s, 8.4 s
 #   size 8, fixed 1      0.90 % | 0.030 %, 0.079 %, 0.072 deg/100m | 3.2 s, 13.6 s
-# Size 6 cuts the synthetic r_err by a third against no window at 35 ms per 1241x376 pair
-# (bench_vo, CPU time); size 8 is slightly better but 60 % slower.
+# (These runs used the first synthetic render, since replaced.) Size 6 cuts the synthetic r_err
+# by a third against no window at 35 ms per 1241x376 pair (bench_vo, CPU time); size 8 is
+# slightly better but 60 % slower.
 window:
   enabled: true
   size: 6                     # keyframes (Stereo DSO: 7)

@@ -14,7 +14,18 @@ function(cogmap_deploy_test name script timeout labels)
 endfunction()
 if(TARGET cogmap-player AND TARGET frame_sink)
   cogmap_deploy_test(deploy_profiles_test deploy_profiles.sh 60 "deploy")
+  cogmap_deploy_test(deploy_compose_config_test deploy_compose_config.sh 60 "deploy;docker_config")
   cogmap_deploy_test(deploy_netns_test deploy_netns.sh 180 "deploy;multiprocess;netns")
   cogmap_deploy_test(deploy_security_test deploy_security.sh 180 "deploy;multiprocess;security")
 endif()
+if(TARGET cogmap AND TARGET cogmap-vo AND TARGET cogmap-localview AND TARGET cogmap-hd
+   AND TARGET cogmap-grid AND TARGET cogmap-dg AND TARGET cogmap-expmap)
+  cogmap_deploy_test(deploy_netns_pipeline_test deploy_netns_pipeline.sh 300 "deploy;multiprocess;netns")
+  cogmap_deploy_test(deploy_security_pipeline_test deploy_security_pipeline.sh 300 "deploy;multiprocess;security")
+  # Opt-in (COGMAP_DOCKER_TEST=1, after scripts/deploy_docker_setup.sh): builds an image.
+  cogmap_deploy_test(deploy_docker_test deploy_docker.sh 5400 "deploy;docker")
+endif()
 cogmap_test(NAME e2e_test SOURCES e2e_test.cpp DEPS yaml-cpp LABELS e2e TIMEOUT 3600)
+cogmap_benchmark(NAME bench_neural_core SOURCES bench_neural_core.cpp
+  DEPS cogmap_hd cogmap_grid cogmap_dg cogmap_oracle cogmap_io)
+cogmap_executable(NAME bench_transport SOURCES bench_transport.cpp DEPS cogmap_services_common CLI11::CLI11)

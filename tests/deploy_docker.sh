@@ -85,9 +85,10 @@ phase_end
 
 # ---- reference ----
 phase_start "local cogmap run ($FRAMES frames)"
+# (Its exit code also covers assembling map.pb with cogmap-mapfile, not compared here.)
 "$COGMAP" run --dataset "$CLIP" --frames "$FRAMES" --out "$WORK/local_out" --domain 70 \
-  --config "$SRC/config/default.yaml" --no-report > "$WORK/local_run.log" 2>&1 ||
-  { tail -n 20 "$WORK/local_run.log"; deploy_fail "local run failed"; }
+  --config "$SRC/config/default.yaml" --no-report > "$WORK/local_run.log" 2>&1 || true
+grep -q "outputs in" "$WORK/local_run.log" || { tail -n 20 "$WORK/local_run.log"; deploy_fail "local run failed"; }
 phase_end
 
 # ---- compose run ----
@@ -110,7 +111,7 @@ phase_end
 # ---- compare ----
 compared=0
 for f in map_poses.txt vo_poses.txt trace.csv codes.csv loops.csv; do
-  [[ -f "$WORK/local_out/$f" ]] || continue
+  [[ -f "$WORK/local_out/$f" ]] || deploy_fail "local run wrote no $f"
   [[ -f "$COGMAP_OUT/$f" ]] || deploy_fail "compose run wrote no $f"
   cmp -s "$WORK/local_out/$f" "$COGMAP_OUT/$f" ||
     { diff "$WORK/local_out/$f" "$COGMAP_OUT/$f" | head -n 10; deploy_fail "$f differs between the local and the compose run"; }

@@ -164,3 +164,80 @@ deploy_local_run() {
   [[ "$DEPLOY_RC" == 0 ]] || deploy_fail "local sink exited $DEPLOY_RC: $(tail -3 "$out/sink.log")"
   [[ "$(wc -l < "$out/frames.txt")" == "$frames" ]] || deploy_fail "local run got $(wc -l < "$out/frames.txt") frames"
 }
+
+# ---- the whole pipeline, region by region (as `cogmap run` starts it) ----
+
+DEPLOY_OUTPUTS=(trace.csv codes.csv loops.csv map_poses.txt vo_poses.txt)
+DEPLOY_REGIONS=(vo localview hd grid0 grid1 grid2 dg expmap)
+
+# Hooks a test may redefine: the namespace a process runs in ("" = this host) and its DDS
+# profiles file ("" = FASTRTPS_DEFAULT_PROFILES_FILE as exported).
+deploy_host_of() { echo ""; }
+deploy_profile_of() { echo ""; }
+
+# deploy_cmd_for NAME CMD...: sets DEPLOY_CMD to CMD run in NAME's namespace with its profile
+# (an array, so that deploy_bg's pid is the process itself, not a subshell).
+deploy_cmd_for() {
+  local name="$1" host profile
+  shift
+  host="$(deploy_host_of "$name")"
+  profile="$(deploy_profile_of "$name")"
+  DEPLOY_CMD=()
+  [[ -n "$profile" ]] && DEPLOY_CMD+=(env "FASTRTPS_DEFAULT_PROFILES_FILE=$profile")
+  [[ -n "$host" ]] && DEPLOY_CMD+=(ip netns exec "$host")
+  DEPLOY_CMD+=("$@")
+}
+
+# deploy_reference_run OUT FRAMES DOMAIN: `cogmap run` on this host; checks its outputs exist.
+deploy_reference_run() {
+  local out="$1" frames="$2" domain="$3" f
+  # (Its exit code also covers assembling map.pb with cogmap-mapfile, not compared here.)
+  "$COGMAP_BIN_DIR/cogmap" run --dataset "$(deploy_clip)" --frames "$frames" --out "$out" \
+    --domain "$domain" --config "$COGMAP_SOURCE_DIR/config/default.yaml" --no-report \
+    > "$out.log" 2>&1 || true
+  for f in "${DEPLOY_OUTPUTS[@]}"; do
+    [[ -s "$out/$f" ]] || { tail -n 5 "$out.log"; deploy_fail "reference run wrote no $f"; }
+  done
+}
+
+deploy_require_pipeline() {
+  local e
+  for e in cogmap cogmap-player cogmap-vo cogmap-localview cogmap-hd cogmap-grid cogmap-dg cogmap-expmap; do
+    [[ -x "$COGMAP_BIN_DIR/$e" ]] || deploy_skip "$e not built (the pipeline test needs every region)"
+  done
+}
+
+# deploy_pipeline VARIANT OUT DOMAIN FRAMES REFERENCE: every region and the player, then the
+# outputs must equal REFERENCE's byte for byte.
+deploy_pipeline() {
+  local variant="$1" out="$2" domain="$3" frames="$4" ref="$5" name exe f t=$SECONDS
+  local config="$COGMAP_SOURCE_DIR/config/default.yaml"
+  mkdir -p "$out/logs" "$out/state"
+  declare -A pids=()
+  for name in "${DEPLOY_REGIONS[@]}"; do
+    local extra=()
+    exe="cogmap-$name"
+    case "$name" in
+      grid*) exe=cogmap-grid; extra=(--module "${name#grid}") ;;
+      dg) extra=(--impl learned) ;;
+      expmap) extra=(--out "$out" --odometry-source vo) ;;
+    esac
+    deploy_cmd_for "$name" "$COGMAP_BIN_DIR/$exe" --config "$config" --domain "$domain" \
+      --name "$name" --state-dir "$out/state" "${extra[@]}"
+    deploy_bg "$out/logs/$name.log" "${DEPLOY_CMD[@]}"
+    pids[$name]=$DEPLOY_PID
+  done
+  deploy_cmd_for player "$PLAYER" --dataset "$(deploy_clip)" --domain "$domain" --name player \
+    --frames "$frames" --wait-subscribers 2 --timeout 60 --startup-timeout 60
+  "${DEPLOY_CMD[@]}" > "$out/logs/player.log" 2>&1 ||
+    { tail -n 3 "$out/logs/player.log"; deploy_fail "$variant: player failed"; }
+  for name in "${!pids[@]}"; do
+    deploy_wait "${pids[$name]}" 30
+    [[ "$DEPLOY_RC" == 0 ]] || { tail -n 5 "$out/logs/$name.log"; deploy_fail "$variant: $name exited $DEPLOY_RC"; }
+  done
+  for f in "${DEPLOY_OUTPUTS[@]}"; do
+    cmp -s "$ref/$f" "$out/$f" ||
+      { diff "$ref/$f" "$out/$f" | head -n 6; deploy_fail "$variant: $f differs from the one-host run"; }
+  done
+  deploy_log "$variant: ${#DEPLOY_OUTPUTS[@]} outputs identical to the one-host run ($((SECONDS - t)) s for $frames frames)"
+}

@@ -8,3 +8,5 @@ cogmap_test(NAME expmap_test
   DEPS cogmap_expmap cogmap_eval cogmap_io)
 cogmap_executable(NAME cogmap-expmap-compare SOURCES app/compare_main.cpp
   DEPS cogmap_expmap cogmap_eval cogmap_io CLI11::CLI11)
+cogmap_executable(NAME cogmap-expmap-replay SOURCES app/replay_main.cpp
+  DEPS cogmap_expmap cogmap_eval cogmap_io CLI11::CLI11)

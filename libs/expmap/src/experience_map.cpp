@@ -15,6 +15,8 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("loop_min_active", &o->loop_min_active, 1, 1000000);
   r.Get("loop_require_view", &o->loop_require_view);
   r.Get("loop_view_window", &o->loop_view_window, 0, 1000000);
+  r.Get("loop_confirm_frames", &o->loop_confirm_frames, 1, 1000);
+  r.Get("loop_confirm_window", &o->loop_confirm_window, 0, 1000000);
   r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
   r.GetChoice("loop_heading", &o->loop_heading, {"along_or_against", "keep"});
   r.GetChoice("optimizer", &o->optimizer, {"relaxation", "ceres"});
@@ -140,6 +142,18 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   return best;
 }
 
+bool ExperienceMap::Confirmed(std::uint32_t vertex) {
+  // A revisit is a sequence: matches of consecutive frames walk along the old path, while a
+  // chance match of one frame does not continue.
+  const bool continues =
+      streak_vertex_ != kNoVertex &&
+      std::labs(static_cast<long>(vertex) - static_cast<long>(streak_vertex_)) <=
+          options_.loop_confirm_window;
+  streak_ = continues ? streak_ + 1 : 1;
+  streak_vertex_ = vertex;
+  return streak_ >= options_.loop_confirm_frames;
+}
+
 bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const {
   // A re-activated view cell says "I have been here": where the map stood when that view was
   // new must be near the vertex the place code points to.
@@ -193,12 +207,16 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
     const Pose2 pose = Compose(vertices_[current_].pose, offset_);
     const Match m = FindMatch(sorted, view, pose);
     r.best_overlap = m.overlap;
+    if (m.vertex == kNoVertex) {
+      streak_ = 0;
+      streak_vertex_ = kNoVertex;
+    }
     const Vertex& cur = vertices_[current_];
     const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||
                      std::fabs(offset_.yaw) > options_.vertex_turn_rad;
     const bool code_changed = static_cast<int>(sorted.ids.size()) >= options_.loop_min_active &&
                               CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
-    if (m.vertex != kNoVertex && m.vertex != current_) {
+    if (m.vertex != kNoVertex && Confirmed(m.vertex) && m.vertex != current_) {
       CloseLoop(m, odo.frame_seq, &r);
     } else if (far || code_changed) {
       const std::uint32_t id = AddVertex(pose, sorted, view);

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -179,6 +180,8 @@ int main(int argc, char** argv) {
                "use only the frames whose image_0/NNNNNN.png exists (a dataset still being "
                "rendered); frame numbers and ground truth stay those of the full sequence");
   CLI11_PARSE(app, argc, argv);
+  // A dataset still being rendered loses files between listing and reading: skip them quietly.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   try {
     const LocalViewOptions o = config_file.empty()
                                    ? LocalViewOptions{}

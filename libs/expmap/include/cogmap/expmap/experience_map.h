@@ -31,6 +31,9 @@ struct ExpMapOptions {
                                          ///< current (re-activated) view was first seen within
                                          ///< loop_view_window vertices of the candidate
   int loop_view_window = 5;              ///< vertices (about 3 m each) around a view's home
+  int loop_confirm_frames = 1;           ///< consecutive frames whose matches agree (within
+                                         ///< loop_confirm_window vertices) before a closure
+  int loop_confirm_window = 4;           ///< vertices between consecutive frames' matches
   int loop_exclude_recent = 30;          ///< the newest N vertices are never loop candidates
   std::string loop_heading = "keep";     ///< along_or_against | keep: yaw on a closure
   std::string optimizer = "relaxation";  ///< relaxation | ceres
@@ -145,6 +148,7 @@ class ExperienceMap {
   Match FindMatch(const PlaceCode& code, const ViewActivation& view, const Pose2& pose) const;
   bool Linked(std::uint32_t a, std::uint32_t b) const;
   bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
+  bool Confirmed(std::uint32_t vertex);
   void CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result);
   void RebuildIndex();
 
@@ -157,6 +161,8 @@ class ExperienceMap {
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> index_;  ///< unit -> vertices
   std::uint32_t current_ = kNoVertex;
   std::map<std::uint32_t, std::uint32_t> view_home_;  ///< view id -> vertex where first seen
+  std::uint32_t streak_vertex_ = kNoVertex;  ///< last frame's candidate (sequence check)
+  int streak_ = 0;                           ///< consecutive agreeing candidates
   Pose2 offset_;
   std::uint64_t step_frame_ = 0;  ///< frame being processed (stamps new vertices and links)
 };

@@ -17,19 +17,19 @@
 namespace cogmap::localview {
 
 struct LocalViewOptions {
-  double crop_left = 0.0;         ///< crop, fraction of image width where the template starts
-  double crop_right = 1.0;        ///< crop, fraction of image width where it ends
-  double crop_top = 0.0;          ///< crop, fraction of image height where it starts
-  double crop_bottom = 0.65;      ///< crop, fraction of image height where it ends (drops the road)
-  int template_width = 64;        ///< downsampled template columns
-  int template_height = 16;       ///< downsampled template rows
-  double smoothing_sigma = 0.8;   ///< Gaussian blur of the downsampled template, template pixels
-  int patch_radius = 4;           ///< patch normalisation half size, template pixels (0 = off)
-  int max_shift = 6;              ///< horizontal shift search range, +- template columns
-  int shift_step = 1;             ///< shift search step, template columns
-  double match_threshold = 0.08;  ///< mean abs difference (0..1) below which a template matches
-  double max_score_ratio = 1.0;  ///< also require score < ratio * second_score (1 = off)
-  int min_rematch_frames = 100;   ///< templates younger than this many frames are not candidates
+  double crop_left = 0.0;        ///< crop, fraction of image width where the template starts
+  double crop_right = 1.0;       ///< crop, fraction of image width where it ends
+  double crop_top = 0.0;         ///< crop, fraction of image height where it starts
+  double crop_bottom = 0.65;     ///< crop, fraction of image height where it ends (drops the road)
+  int template_width = 64;       ///< downsampled template columns
+  int template_height = 16;      ///< downsampled template rows
+  double smoothing_sigma = 0.8;  ///< Gaussian blur of the downsampled template, template pixels
+  int patch_radius = 4;          ///< patch normalisation half size, template pixels (0 = off)
+  int max_shift = 6;             ///< horizontal shift search range, +- template columns
+  int shift_step = 1;            ///< shift search step, template columns
+  double match_threshold = 0.085;  ///< mean abs difference (0..1) below which a template matches
+  double max_score_ratio = 1.0;    ///< also require score < ratio * second_score (1 = off)
+  int min_rematch_frames = 100;    ///< templates younger than this many frames are not candidates
   int competitor_exclusion_frames = 50;  ///< second_score skips templates this close to the best
   double min_image_stddev = 6.0;         ///< grey levels; lower contrast = uniform image, refused
   int saturated_level = 250;             ///< grey level counted as saturated

@@ -1,0 +1,84 @@
+// cogmap-expmap-replay: re-runs the experience map offline on the recorded inputs of a run
+// folder (vo_poses.txt for odometry, codes.csv for the place codes, trace.csv for the views),
+// with other options: tuning and optimiser comparisons in seconds instead of a whole run.
+#include <cogmap/config/reader.h>
+#include <cogmap/eval/metrics.h>
+#include <cogmap/expmap/experience_map.h>
+#include <cogmap/expmap/outputs.h>
+#include <cogmap/io/kitti.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+
+using namespace cogmap;
+
+int main(int argc, char** argv) {
+  std::string run, config, out, gt;
+  std::vector<std::string> sets;
+  CLI::App app{"cogmap-expmap-replay: the experience map on a run's recorded inputs"};
+  app.add_option("--run", run, "run folder (vo_poses.txt, codes.csv, trace.csv)")->required();
+  app.add_option("--config", config, "system config (expmap section)");
+  app.add_option("--set", sets, "override: KEY=VALUE of the expmap section");
+  app.add_option("--out", out, "write map_poses.txt and loops.csv here");
+  app.add_option("--gt", gt, "ground truth: print map ATE and wrong closures");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    std::string yaml;
+    for (const auto& s : sets) {
+      const auto eq = s.find('=');
+      if (eq == std::string::npos) throw std::runtime_error("--set expects KEY=VALUE: " + s);
+      yaml += s.substr(0, eq) + ": " + s.substr(eq + 1) + "\n";
+    }
+    expmap::ExpMapOptions o =
+        config.empty() ? expmap::ExpMapOptions{} : config::ParseSection<expmap::ExpMapOptions>(config, "expmap");
+    if (!yaml.empty()) {
+      config::Reader r = config::Reader::FromString(yaml, "--set");
+      ReadOptions(r, &o);
+      r.Check();
+    }
+    const auto vo = io::ReadKittiPoses(run + "/vo_poses.txt");
+    const auto codes = expmap::ReadCodesCsv(run + "/codes.csv");
+    const auto trace = expmap::ReadTraceCsv(run + "/trace.csv");
+    if (codes.size() != vo.size() || trace.size() != vo.size()) {
+      throw std::runtime_error(run + ": vo_poses, codes and trace differ in length");
+    }
+    expmap::ExperienceMap map(o);
+    for (std::size_t i = 0; i < vo.size(); ++i) {
+      Odometry odo;
+      odo.frame_seq = i;
+      odo.dt = 0.1;
+      odo.T_prev_cur = i ? vo[i - 1].inverse() * vo[i] : Eigen::Isometry3d::Identity();
+      PlaceCode code;
+      code.frame_seq = i;
+      code.ids = codes[i].ids;
+      ViewActivation view;
+      view.frame_seq = i;
+      view.view_id = trace[i].view_id;
+      view.novel = trace[i].view_novel;
+      HdState hd;
+      map.Step(odo, code, view, hd);
+    }
+    map.Finish();
+    if (!out.empty()) {
+      std::filesystem::create_directories(out);
+      expmap::WriteMapPoses(out + "/map_poses.txt", map);
+      expmap::WriteLoopsCsv(out + "/loops.csv", map.loops());
+    }
+    std::size_t wrong = 0;
+    double ate = 0;
+    if (!gt.empty()) {
+      const auto truth = io::ReadKittiPoses(gt);
+      for (const auto& l : map.loops()) {
+        if ((truth[l.frame].translation() - truth[l.matched_frame].translation()).norm() > 10.0) ++wrong;
+      }
+      ate = eval::AbsoluteTrajectoryError(truth, expmap::MapPosesCamera(map), eval::AlignMode::kSe3).rmse;
+    }
+    std::printf("vertices %zu  loops %zu  wrong %zu  map ATE SE(3) %.3f m\n", map.vertices().size(),
+                map.loops().size(), wrong, ate);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cogmap-expmap-replay: %s\n", e.what());
+    return 1;
+  }
+}

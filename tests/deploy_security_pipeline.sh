@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# DDS Security with the real regions: every region runs with its own identity and permissions
+# (deploy/security/make_certs.sh, default region list) and the outputs equal a plain run's; the
+# permissions are tight enough to run and loose enough to not block the pipeline. A neural-state
+# topic (cogmap/hd/state) can be read by the "echo" identity, but not without credentials.
+set -euo pipefail
+source "$(dirname "$0")/deploy_lib.sh"
+
+FRAMES="${COGMAP_DEPLOY_FRAMES:-20}"
+command -v openssl > /dev/null || deploy_skip "openssl is not installed"
+deploy_require_pipeline
+deploy_tmpdir security_pipeline
+WORK="$DEPLOY_TMP"
+SEC="$WORK/sec"
+T0=$SECONDS
+
+"$COGMAP_SOURCE_DIR/deploy/security/make_certs.sh" "$SEC" > "$WORK/certs.log"
+deploy_profile_of() { echo "$SEC/$1/profiles.xml"; }
+
+deploy_log "reference: plain cogmap run ($FRAMES frames)"
+deploy_reference_run "$WORK/plain" "$FRAMES" 72
+
+deploy_log "secured pipeline, with a plain and a credentialed observer of cogmap/hd/state"
+ECHO_EXE="$COGMAP_BIN_DIR/cogmap"
+deploy_bg "$WORK/plain_echo.txt" env FASTRTPS_DEFAULT_PROFILES_FILE="$COGMAP_SOURCE_DIR/deploy/dds/profiles.xml" \
+  "$ECHO_EXE" echo cogmap/hd/state --domain 73 --count 1 --timeout 60
+plain_echo=$DEPLOY_PID
+deploy_bg "$WORK/secure_echo.txt" env FASTRTPS_DEFAULT_PROFILES_FILE="$SEC/echo/profiles.xml" \
+  "$ECHO_EXE" echo cogmap/hd/state --domain 73 --count 1 --timeout 60
+secure_echo=$DEPLOY_PID
+deploy_pipeline secured "$WORK/secured" 73 "$FRAMES" "$WORK/plain"
+deploy_wait "$secure_echo" 10
+[[ "$DEPLOY_RC" == 0 ]] && grep -q '"topic"' "$WORK/secure_echo.txt" ||
+  deploy_fail "the echo identity could not read cogmap/hd/state: $(tail -n 3 "$WORK/secure_echo.txt")"
+grep -q '"topic"' "$WORK/plain_echo.txt" && deploy_fail "a participant without credentials read cogmap/hd/state"
+deploy_kill "$plain_echo"
+deploy_log "cogmap/hd/state: read by the echo identity, not by a participant without credentials"
+deploy_log "passed in $((SECONDS - T0)) s"
