@@ -7,6 +7,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev
   libprotobuf-dev protobuf-compiler libspdlog-dev libcli11-dev libfftw3-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libtbb-dev
+  iproute2 openssl
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

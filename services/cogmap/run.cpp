@@ -149,9 +149,10 @@ bool MissingExecutables(const Graph& g) {
   return missing;
 }
 
-int RunTool(const std::vector<std::string>& argv) {
+int RunTool(const std::vector<std::string>& argv, const std::string& log = "") {
   std::string cmd = SelfDir() + "/" + argv[0];
   for (std::size_t i = 1; i < argv.size(); ++i) cmd += " '" + argv[i] + "'";
+  if (!log.empty()) cmd += " > '" + log + "' 2>&1";
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
 }
@@ -212,14 +213,15 @@ int Run(const RunArgs& a) {
   std::cerr << "cogmap run: " << monitor.frames_done() << " frames in " << std::fixed
             << std::setprecision(1) << secs << " s (" << monitor.frames_done() / secs
             << " frames/s), outputs in " << a.out << "\n";
-  if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb"}) != 0) {
+  if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb",
+               "--note", "dataset " + a.dataset + ", odometry " + a.odometry}) != 0) {
     std::cerr << "cogmap run: could not assemble " << a.out << "/map.pb\n";
     return 1;
   }
   const std::string gt = a.dataset + "/poses.txt";
   if (!a.no_report && fs::exists(gt)) {
-    if (RunTool({"cogmap-report", "--run", a.out, "--gt", gt}) != 0) {
-      std::cerr << "cogmap run: report failed\n";
+    if (RunTool({"cogmap-report", "--run", a.out, "--gt", gt}, a.out + "/logs/report.log") != 0) {
+      std::cerr << "cogmap run: report failed (see " << a.out << "/logs/report.log)\n";
       return 1;
     }
   }
