@@ -32,8 +32,9 @@ std::vector<Odometry> Drive() {
 
 template <typename T>
 T Options(const std::string& section) {
-  const std::string path = std::string(std::getenv("COGMAP_SOURCE_DIR") ? std::getenv("COGMAP_SOURCE_DIR") : ".") +
-                           "/config/default.yaml";
+  const std::string path =
+      std::string(std::getenv("COGMAP_SOURCE_DIR") ? std::getenv("COGMAP_SOURCE_DIR") : ".") +
+      "/config/default.yaml";
   return config::ParseSection<T>(path, section);
 }
 

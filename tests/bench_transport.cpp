@@ -4,12 +4,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
-#include <algorithm>
 #include <cogmap/services/convert.h>
 #include <cogmap/transport/node.h>
-#include <cstdio>
 #include <time.h>
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
 
 using namespace cogmap;
 
@@ -37,8 +37,8 @@ int Subscriber(int domain, int frames, double timeout_s) {
     return 1;
   }
   auto pct = [&](double p) { return ms[static_cast<std::size_t>(p * (ms.size() - 1))]; };
-  std::printf("received %zu/%d frames  latency p50 %.3f ms  p99 %.3f ms  max %.3f ms\n",
-              ms.size(), frames, pct(0.5), pct(0.99), ms.back());
+  std::printf("received %zu/%d frames  latency p50 %.3f ms  p99 %.3f ms  max %.3f ms\n", ms.size(),
+              frames, pct(0.5), pct(0.99), ms.back());
   std::fflush(stdout);
   return static_cast<int>(ms.size()) == frames ? 0 : 1;
 }

@@ -32,8 +32,9 @@ deploy_cleanup() {
   local mark="${1:-0}" i
   for ((i = ${#DEPLOY_CLEANUP[@]} - 1; i >= mark; i--)); do
     eval "${DEPLOY_CLEANUP[$i]}" || true
-    unset "DEPLOY_CLEANUP[$i]"
   done
+  # Always a suffix is removed: the list stays dense, so marks stay valid.
+  DEPLOY_CLEANUP=("${DEPLOY_CLEANUP[@]:0:mark}")
 }
 deploy_mark() { DEPLOY_MARK=${#DEPLOY_CLEANUP[@]}; }
 trap 'deploy_cleanup 0' EXIT
@@ -226,9 +227,10 @@ deploy_pipeline() {
       --name "$name" --state-dir "$out/state" "${extra[@]}"
     deploy_bg "$out/logs/$name.log" "${DEPLOY_CMD[@]}"
     pids[$name]=$DEPLOY_PID
+    sleep "${DEPLOY_STAGGER_S:-0}"
   done
   deploy_cmd_for player "$PLAYER" --dataset "$(deploy_clip)" --domain "$domain" --name player \
-    --frames "$frames" --wait-subscribers 2 --timeout 60 --startup-timeout 60
+    --frames "$frames" --wait-subscribers 2 --timeout "${DEPLOY_TIMEOUT:-60}" --startup-timeout "${DEPLOY_TIMEOUT:-60}"
   "${DEPLOY_CMD[@]}" > "$out/logs/player.log" 2>&1 ||
     { tail -n 3 "$out/logs/player.log"; deploy_fail "$variant: player failed"; }
   for name in "${!pids[@]}"; do

@@ -36,7 +36,7 @@ class EndToEnd : public ::testing::Test {
     delete dir_;
   }
   static std::vector<std::string> RunArgs(const std::string& out, int domain) {
-    return {BinDir() + "/cogmap", "run",      "--dataset", *dir_ + "/city", "--out",
+    return {BinDir() + "/cogmap", "run",      "--dataset",           *dir_ + "/city", "--out",
             *dir_ + "/" + out,    "--domain", std::to_string(domain)};
   }
   static void RunPipeline(const std::string& out, int domain) {

@@ -1,8 +1,8 @@
 // Test consumer: receives StereoFrames in lockstep, verifies their checksums, acknowledges with
 // FrameDone and logs "frame_seq crc" lines. --die-after N exits abruptly (a killed region).
-#include <CLI/CLI.hpp>
 #include <cogmap/services/convert.h>
 #include <cogmap/services/region.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdlib>
 #include <fstream>
@@ -31,13 +31,8 @@ int main(int argc, char** argv) {
   transport::HealthReporter health(&node, args.name);
   auto done = node.CreateWriter<msg::FrameDone>();
   services::Region<Inputs> region(&node, args, &health);
-  region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) -> std::string {
-    io::StereoPair p;
-    io::StereoCalib c;
-    const std::string err = services::FromMsg(m, &p, &c);
-    if (!err.empty()) return err;
-    return transport::PutOnce(in->frame, p) ? "" : "duplicate";
-  });
+  region.Input<msg::StereoFrame>(
+      [](const msg::StereoFrame& m, Inputs* in) { return services::FillStereo(m, &in->frame); });
   std::ofstream log(out_file);
   int count = 0;
   region.Run([&](std::uint64_t seq, Inputs& in) {

@@ -78,9 +78,9 @@ TEST(Transport, KilledConsumerIsNamedByLockstepPlayer) {
   Process sink({TestBinDir() + "/frame_sink", "--domain", "23", "--out", dir + "/frames.txt",
                 "--die-after", "10", "--delay-ms", "100", "--name", "sinkregion"},
                dir + "/sink.log");
-  Process player({BinDir() + "/cogmap-player", "--dataset", clip, "--domain", "23", "--timeout",
-                  "5"},
-                 dir + "/player.log");
+  Process player(
+      {BinDir() + "/cogmap-player", "--dataset", clip, "--domain", "23", "--timeout", "5"},
+      dir + "/player.log");
   const int rc = player.Wait(60);
   EXPECT_NE(rc, -1) << "player hung";
   EXPECT_NE(rc, 0);

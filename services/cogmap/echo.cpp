@@ -1,8 +1,8 @@
 #include "echo.h"
 
 #include <cogmap/transport/node.h>
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <zlib.h>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
 #include <cmath>
 #include <iostream>
@@ -254,7 +254,8 @@ int Topics(int domain, double wait_s) {
   }
   for (const auto& [name, info] : topics) {
     std::cout << name << "  [" << info.first << "]";
-    for (const auto& [role, n] : info.second) std::cout << "  " << n << " " << role << (n > 1 ? "s" : "");
+    for (const auto& [role, n] : info.second)
+      std::cout << "  " << n << " " << role << (n > 1 ? "s" : "");
     std::cout << "\n";
   }
   return 0;

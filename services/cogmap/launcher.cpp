@@ -28,7 +28,8 @@ std::string Substitute(std::string s, const std::map<std::string, std::string>& 
   std::size_t pos;
   while ((pos = s.find("${")) != std::string::npos) {
     const std::size_t end = s.find('}', pos);
-    if (end == std::string::npos) throw std::runtime_error(file + ": unterminated ${ in '" + s + "'");
+    if (end == std::string::npos)
+      throw std::runtime_error(file + ": unterminated ${ in '" + s + "'");
     const std::string key = s.substr(pos + 2, end - pos - 2);
     auto it = vars.find(key);
     if (it == vars.end()) throw std::runtime_error(file + ": unknown variable ${" + key + "}");
@@ -48,8 +49,8 @@ struct Child {
 pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o, int generation = 0) {
   std::vector<std::string> argv = spec.argv;
   if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
-  const std::string log = o.log_dir + "/" + spec.name +
-                          (generation ? "." + std::to_string(generation) : "") + ".log";
+  const std::string log =
+      o.log_dir + "/" + spec.name + (generation ? "." + std::to_string(generation) : "") + ".log";
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
@@ -218,8 +219,10 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
       g_swap = 0;
       if (auto req = ReadSwapRequest(o.control_dir)) {
         const std::string err = Swap(children, *req, o);
-        if (!err.empty()) std::fprintf(stderr, "\ncogmap: swap failed: %s\n", err.c_str());
-        else std::fprintf(stderr, "\ncogmap: swapped %s\n", req->name.c_str());
+        if (!err.empty())
+          std::fprintf(stderr, "\ncogmap: swap failed: %s\n", err.c_str());
+        else
+          std::fprintf(stderr, "\ncogmap: swapped %s\n", req->name.c_str());
       }
     }
     for (const auto& c : children) {

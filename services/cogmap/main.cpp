@@ -77,8 +77,8 @@ int SwapCommand(const std::string& run, const std::string& region, const std::st
 }  // namespace
 
 int main(int argc, char** argv) {
-  static const std::set<std::string> builtin{"run", "launch", "topics", "echo", "swap", "-h",
-                                             "--help"};
+  static const std::set<std::string> builtin{"run",  "launch", "topics", "echo",
+                                             "swap", "-h",     "--help"};
   if (argc >= 2 && argv[1][0] != '-' && !builtin.count(argv[1])) {
     return Passthrough(argv[1], argc, argv);
   }

@@ -44,7 +44,8 @@ int main(int argc, char** argv) {
     expmap::MapFileContents m;
     m.map_state = Part(state_dir, "expmap", true);
     m.hd_state = Part(state_dir, "hd", true);
-    for (int i = 0; i < 3; ++i) m.grid_state.push_back(Part(state_dir, "grid" + std::to_string(i), true));
+    for (int i = 0; i < 3; ++i)
+      m.grid_state.push_back(Part(state_dir, "grid" + std::to_string(i), true));
     m.dg_state = Part(state_dir, "dg", true);
     m.localview_state = Part(state_dir, "localview", true);
     m.info = note;

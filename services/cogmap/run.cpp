@@ -53,8 +53,9 @@ class RunMonitor {
     out << "{\n";
     bool first = true;
     for (const auto& [src, h] : health_by_source_) {
-      out << (first ? "" : ",\n") << "  \"" << src << "\": {\"frames_processed\": "
-          << h.frames_processed() << ", \"frames_dropped\": " << h.frames_dropped()
+      out << (first ? "" : ",\n") << "  \"" << src
+          << "\": {\"frames_processed\": " << h.frames_processed()
+          << ", \"frames_dropped\": " << h.frames_dropped()
           << ", \"bad_messages\": " << h.bad_messages() << ", \"step_ms_p50\": " << h.step_ms_p50()
           << ", \"step_ms_p99\": " << h.step_ms_p99() << "}";
       first = false;
@@ -71,9 +72,10 @@ class RunMonitor {
   std::map<std::string, msg::Health> health_by_source_;
 };
 
-std::vector<std::string> Common(const RunArgs& a, const std::string& config, const std::string& name) {
-  std::vector<std::string> v{"--config", config, "--domain", std::to_string(a.domain), "--name",
-                             name, "--state-dir", a.out + "/state"};
+std::vector<std::string> Common(const RunArgs& a, const std::string& config,
+                                const std::string& name) {
+  std::vector<std::string> v{"--config", config, "--domain",    std::to_string(a.domain),
+                             "--name",   name,   "--state-dir", a.out + "/state"};
   if (a.realtime) v.push_back("--realtime");
   if (!a.load_map.empty()) {
     v.push_back("--load-map");
@@ -112,9 +114,18 @@ Graph BuildGraph(const RunArgs& a, const std::string& config) {
   g.processes.push_back(Spec("dg", "cogmap-dg", common("dg"), {"--impl", a.dg_impl}));
   g.processes.push_back(Spec("expmap", "cogmap-expmap", common("expmap"),
                              {"--out", a.out, "--odometry-source", a.odometry}));
-  std::vector<std::string> player{"cogmap-player", "--dataset", a.dataset, "--start",
-                                  std::to_string(a.start), "--domain", std::to_string(a.domain),
-                                  "--name", "player", "--wait-subscribers", "2", "--timeout",
+  std::vector<std::string> player{"cogmap-player",
+                                  "--dataset",
+                                  a.dataset,
+                                  "--start",
+                                  std::to_string(a.start),
+                                  "--domain",
+                                  std::to_string(a.domain),
+                                  "--name",
+                                  "player",
+                                  "--wait-subscribers",
+                                  "2",
+                                  "--timeout",
                                   std::to_string(a.timeout_s)};
   if (a.frames >= 0) player.insert(player.end(), {"--frames", std::to_string(a.frames)});
   if (a.realtime) player.insert(player.end(), {"--realtime", "--rate", std::to_string(a.rate)});
@@ -185,7 +196,8 @@ int Run(const RunArgs& a) {
   }
   const std::string config = a.config.empty() ? DefaultConfig() : a.config;
   if (config.empty() || !fs::exists(config)) {
-    std::cerr << "cogmap run: config file not found: " << (config.empty() ? "config/default.yaml" : config) << "\n";
+    std::cerr << "cogmap run: config file not found: "
+              << (config.empty() ? "config/default.yaml" : config) << "\n";
     return 2;
   }
   fs::create_directories(a.out + "/logs");

@@ -74,8 +74,8 @@ class MapService {
   expmap::FrameResult Step(std::uint64_t seq, Inputs& in) {
     const auto r = map_.Step(*in.odo, *in.code, *in.view, *in.hd);
     const std::vector<GridState> grids{*in.grid[0], *in.grid[1], *in.grid[2]};
-    trace_.WriteLine(expmap::FormatTraceRow(
-        expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, grids)));
+    trace_.WriteLine(
+        expmap::FormatTraceRow(expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, grids)));
     codes_.WriteLine(expmap::FormatCodeRow({seq, in.code->ids}));
     T_w_c_ = T_w_c_ * in.odo->T_prev_cur;
     vo_poses_.push_back(T_w_c_);
@@ -125,15 +125,12 @@ int main(int argc, char** argv) {
     auto done = node.CreateWriter<msg::FrameDone>();
     auto updates = node.CreateWriter<msg::MapUpdate>();
     services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::Odometry>([](const msg::Odometry& m, Inputs* in) {
-      return services::FillSlot(m, &in->odo);
-    });
-    region.Input<msg::PlaceCode>([](const msg::PlaceCode& m, Inputs* in) {
-      return services::FillSlot(m, &in->code);
-    });
-    region.Input<msg::ViewActivation>([](const msg::ViewActivation& m, Inputs* in) {
-      return services::FillSlot(m, &in->view);
-    });
+    region.Input<msg::Odometry>(
+        [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
+    region.Input<msg::PlaceCode>(
+        [](const msg::PlaceCode& m, Inputs* in) { return services::FillSlot(m, &in->code); });
+    region.Input<msg::ViewActivation>(
+        [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
     region.Input<msg::HdState>(
         [](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
     region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {

@@ -35,8 +35,10 @@ int main(int argc, char** argv) {
     transport::HealthReporter health(&node, args.name);
     auto writer = node.CreateWriter<msg::GridState>();
     services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::Odometry>([](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
-    region.Input<msg::HdState>([](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
+    region.Input<msg::Odometry>(
+        [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
+    region.Input<msg::HdState>(
+        [](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
     region.Input<msg::ViewActivation>(
         [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
     services::StateHooks hooks{"grid" + std::to_string(module),

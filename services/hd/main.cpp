@@ -30,17 +30,17 @@ int main(int argc, char** argv) {
     transport::HealthReporter health(&node, args.name);
     auto writer = node.CreateWriter<msg::HdState>();
     services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::Odometry>([](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
+    region.Input<msg::Odometry>(
+        [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
     region.Input<msg::ViewActivation>(
         [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
     hd::HdNetwork network(*options);
     services::StateHooks hooks{"hd", [&] { return network.SerializeState(); },
                                [&](const std::string& b, bool) { network.DeserializeState(b); }};
-    return services::RunRegion<Inputs>(args, &node, &health, &region, hooks,
-                                       [&](std::uint64_t, Inputs& in) {
-                                         writer.Write(services::ToMsg(
-                                             network.Step(*in.odo, &*in.view), args.name));
-                                       });
+    return services::RunRegion<Inputs>(
+        args, &node, &health, &region, hooks, [&](std::uint64_t, Inputs& in) {
+          writer.Write(services::ToMsg(network.Step(*in.odo, &*in.view), args.name));
+        });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -27,13 +27,8 @@ int main(int argc, char** argv) {
     transport::HealthReporter health(&node, args.name);
     auto writer = node.CreateWriter<msg::ViewActivation>();
     services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) -> std::string {
-      io::StereoPair pair;
-      io::StereoCalib calib;
-      const std::string err = services::FromMsg(m, &pair, &calib);
-      if (!err.empty()) return err;
-      return transport::PutOnce(in->frame, pair) ? "" : "duplicate";
-    });
+    region.Input<msg::StereoFrame>(
+        [](const msg::StereoFrame& m, Inputs* in) { return services::FillStereo(m, &in->frame); });
     localview::LocalViewCells cells(*options);
     services::StateHooks hooks{
         "localview", [&] { return cells.SerializeState(); },

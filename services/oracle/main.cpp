@@ -1,10 +1,10 @@
 // cogmap-oracle: replaces cogmap-vo by Odometry derived from the dataset's poses.txt (optionally
 // noisy), so the neural regions can be studied apart from VO. Every sample says oracle = true.
-#include <CLI/CLI.hpp>
 #include <cogmap/io/kitti.h>
 #include <cogmap/oracle/oracle_odometry.h>
 #include <cogmap/services/convert.h>
 #include <cogmap/services/region.h>
+#include <CLI/CLI.hpp>
 
 using namespace cogmap;
 

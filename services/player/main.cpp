@@ -1,12 +1,12 @@
 // cogmap-player: publishes a KITTI-layout folder as StereoFrames. Lockstep (default): frame k+1
 // only after FrameDone(k), with a timeout that names the late region. Free-running
 // (--realtime): at the dataset's rate times --rate.
-#include <CLI/CLI.hpp>
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/convert.h>
 #include <cogmap/services/progress.h>
 #include <cogmap/transport/process.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <map>
 #include <sstream>
@@ -132,8 +132,8 @@ class Player {
            << rh.last.last_frame() << ") ";
       } else if (rh.last.frames_processed() == 0 || rh.last.last_frame() < k) {
         os << source << " (last frame "
-           << (rh.last.frames_processed() ? std::to_string(rh.last.last_frame()) : "none")
-           << ", " << rh.last.state() << ") ";
+           << (rh.last.frames_processed() ? std::to_string(rh.last.last_frame()) : "none") << ", "
+           << rh.last.state() << ") ";
       }
     }
     const std::string s = os.str();

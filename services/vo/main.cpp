@@ -31,14 +31,8 @@ int main(int argc, char** argv) {
     transport::HealthReporter health(&node, args.name);
     auto writer = node.CreateWriter<msg::Odometry>();
     services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) -> std::string {
-      io::StereoPair pair;
-      io::StereoCalib calib;
-      const std::string err = services::FromMsg(m, &pair, &calib);
-      if (!err.empty()) return err;
-      if (!transport::PutOnce(in->frame, pair)) return "duplicate";
-      in->calib = calib;
-      return "";
+    region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) {
+      return services::FillStereo(m, &in->frame, &in->calib);
     });
     std::unique_ptr<vo::StereoVo> odometry;
     services::StateHooks hooks{"vo", nullptr, nullptr};  // VO re-initialises from stereo

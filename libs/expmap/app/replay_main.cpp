@@ -30,8 +30,9 @@ int main(int argc, char** argv) {
       if (eq == std::string::npos) throw std::runtime_error("--set expects KEY=VALUE: " + s);
       yaml += s.substr(0, eq) + ": " + s.substr(eq + 1) + "\n";
     }
-    expmap::ExpMapOptions o =
-        config.empty() ? expmap::ExpMapOptions{} : config::ParseSection<expmap::ExpMapOptions>(config, "expmap");
+    expmap::ExpMapOptions o = config.empty()
+                                  ? expmap::ExpMapOptions{}
+                                  : config::ParseSection<expmap::ExpMapOptions>(config, "expmap");
     if (!yaml.empty()) {
       config::Reader r = config::Reader::FromString(yaml, "--set");
       ReadOptions(r, &o);
@@ -70,9 +71,11 @@ int main(int argc, char** argv) {
     if (!gt.empty()) {
       const auto truth = io::ReadKittiPoses(gt);
       for (const auto& l : map.loops()) {
-        if ((truth[l.frame].translation() - truth[l.matched_frame].translation()).norm() > 10.0) ++wrong;
+        if ((truth[l.frame].translation() - truth[l.matched_frame].translation()).norm() > 10.0)
+          ++wrong;
       }
-      ate = eval::AbsoluteTrajectoryError(truth, expmap::MapPosesCamera(map), eval::AlignMode::kSe3).rmse;
+      ate = eval::AbsoluteTrajectoryError(truth, expmap::MapPosesCamera(map), eval::AlignMode::kSe3)
+                .rmse;
     }
     std::printf("vertices %zu  loops %zu  wrong %zu  map ATE SE(3) %.3f m\n", map.vertices().size(),
                 map.loops().size(), wrong, ate);

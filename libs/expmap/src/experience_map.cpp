@@ -145,10 +145,9 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
 bool ExperienceMap::Confirmed(std::uint32_t vertex) {
   // A revisit is a sequence: matches of consecutive frames walk along the old path, while a
   // chance match of one frame does not continue.
-  const bool continues =
-      streak_vertex_ != kNoVertex &&
-      std::labs(static_cast<long>(vertex) - static_cast<long>(streak_vertex_)) <=
-          options_.loop_confirm_window;
+  const bool continues = streak_vertex_ != kNoVertex &&
+                         std::labs(static_cast<long>(vertex) - static_cast<long>(streak_vertex_)) <=
+                             options_.loop_confirm_window;
   streak_ = continues ? streak_ + 1 : 1;
   streak_vertex_ = vertex;
   return streak_ >= options_.loop_confirm_frames;

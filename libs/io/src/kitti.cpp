@@ -86,8 +86,8 @@ StereoCalib ReadCalib(const std::string& path) {
     auto v = ParseNumbers(body, path, lineno);
     if (v.empty()) continue;
     if (v.size() != 12) {
-      throw IoError(path + ":" + std::to_string(lineno) + ": projection matrix needs 12 numbers, got " +
-                    std::to_string(v.size()));
+      throw IoError(path + ":" + std::to_string(lineno) +
+                    ": projection matrix needs 12 numbers, got " + std::to_string(v.size()));
     }
     rows.push_back(v);
   }
@@ -180,7 +180,8 @@ Poses ReadTumPoses(const std::string& path, std::vector<double>* times) {
     ++lineno;
     if (line.empty() || line[0] == '#') continue;
     auto v = ParseNumbers(line, path, lineno);
-    if (v.size() != 8) throw IoError(path + ":" + std::to_string(lineno) + ": TUM pose needs 8 numbers");
+    if (v.size() != 8)
+      throw IoError(path + ":" + std::to_string(lineno) + ": TUM pose needs 8 numbers");
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::Quaterniond(v[7], v[4], v[5], v[6]).normalized().toRotationMatrix();
     T.translation() = Eigen::Vector3d(v[1], v[2], v[3]);

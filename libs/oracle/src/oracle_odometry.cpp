@@ -12,7 +12,8 @@ void ReadOptions(config::Reader& r, OracleOptions* o) {
   r.Get("seed", &o->seed);
 }
 
-OracleOdometry::OracleOdometry(const OracleOptions& options) : options_(options), rng_(options.seed) {}
+OracleOdometry::OracleOdometry(const OracleOptions& options)
+    : options_(options), rng_(options.seed) {}
 
 Odometry OracleOdometry::Step(std::uint64_t frame_seq, std::int64_t t_ns,
                               const Eigen::Isometry3d& T_w_c) {

@@ -21,9 +21,9 @@ std::string ProfilesFile() {
   // build/bin/<exe> → ../../deploy/dds/profiles.xml; also /etc/cogmap for containers.
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  for (const fs::path& p : {exe.parent_path() / "../../deploy/dds/profiles.xml",
-                            exe.parent_path() / "../share/cogmap/profiles.xml",
-                            fs::path("/etc/cogmap/profiles.xml")}) {
+  for (const fs::path& p :
+       {exe.parent_path() / "../../deploy/dds/profiles.xml",
+        exe.parent_path() / "../share/cogmap/profiles.xml", fs::path("/etc/cogmap/profiles.xml")}) {
     if (!ec && fs::exists(p)) return fs::canonical(p).string();
   }
   return "";
@@ -40,8 +40,8 @@ Node::Node(int domain_id, const std::string& name) : name_(name) {
   factory->get_participant_qos_from_profile("cogmap_participant", qos);
   qos.name(name);
   participant_ = factory->create_participant(domain_id, qos);
-  if (!participant_) throw TransportError("cannot create DDS participant on domain " +
-                                          std::to_string(domain_id));
+  if (!participant_)
+    throw TransportError("cannot create DDS participant on domain " + std::to_string(domain_id));
   publisher_ = participant_->create_publisher(edds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(edds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw TransportError("cannot create publisher/subscriber");
@@ -59,8 +59,8 @@ edds::Topic* Node::GetTopic(const std::string& name, edds::TopicDataType* type) 
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
   support.register_type(participant_);
-  edds::Topic* topic = participant_->create_topic(name, support.get_type_name(),
-                                                 edds::TOPIC_QOS_DEFAULT);
+  edds::Topic* topic =
+      participant_->create_topic(name, support.get_type_name(), edds::TOPIC_QOS_DEFAULT);
   if (!topic) throw TransportError("cannot create topic " + name);
   topics_[name] = topic;
   return topic;

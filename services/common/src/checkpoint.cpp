@@ -62,8 +62,9 @@ std::optional<Checkpoint> ReadCheckpoint(const std::string& path) {
   const auto size = Get<std::uint64_t>(bytes, 16);
   const auto crc = Get<std::uint32_t>(bytes, 24);
   if (bytes.size() - kHeader != size) {
-    throw CheckpointError(path + ": truncated checkpoint (" + std::to_string(bytes.size() - kHeader) +
-                          " of " + std::to_string(size) + " bytes)");
+    throw CheckpointError(path + ": truncated checkpoint (" +
+                          std::to_string(bytes.size() - kHeader) + " of " + std::to_string(size) +
+                          " bytes)");
   }
   c.state = bytes.substr(kHeader);
   if (Crc(c.state) != crc) throw CheckpointError(path + ": checkpoint CRC mismatch (corrupt)");

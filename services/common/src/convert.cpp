@@ -30,7 +30,8 @@ void CopyImage(const cv::Mat& img, std::vector<uint8_t>* out) {
   if (img.isContinuous()) {
     std::memcpy(out->data(), img.data, img.total());
   } else {
-    for (int r = 0; r < img.rows; ++r) std::memcpy(out->data() + r * img.cols, img.ptr(r), img.cols);
+    for (int r = 0; r < img.rows; ++r)
+      std::memcpy(out->data() + r * img.cols, img.ptr(r), img.cols);
   }
 }
 
@@ -81,7 +82,8 @@ std::string FromMsg(const msg::StereoFrame& m, io::StereoPair* pair, io::StereoC
   if (!(m.fx() > 0) || !(m.baseline() > 0)) return "StereoFrame: bad calibration";
   pair->frame_seq = m.header().frame_seq();
   pair->t_ns = m.header().stamp_ns();
-  pair->left = cv::Mat(m.height(), m.width(), CV_8UC1, const_cast<uint8_t*>(m.left().data())).clone();
+  pair->left =
+      cv::Mat(m.height(), m.width(), CV_8UC1, const_cast<uint8_t*>(m.left().data())).clone();
   pair->right =
       cv::Mat(m.height(), m.width(), CV_8UC1, const_cast<uint8_t*>(m.right().data())).clone();
   if (Crc32(pair->left, pair->right) != m.checksum()) return "StereoFrame: checksum mismatch";
@@ -92,6 +94,18 @@ std::string FromMsg(const msg::StereoFrame& m, io::StereoPair* pair, io::StereoC
   calib->baseline = m.baseline();
   calib->width = static_cast<int>(m.width());
   calib->height = static_cast<int>(m.height());
+  return "";
+}
+
+std::string FillStereo(const msg::StereoFrame& m, std::optional<io::StereoPair>* slot,
+                       std::optional<io::StereoCalib>* calib) {
+  io::StereoPair pair;
+  io::StereoCalib c;
+  const std::string err = FromMsg(m, &pair, &c);
+  if (!err.empty()) return err;
+  if (slot->has_value()) return "duplicate";
+  *slot = std::move(pair);
+  if (calib) *calib = c;
   return "";
 }
 

@@ -25,7 +25,8 @@ std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHo
   return std::nullopt;
 }
 
-void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last) {
+void SaveState(const ServiceArgs& args, const StateHooks& hooks,
+               std::optional<std::uint64_t> last) {
   if (args.state_dir.empty() || !hooks.save) return;
   Checkpoint c;
   c.last_frame = last.value_or(0);

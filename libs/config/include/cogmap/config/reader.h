@@ -111,7 +111,7 @@ T ParseFile(const std::string& path) {
 // left to their own parsers (but must be known region names: see KnownSections()).
 inline const std::vector<std::string>& KnownSections() {
   static const std::vector<std::string> kSections{"player", "vo", "oracle", "localview", "hd",
-                                                  "grid", "dg", "expmap", "synth", "viz"};
+                                                  "grid",   "dg", "expmap", "synth",     "viz"};
   return kSections;
 }
 template <typename T>

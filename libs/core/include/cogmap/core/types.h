@@ -10,43 +10,43 @@
 namespace cogmap {
 
 enum class OdometryStatus : std::uint8_t {
-  kOk = 0,           ///< tracking good
-  kInitialising = 1, ///< first frame or re-initialised from stereo: velocities are zero
-  kDegraded = 2,     ///< tracked, but with a poor residual or few points
-  kLost = 3,         ///< tracking failed: velocities are not trustworthy (zero published)
-  kBadInput = 4,     ///< black/saturated/mismatched images: frame skipped
+  kOk = 0,            ///< tracking good
+  kInitialising = 1,  ///< first frame or re-initialised from stereo: velocities are zero
+  kDegraded = 2,      ///< tracked, but with a poor residual or few points
+  kLost = 3,          ///< tracking failed: velocities are not trustworthy (zero published)
+  kBadInput = 4,      ///< black/saturated/mismatched images: frame skipped
 };
 
 struct Odometry {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
-  double dt = 0.0;                  ///< s since the previous frame
-  double v = 0.0;                   ///< forward speed, m/s (paper's velocity formula)
-  double omega = 0.0;               ///< yaw rate, rad/s, positive = turning left (CCW seen from above)
+  double dt = 0.0;     ///< s since the previous frame
+  double v = 0.0;      ///< forward speed, m/s (paper's velocity formula)
+  double omega = 0.0;  ///< yaw rate, rad/s, positive = turning left (CCW seen from above)
   Eigen::Isometry3d T_prev_cur = Eigen::Isometry3d::Identity();  ///< camera motion, camera frame
   OdometryStatus status = OdometryStatus::kOk;
-  double quality = 1.0;             ///< 0..1
-  bool oracle = false;              ///< derived from ground truth, not from images
+  double quality = 1.0;  ///< 0..1
+  bool oracle = false;   ///< derived from ground truth, not from images
 };
 
 struct ViewActivation {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
   std::uint32_t view_id = 0;
-  bool novel = false;               ///< a new view cell was created on this frame
-  double score = 0.0;               ///< match error of view_id (lower is better)
-  double second_score = 0.0;        ///< error of the best competing template
-  bool valid = true;                ///< false on blank/saturated images: no view, no calibration
+  bool novel = false;         ///< a new view cell was created on this frame
+  double score = 0.0;         ///< match error of view_id (lower is better)
+  double second_score = 0.0;  ///< error of the best competing template
+  bool valid = true;          ///< false on blank/saturated images: no view, no calibration
 };
 
 struct HdState {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
-  double heading = 0.0;             ///< rad, readout psi
-  double omega = 0.0;               ///< rad/s, readout V = tan(phi)/tau
+  double heading = 0.0;  ///< rad, readout psi
+  double omega = 0.0;    ///< rad/s, readout V = tan(phi)/tau
   int n_theta = 0, n_nu = 0;
-  std::vector<float> activity;      ///< row-major [nu][theta]
-  bool calibrated = false;          ///< a stored snapshot was injected on this frame
+  std::vector<float> activity;  ///< row-major [nu][theta]
+  bool calibrated = false;      ///< a stored snapshot was injected on this frame
 };
 
 struct GridState {
@@ -63,11 +63,11 @@ struct GridState {
 struct PlaceCode {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
-  std::vector<std::uint32_t> ids;   ///< active granule cells, ascending
-  std::vector<float> rates;         ///< their rates
-  double sparsity = 0.0;            ///< achieved <p>^2/<p^2>
-  double mean = 0.0;                ///< achieved mean activity
-  std::uint32_t n_cells = 0;        ///< M
+  std::vector<std::uint32_t> ids;  ///< active granule cells, ascending
+  std::vector<float> rates;        ///< their rates
+  double sparsity = 0.0;           ///< achieved <p>^2/<p^2>
+  double mean = 0.0;               ///< achieved mean activity
+  std::uint32_t n_cells = 0;       ///< M
 };
 
 }  // namespace cogmap

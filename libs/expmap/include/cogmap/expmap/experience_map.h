@@ -10,9 +10,9 @@
 #include <cogmap/core/types.h>
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
-#include <map>
 #include <unordered_map>
 #include <vector>
 
@@ -161,8 +161,8 @@ class ExperienceMap {
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> index_;  ///< unit -> vertices
   std::uint32_t current_ = kNoVertex;
   std::map<std::uint32_t, std::uint32_t> view_home_;  ///< view id -> vertex where first seen
-  std::uint32_t streak_vertex_ = kNoVertex;  ///< last frame's candidate (sequence check)
-  int streak_ = 0;                           ///< consecutive agreeing candidates
+  std::uint32_t streak_vertex_ = kNoVertex;           ///< last frame's candidate (sequence check)
+  int streak_ = 0;                                    ///< consecutive agreeing candidates
   Pose2 offset_;
   std::uint64_t step_frame_ = 0;  ///< frame being processed (stamps new vertices and links)
 };

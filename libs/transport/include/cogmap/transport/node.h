@@ -84,8 +84,9 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       if (notify_) notify_();
     }
   }
-  void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                               const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+  void on_subscription_matched(
+      eprosima::fastdds::dds::DataReader*,
+      const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
     std::lock_guard<std::mutex> lock(mutex_);
     matched_ = s.current_count;
   }
@@ -157,8 +158,8 @@ Reader<T>* Node::CreateReader() {
   using Traits = Topic<T>;
   auto* topic = GetTopic(Traits::kName, new typename Traits::PubSub());
   auto listener = std::make_shared<Reader<T>>();
-  auto* r = subscriber_->create_datareader_with_profile(topic, Traits::kReaderProfile,
-                                                        listener.get());
+  auto* r =
+      subscriber_->create_datareader_with_profile(topic, Traits::kReaderProfile, listener.get());
   if (!r) throw TransportError(std::string("cannot create reader for ") + Traits::kName);
   listeners_.push_back(listener);
   return listener.get();

@@ -64,13 +64,13 @@ class HealthReporter {
 };
 
 struct CommonArgs {
-  std::string config;     ///< whole-system YAML; the service reads its own section
-  int domain = 0;         ///< DDS domain id
-  std::string name;       ///< instance name (Header.source, Health)
-  std::string state_dir;  ///< where checkpoints are written on exit / read with --resume
-  bool resume = false;    ///< continue from the checkpoint in state_dir
+  std::string config;         ///< whole-system YAML; the service reads its own section
+  int domain = 0;             ///< DDS domain id
+  std::string name;           ///< instance name (Header.source, Health)
+  std::string state_dir;      ///< where checkpoints are written on exit / read with --resume
+  bool resume = false;        ///< continue from the checkpoint in state_dir
   bool check_config = false;  ///< validate the config and exit
-  bool realtime = false;  ///< free-running: skip frames instead of waiting
+  bool realtime = false;      ///< free-running: skip frames instead of waiting
 };
 void AddCommonOptions(CLI::App& app, CommonArgs* args);
 

@@ -43,6 +43,10 @@ std::string FillSlot(const Msg& m, std::optional<T>* slot) {
   return "";
 }
 
+// A StereoFrame into a joiner slot (and its calibration, if asked for).
+std::string FillStereo(const msg::StereoFrame& m, std::optional<io::StereoPair>* slot,
+                       std::optional<io::StereoCalib>* calib = nullptr);
+
 msg::Header MakeHeader(std::uint64_t frame_seq, std::int64_t t_ns, const std::string& source);
 
 }  // namespace cogmap::services

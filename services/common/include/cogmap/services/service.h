@@ -1,10 +1,10 @@
 #pragma once
 // What every region service shares around its own step: command line, config section, DDS
 // node, Health, resuming from a checkpoint or a saved map, and writing the checkpoint on exit.
-#include <CLI/CLI.hpp>
 #include <cogmap/config/reader.h>
 #include <cogmap/services/checkpoint.h>
 #include <cogmap/services/region.h>
+#include <CLI/CLI.hpp>
 
 #include <functional>
 #include <memory>
@@ -14,9 +14,10 @@
 namespace cogmap::services {
 
 struct ServiceArgs : transport::CommonArgs {
-  std::string load_map;  ///< map.pb to continue from
-  bool localise = false; ///< with load_map: learn nothing new
-  bool position_only = false;  ///< with --resume: continue after the checkpoint's frame, fresh state
+  std::string load_map;   ///< map.pb to continue from
+  bool localise = false;  ///< with load_map: learn nothing new
+  bool position_only =
+      false;  ///< with --resume: continue after the checkpoint's frame, fresh state
 };
 
 inline void AddServiceOptions(CLI::App& app, ServiceArgs* a) {
