@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Shared helpers of the deployment tests (tests/deploy_*.sh). Source it; needs bash.
 # Exit code 77 = skipped (ctest SKIP_RETURN_CODE).
 
@@ -36,6 +37,7 @@ deploy_cleanup() {
   # Always a suffix is removed: the list stays dense, so marks stay valid.
   DEPLOY_CLEANUP=("${DEPLOY_CLEANUP[@]:0:mark}")
 }
+# shellcheck disable=SC2034  # read by the tests
 deploy_mark() { DEPLOY_MARK=${#DEPLOY_CLEANUP[@]}; }
 trap 'deploy_cleanup 0' EXIT
 trap 'exit 130' INT TERM
@@ -227,7 +229,6 @@ deploy_pipeline() {
       --name "$name" --state-dir "$out/state" "${extra[@]}"
     deploy_bg "$out/logs/$name.log" "${DEPLOY_CMD[@]}"
     pids[$name]=$DEPLOY_PID
-    sleep "${DEPLOY_STAGGER_S:-0}"
   done
   deploy_cmd_for player "$PLAYER" --dataset "$(deploy_clip)" --domain "$domain" --name player \
     --frames "$frames" --wait-subscribers 2 --timeout "${DEPLOY_TIMEOUT:-60}" --startup-timeout "${DEPLOY_TIMEOUT:-60}"

@@ -15,7 +15,7 @@ namespace cogmap::test {
 namespace {
 
 constexpr int kStart = 1178;  // the route returns to frame 1178's street at frame ~1676
-constexpr int kFrames = 520;
+constexpr int kFrames = 640;  // ... and drives it again for ~100 frames
 const char* kFiles[] = {"vo_poses.txt", "map_poses.txt", "loops.csv", "trace.csv", "codes.csv"};
 
 class EndToEnd : public ::testing::Test {
@@ -87,11 +87,11 @@ TEST_F(EndToEnd, LockstepRunsAreByteIdenticalAndAccurate) {
   EXPECT_TRUE(std::filesystem::exists(Out("a", "report/map_vs_gt.png")));
 
   const YAML::Node m = YAML::LoadFile(Out("a", "metrics.json"));
-  // Scaled-down bars: half resolution, 520 frames (~470 m) with one revisit.
-  EXPECT_LT(m["vo"]["ate_se3_m"].as<double>(), 2.0);
+  // Scaled-down bars: half resolution, 640 frames (~570 m) with one revisit.
+  EXPECT_LT(m["vo"]["ate_se3"]["rmse_m"].as<double>(), 2.0);
   EXPECT_EQ(m["loops"]["incorrect"].as<int>(), 0) << "a loop closure joined places > 10 m apart";
   EXPECT_GE(m["loops"]["total"].as<int>(), 1) << "the revisit was not closed";
-  EXPECT_LT(m["map"]["ate_se3_m"].as<double>(), 5.0);
+  EXPECT_LT(m["map"]["ate_se3"]["rmse_m"].as<double>(), 5.0);
 }
 
 TEST_F(EndToEnd, SwappingDgOrHdResumesExactly) {

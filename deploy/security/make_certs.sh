@@ -203,10 +203,8 @@ topics_xml() {
 
 make_permissions() {
   local r="$1" tmp="$OUT/$1/permissions.xml.new" pub sub not_before not_after
-  # shellcheck disable=SC2206
-  pub=($COMMON_PUB $(publish_of "$r"))
-  # shellcheck disable=SC2206
-  sub=($COMMON_SUB $(subscribe_of "$r"))
+  read -r -a pub <<< "$COMMON_PUB $(publish_of "$r")"
+  read -r -a sub <<< "$COMMON_SUB $(subscribe_of "$r")"
   # The grant is valid as long as the identity certificate.
   not_before="$(date -u -d "$(openssl x509 -in "$OUT/$r/cert.pem" -noout -startdate | cut -d= -f2)" +%Y-%m-%dT%H:%M:%S)"
   not_after="$(date -u -d "$(openssl x509 -in "$OUT/$r/cert.pem" -noout -enddate | cut -d= -f2)" +%Y-%m-%dT%H:%M:%S)"

@@ -6,6 +6,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -122,6 +123,22 @@ std::optional<SwapRequest> ReadSwapRequest(const std::string& dir) {
   return r;
 }
 
+// Adds options to a command line; an option already there gets the new value instead (a
+// second occurrence of a single-valued option is an error for the services' parsers).
+void SetArgs(std::vector<std::string>* argv, const std::vector<std::string>& extra) {
+  for (std::size_t i = 0; i < extra.size(); ++i) {
+    const bool has_value = i + 1 < extra.size() && extra[i + 1].rfind("--", 0) != 0;
+    auto it = std::find(argv->begin(), argv->end(), extra[i]);
+    if (it == argv->end()) {
+      argv->push_back(extra[i]);
+      if (has_value) argv->push_back(extra[i + 1]);
+    } else if (has_value && it + 1 != argv->end()) {
+      *(it + 1) = extra[i + 1];
+    }
+    if (has_value) ++i;
+  }
+}
+
 // Stops the child (SIGTERM: it finishes its step and checkpoints), then starts the replacement.
 std::string Swap(std::vector<Child>& children, const SwapRequest& r, const LaunchOptions& o) {
   for (auto& c : children) {
@@ -129,8 +146,8 @@ std::string Swap(std::vector<Child>& children, const SwapRequest& r, const Launc
     kill(c.pid, SIGTERM);
     waitpid(c.pid, &c.status, 0);
     if (Failed(c.status)) return r.name + " " + Describe(c.status) + " while stopping for a swap";
-    c.spec.argv.push_back("--resume");
-    for (const auto& a : r.extra_args) c.spec.argv.push_back(a);
+    SetArgs(&c.spec.argv, {"--resume"});
+    SetArgs(&c.spec.argv, r.extra_args);
     c.generation++;
     c.pid = Spawn(c.spec, o, c.generation);
     c.exited = false;

@@ -15,7 +15,7 @@ struct RunArgs {
   double oracle_v_noise = 0.0;
   double oracle_omega_noise = 0.0;
   std::string load_map;
-  bool localise = false;        ///< with --load-map: learning off, no new templates
+  bool localise = false;  ///< with --load-map: learning off, no new templates
   std::string dg_impl = "learned";
   int domain = 0;
   double timeout_s = 60.0;
