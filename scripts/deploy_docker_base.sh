@@ -60,8 +60,16 @@ else
   echo "using cached $TARBALL"
 fi
 if "$DOCKER" info > /dev/null 2>&1; then
-  "$DOCKER" import -c 'CMD ["/bin/bash"]' "$TARBALL" "$TAG" > /dev/null
-  echo "imported $TARBALL as $TAG"
+  # Re-importing the same tarball would make a new image id and void the build cache of every
+  # layer above it: import only when the tag does not already hold this tarball.
+  key="$(stat -c %s-%Y "$TARBALL")"
+  have="$("$DOCKER" image inspect --format '{{ index .Config.Labels "cogmap.rootfs" }}' "$TAG" 2> /dev/null || true)"
+  if [[ "$have" == "$key" ]]; then
+    echo "$TAG already holds $TARBALL"
+  else
+    "$DOCKER" import -c 'CMD ["/bin/bash"]' -c "LABEL cogmap.rootfs=$key" "$TARBALL" "$TAG" > /dev/null
+    echo "imported $TARBALL as $TAG"
+  fi
 else
   echo "no Docker engine answers (DOCKER_HOST=${DOCKER_HOST:-unset}): tarball only"
 fi
