@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Containers for real (opt-in: COGMAP_DOCKER_TEST=1; ~30+ min on 2 cores, most of it the image
+# Containers for real (opt-in: COGMAP_DOCKER_TEST=1; measured 12-19 min on 2 cores, most of it the image
 # build): starts Debian's dockerd with its data and exec roots under a temporary folder, makes
 # the base image with debootstrap + docker import (rootfs tarball cached in /var/cache/cogmap),
 # validates deploy/compose.yaml, builds docker/Dockerfile, runs the whole pipeline with
@@ -13,7 +13,7 @@ set -euo pipefail
 source "$(dirname "$0")/deploy_lib.sh"
 
 [[ "${COGMAP_DOCKER_TEST:-0}" == 1 ]] ||
-  deploy_skip "container test is opt-in (it builds an image: ~30 min on 2 cores); run with COGMAP_DOCKER_TEST=1"
+  deploy_skip "container test is opt-in (it builds an image: 12-19 min on 2 cores); run with COGMAP_DOCKER_TEST=1"
 [[ "$(id -u)" == 0 ]] || deploy_skip "needs root to run dockerd"
 for tool in dockerd docker-compose debootstrap; do
   command -v "$tool" > /dev/null || deploy_skip "$tool missing: run scripts/deploy_docker_setup.sh"
@@ -44,7 +44,7 @@ deploy_bg "$WORK/dockerd.log" dockerd --data-root "$DATA_ROOT" --exec-root "$WOR
   --bridge=none
 DOCKERD=$DEPLOY_PID
 # Stop the engine gracefully (it unmounts its layers), then by force.
-deploy_on_exit "kill -TERM $DOCKERD 2> /dev/null; for i in \$(seq 100); do kill -0 $DOCKERD 2> /dev/null || break; sleep 0.2; done; deploy_kill $DOCKERD; grep ' $WORK/' /proc/mounts | cut -d' ' -f2 | sort -r | xargs -r -n1 umount -l"
+deploy_on_exit "kill -TERM $DOCKERD 2> /dev/null; for _ in \$(seq 100); do kill -0 $DOCKERD 2> /dev/null || break; sleep 0.2; done; deploy_kill $DOCKERD; grep ' $WORK/' /proc/mounts | cut -d' ' -f2 | sort -r | xargs -r -n1 umount -l"
 for _ in $(seq 150); do
   "$DOCKER" info > /dev/null 2>&1 && break
   kill -0 "$DOCKERD" 2> /dev/null || { tail -n 20 "$WORK/dockerd.log"; deploy_skip "dockerd cannot start here (log above)"; }

@@ -30,12 +30,13 @@ deploy_require_bins() {
 DEPLOY_CLEANUP=()
 # deploy_cleanup [MARK]: undoes (in reverse) what was registered since MARK (default: all).
 deploy_cleanup() {
-  local mark="${1:-0}" i
-  for ((i = ${#DEPLOY_CLEANUP[@]} - 1; i >= mark; i--)); do
-    eval "${DEPLOY_CLEANUP[$i]}" || true
+  # (Distinctive names: the eval'd actions run in this scope and may use i, mark, ...)
+  local _cleanup_mark="${1:-0}" _cleanup_i
+  for ((_cleanup_i = ${#DEPLOY_CLEANUP[@]} - 1; _cleanup_i >= _cleanup_mark; _cleanup_i--)); do
+    eval "${DEPLOY_CLEANUP[$_cleanup_i]}" || true
   done
   # Always a suffix is removed: the list stays dense, so marks stay valid.
-  DEPLOY_CLEANUP=("${DEPLOY_CLEANUP[@]:0:mark}")
+  DEPLOY_CLEANUP=("${DEPLOY_CLEANUP[@]:0:_cleanup_mark}")
 }
 # shellcheck disable=SC2034  # read by the tests
 deploy_mark() { DEPLOY_MARK=${#DEPLOY_CLEANUP[@]}; }

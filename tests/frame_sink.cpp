@@ -9,6 +9,9 @@
 
 using namespace cogmap;
 
+int Sink(const transport::CommonArgs& args, const std::string& out_file, int die_after,
+         int delay_ms);
+
 struct Inputs {
   std::optional<io::StereoPair> frame;
   bool Complete() const { return frame.has_value(); }
@@ -27,6 +30,16 @@ int main(int argc, char** argv) {
   app.add_option("--delay-ms", delay_ms, "processing time per frame");
   CLI11_PARSE(app, argc, argv);
   transport::InstallSignalHandlers();
+  try {
+    return Sink(args, out_file, die_after, delay_ms);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "frame_sink: %s\n", e.what());
+    return 1;
+  }
+}
+
+int Sink(const transport::CommonArgs& args, const std::string& out_file, int die_after,
+         int delay_ms) {
   transport::Node node(args.domain, args.name);
   transport::HealthReporter health(&node, args.name);
   auto done = node.CreateWriter<msg::FrameDone>();

@@ -1,5 +1,7 @@
 #include "cogmap/services/service.h"
 
+#include <filesystem>
+
 namespace cogmap::services {
 
 std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHooks& hooks) {
@@ -28,6 +30,7 @@ std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHo
 void SaveState(const ServiceArgs& args, const StateHooks& hooks,
                std::optional<std::uint64_t> last) {
   if (args.state_dir.empty() || !hooks.save) return;
+  std::filesystem::create_directories(args.state_dir);
   Checkpoint c;
   c.last_frame = last.value_or(0);
   c.state = hooks.save();
