@@ -9,7 +9,9 @@
 #include <cogmap/services/service.h>
 
 #include <array>
+
 #include <filesystem>
+#include "snapshot.h"
 
 using namespace cogmap;
 
@@ -107,12 +109,16 @@ int main(int argc, char** argv) {
   args.name = "expmap";
   std::string out, odometry_source = "vo";
   int map_every = 10;
+  int snapshot_every = 500;
   CLI::App app{"cogmap-expmap: experience map, run outputs and lockstep FrameDone"};
   services::AddServiceOptions(app, &args);
   app.add_option("--out", out, "run output folder")->required();
   app.add_option("--odometry-source", odometry_source, "recorded in the outputs (vo or oracle)");
   app.add_option("--map-every", map_every, "publish MapUpdate every N frames")
       ->check(CLI::PositiveNumber);
+  app.add_option("--snapshot-every", snapshot_every,
+                 "write OUT/report/neural_FRAME.png every N frames (0: never)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   auto options = services::LoadOptions<expmap::ExpMapOptions>(args.config, "expmap");
   if (!options) return 2;
@@ -148,6 +154,12 @@ int main(int argc, char** argv) {
     const int rc = services::RunRegion<Inputs>(
         args, &node, &health, &region, hooks, [&](std::uint64_t seq, Inputs& in) {
           last = service.Step(seq, in);
+          if (snapshot_every > 0 && seq % snapshot_every == 0) {
+            std::filesystem::create_directories(out + "/report");
+            services::WriteNeuralSnapshot(out + "/report/neural_" + std::to_string(seq) + ".png",
+                                          *in.hd, {*in.grid[0], *in.grid[1], *in.grid[2]},
+                                          *in.code);
+          }
           last_t = in.odo->t_ns;
           if (seq % map_every == 0 || last.loop) {
             updates.Write(ToMapUpdate(service.map(), last, seq, last_t, args.name));

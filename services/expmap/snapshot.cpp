@@ -1,0 +1,57 @@
+#include "snapshot.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace cogmap::services {
+namespace {
+
+constexpr int kPanel = 240;  // px, height of every panel
+
+// A float array [rows][cols] as a colour-mapped panel of height kPanel with a title.
+cv::Mat Panel(const std::vector<float>& data, int rows, int cols, const std::string& title,
+              int width) {
+  cv::Mat m(rows, cols, CV_32F);
+  if (static_cast<int>(data.size()) == rows * cols)
+    std::memcpy(m.data, data.data(), data.size() * 4);
+  else
+    m.setTo(0);
+  double lo, hi;
+  cv::minMaxLoc(m, &lo, &hi);
+  cv::Mat grey;
+  m.convertTo(grey, CV_8U, hi > lo ? 255.0 / (hi - lo) : 0.0,
+              hi > lo ? -lo * 255.0 / (hi - lo) : 0);
+  cv::Mat colour, big;
+  cv::applyColorMap(grey, colour, cv::COLORMAP_JET);
+  cv::resize(colour, big, cv::Size(width, kPanel), 0, 0, cv::INTER_NEAREST);
+  cv::Mat framed(kPanel + 24, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  big.copyTo(framed(cv::Rect(0, 24, width, kPanel)));
+  cv::putText(framed, title, {4, 17}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  return framed;
+}
+
+}  // namespace
+
+void WriteNeuralSnapshot(const std::string& path, const HdState& hd,
+                         const std::vector<GridState>& grids, const PlaceCode& code) {
+  std::vector<cv::Mat> panels;
+  panels.push_back(Panel(hd.activity, hd.n_nu, hd.n_theta, "HD activity (nu x theta)", 480));
+  for (const auto& g : grids) {
+    panels.push_back(Panel(g.sheet, g.n_theta, g.n_theta,
+                           "grid " + std::to_string(g.module) + " sheet", kPanel));
+  }
+  std::vector<float> place(80 * 80, 0.0f);
+  for (std::size_t i = 0; i < code.ids.size(); ++i) {
+    if (code.ids[i] < place.size()) place[code.ids[i]] = code.rates[i];
+  }
+  panels.push_back(Panel(place, 80, 80, "DG place code (80 x 80)", kPanel));
+  cv::Mat row;
+  cv::hconcat(panels, row);
+  cv::Mat out(row.rows + 24, row.cols, CV_8UC3, cv::Scalar(255, 255, 255));
+  row.copyTo(out(cv::Rect(0, 24, row.cols, row.rows)));
+  cv::putText(out, "frame " + std::to_string(hd.frame_seq), {4, 17}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
+              {0, 0, 0}, 1, cv::LINE_AA);
+  cv::imwrite(path, out);
+}
+
+}  // namespace cogmap::services
