@@ -133,21 +133,6 @@ Graph BuildGraph(const RunArgs& a, const std::string& config) {
   return g;
 }
 
-// Every service validates its own section first: all configuration errors before anything runs.
-bool CheckConfigs(const Graph& g) {
-  bool ok = true;
-  for (const auto& p : g.processes) {
-    std::string cmd = SelfDir() + "/" + p.argv[0];
-    for (std::size_t i = 1; i < p.argv.size(); ++i) cmd += " '" + p.argv[i] + "'";
-    const int rc = std::system((cmd + " --check-config").c_str());
-    if (rc != 0) {
-      std::cerr << "cogmap run: " << p.name << " rejected its configuration (see above)\n";
-      ok = false;
-    }
-  }
-  return ok;
-}
-
 bool MissingExecutables(const Graph& g) {
   bool missing = false;
   for (const auto& p : g.processes) {
@@ -166,6 +151,20 @@ int RunTool(const std::vector<std::string>& argv, const std::string& log = "") {
   if (!log.empty()) cmd += " > '" + log + "' 2>&1";
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+}
+
+// Every service validates its own section first: all configuration errors before anything runs.
+bool CheckConfigs(const Graph& g) {
+  bool ok = true;
+  for (const auto& p : g.processes) {
+    std::vector<std::string> argv = p.argv;
+    argv.push_back("--check-config");
+    if (RunTool(argv) != 0) {
+      std::cerr << "cogmap run: " << p.name << " rejected its configuration (see above)\n";
+      ok = false;
+    }
+  }
+  return ok;
 }
 
 void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {

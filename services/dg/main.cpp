@@ -31,22 +31,18 @@ int main(int argc, char** argv) {
   try {
     dg::DentateGyrus dentate(*options);
     if (args.check_config) return 0;
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto writer = node.CreateWriter<msg::PlaceCode>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
+    services::RegionHost<Inputs> host(args);
+    auto writer = host.node.CreateWriter<msg::PlaceCode>();
+    host.region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
       if (m.grid_module() > 2) return "GridState: module index " + std::to_string(m.grid_module());
       return services::FillSlot(m, &in->grid[m.grid_module()]);
     });
     services::StateHooks hooks{"dg", [&] { return dentate.SerializeState(); },
                                [&](const std::string& b, bool) { dentate.DeserializeState(b); }};
-    return services::RunRegion<Inputs>(
-        args, &node, &health, &region, hooks, [&](std::uint64_t, Inputs& in) {
-          const PlaceCode code = dentate.Step({&*in.grid[0], &*in.grid[1], &*in.grid[2]});
-          writer.Write(services::ToMsg(code, options->impl, args.name));
-        });
+    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
+      const PlaceCode code = dentate.Step({&*in.grid[0], &*in.grid[1], &*in.grid[2]});
+      writer.Write(services::ToMsg(code, options->impl, args.name));
+    });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -125,21 +125,18 @@ int main(int argc, char** argv) {
   if (args.check_config) return 0;
   try {
     std::filesystem::create_directories(out);
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto done = node.CreateWriter<msg::FrameDone>();
-    auto updates = node.CreateWriter<msg::MapUpdate>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::Odometry>(
+    services::RegionHost<Inputs> host(args);
+    auto done = host.node.CreateWriter<msg::FrameDone>();
+    auto updates = host.node.CreateWriter<msg::MapUpdate>();
+    host.region.Input<msg::Odometry>(
         [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
-    region.Input<msg::PlaceCode>(
+    host.region.Input<msg::PlaceCode>(
         [](const msg::PlaceCode& m, Inputs* in) { return services::FillSlot(m, &in->code); });
-    region.Input<msg::ViewActivation>(
+    host.region.Input<msg::ViewActivation>(
         [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
-    region.Input<msg::HdState>(
+    host.region.Input<msg::HdState>(
         [](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
-    region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
+    host.region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
       if (m.grid_module() > 2) return "GridState: module index " + std::to_string(m.grid_module());
       return services::FillSlot(m, &in->grid[m.grid_module()]);
     });
@@ -151,31 +148,30 @@ int main(int argc, char** argv) {
                                }};
     expmap::FrameResult last;
     std::int64_t last_t = 0;
-    const int rc = services::RunRegion<Inputs>(
-        args, &node, &health, &region, hooks, [&](std::uint64_t seq, Inputs& in) {
-          last = service.Step(seq, in);
-          if (snapshot_every > 0 && seq % snapshot_every == 0) {
-            std::filesystem::create_directories(out + "/report");
-            services::WriteNeuralSnapshot(out + "/report/neural_" + std::to_string(seq) + ".png",
-                                          *in.hd, {*in.grid[0], *in.grid[1], *in.grid[2]},
-                                          *in.code);
-          }
-          last_t = in.odo->t_ns;
-          if (seq % map_every == 0 || last.loop) {
-            updates.Write(ToMapUpdate(service.map(), last, seq, last_t, args.name));
-          }
-          msg::FrameDone d;
-          d.header(services::MakeHeader(seq, last_t, args.name));
-          done.Write(d);
-        });
-    service.Finish();
-    updates.Write(ToMapUpdate(service.map(), last, last.frame_seq, last_t, args.name));
-    spdlog::info("map: {} vertices, {} links, {} loop closures ({} odometry)",
-                 service.map().vertices().size(), service.map().links().size(),
-                 service.map().loops().size(), odometry_source);
-    // The checkpoint above was taken before Finish(); save the relaxed map for map.pb.
-    services::SaveState(args, hooks, last.frame_seq);
-    return rc;
+    const auto step = [&](std::uint64_t seq, Inputs& in) {
+      last = service.Step(seq, in);
+      if (snapshot_every > 0 && seq % snapshot_every == 0) {
+        std::filesystem::create_directories(out + "/report");
+        services::WriteNeuralSnapshot(out + "/report/neural_" + std::to_string(seq) + ".png",
+                                      *in.hd, {*in.grid[0], *in.grid[1], *in.grid[2]}, *in.code);
+      }
+      last_t = in.odo->t_ns;
+      if (seq % map_every == 0 || last.loop) {
+        updates.Write(ToMapUpdate(service.map(), last, seq, last_t, args.name));
+      }
+      msg::FrameDone d;
+      d.header(services::MakeHeader(seq, last_t, args.name));
+      done.Write(d);
+    };
+    // The final relaxation comes before the checkpoint, so map.pb holds the relaxed map.
+    const auto finish = [&] {
+      service.Finish();
+      updates.Write(ToMapUpdate(service.map(), last, last.frame_seq, last_t, args.name));
+      spdlog::info("map: {} vertices, {} links, {} loop closures ({} odometry)",
+                   service.map().vertices().size(), service.map().links().size(),
+                   service.map().loops().size(), odometry_source);
+    };
+    return host.Run(hooks, step, finish);
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

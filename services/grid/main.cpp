@@ -30,25 +30,20 @@ int main(int argc, char** argv) {
   try {
     grid::GridModule network(*options, module);
     if (args.check_config) return 0;
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto writer = node.CreateWriter<msg::GridState>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::Odometry>(
+    services::RegionHost<Inputs> host(args);
+    auto writer = host.node.CreateWriter<msg::GridState>();
+    host.region.Input<msg::Odometry>(
         [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
-    region.Input<msg::HdState>(
+    host.region.Input<msg::HdState>(
         [](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
-    region.Input<msg::ViewActivation>(
+    host.region.Input<msg::ViewActivation>(
         [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
     services::StateHooks hooks{"grid" + std::to_string(module),
                                [&] { return network.SerializeState(); },
                                [&](const std::string& b, bool) { network.DeserializeState(b); }};
-    return services::RunRegion<Inputs>(
-        args, &node, &health, &region, hooks, [&](std::uint64_t, Inputs& in) {
-          writer.Write(
-              services::ToMsg(network.Step(*in.odo, in.hd->heading, &*in.view), args.name));
-        });
+    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
+      writer.Write(services::ToMsg(network.Step(*in.odo, in.hd->heading, &*in.view), args.name));
+    });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -25,22 +25,18 @@ int main(int argc, char** argv) {
   if (!options) return 2;
   if (args.check_config) return 0;
   try {
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto writer = node.CreateWriter<msg::HdState>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::Odometry>(
+    services::RegionHost<Inputs> host(args);
+    auto writer = host.node.CreateWriter<msg::HdState>();
+    host.region.Input<msg::Odometry>(
         [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
-    region.Input<msg::ViewActivation>(
+    host.region.Input<msg::ViewActivation>(
         [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
     hd::HdNetwork network(*options);
     services::StateHooks hooks{"hd", [&] { return network.SerializeState(); },
                                [&](const std::string& b, bool) { network.DeserializeState(b); }};
-    return services::RunRegion<Inputs>(
-        args, &node, &health, &region, hooks, [&](std::uint64_t, Inputs& in) {
-          writer.Write(services::ToMsg(network.Step(*in.odo, &*in.view), args.name));
-        });
+    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
+      writer.Write(services::ToMsg(network.Step(*in.odo, &*in.view), args.name));
+    });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

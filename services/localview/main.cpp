@@ -22,21 +22,17 @@ int main(int argc, char** argv) {
   if (!options) return 2;
   if (args.check_config) return 0;
   try {
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto writer = node.CreateWriter<msg::ViewActivation>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::StereoFrame>(
+    services::RegionHost<Inputs> host(args);
+    auto writer = host.node.CreateWriter<msg::ViewActivation>();
+    host.region.Input<msg::StereoFrame>(
         [](const msg::StereoFrame& m, Inputs* in) { return services::FillStereo(m, &in->frame); });
     localview::LocalViewCells cells(*options);
     services::StateHooks hooks{
         "localview", [&] { return cells.SerializeState(); },
         [&](const std::string& b, bool from_map) { cells.DeserializeState(b, from_map); }};
-    return services::RunRegion<Inputs>(
-        args, &node, &health, &region, hooks, [&](std::uint64_t seq, Inputs& in) {
-          writer.Write(services::ToMsg(cells.Step(seq, in.frame->t_ns, in.frame->left), args.name));
-        });
+    return host.Run(hooks, [&](std::uint64_t seq, Inputs& in) {
+      writer.Write(services::ToMsg(cells.Step(seq, in.frame->t_ns, in.frame->left), args.name));
+    });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

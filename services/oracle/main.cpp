@@ -3,7 +3,7 @@
 #include <cogmap/io/kitti.h>
 #include <cogmap/oracle/oracle_odometry.h>
 #include <cogmap/services/convert.h>
-#include <cogmap/services/region.h>
+#include <cogmap/services/service.h>
 #include <CLI/CLI.hpp>
 
 using namespace cogmap;
@@ -16,20 +16,17 @@ struct Inputs {
 }  // namespace
 
 int main(int argc, char** argv) {
-  transport::CommonArgs args;
+  services::ServiceArgs args;
   args.name = "oracle";
-  std::string dataset, load_map;
-  bool localise = false;
+  std::string dataset;
   double v_noise = -1, omega_noise = -1;
   CLI::App app{"cogmap-oracle: ground-truth odometry in place of cogmap-vo"};
-  transport::AddCommonOptions(app, &args);
+  services::AddServiceOptions(app, &args);  // --load-map/--localise: accepted, no state
   app.add_option("--dataset", dataset, "KITTI folder with poses.txt")->required();
   app.add_option("--v-noise", v_noise, "speed noise std-dev, m/s (overrides the config)");
   app.add_option("--omega-noise", omega_noise, "yaw-rate noise std-dev, rad/s");
   long start = 0;
   app.add_option("--start", start, "first frame (frame_seq indexes poses.txt)");
-  app.add_option("--load-map", load_map, "accepted for a uniform command line (no state)");
-  app.add_flag("--localise", localise, "accepted for a uniform command line");
   CLI11_PARSE(app, argc, argv);
   try {
     auto options = config::ParseSection<oracle::OracleOptions>(args.config, "oracle");
@@ -38,24 +35,21 @@ int main(int argc, char** argv) {
     io::KittiDataset ds(dataset);
     if (!ds.has_poses()) throw io::IoError(dataset + "/poses.txt: missing (needed by the oracle)");
     if (args.check_config) return 0;
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto writer = node.CreateWriter<msg::Odometry>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) -> std::string {
+    services::RegionHost<Inputs> host(args);
+    auto writer = host.node.CreateWriter<msg::Odometry>();
+    host.region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) -> std::string {
       return transport::PutOnce(in->t_ns, m.header().stamp_ns()) ? "" : "duplicate";
     });
     oracle::OracleOdometry oracle(options);
-    region.Run([&](std::uint64_t seq, Inputs& in) {
+    host.region.Run([&](std::uint64_t seq, Inputs& in) {
       if (seq >= ds.size()) {
-        health.AddBad();
+        host.health.AddBad();
         spdlog::warn("frame {} has no ground-truth pose", seq);
         return;
       }
       writer.Write(services::ToMsg(oracle.Step(seq, *in.t_ns, ds.poses()[seq]), args.name));
     });
-    health.SetState("stopping");
+    host.health.SetState("stopping");
     return 0;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -26,21 +26,17 @@ int main(int argc, char** argv) {
   if (!options) return 2;
   if (args.check_config) return 0;
   try {
-    transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
-    transport::HealthReporter health(&node, args.name);
-    auto writer = node.CreateWriter<msg::Odometry>();
-    services::Region<Inputs> region(&node, args, &health);
-    region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) {
+    services::RegionHost<Inputs> host(args);
+    auto writer = host.node.CreateWriter<msg::Odometry>();
+    host.region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) {
       return services::FillStereo(m, &in->frame, &in->calib);
     });
     std::unique_ptr<vo::StereoVo> odometry;
     services::StateHooks hooks{"vo", nullptr, nullptr};  // VO re-initialises from stereo
-    return services::RunRegion<Inputs>(
-        args, &node, &health, &region, hooks, [&](std::uint64_t, Inputs& in) {
-          if (!odometry) odometry = std::make_unique<vo::StereoVo>(*options, *in.calib);
-          writer.Write(services::ToMsg(odometry->Step(*in.frame), args.name));
-        });
+    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
+      if (!odometry) odometry = std::make_unique<vo::StereoVo>(*options, *in.calib);
+      writer.Write(services::ToMsg(odometry->Step(*in.frame), args.name));
+    });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());
     return 1;

@@ -66,12 +66,14 @@ void HealthReporter::StepDone(std::uint64_t frame_seq, double ms) {
   // Besides the 1 Hz heartbeat, report progress soon after steps so that the lockstep player
   // can name a region that died young.
   const auto now = std::chrono::steady_clock::now();
-  if (processed_ == 1 || now - last_publish_ > std::chrono::milliseconds(250)) PublishNow();
+  const auto since = now - std::chrono::steady_clock::time_point(
+                               std::chrono::steady_clock::duration(last_publish_.load()));
+  if (processed_ == 1 || since > std::chrono::milliseconds(250)) PublishNow();
 }
 
 void HealthReporter::PublishNow() {
   std::lock_guard<std::mutex> publish_lock(publish_mutex_);
-  last_publish_ = std::chrono::steady_clock::now();
+  last_publish_ = std::chrono::steady_clock::now().time_since_epoch().count();
   msg::Health h;
   h.header().source(source_);
   h.header().frame_seq(last_frame_);

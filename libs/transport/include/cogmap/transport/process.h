@@ -59,7 +59,7 @@ class HealthReporter {
   StepStats stats_;
   std::atomic<bool> stop_{false};
   std::mutex publish_mutex_;
-  std::chrono::steady_clock::time_point last_publish_;
+  std::atomic<std::chrono::steady_clock::rep> last_publish_{0};  ///< read by StepDone unlocked
   std::thread thread_;
 };
 

@@ -41,11 +41,12 @@ std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHo
 // Writes the checkpoint if a state dir is given.
 void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last);
 
-// Runs a region: restore, loop, save. Returns the process exit code.
+// Runs a region: restore, loop, `on_stop` (final work that the checkpoint must include), save.
+// Returns the process exit code.
 template <typename Set>
-int RunRegion(const ServiceArgs& args, transport::Node* node, transport::HealthReporter* health,
-              Region<Set>* region, const StateHooks& hooks,
-              const typename Region<Set>::StepFn& step) {
+int RunRegion(const ServiceArgs& args, transport::HealthReporter* health, Region<Set>* region,
+              const StateHooks& hooks, const typename Region<Set>::StepFn& step,
+              const std::function<void()>& on_stop = nullptr) {
   const auto resumed = RestoreState(args, hooks);
   if (resumed && args.resume) region->joiner().SetNext(*resumed + 1);
   std::optional<std::uint64_t> last = resumed;
@@ -54,13 +55,35 @@ int RunRegion(const ServiceArgs& args, transport::Node* node, transport::HealthR
     last = seq;
   });
   health->SetState("stopping");
+  if (on_stop) on_stop();
   SaveState(args, hooks, last);
   spdlog::info("{} stopped ({}), last frame {}", args.name,
                why == StopReason::kSignal ? "signal" : "end of stream",
                last ? std::to_string(*last) : "none");
-  (void)node;
   return 0;
 }
+
+// What every region process holds, built in this order: signal handlers, its DDS participant,
+// its Health heartbeat and its input joiner.
+template <typename Set>
+struct RegionHost {
+  explicit RegionHost(const ServiceArgs& a)
+      : args(a),
+        signals_installed((transport::InstallSignalHandlers(), true)),
+        node(a.domain, a.name),
+        health(&node, a.name),
+        region(&node, a, &health) {}
+  int Run(const StateHooks& hooks, const typename Region<Set>::StepFn& step,
+          const std::function<void()>& on_stop = nullptr) {
+    return RunRegion<Set>(args, &health, &region, hooks, step, on_stop);
+  }
+
+  ServiceArgs args;
+  bool signals_installed;
+  transport::Node node;
+  transport::HealthReporter health;
+  Region<Set> region;
+};
 
 // Parses the region's section of the system config; on error prints every problem and returns
 // nullopt (the caller exits non-zero).
