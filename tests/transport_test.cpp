@@ -2,6 +2,7 @@
 // killed consumer reported by the lockstep player instead of a hang.
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/convert.h>
+#include <cogmap/transport/node.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -97,6 +98,43 @@ TEST(Transport, PlayerRejectsBadDatasetWithOneLine) {
                  dir + "/player.log");
   EXPECT_EQ(player.Wait(30), 1);
   EXPECT_NE(ReadFile(dir + "/player.log").find("no PNG images"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cogmap::test
+
+namespace cogmap::test {
+namespace {
+
+TEST(Transport, MalformedSampleIsDroppedAndCountedInHealth) {
+  const std::string dir = TempDir("malformed");
+  Process sink({TestBinDir() + "/frame_sink", "--domain", "25", "--out", dir + "/frames.txt",
+                "--name", "sinkbad"},
+               dir + "/sink.log");
+  transport::Node node(25, "injector");
+  auto writer = node.CreateWriter<msg::StereoFrame>();
+  auto* health = node.CreateReader<msg::Health>();
+  ASSERT_TRUE(writer.WaitForMatched(1, std::chrono::seconds(30)));
+  io::StereoPair pair;
+  pair.left = cv::Mat(8, 16, CV_8UC1, cv::Scalar(7));
+  pair.right = pair.left.clone();
+  msg::StereoFrame bad = services::ToMsg(pair, io::StereoCalib{}, "injector");
+  bad.checksum(bad.checksum() ^ 1u);  // corrupted in transit
+  writer.Write(bad);
+  std::uint64_t bad_count = 0;
+  msg::Health h;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (bad_count == 0 && std::chrono::steady_clock::now() < deadline) {
+    if (health->Take(&h, std::chrono::milliseconds(200)) && h.header().source() == "sinkbad") {
+      bad_count = h.bad_messages();
+    }
+  }
+  EXPECT_EQ(bad_count, 1u) << ReadFile(dir + "/sink.log");
+  EXPECT_TRUE(sink.running()) << "a malformed sample must not stop the region";
+  EXPECT_EQ(ReadFile(dir + "/frames.txt"), "") << "the malformed frame was processed";
+  EXPECT_NE(ReadFile(dir + "/sink.log").find("checksum mismatch"), std::string::npos);
+  sink.Signal(SIGTERM);
+  EXPECT_EQ(sink.Wait(30), 0);
 }
 
 }  // namespace
