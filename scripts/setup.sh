@@ -8,6 +8,7 @@ PACKAGES=(
   libprotobuf-dev protobuf-compiler libspdlog-dev libcli11-dev libfftw3-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libtbb-dev
   iproute2 openssl
+  libcpp-httplib-dev cyclonedds-dev cyclonedds-tools chromium fonts-dejavu-core
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

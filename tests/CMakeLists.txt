@@ -29,3 +29,8 @@ cogmap_test(NAME e2e_test SOURCES e2e_test.cpp DEPS yaml-cpp LABELS e2e TIMEOUT 
 cogmap_benchmark(NAME bench_neural_core SOURCES bench_neural_core.cpp
   DEPS cogmap_hd cogmap_grid cogmap_dg cogmap_oracle cogmap_io)
 cogmap_executable(NAME bench_transport SOURCES bench_transport.cpp DEPS cogmap_services_common CLI11::CLI11)
+
+# Outside-DDS interoperability (Eclipse Cyclone DDS subscriber); skipped when Cyclone is absent.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cyclone/CMakeLists.txt)
+  add_subdirectory(cyclone)
+endif()
