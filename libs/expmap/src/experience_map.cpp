@@ -163,8 +163,38 @@ bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex)
   return std::labs(d) <= options_.loop_view_window;
 }
 
+std::vector<std::uint32_t> ExperienceMap::ComponentOf(std::uint32_t start,
+                                                      std::uint32_t stop_at) const {
+  std::vector<bool> seen(vertices_.size(), false);
+  std::vector<std::uint32_t> component{start};
+  seen[start] = true;
+  for (std::size_t k = 0; k < component.size(); ++k) {
+    for (const std::uint32_t l : links_of_[component[k]]) {
+      const std::uint32_t other = links_[l].from == component[k] ? links_[l].to : links_[l].from;
+      if (seen[other]) continue;
+      if (other == stop_at) return {};
+      seen[other] = true;
+      component.push_back(other);
+    }
+  }
+  return component;
+}
+
+void ExperienceMap::MergeComponent(const Pose2& frame_pose, const Vertex& target) {
+  const std::vector<std::uint32_t> component = ComponentOf(current_, target.id);
+  if (component.empty()) return;  // already one graph
+  // A component from a new session (--load-map) has an arbitrary origin and heading: move it
+  // rigidly so that this frame sits on the matched vertex, facing the same way (its view
+  // matched, and a forward camera only matches a view seen in the same direction).
+  const Pose2 T_target_component = Compose(target.pose, Between(frame_pose, Pose2{}));
+  for (const std::uint32_t v : component) {
+    vertices_[v].pose = Compose(T_target_component, vertices_[v].pose);
+  }
+}
+
 void ExperienceMap::CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result) {
   const Vertex& target = vertices_[m.vertex];
+  MergeComponent(Compose(vertices_[current_].pose, offset_), target);
   const Pose2 frame_pose = Compose(vertices_[current_].pose, offset_);
   // The code says "same place" but not "same heading": assume the frame faces along or against
   // the matched vertex (a road is driven both ways), or keep the current heading estimate.

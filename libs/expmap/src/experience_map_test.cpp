@@ -169,6 +169,45 @@ TEST(ExperienceMap, DeterministicAndStateRoundTrip) {
   EXPECT_FALSE(a.loops().empty());
 }
 
+TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
+  // Two laps of a block; the first lap is the stored map, the second session starts on the
+  // block's second side, so its own odometry frame is 90 degrees and 100 m off the map's.
+  SyntheticRouteOptions ro;
+  ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}};
+  ro.scale_error = 0.0;
+  ro.yaw_bias_per_m = 0.0;
+  const SyntheticRoute route = MakeSyntheticRoute(ro);
+  std::size_t lap = 0;  // first frame of the second lap's second side
+  for (std::size_t i = 300; i < route.gt.size() && lap == 0; ++i) {
+    if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
+  }
+  ASSERT_GT(lap, 0u);
+  ExperienceMap stored;
+  for (std::size_t i = 0; i + 5 < lap; ++i) {
+    stored.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
+  }
+  stored.Finish();
+  ExperienceMap map;
+  map.DeserializeState(stored.SerializeState());
+  map.BeginSession();
+  std::size_t first_loop = 0;
+  for (std::size_t i = lap; i < route.gt.size(); ++i) {
+    const FrameResult r = map.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
+    if (r.loop && first_loop == 0) first_loop = i;
+  }
+  ASSERT_GT(first_loop, 0u) << "the second session never closed into the stored map";
+  EXPECT_LT(first_loop, lap + 60) << "closure came late";
+  // Every frame of the session, before and after its first closure, is now in the map's frame.
+  const std::vector<Pose2> poses = map.FramePoses();
+  ASSERT_EQ(poses.size(), route.gt.size() - lap);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Pose2& g = route.gt[lap + k];
+    worst = std::max(worst, std::hypot(poses[k].x - g.x, poses[k].y - g.y));
+  }
+  EXPECT_LT(worst, 8.0);
+}
+
 TEST(ExperienceMap, CorruptStateThrowsAndLeavesMapUnchanged) {
   ExperienceMap map;
   for (std::uint64_t f = 0; f < 20; ++f) map.Step(Forward(f, 1.0), Code(f, {1, 2, 3, 4}), {}, {});

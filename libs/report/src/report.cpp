@@ -106,22 +106,39 @@ RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
     if (e.frame < static_cast<std::uint64_t>(n)) loop_at[e.frame] = true;
   }
   int last = -1000000;
-  bool stretch_closed = false;
+  int same_direction_votes = 0;
+  const auto finish = [&] {
+    if (s.stretch_list.empty()) return;
+    RevisitStretch& st = s.stretch_list.back();
+    st.closed = st.loops > 0 || st.closed_frames > 0;
+    st.same_direction = 2 * same_direction_votes >= st.frames;
+    if (st.closed) ++s.closed_stretches;
+  };
   for (int i = 0; i < n; ++i) {
-    if (s.revisit_of[static_cast<std::size_t>(i)] < 0) continue;
+    const int j = s.revisit_of[static_cast<std::size_t>(i)];
+    if (j < 0) continue;
     if (i - last > o.stretch_merge_gap_frames) {
-      if (s.stretches > 0 && stretch_closed) ++s.closed_stretches;
-      ++s.stretches;
-      stretch_closed = false;
+      finish();
+      s.stretch_list.push_back({i, i, j, j});
+      same_direction_votes = 0;
     }
+    RevisitStretch& st = s.stretch_list.back();
     // Loop events between the previous and this revisit frame belong to the stretch too.
     for (int k = std::max(last + 1, i - o.stretch_merge_gap_frames); k <= i; ++k) {
-      stretch_closed = stretch_closed || loop_at[static_cast<std::size_t>(k)];
+      st.loops += loop_at[static_cast<std::size_t>(k)] ? 1 : 0;
     }
-    stretch_closed = stretch_closed || closed[static_cast<std::size_t>(i)];
+    st.last_frame = i;
+    st.first_revisited = std::min(st.first_revisited, j);
+    st.last_revisited = std::max(st.last_revisited, j);
+    ++st.frames;
+    st.closed_frames += closed[static_cast<std::size_t>(i)] ? 1 : 0;
+    const double turn =
+        WrapAngle(gt[static_cast<std::size_t>(i)].yaw - gt[static_cast<std::size_t>(j)].yaw);
+    same_direction_votes += std::abs(turn) < M_PI / 2 ? 1 : 0;
     last = i;
   }
-  if (s.stretches > 0 && stretch_closed) ++s.closed_stretches;
+  finish();
+  s.stretches = static_cast<int>(s.stretch_list.size());
   return s;
 }
 
@@ -342,6 +359,20 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   jr["stretches_closed"] = rs.closed_stretches;
   jr["stretches_closed_fraction"] =
       rs.stretches ? static_cast<double>(rs.closed_stretches) / rs.stretches : 0.0;
+  eval::Json list = eval::Json::Array();
+  for (const RevisitStretch& st : rs.stretch_list) {
+    eval::Json e = eval::Json::Object();
+    e["frames"] = std::to_string(st.first_frame) + "-" + std::to_string(st.last_frame);
+    e["revisits_frames"] =
+        std::to_string(st.first_revisited) + "-" + std::to_string(st.last_revisited);
+    e["revisit_frames"] = st.frames;
+    e["closed_frames"] = st.closed_frames;
+    e["loop_closures"] = st.loops;
+    e["direction"] = st.same_direction ? "same" : "opposite";
+    e["closed"] = st.closed;
+    list.push_back(e);
+  }
+  jr["stretch_list"] = list;
   if (!codes.empty()) j["place_codes"] = CodeStats(codes, gt2, rs, o);
   // The bars of DESIGN.md section 5 for the experience map.
   eval::Json& bars = j["design_bars"];

@@ -150,6 +150,10 @@ class ExperienceMap {
   bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
   bool Confirmed(std::uint32_t vertex);
   void CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result);
+  // The vertices connected to `start`, or nothing when `stop_at` is among them.
+  std::vector<std::uint32_t> ComponentOf(std::uint32_t start, std::uint32_t stop_at) const;
+  // Joins the current vertex's component to the target's one when they are not yet connected.
+  void MergeComponent(const Pose2& frame_pose, const Vertex& target);
   void RebuildIndex();
 
   ExpMapOptions options_;

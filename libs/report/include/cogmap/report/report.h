@@ -41,12 +41,25 @@ struct LoopScore {
 LoopScore ScoreLoops(const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
                      double radius_m);
 
+struct RevisitStretch {
+  int first_frame = 0;  ///< first and last revisit frame of the stretch
+  int last_frame = 0;
+  int first_revisited = 0;  ///< earlier frames they revisit (min and max)
+  int last_revisited = 0;
+  int frames = 0;
+  int closed_frames = 0;
+  int loops = 0;               ///< loop closures inside the stretch
+  bool same_direction = true;  ///< heading within 90 deg of the visit it revisits (majority)
+  bool closed = false;
+};
+
 struct RevisitScore {
   int revisit_frames = 0;
   int closed_frames = 0;  ///< the frame's vertex was made near it, >= gap frames earlier
   int stretches = 0;
   int closed_stretches = 0;     ///< holds a loop closure or a closed frame
   std::vector<int> revisit_of;  ///< per frame: the nearest earlier frame it revisits, or -1
+  std::vector<RevisitStretch> stretch_list;
 };
 // `vertex_of_frame` from trace.csv (may be empty: frame-level closure then is not scored).
 RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
