@@ -32,11 +32,11 @@ warmup: 0.5          # s of network time without input in the constructor: the l
                      # (it forms within 1 s from random starts; 0.5 s gives 4 clean peaks)
 seed: 1              # initial activity seed (+ module index)
 injection:
-  strength: 0.5      # I_view = strength * I_t * m_stored / max(m_stored), on every nu row.
-                     # Note: a half-period (x) displacement returns within one frame for
-                     # c >= 0.25, diagonal needs c >= 0.7; 0.5 keeps a margin for x/y.
-                     # grid_test CalibrationReturns...: x half-period displaced lattice back
-                     # within 0.05 rad after 1 frame of injection, stays there afterwards.
+  strength: 1.0      # I_view = strength * I_t * m_stored / max(m_stored), on every nu row.
+                     # A lattice displaced by half a period along the diagonal (the farthest it
+                     # can be; seen at the end of synthetic KITTI 00) returns within one frame
+                     # for c >= 0.85 in every module (0.7 fails module 2, 0.5 all three); along x
+                     # c >= 0.25 suffices. grid_test HalfPeriod/CalibrationTest checks both.
   frames: 1          # injection lasts the recurrence frame only (the note: one frame suffices)
 
 # S: velocity scale of u(V) = (1/k) atan(2 pi tau beta V / S); gains x1.4 (paper).

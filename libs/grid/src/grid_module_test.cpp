@@ -227,43 +227,53 @@ TEST(GridModule, SubstepConverges) {
   EXPECT_LT(std::abs(advance[1] - finest), std::abs(advance[0] - finest) + 1e-3);
 }
 
-std::vector<float> RollX(const std::vector<float>& m, int n, int shift) {
+std::vector<float> Roll(const std::vector<float>& m, int n, int shift_x, int shift_y) {
   std::vector<float> out(m.size());
   for (std::size_t s = 0; s < m.size() / (n * n); ++s) {
     for (int y = 0; y < n; ++y) {
       for (int x = 0; x < n; ++x) {
-        out[(s * n + y) * n + (x + shift) % n] = m[(s * n + y) * n + x];
+        out[(s * n + (y + shift_y) % n) * n + (x + shift_x) % n] = m[(s * n + y) * n + x];
       }
     }
   }
   return out;
 }
 
-TEST(GridModule, CalibrationReturnsDisplacedLatticeToStoredPattern) {
+// Half a lattice period along x, and along the diagonal: the farthest a lattice can be from
+// its stored pattern (seen on the synthetic KITTI 00 run, where a module came back to a
+// revisit displaced that far and a weak injection could not move it).
+class CalibrationTest : public ::testing::TestWithParam<std::pair<int, int>> {};
+
+TEST_P(CalibrationTest, ReturnsDisplacedLatticeToStoredPattern) {
   GridOptions o = FastOptions();
-  GridModule g(o, 1);
-  Odometry still;
-  still.dt = 0.1;
-  ViewActivation view;
-  view.view_id = 7;
-  view.novel = true;
-  g.Step(still, 0.0, &view);
-  ASSERT_NE(g.table().Find(7), nullptr);
-  const double px = g.phase_x(), py = g.phase_y();
-  g.SetActivity(RollX(g.Activity(), o.n_theta, 5));  // half a lattice period along x
-  ASSERT_GT(std::abs(Wrap(g.phase_x() - px)), 3.0);
-  view.novel = false;
-  GridState s;
-  for (int f = 0; f < 3; ++f) s = g.Step(still, 0.0, &view);
-  EXPECT_TRUE(s.calibrated);
-  EXPECT_LT(std::abs(Wrap(s.phase_x - px)), 0.05);
-  EXPECT_LT(std::abs(Wrap(s.phase_y - py)), 0.05);
-  EXPECT_EQ(Peaks(s.sheet, o.n_theta).size(), 4u);
-  // After the injection ends the lattice stays where it was put.
-  for (int f = 0; f < 5; ++f) s = g.Step(still, 0.0, nullptr);
-  EXPECT_FALSE(s.calibrated);
-  EXPECT_LT(std::abs(Wrap(s.phase_x - px)), 0.05);
+  o.injection = config::ParseFile<GridOptions>("config/grid.yaml").injection;  // as shipped
+  for (int module = 0; module < 3; ++module) {
+    SCOPED_TRACE("module " + std::to_string(module));
+    GridModule g(o, module);
+    Odometry still;
+    still.dt = 0.1;
+    ViewActivation view;
+    view.view_id = 7;
+    view.novel = true;
+    g.Step(still, 0.0, &view);
+    ASSERT_NE(g.table().Find(7), nullptr);
+    const double px = g.phase_x(), py = g.phase_y();
+    const auto [dx, dy] = GetParam();
+    g.SetActivity(Roll(g.Activity(), o.n_theta, dx, dy));
+    ASSERT_GT(std::abs(Wrap(g.phase_x() - px)), 3.0);
+    view.novel = false;
+    GridState s = g.Step(still, 0.0, &view);  // one recurrence frame
+    EXPECT_TRUE(s.calibrated);
+    for (int f = 0; f < 5; ++f) s = g.Step(still, 0.0, nullptr);
+    EXPECT_FALSE(s.calibrated);
+    EXPECT_LT(std::abs(Wrap(s.phase_x - px)), 0.05);
+    EXPECT_LT(std::abs(Wrap(s.phase_y - py)), 0.05);
+    EXPECT_EQ(Peaks(s.sheet, o.n_theta).size(), 4u);
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(HalfPeriod, CalibrationTest,
+                         ::testing::Values(std::make_pair(5, 0), std::make_pair(5, 5)));
 
 TEST(GridModule, SerializeRoundTripContinuesBitIdentically) {
   GridOptions o = FastOptions();
