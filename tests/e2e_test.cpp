@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 
 #include "process_util.h"
@@ -66,6 +68,17 @@ class EndToEnd : public ::testing::Test {
     while (std::getline(in, l)) ++n;
     return n;
   }
+  // x and z (the ground plane) of each KITTI pose line.
+  static std::vector<std::array<double, 2>> GroundPositions(const std::string& path) {
+    std::ifstream in(path);
+    std::vector<std::array<double, 2>> xz;
+    std::array<double, 12> m{};
+    while (in >> m[0]) {
+      for (int k = 1; k < 12; ++k) in >> m[k];
+      xz.push_back({m[3], m[11]});
+    }
+    return xz;
+  }
   static std::string Out(const std::string& run, const std::string& file) {
     return *dir_ + "/" + run + "/" + file;
   }
@@ -94,6 +107,32 @@ TEST_F(EndToEnd, LockstepRunsAreByteIdenticalAndAccurate) {
   // recall is measured on the full synthetic KITTI 00 run (README).
   EXPECT_EQ(m["revisits"]["stretches"].as<int>(), 1);
   EXPECT_LT(m["map"]["ate_se3"]["rmse_m"].as<double>(), 5.0);
+}
+
+TEST_F(EndToEnd, LoadMapLocalisesInTheStoredMap) {
+  // Session 1 maps the first 300 frames; session 2 starts again at frame 150, facing 90 degrees
+  // away from session 1's start, with only the stored map.pb to go on.
+  std::vector<std::string> map1 = RunArgs("map1", 44);
+  map1.insert(map1.end(), {"--frames", "300"});
+  Process first(map1, *dir_ + "/map1.log");
+  ASSERT_EQ(first.Wait(900), 0) << ReadFile(*dir_ + "/map1.log");
+  std::vector<std::string> args = RunArgs("map2", 44);
+  args.insert(args.end(),
+              {"--start", "150", "--frames", "150", "--load-map", Out("map1", "map.pb")});
+  Process second(args, *dir_ + "/map2.log");
+  ASSERT_EQ(second.Wait(900), 0) << ReadFile(*dir_ + "/map2.log");
+  EXPECT_GE(LineCount(Out("map2", "loops.csv")), 2) << "session 2 never closed into the stored map";
+  // Its frames land where session 1 put the same frames: in the stored map's frame.
+  const auto stored = GroundPositions(Out("map1", "map_poses.txt"));
+  const auto again = GroundPositions(Out("map2", "map_poses.txt"));
+  ASSERT_EQ(stored.size(), 300u);
+  ASSERT_EQ(again.size(), 150u);
+  double worst = 0.0;
+  for (std::size_t k = 0; k < again.size(); ++k) {
+    worst = std::max(
+        worst, std::hypot(again[k][0] - stored[150 + k][0], again[k][1] - stored[150 + k][1]));
+  }
+  EXPECT_LT(worst, 4.0) << "session 2 is not in the stored map's frame";
 }
 
 TEST_F(EndToEnd, SwappingDgOrHdResumesExactly) {
