@@ -35,10 +35,10 @@ deploy_reference_run "$WORK/plain" "$FRAMES" 72
 deploy_log "secured pipeline, with a plain and a credentialed observer of cogmap/hd/state"
 ECHO_EXE="$COGMAP_BIN_DIR/cogmap"
 deploy_bg "$WORK/plain_echo.txt" env FASTRTPS_DEFAULT_PROFILES_FILE="$COGMAP_SOURCE_DIR/deploy/dds/profiles.xml" \
-  "$ECHO_EXE" echo cogmap/hd/state --domain 73 --count 1 --timeout 60
+  "$ECHO_EXE" echo cogmap/hd/state --json --domain 73 --count 1 --timeout 60
 plain_echo=$DEPLOY_PID
 deploy_bg "$WORK/secure_echo.txt" env FASTRTPS_DEFAULT_PROFILES_FILE="$SEC/echo/profiles.xml" \
-  "$ECHO_EXE" echo cogmap/hd/state --domain 73 --count 1 --timeout 60
+  "$ECHO_EXE" echo cogmap/hd/state --json --domain 73 --count 1 --timeout 60
 secure_echo=$DEPLOY_PID
 deploy_pipeline secured "$WORK/secured" 73 "$FRAMES" "$WORK/plain"
 deploy_wait "$secure_echo" 10

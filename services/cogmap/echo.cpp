@@ -1,13 +1,12 @@
 #include "echo.h"
 
 #include <cogmap/transport/node.h>
-#include <zlib.h>
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
 #include <cmath>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <functional>
 #include <iostream>
 #include <map>
-#include <set>
 #include <sstream>
 
 namespace cogmap::cli {
@@ -15,63 +14,60 @@ namespace {
 
 using namespace std::chrono_literals;
 
-class Json {
+// A sample as a tree of named fields: each type is described once (Body) and rendered either as
+// one JSON line or as indented text, so both forms always cover the same fields.
+class Value {
  public:
-  Json& Key(const std::string& k) {
-    Sep();
-    os_ << '"' << k << "\":";
-    fresh_ = true;
-    return *this;
-  }
-  Json& Str(const std::string& s) {
-    Sep();
-    os_ << '"';
-    for (char c : s) {
-      if (c == '"' || c == '\\') os_ << '\\';
-      os_ << c;
-    }
-    os_ << '"';
-    return *this;
-  }
+  enum class Kind { kAtom, kString, kObject, kList };
+
   template <typename T>
-  Json& Num(T v) {
-    Sep();
-    if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(v)) {
-        os_ << "null";
-        return *this;
-      }
-      os_.precision(10);
-    }
+  static Value Num(T v) {
+    Value x(Kind::kAtom);
+    std::ostringstream json, human;
     if constexpr (std::is_same_v<T, bool>) {
-      os_ << (v ? "true" : "false");
+      x.json_ = x.human_ = v ? "true" : "false";
+      return x;
+    } else if constexpr (std::is_floating_point_v<T>) {
+      json.precision(10);
+      human.precision(6);
+      if (!std::isfinite(v)) {
+        x.json_ = "null";  // JSON has no NaN/inf
+        human << v;
+        x.human_ = human.str();
+        return x;
+      }
+      json << v;
+      human << v;
     } else if constexpr (sizeof(T) == 1) {
-      os_ << static_cast<int>(v);
+      json << static_cast<int>(v);
+      human << static_cast<int>(v);
     } else {
-      os_ << v;
+      json << v;
+      human << v;
     }
-    return *this;
+    x.json_ = json.str();
+    x.human_ = human.str();
+    return x;
   }
-  Json& Open(char c) {
-    Sep();
-    os_ << c;
-    fresh_ = true;
-    return *this;
+  static Value Str(const std::string& s) {
+    Value x(Kind::kString);
+    x.human_ = s;
+    return x;
   }
-  Json& Close(char c) {
-    os_ << c;
-    fresh_ = false;
-    return *this;
-  }
+  static Value Object() { return Value(Kind::kObject); }
+  static Value List() { return Value(Kind::kList); }
+  // A numeric array with its shape: whole (`full`) or summarised as min/max/sum.
   template <typename T>
-  Json& Array(const std::vector<T>& v, std::vector<std::size_t> shape, bool full) {
-    Open('{').Key("shape").Open('[');
-    for (auto s : shape) Num(s);
-    Close(']');
+  static Value Array(const std::vector<T>& v, const std::vector<std::size_t>& shape, bool full) {
+    Value a = Object();
+    a.is_array_ = true;
+    Value dims = List();
+    for (auto s : shape) dims.Push(Num(s));
+    a.Add("shape", std::move(dims));
     if (full) {
-      Key("data").Open('[');
-      for (const auto& x : v) Num(x);
-      Close(']');
+      Value data = List();
+      for (const auto& x : v) data.Push(Num(x));
+      a.Add("data", std::move(data));
     } else if (!v.empty()) {
       double lo = v[0], hi = v[0], sum = 0;
       for (const auto& x : v) {
@@ -79,151 +75,263 @@ class Json {
         hi = std::max<double>(hi, x);
         sum += x;
       }
-      Key("min").Num(lo).Key("max").Num(hi).Key("sum").Num(sum);
+      a.Add("min", Num(lo)).Add("max", Num(hi)).Add("sum", Num(sum));
     }
-    return Close('}');
+    return a;
   }
-  std::string str() const { return os_.str(); }
+  template <typename T>
+  static Value NumList(const T& v) {
+    Value l = List();
+    for (const auto& x : v) l.Push(Num(x));
+    return l;
+  }
+
+  Value& Add(const std::string& key, Value v) {
+    fields_.emplace_back(key, std::move(v));
+    return *this;
+  }
+  Value& Extend(Value other) {
+    for (auto& f : other.fields_) fields_.push_back(std::move(f));
+    return *this;
+  }
+  Value& Push(Value v) {
+    items_.push_back(std::move(v));
+    return *this;
+  }
+
+  void Json(std::ostream& os) const {
+    switch (kind_) {
+      case Kind::kAtom:
+        os << json_;
+        break;
+      case Kind::kString:
+        JsonString(os, human_);
+        break;
+      case Kind::kObject:
+        os << '{';
+        for (std::size_t i = 0; i < fields_.size(); ++i) {
+          if (i) os << ',';
+          JsonString(os, fields_[i].first);
+          os << ':';
+          fields_[i].second.Json(os);
+        }
+        os << '}';
+        break;
+      case Kind::kList:
+        os << '[';
+        for (std::size_t i = 0; i < items_.size(); ++i) {
+          if (i) os << ',';
+          items_[i].Json(os);
+        }
+        os << ']';
+        break;
+    }
+  }
+
+  // Fields one per line ("key: value"); nested objects indented, lists of objects as "- ..."
+  // lines, arrays as "[41 x 256] min .. max .. sum ..".
+  void Human(std::ostream& os, int indent) const {
+    const std::string pad(indent, ' ');
+    for (const auto& [key, v] : fields_) {
+      if (v.kind_ == Kind::kObject && !v.is_array_) {
+        os << pad << key << ":\n";
+        v.Human(os, indent + 2);
+      } else if (v.kind_ == Kind::kList && !v.items_.empty() &&
+                 v.items_[0].kind_ == Kind::kObject) {
+        os << pad << key << ": " << v.items_.size() << "\n";
+        for (const auto& item : v.items_) os << pad << "  - " << item.Inline() << "\n";
+      } else {
+        os << pad << key << ": " << v.Inline() << "\n";
+      }
+    }
+  }
+  std::string Inline() const {
+    std::ostringstream os;
+    if (kind_ == Kind::kAtom || kind_ == Kind::kString) return human_;
+    if (is_array_) {
+      os << '[';
+      const auto& dims = fields_[0].second.items_;
+      for (std::size_t i = 0; i < dims.size(); ++i) os << (i ? " x " : "") << dims[i].human_;
+      os << ']';
+      for (std::size_t i = 1; i < fields_.size(); ++i) {
+        os << ' ' << fields_[i].first << ' ' << fields_[i].second.Inline();
+      }
+      return os.str();
+    }
+    if (kind_ == Kind::kList) {
+      os << '[';
+      for (std::size_t i = 0; i < items_.size(); ++i) os << (i ? ", " : "") << items_[i].Inline();
+      os << ']';
+      return os.str();
+    }
+    for (std::size_t i = 0; i < fields_.size(); ++i) {
+      os << (i ? "  " : "") << fields_[i].first << ' ' << fields_[i].second.Inline();
+    }
+    return os.str();
+  }
 
  private:
-  void Sep() {
-    if (!fresh_) os_ << ',';
-    fresh_ = false;
+  explicit Value(Kind k) : kind_(k) {}
+  static void JsonString(std::ostream& os, const std::string& s) {
+    os << '"';
+    for (char c : s) {
+      if (c == '"' || c == '\\') {
+        os << '\\' << c;
+      } else if (static_cast<unsigned char>(c) < 0x20) {
+        static const char* hex = "0123456789abcdef";
+        os << "\\u00" << hex[(c >> 4) & 0xf] << hex[c & 0xf];
+      } else {
+        os << c;
+      }
+    }
+    os << '"';
   }
-  std::ostringstream os_;
-  bool fresh_ = true;
+  Kind kind_;
+  bool is_array_ = false;
+  std::string json_, human_;
+  std::vector<std::pair<std::string, Value>> fields_;
+  std::vector<Value> items_;
 };
 
-void Header(Json& j, const msg::Header& h) {
-  j.Key("header").Open('{').Key("frame_seq").Num(h.frame_seq()).Key("stamp_ns").Num(h.stamp_ns());
-  j.Key("source").Str(h.source()).Close('}');
+Value HeaderValue(const msg::Header& h) {
+  Value v = Value::Object();
+  v.Add("frame_seq", Value::Num(h.frame_seq())).Add("stamp_ns", Value::Num(h.stamp_ns()));
+  return std::move(v.Add("source", Value::Str(h.source())));
 }
 
-void Body(Json& j, const msg::StereoFrame& m, bool full) {
-  j.Key("width").Num(m.width()).Key("height").Num(m.height()).Key("fx").Num(m.fx());
-  j.Key("fy").Num(m.fy()).Key("cx").Num(m.cx()).Key("cy").Num(m.cy());
-  j.Key("baseline").Num(m.baseline()).Key("checksum").Num(m.checksum());
+using V = Value;
+
+void Body(V& j, const msg::StereoFrame& m, bool full) {
+  j.Add("width", V::Num(m.width())).Add("height", V::Num(m.height())).Add("fx", V::Num(m.fx()));
+  j.Add("fy", V::Num(m.fy())).Add("cx", V::Num(m.cx())).Add("cy", V::Num(m.cy()));
+  j.Add("baseline", V::Num(m.baseline())).Add("checksum", V::Num(m.checksum()));
   const std::vector<std::size_t> shape{m.height(), m.width()};
-  j.Key("left").Array(m.left(), shape, full).Key("right").Array(m.right(), shape, full);
+  j.Add("left", V::Array(m.left(), shape, full)).Add("right", V::Array(m.right(), shape, full));
 }
-void Body(Json& j, const msg::Odometry& m, bool) {
-  j.Key("dt").Num(m.dt()).Key("v").Num(m.v()).Key("omega").Num(m.omega());
-  j.Key("T_prev_cur").Open('[');
-  for (double x : m.T_prev_cur()) j.Num(x);
-  j.Close(']').Key("status").Num(m.status()).Key("quality").Num(m.quality());
-  j.Key("oracle").Num(m.oracle());
+void Body(V& j, const msg::Odometry& m, bool) {
+  j.Add("dt", V::Num(m.dt())).Add("v", V::Num(m.v())).Add("omega", V::Num(m.omega()));
+  j.Add("T_prev_cur", V::NumList(m.T_prev_cur())).Add("status", V::Num(m.status()));
+  j.Add("quality", V::Num(m.quality())).Add("oracle", V::Num(m.oracle()));
 }
-void Body(Json& j, const msg::ViewActivation& m, bool) {
-  j.Key("view_id").Num(m.view_id()).Key("novel").Num(m.novel()).Key("score").Num(m.score());
-  j.Key("second_score").Num(m.second_score()).Key("valid").Num(m.valid());
+void Body(V& j, const msg::ViewActivation& m, bool) {
+  j.Add("view_id", V::Num(m.view_id())).Add("novel", V::Num(m.novel()));
+  j.Add("score", V::Num(m.score())).Add("second_score", V::Num(m.second_score()));
+  j.Add("valid", V::Num(m.valid()));
 }
-void Body(Json& j, const msg::HdState& m, bool full) {
-  j.Key("heading").Num(m.heading()).Key("omega").Num(m.omega());
-  j.Key("n_theta").Num(m.n_theta()).Key("n_nu").Num(m.n_nu());
-  j.Key("activity").Array(m.activity(), {m.n_nu(), m.n_theta()}, full);
-  j.Key("calibrated").Num(m.calibrated());
+void Body(V& j, const msg::HdState& m, bool full) {
+  j.Add("heading", V::Num(m.heading())).Add("omega", V::Num(m.omega()));
+  j.Add("n_theta", V::Num(m.n_theta())).Add("n_nu", V::Num(m.n_nu()));
+  j.Add("activity", V::Array(m.activity(), {m.n_nu(), m.n_theta()}, full));
+  j.Add("calibrated", V::Num(m.calibrated()));
 }
-void Body(Json& j, const msg::GridState& m, bool full) {
-  j.Key("grid_module").Num(m.grid_module()).Key("phase_x").Num(m.phase_x());
-  j.Key("phase_y").Num(m.phase_y()).Key("n_theta").Num(m.n_theta()).Key("n_nu").Num(m.n_nu());
-  j.Key("sheet").Array(m.sheet(), {m.n_theta(), m.n_theta()}, full);
-  j.Key("activity").Array(m.activity(), {m.n_nu(), m.n_nu(), m.n_theta(), m.n_theta()}, full);
-  j.Key("calibrated").Num(m.calibrated());
+void Body(V& j, const msg::GridState& m, bool full) {
+  j.Add("grid_module", V::Num(m.grid_module())).Add("phase_x", V::Num(m.phase_x()));
+  j.Add("phase_y", V::Num(m.phase_y())).Add("n_theta", V::Num(m.n_theta()));
+  j.Add("n_nu", V::Num(m.n_nu()));
+  j.Add("sheet", V::Array(m.sheet(), {m.n_theta(), m.n_theta()}, full));
+  j.Add("activity", V::Array(m.activity(), {m.n_nu(), m.n_nu(), m.n_theta(), m.n_theta()}, full));
+  j.Add("calibrated", V::Num(m.calibrated()));
 }
-void Body(Json& j, const msg::PlaceCode& m, bool) {
-  j.Key("ids").Open('[');
-  for (auto id : m.ids()) j.Num(id);
-  j.Close(']').Key("rates").Open('[');
-  for (auto r : m.rates()) j.Num(r);
-  j.Close(']').Key("sparsity").Num(m.sparsity()).Key("mean").Num(m.mean());
-  j.Key("n_cells").Num(m.n_cells()).Key("impl").Str(m.impl());
+void Body(V& j, const msg::PlaceCode& m, bool) {
+  j.Add("ids", V::NumList(m.ids())).Add("rates", V::NumList(m.rates()));
+  j.Add("sparsity", V::Num(m.sparsity())).Add("mean", V::Num(m.mean()));
+  j.Add("n_cells", V::Num(m.n_cells())).Add("impl", V::Str(m.impl()));
 }
-void Body(Json& j, const msg::MapUpdate& m, bool full) {
-  j.Key("n_vertices").Num(m.vertices().size()).Key("n_links").Num(m.links().size());
-  j.Key("current_vertex").Num(m.current_vertex()).Key("x").Num(m.x()).Key("y").Num(m.y());
-  j.Key("theta").Num(m.theta()).Key("loops").Open('[');
+V Loops(const msg::MapUpdate& m) {
+  V loops = V::List();
   for (const auto& l : m.loops()) {
-    j.Open('{').Key("frame").Num(l.frame()).Key("matched_frame").Num(l.matched_frame());
-    j.Key("vertex").Num(l.vertex()).Key("matched_vertex").Num(l.matched_vertex()).Close('}');
+    V x = V::Object();
+    x.Add("frame", V::Num(l.frame())).Add("matched_frame", V::Num(l.matched_frame()));
+    x.Add("vertex", V::Num(l.vertex())).Add("matched_vertex", V::Num(l.matched_vertex()));
+    loops.Push(std::move(x));
   }
-  j.Close(']');
-  if (full) {
-    j.Key("vertices").Open('[');
-    for (const auto& v : m.vertices()) {
-      j.Open('{').Key("id").Num(v.id()).Key("frame_seq").Num(v.frame_seq()).Key("x").Num(v.x());
-      j.Key("y").Num(v.y()).Key("theta").Num(v.theta()).Key("view_id").Num(v.view_id()).Close('}');
-    }
-    j.Close(']').Key("links").Open('[');
-    for (const auto& l : m.links()) {
-      j.Open('{').Key("from").Num(l.from_vertex()).Key("to").Num(l.to_vertex());
-      j.Key("dx").Num(l.dx()).Key("dy").Num(l.dy()).Key("dtheta").Num(l.dtheta());
-      j.Key("loop_closure").Num(l.loop_closure()).Close('}');
-    }
-    j.Close(']');
+  return loops;
+}
+void Body(V& j, const msg::MapUpdate& m, bool full) {
+  j.Add("n_vertices", V::Num(m.vertices().size())).Add("n_links", V::Num(m.links().size()));
+  j.Add("current_vertex", V::Num(m.current_vertex())).Add("x", V::Num(m.x()));
+  j.Add("y", V::Num(m.y())).Add("theta", V::Num(m.theta())).Add("loops", Loops(m));
+  if (!full) return;
+  V vertices = V::List(), links = V::List();
+  for (const auto& v : m.vertices()) {
+    V x = V::Object();
+    x.Add("id", V::Num(v.id())).Add("frame_seq", V::Num(v.frame_seq())).Add("x", V::Num(v.x()));
+    x.Add("y", V::Num(v.y())).Add("theta", V::Num(v.theta())).Add("view_id", V::Num(v.view_id()));
+    vertices.Push(std::move(x));
   }
+  for (const auto& l : m.links()) {
+    V x = V::Object();
+    x.Add("from", V::Num(l.from_vertex())).Add("to", V::Num(l.to_vertex()));
+    x.Add("dx", V::Num(l.dx())).Add("dy", V::Num(l.dy())).Add("dtheta", V::Num(l.dtheta()));
+    x.Add("loop_closure", V::Num(l.loop_closure()));
+    links.Push(std::move(x));
+  }
+  j.Add("vertices", std::move(vertices)).Add("links", std::move(links));
 }
-void Body(Json&, const msg::FrameDone&, bool) {}
-void Body(Json& j, const msg::Control& m, bool) {
-  j.Key("command").Str(m.command()).Key("last_frame").Num(m.last_frame());
+void Body(V&, const msg::FrameDone&, bool) {}
+void Body(V& j, const msg::Control& m, bool) {
+  j.Add("command", V::Str(m.command())).Add("last_frame", V::Num(m.last_frame()));
 }
-void Body(Json& j, const msg::Health& m, bool) {
-  j.Key("state").Str(m.state()).Key("frames_processed").Num(m.frames_processed());
-  j.Key("last_frame").Num(m.last_frame()).Key("frames_dropped").Num(m.frames_dropped());
-  j.Key("bad_messages").Num(m.bad_messages()).Key("step_ms_p50").Num(m.step_ms_p50());
-  j.Key("step_ms_p99").Num(m.step_ms_p99());
+void Body(V& j, const msg::Health& m, bool) {
+  j.Add("state", V::Str(m.state())).Add("frames_processed", V::Num(m.frames_processed()));
+  j.Add("last_frame", V::Num(m.last_frame())).Add("frames_dropped", V::Num(m.frames_dropped()));
+  j.Add("bad_messages", V::Num(m.bad_messages())).Add("step_ms_p50", V::Num(m.step_ms_p50()));
+  j.Add("step_ms_p99", V::Num(m.step_ms_p99()));
 }
 
+// Subscribes to one topic; the returned function prints at most one pending sample.
+using PollFn = std::function<bool(std::ostream&)>;
+using SubscribeFn = PollFn (*)(transport::Node&, Format, bool);
 template <typename T>
-int EchoTyped(int domain, int count, bool full, double timeout_s) {
-  transport::Node node(domain, "cogmap-echo");
+PollFn Subscribe(transport::Node& node, Format format, bool full) {
   auto* reader = node.CreateReader<T>();
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
-  int printed = 0;
-  T sample;
-  while (count < 0 || printed < count) {
-    if (timeout_s > 0 && std::chrono::steady_clock::now() > deadline) break;
-    if (!reader->Take(&sample, 100ms)) continue;
-    Json j;
-    j.Open('{').Key("topic").Str(transport::Topic<T>::kName);
-    Header(j, sample.header());
-    Body(j, sample, full);
-    j.Close('}');
-    std::cout << j.str() << std::endl;
-    ++printed;
-  }
-  if (printed == 0) {
-    std::cerr << "no sample on " << transport::Topic<T>::kName << " within " << timeout_s << " s\n";
-    return 1;
-  }
-  return 0;
+  return [reader, format, full](std::ostream& os) {
+    T sample;
+    if (!reader->Take(&sample, 0ms)) return false;
+    os << FormatSample(sample, format, full) << std::endl;
+    return true;
+  };
 }
 
-using EchoFn = int (*)(int, int, bool, double);
+struct Entry {
+  TopicInfo info;
+  SubscribeFn subscribe;
+};
 template <typename T>
-std::pair<std::string, EchoFn> Entry() {
-  return {transport::Topic<T>::kName, &EchoTyped<T>};
+Entry MakeEntry() {
+  using Traits = transport::Topic<T>;
+  typename Traits::PubSub type;  // its name is what Fast DDS registers and announces
+  return {{Traits::kName, type.getName(), Traits::kWriterProfile, Traits::kReaderProfile},
+          &Subscribe<T>};
 }
-const std::map<std::string, EchoFn>& EchoTable() {
-  static const std::map<std::string, EchoFn> table{
-      Entry<msg::StereoFrame>(), Entry<msg::Odometry>(),  Entry<msg::ViewActivation>(),
-      Entry<msg::HdState>(),     Entry<msg::GridState>(), Entry<msg::PlaceCode>(),
-      Entry<msg::MapUpdate>(),   Entry<msg::FrameDone>(), Entry<msg::Control>(),
-      Entry<msg::Health>()};
+// In the order of idl/cogmap.idl.
+const std::vector<Entry>& EchoTable() {
+  static const std::vector<Entry> table{
+      MakeEntry<msg::StereoFrame>(), MakeEntry<msg::Odometry>(),  MakeEntry<msg::ViewActivation>(),
+      MakeEntry<msg::HdState>(),     MakeEntry<msg::GridState>(), MakeEntry<msg::PlaceCode>(),
+      MakeEntry<msg::MapUpdate>(),   MakeEntry<msg::FrameDone>(), MakeEntry<msg::Control>(),
+      MakeEntry<msg::Health>()};
   return table;
 }
+
+struct Endpoints {
+  std::string type;
+  std::map<std::string, int> count;  // "publisher" / "subscriber" -> n
+};
 
 class DiscoveryListener : public eprosima::fastdds::dds::DomainParticipantListener {
  public:
   void on_publisher_discovery(eprosima::fastdds::dds::DomainParticipant*,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status != info.DISCOVERED_WRITER) return;
     Add(info.info.topicName().to_string(), info.info.typeName().to_string(), "publisher");
   }
   void on_subscriber_discovery(eprosima::fastdds::dds::DomainParticipant*,
                                eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status != info.DISCOVERED_READER) return;
     Add(info.info.topicName().to_string(), info.info.typeName().to_string(), "subscriber");
   }
-  std::map<std::string, std::pair<std::string, std::map<std::string, int>>> Snapshot() {
+  std::map<std::string, Endpoints> Snapshot() {
     std::lock_guard<std::mutex> lock(mutex_);
     return topics_;
   }
@@ -231,46 +339,143 @@ class DiscoveryListener : public eprosima::fastdds::dds::DomainParticipantListen
  private:
   void Add(const std::string& topic, const std::string& type, const std::string& role) {
     std::lock_guard<std::mutex> lock(mutex_);
-    topics_[topic].first = type;
-    topics_[topic].second[role]++;
+    topics_[topic].type = type;
+    topics_[topic].count[role]++;
   }
   std::mutex mutex_;
-  std::map<std::string, std::pair<std::string, std::map<std::string, int>>> topics_;
+  std::map<std::string, Endpoints> topics_;
 };
+
+void PrintEndpoints(const Endpoints& e) {
+  for (const auto& [role, n] : e.count) std::cout << "  " << n << " " << role << (n > 1 ? "s" : "");
+}
 
 }  // namespace
 
-int Topics(int domain, double wait_s) {
+std::vector<TopicInfo> KnownTopics() {
+  std::vector<TopicInfo> out;
+  for (const auto& e : EchoTable()) out.push_back(e.info);
+  return out;
+}
+
+template <typename T>
+std::string FormatSample(const T& sample, Format format, bool full) {
+  Value body = Value::Object();
+  Body(body, sample, full);
+  std::ostringstream os;
+  if (format == Format::kJson) {
+    // The body's fields follow "topic" and "header" at the top level (docs/outside-tools.md).
+    Value j = Value::Object();
+    j.Add("topic", Value::Str(transport::Topic<T>::kName));
+    j.Add("header", HeaderValue(sample.header())).Extend(std::move(body));
+    j.Json(os);
+    return os.str();
+  }
+  const auto& hd = sample.header();
+  os << transport::Topic<T>::kName << "  frame " << hd.frame_seq() << "  stamp_ns " << hd.stamp_ns()
+     << "  source " << hd.source() << "\n";
+  body.Human(os, 2);
+  std::string s = os.str();
+  if (!s.empty() && s.back() == '\n') s.pop_back();
+  return s;
+}
+
+#define COGMAP_FORMAT(T) template std::string FormatSample<msg::T>(const msg::T&, Format, bool);
+COGMAP_FORMAT(StereoFrame)
+COGMAP_FORMAT(Odometry)
+COGMAP_FORMAT(ViewActivation)
+COGMAP_FORMAT(HdState)
+COGMAP_FORMAT(GridState)
+COGMAP_FORMAT(PlaceCode)
+COGMAP_FORMAT(MapUpdate)
+COGMAP_FORMAT(FrameDone)
+COGMAP_FORMAT(Control)
+COGMAP_FORMAT(Health)
+#undef COGMAP_FORMAT
+
+int Topics(int domain, double wait_s, bool all) {
   transport::Node node(domain, "cogmap-topics");
   DiscoveryListener listener;
   eprosima::fastdds::dds::StatusMask mask = eprosima::fastdds::dds::StatusMask::none();
   node.participant()->set_listener(&listener, mask);
   std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(wait_s * 1000)));
   node.participant()->set_listener(nullptr);
-  const auto topics = listener.Snapshot();
-  if (topics.empty()) {
+  auto live = listener.Snapshot();
+  if (all) {
+    // Every cogmap topic, then whatever else lives on the domain.
+    for (const auto& t : KnownTopics()) {
+      std::cout << t.name << "  [" << t.type << "]  qos " << t.writer_profile << " / "
+                << t.reader_profile;
+      auto it = live.find(t.name);
+      if (it != live.end()) {
+        PrintEndpoints(it->second);
+        live.erase(it);
+      } else {
+        std::cout << "  (not live)";
+      }
+      std::cout << "\n";
+    }
+  } else if (live.empty()) {
     std::cerr << "no topics discovered on domain " << domain << " within " << wait_s << " s\n";
     return 1;
   }
-  for (const auto& [name, info] : topics) {
-    std::cout << name << "  [" << info.first << "]";
-    for (const auto& [role, n] : info.second)
-      std::cout << "  " << n << " " << role << (n > 1 ? "s" : "");
+  for (const auto& [name, e] : live) {
+    std::cout << name << "  [" << e.type << "]";
+    PrintEndpoints(e);
     std::cout << "\n";
   }
   return 0;
 }
 
-int Echo(int domain, const std::string& topic, int count, bool full, double timeout_s) {
-  const auto& table = EchoTable();
-  auto it = table.find(topic);
-  if (it == table.end()) {
-    std::cerr << "unknown topic '" << topic << "'; known topics:";
-    for (const auto& [name, fn] : table) std::cerr << " " << name;
-    std::cerr << "\n";
-    return 2;
+int Echo(int domain, const std::vector<std::string>& topics, int count, Format format, bool full,
+         double timeout_s) {
+  std::vector<const Entry*> chosen;
+  for (const auto& name : topics) {
+    bool found = false;
+    for (const auto& e : EchoTable()) {
+      if (name == "all" || e.info.name == name) {
+        chosen.push_back(&e);
+        found = true;
+      }
+    }
+    if (!found) {
+      std::cerr << "unknown topic '" << name << "'; known topics: all";
+      for (const auto& e : EchoTable()) std::cerr << " " << e.info.name;
+      std::cerr << "\n";
+      return 2;
+    }
   }
-  return it->second(domain, count, full, timeout_s);
+  // One participant for every topic (each extra participant costs discovery traffic).
+  transport::Node node(domain, "cogmap-echo");
+  std::vector<PollFn> polls;
+  for (const Entry* e : chosen) polls.push_back(e->subscribe(node, format, full));
+  std::vector<int> printed(polls.size(), 0);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  auto done = [&] {
+    if (count < 0) return false;
+    for (int n : printed)
+      if (n < count) return false;
+    return true;
+  };
+  while (!done()) {
+    if (timeout_s > 0 && std::chrono::steady_clock::now() > deadline) break;
+    bool any = false;
+    for (std::size_t i = 0; i < polls.size(); ++i) {
+      if ((count < 0 || printed[i] < count) && polls[i](std::cout)) {
+        ++printed[i];
+        any = true;
+      }
+    }
+    if (!any) std::this_thread::sleep_for(5ms);
+  }
+  int silent = 0;
+  for (std::size_t i = 0; i < polls.size(); ++i) {
+    if (printed[i] > 0) continue;
+    std::cerr << "no sample on " << chosen[i]->info.name << " within " << timeout_s << " s\n";
+    ++silent;
+  }
+  return silent ? 1 : 0;
 }
 
 }  // namespace cogmap::cli

@@ -118,16 +118,23 @@ int main(int argc, char** argv) {
 
   int domain = 0, count = -1;
   double wait_s = 2.0, timeout_s = 0;
-  bool full = false;
-  std::string topic;
+  bool full = false, json = false, all_topics = false;
+  std::vector<std::string> echo_topics, topic_names{"all"};
+  for (const auto& t : KnownTopics()) topic_names.push_back(t.name);
   auto* topics_cmd = app.add_subcommand("topics", "list live topics with their types");
-  topics_cmd->add_option("--domain", domain, "DDS domain id");
+  topics_cmd->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   topics_cmd->add_option("--wait", wait_s, "discovery time, s");
-  auto* echo_cmd = app.add_subcommand("echo", "print samples of a topic as JSON lines");
-  echo_cmd->add_option("topic", topic, "topic name, e.g. cogmap/hd/state")->required();
-  echo_cmd->add_option("--count", count, "stop after N samples");
-  echo_cmd->add_option("--domain", domain, "DDS domain id");
+  topics_cmd->add_flag("--all", all_topics,
+                       "every cogmap topic with its type and QoS profiles, live or not");
+  auto* echo_cmd = app.add_subcommand(
+      "echo", "print samples of topics (any type of idl/cogmap.idl), as text or JSON lines");
+  echo_cmd->add_option("topic", echo_topics, "topic names, e.g. cogmap/hd/state, or all")
+      ->required()
+      ->check(CLI::IsMember(topic_names));
+  echo_cmd->add_option("--count", count, "stop after N samples of each topic");
+  echo_cmd->add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   echo_cmd->add_option("--timeout", timeout_s, "give up after S seconds (0: never)");
+  echo_cmd->add_flag("--json", json, "one JSON object per line (docs/outside-tools.md)");
   echo_cmd->add_flag("--full", full, "print whole arrays and images");
 
   std::string swap_run, swap_region, swap_impl;
@@ -143,7 +150,9 @@ int main(int argc, char** argv) {
   if (*swap_cmd) return SwapCommand(swap_run, swap_region, swap_impl);
   if (*run_cmd) return Run(run);
   if (*launch_cmd) return LaunchCommand(graph_file, sets, launch_out);
-  if (*topics_cmd) return Topics(domain, wait_s);
-  if (*echo_cmd) return Echo(domain, topic, count, full, timeout_s);
+  if (*topics_cmd) return Topics(domain, wait_s, all_topics);
+  if (*echo_cmd) {
+    return Echo(domain, echo_topics, count, json ? Format::kJson : Format::kHuman, full, timeout_s);
+  }
   return 2;
 }
