@@ -6,6 +6,7 @@
 #include <cogmap/synth/renderer.h>
 #include <cogmap/synth/world.h>
 
+#include <tbb/global_control.h>
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
   double scale = 1.0;
   std::uint64_t seed = 0;
   int width = 1241, height = 376;
+  int threads = 0;
   bool no_noise = false, no_vignette = false, no_exposure = false;
   auto* poses_opt =
       app.add_option("--poses", poses_file, "KITTI pose file (T_w_c per line) to render along");
@@ -82,6 +84,9 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "YAML options (config/synth.yaml)");
   app.add_option("--contact-sheet", contact_sheet,
                  "also write a PNG contact sheet of sample frames");
+  app.add_option("--threads", threads,
+                 "worker threads (default 0: all cores); the images do not depend on it")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-noise", no_noise, "disable sensor noise");
   app.add_flag("--no-vignette", no_vignette, "disable vignetting");
   app.add_flag("--no-exposure", no_exposure, "disable the exposure drift");
@@ -89,6 +94,12 @@ int main(int argc, char** argv) {
   if (poses_file.empty() && route.empty()) {
     std::cerr << "cogmap-synth: error: give --poses FILE or --route city\n";
     return 1;
+  }
+  // Frames, rows of a frame and PNG encoding all run as TBB tasks; this caps them all.
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (threads > 0) {
+    thread_limit = std::make_unique<tbb::global_control>(
+        tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   }
   try {
     namespace synth = cogmap::synth;
@@ -152,8 +163,13 @@ int main(int argc, char** argv) {
     ProgressBar bar(count);
     synth::WriteDataset(renderer, job, out_dir,
                         [&](std::size_t done, std::size_t) { bar.Update(done); });
-    std::fprintf(stderr, "cogmap-synth: %zu stereo pairs (%dx%d) in %.1f s (%.2f pairs/s) -> %s\n",
-                 count, width, height, bar.Elapsed(), count / bar.Elapsed(), out_dir.c_str());
+    std::fprintf(
+        stderr,
+        "cogmap-synth: %zu stereo pairs (%dx%d) in %.1f s (%.2f pairs/s, %d threads) -> %s\n",
+        count, width, height, bar.Elapsed(), count / bar.Elapsed(),
+        static_cast<int>(
+            tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)),
+        out_dir.c_str());
     if (!contact_sheet.empty()) {
       const cv::Mat sheet = synth::ContactSheetOfDataset(out_dir, 12, 3, 620);
       if (!cv::imwrite(contact_sheet, sheet)) {

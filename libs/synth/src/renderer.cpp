@@ -78,15 +78,20 @@ float Facade(const Shape& s, float u, float v, float fp, std::uint32_t seed) {
   const float pane_u = kind == 1 ? cu - 0.04f : (kind == 2 ? cu * 0.5f : cu);
   const auto wi = static_cast<std::int32_t>(noise::Floor(pane_u));
   const auto wj = static_cast<std::int32_t>(noise::Floor(cv));
-  const float pane = glass * (0.7f + 0.6f * Unit(Hash2(wi, wj, st)));
-  const float glass_tex = pane * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7));
-  a = Lerp(a, glass_tex, window);
-  if (kind == 3 && v < 3.2f) {
+  // Glass texture only where there is glass (Lerp with weight 0 is exact: same bytes).
+  const float shop_w =
+      kind == 3 && v < 3.2f ? FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f) : 0.0f;
+  const float glass_grain =
+      window > 0.0f || shop_w > 0.0f ? 1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7) : 0.0f;
+  if (window > 0.0f) {
+    const float pane = glass * (0.7f + 0.6f * Unit(Hash2(wi, wj, st)));
+    a = Lerp(a, pane * glass_grain, window);
+  }
+  if (shop_w > 0.0f) {
     const float shop =
         glass *
         (0.7f + 0.6f * Unit(Hash2(static_cast<std::int32_t>(noise::Floor(u / 6.0f)), -7, st)));
-    a = Lerp(a, shop * (1.0f + 0.6f * Fbm2(u, v, 1.5f, 3, 0.6f, fp, seed + 7)),
-             FilteredPulse(u / 6.0f, 0.1f, 0.8f, fp / 6.0f));
+    a = Lerp(a, shop * glass_grain, shop_w);
   }
   // Ground-floor shop band and plinth.
   a *= 1.0f - 0.25f * SmoothStep(0.6f, 0.0f, v);
@@ -132,8 +137,9 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
   const float w_kerb = SmoothStep(road - edge, road + edge, d);
   const float w_walk = SmoothStep(road + 0.3f - edge, road + 0.3f + edge, d);
   const float w_verge = SmoothStep(road + walk - edge, road + walk + edge, d);
-  // Large-scale tone changes from street to street.
-  const float region = Value2(x / 70.0f, z / 70.0f, seed + 1);
+  // Large-scale tone changes from street to street (asphalt and verge only).
+  const float region =
+      w_kerb < 1.0f || w_verge > 0.0f ? Value2(x / 70.0f, z / 70.0f, seed + 1) : 0.0f;
   float a = 0.0f;
   if (w_kerb < 1.0f) {
     // Asphalt: multi-scale grain, blotchy repairs and a worn edge line.
@@ -145,8 +151,9 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
     const float c = road - 0.5f, hw = 0.08f + 0.5f * fp;
     const float line = SmoothStep(c - 0.09f - hw, c - 0.09f + hw, d) *
                        SmoothStep(c + 0.09f + hw, c + 0.09f - hw, d);
-    asphalt = Lerp(asphalt, 0.7f + 0.1f * Value2(x / 0.7f, z / 0.7f, seed + 4),
-                   line * Clamp01(1.5f - fp * 4));
+    const float line_w = line * Clamp01(1.5f - fp * 4);
+    if (line_w > 0.0f)
+      asphalt = Lerp(asphalt, 0.7f + 0.1f * Value2(x / 0.7f, z / 0.7f, seed + 4), line_w);
     a = asphalt;
   }
   if (w_kerb > 0.0f && w_walk < 1.0f) {
@@ -214,41 +221,44 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
   return 0.5f;
 }
 
-float StereoRenderer::ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d) const {
-  const float up = -d.y() / d.norm();
+float StereoRenderer::ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+                               float d_norm) const {
+  const float up = -d.y() / d_norm;
   float sky = Lerp(kSkyHorizon, kSkyZenith, Clamp01(up * 2.5f));
   if (up > 0.02f) {
     // Clouds on a plane 400 m above the camera: consistent 3D structure, fading at the horizon.
     const float k = 400.0f / -d.y();
     const float cx = o.x() + k * d.x(), cz = o.z() + k * d.z();
-    const float fp = k * d.norm() / static_cast<float>(calib_.fx);
+    const float fp = k * d_norm / static_cast<float>(calib_.fx);
     const float cloud = Fbm2(cx, cz, 350.0f, 4, 0.55f, fp, texture_seed_ + 77);
     sky += 0.16f * SmoothStep(-0.1f, 0.5f, cloud) * Clamp01((up - 0.02f) * 8.0f);
   }
   return 255.0f * sky;
 }
 
-float StereoRenderer::Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+float StereoRenderer::Radiance(const RayOrigin& origin, const Eigen::Vector3f& d,
                                float footprint_per_t, float* t_out) const {
   const WorldOptions& wo = world_->options();
-  const float t_max = static_cast<float>(wo.max_distance) / d.norm();
-  const Hit hit = world_->Trace(o, d, t_max);
+  const Eigen::Vector3f& o = origin.o;
+  const float d_norm = d.norm();
+  const float t_max = static_cast<float>(wo.max_distance) / d_norm;
+  const Hit hit = world_->Trace(origin, d, t_max);
   if (hit.kind == HitKind::kSky) {
     *t_out = 0;
-    return ShadeSky(o, d);
+    return ShadeSky(o, d, d_norm);
   }
   *t_out = hit.t;
   const Eigen::Vector3f p = o + hit.t * d;
   // Footprint between the isotropic and the fully anisotropic one: keeps detail across the
   // view direction on grazing surfaces (the road) at the price of mild aliasing along it.
-  const float cos_incidence = std::max(0.05f, std::abs(hit.normal.dot(d)) / d.norm());
+  const float cos_incidence = std::max(0.05f, std::abs(hit.normal.dot(d)) / d_norm);
   const float fp = hit.t * footprint_per_t / std::sqrt(cos_incidence);
   const float albedo = hit.kind == HitKind::kGround
                            ? ShadeGround(p, fp)
                            : ShadeShape(world_->shapes()[hit.shape], hit, p, fp);
   const float lit = 255.0f * std::min(albedo, 1.0f) * Lighting(hit.normal);
   const float fog = SmoothStep(static_cast<float>(wo.fog_start),
-                               static_cast<float>(wo.max_distance), hit.t * d.norm());
+                               static_cast<float>(wo.max_distance), hit.t * d_norm);
   return Lerp(lit, 255.0f * kSkyHorizon, 0.9f * fog);
 }
 
@@ -274,7 +284,7 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
   cv::Mat image(h, w, CV_8UC1);
   if (depth) depth->create(h, w, CV_32F);
   const Eigen::Matrix3f R = T_w_cam.linear().cast<float>();
-  const Eigen::Vector3f o = T_w_cam.translation().cast<float>();
+  const RayOrigin origin = world_->Origin(T_w_cam.translation().cast<float>());
   const float fx = static_cast<float>(calib_.fx), fy = static_cast<float>(calib_.fy);
   const float cx = static_cast<float>(calib_.cx), cy = static_cast<float>(calib_.cy);
   const Exposure exposure = ExposureAt(frame_index);
@@ -294,7 +304,7 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
         const float xn = (static_cast<float>(u) - cx) / fx;
         const Eigen::Vector3f d = R * Eigen::Vector3f(xn, yn, 1.0f);
         float t;
-        float value = Radiance(o, d, d.norm() / fx, &t);
+        float value = Radiance(origin, d, d.norm() / fx, &t);
         if (dout) dout[u] = t;
         const float du = static_cast<float>(u) - cx, dv = static_cast<float>(v) - cy;
         value *= 1.0f - vig * (du * du + dv * dv);

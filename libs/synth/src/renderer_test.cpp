@@ -2,10 +2,12 @@
 #include <cogmap/synth/dataset_writer.h>
 #include <cogmap/synth/renderer.h>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
 
@@ -182,6 +184,29 @@ TEST(Renderer, SameInputsAndSeedGiveIdenticalBytes) {
   EXPECT_EQ(EncodePng(a.right, 1), EncodePng(b.right, 1));
   EXPECT_GT(cv::norm(a.left, c.left, cv::NORM_L1), 0.0);                   // other sensor noise
   EXPECT_GT(cv::norm(a.left, d.left, cv::NORM_L1) / a.left.total(), 5.0);  // other world
+}
+
+TEST(Renderer, BytesDoNotDependOnTheThreadCount) {
+  // Rows are rendered as parallel tasks; every pixel must be a pure function of its inputs.
+  const Route city = MakeCityRoute(CityOptions{}, 1.65);
+  auto world = std::make_shared<const World>(city.poses, WorldOptions{});
+  const StereoRenderer renderer(world, SmallCalib(), PhotometricOptions{});
+  auto render = [&](std::size_t threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    std::vector<cv::Mat> images;
+    for (std::size_t i : {40, 900, 2100}) {
+      const StereoFrame f = renderer.Render(i, city.poses[i], true);
+      images.insert(images.end(), {f.left, f.right, f.depth});
+    }
+    return images;
+  };
+  const std::vector<cv::Mat> one = render(1), two = render(2), four = render(4);
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t k = 0; k < one.size(); ++k) {
+    const std::size_t bytes = one[k].total() * one[k].elemSize();
+    EXPECT_EQ(std::memcmp(one[k].data, two[k].data, bytes), 0) << "image " << k;
+    EXPECT_EQ(std::memcmp(one[k].data, four[k].data, bytes), 0) << "image " << k;
+  }
 }
 
 TEST(Renderer, PhotometricEffectsAreSwitchable) {

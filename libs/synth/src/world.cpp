@@ -429,16 +429,32 @@ void World::PlaceObjects() {
 
 void World::BuildGrid() {
   const std::size_t cells = static_cast<std::size_t>(grid_nx_) * grid_nz_;
-  cell_begin_.assign(cells + 1, 0);
-  cell_top_.assign(cells, kInf);
+  cells_.assign(cells, Cell{});
+  cell_items_.clear();
   for (std::size_t c = 0; c < cells; ++c) {
-    cell_begin_[c + 1] = cell_begin_[c] + static_cast<int>(shape_buckets_[c].size());
-    for (int j : shape_buckets_[c]) cell_top_[c] = std::min(cell_top_[c], shapes_[j].y_top);
+    cells_[c].begin = static_cast<int>(cell_items_.size());
+    for (int j : shape_buckets_[c]) {
+      cell_items_.push_back({j, shapes_[j].y_top});
+      cells_[c].top = std::min(cells_[c].top, shapes_[j].y_top);
+    }
+    cells_[c].end = static_cast<int>(cell_items_.size());
   }
-  cell_items_.resize(cell_begin_[cells]);
-  for (std::size_t c = 0; c < cells; ++c)
-    std::copy(shape_buckets_[c].begin(), shape_buckets_[c].end(),
-              cell_items_.begin() + cell_begin_[c]);
+  top_y_ = kInf;
+  for (const auto& s : shapes_) top_y_ = std::min(top_y_, s.y_top);
+  const int coarse_nx = (grid_nx_ + kCoarse - 1) / kCoarse;
+  std::vector<float> block_top(
+      static_cast<std::size_t>(coarse_nx) * ((grid_nz_ + kCoarse - 1) / kCoarse), kInf);
+  auto block_of = [&](int ix, int iz) {
+    return static_cast<std::size_t>(iz / kCoarse) * coarse_nx + ix / kCoarse;
+  };
+  for (int iz = 0; iz < grid_nz_; ++iz)
+    for (int ix = 0; ix < grid_nx_; ++ix) {
+      float& top = block_top[block_of(ix, iz)];
+      top = std::min(top, cells_[static_cast<std::size_t>(iz) * grid_nx_ + ix].top);
+    }
+  for (int iz = 0; iz < grid_nz_; ++iz)
+    for (int ix = 0; ix < grid_nx_; ++ix)
+      cells_[static_cast<std::size_t>(iz) * grid_nx_ + ix].block_top = block_top[block_of(ix, iz)];
 }
 
 bool World::IntersectShape(const Shape& s, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
@@ -510,14 +526,15 @@ bool World::IntersectShape(const Shape& s, const Eigen::Vector3f& o, const Eigen
   return true;
 }
 
-float World::TraceGround(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const {
+float World::TraceGround(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max) const {
+  const Eigen::Vector3f& o = origin.o;
   // f(t) = ray_y(t) - ground_y(t) (y down): negative above the ground, f(0) < 0.
   auto f = [&](float t) {
     const Eigen::Vector3f p = o + t * d;
     return p.y() - GroundY(p.x(), p.z());
   };
-  float gx, gz;
-  const float g0 = GroundY(o.x(), o.z(), &gx, &gz);
+  const float gx = origin.dydx, gz = origin.dydz;
+  const float g0 = origin.ground_y;
   if (o.y() >= g0) return kInf;  // below the ground: nothing sensible to see
   // Bracket the first crossing, starting from the hit with the local tangent plane.
   const float slope0 = d.y() - gx * d.x() - gz * d.z();
@@ -560,9 +577,33 @@ float World::TraceGround(const Eigen::Vector3f& o, const Eigen::Vector3f& d, flo
   return f_hi - f_lo != 0 ? (lo * f_hi - hi * f_lo) / (f_hi - f_lo) : hi;
 }
 
-Hit World::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const {
+bool World::SkipBlock(float gx, float gz, float dx, float dz, float inv_dx, float inv_dz,
+                      int step_x, int step_z, float* t, int* ix, int* iz) const {
+  const int bx = *ix / kCoarse, bz = *iz / kCoarse;
+  const int x_out = step_x > 0 ? (bx + 1) * kCoarse : bx * kCoarse - 1;  // first cell outside
+  const int z_out = step_z > 0 ? (bz + 1) * kCoarse : bz * kCoarse - 1;
+  const float tx = std::isinf(inv_dx)
+                       ? kInf
+                       : (static_cast<float>(step_x > 0 ? x_out : x_out + 1) - gx) * inv_dx;
+  const float tz = std::isinf(inv_dz)
+                       ? kInf
+                       : (static_cast<float>(step_z > 0 ? z_out : z_out + 1) - gz) * inv_dz;
+  if (tx < tz) {
+    *t = tx;
+    *ix = x_out;
+    *iz = std::clamp(static_cast<int>(gz + dz * tx), bz * kCoarse, bz * kCoarse + kCoarse - 1);
+  } else {
+    *t = tz;
+    *iz = z_out;
+    *ix = std::clamp(static_cast<int>(gx + dx * tz), bx * kCoarse, bx * kCoarse + kCoarse - 1);
+  }
+  return !std::isinf(*t) && *ix >= 0 && *ix < grid_nx_ && *iz >= 0 && *iz < grid_nz_;
+}
+
+Hit World::Trace(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max) const {
+  const Eigen::Vector3f& o = origin.o;
   Hit hit;
-  const float t_ground = TraceGround(o, d, t_max);
+  const float t_ground = TraceGround(origin, d, t_max);
   float best = std::min(t_ground, t_max);
   // 2D DDA over the grid (Amanatides & Woo) in cell units.
   const float gx = (o.x() - grid_x0_) / cell_, gz = (o.z() - grid_z0_) / cell_;
@@ -587,48 +628,63 @@ Hit World::Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max
     const float delta_x = std::abs(inv_dx), delta_z = std::abs(inv_dz);
     float next_x = std::isinf(inv_dx) ? kInf : ((dx > 0 ? ix + 1 : ix) - gx) * inv_dx;
     float next_z = std::isinf(inv_dz) ? kInf : ((dz > 0 ? iz + 1 : iz) - gz) * inv_dz;
-    int mailbox[16];
+    // The last shapes tested: a shape spans several consecutive cells of the walk.
+    int mailbox[4] = {-1, -1, -1, -1};
     int mail_count = 0;
     float t_in = t0;
     Eigen::Vector3f n(0, -1, 0);
     int face = 0;
-    while (t_in < best) {
-      const float t_out = std::min(next_x, next_z);
-      const std::size_t c = static_cast<std::size_t>(iz) * grid_nx_ + ix;
-      const int b = cell_begin_[c], e = cell_begin_[c + 1];
-      // Skip the shapes of a cell when the ray passes above all of them (y is down).
-      const float t_end = std::min(t_out, best);
-      const float y_max = o.y() + d.y() * (d.y() > 0 ? t_end : t_in);
-      if (b != e && y_max >= cell_top_[c]) {
-        for (int k = b; k < e; ++k) {
-          const int j = cell_items_[k];
-          bool seen = false;
-          for (int m = 0; m < std::min(mail_count, 16); ++m) seen |= mailbox[m] == j;
-          if (seen) continue;
-          mailbox[mail_count++ & 15] = j;
-          float t;
-          Eigen::Vector3f nn(0, -1, 0);
-          int ff;
-          if (IntersectShape(shapes_[j], o, d, best, &t, &nn, &ff)) {
-            best = t;
-            n = nn;
-            face = ff;
-            hit.kind = HitKind::kShape;
-            hit.shape = j;
+    // A rising ray (y down) is above every shape beyond t_top: sky rays stop walking early.
+    const bool rising = d.y() < 0;
+    const float t_top = rising ? (top_y_ - o.y()) / d.y() : kInf;
+    const int cell_step_z = step_z * grid_nx_;
+    std::size_t c = static_cast<std::size_t>(iz) * grid_nx_ + ix;
+    while (t_in < best && t_in <= t_top) {
+      const Cell& cell = cells_[c];
+      if (rising && o.y() + d.y() * t_in < cell.block_top) {
+        // Above everything in this coarse block for the rest of the ray: jump to its exit.
+        if (!SkipBlock(gx, gz, dx, dz, inv_dx, inv_dz, step_x, step_z, &t_in, &ix, &iz)) break;
+        next_x = std::isinf(inv_dx) ? kInf : ((dx > 0 ? ix + 1 : ix) - gx) * inv_dx;
+        next_z = std::isinf(inv_dz) ? kInf : ((dz > 0 ? iz + 1 : iz) - gz) * inv_dz;
+        c = static_cast<std::size_t>(iz) * grid_nx_ + ix;
+        continue;
+      }
+      const bool along_x = next_x < next_z;
+      const float t_out = along_x ? next_x : next_z;
+      if (cell.begin != cell.end) {
+        // Skip the shapes of a cell when the ray passes above all of them (y is down).
+        const float y_low = o.y() + d.y() * (rising ? t_in : std::min(t_out, best));
+        if (y_low >= cell.top) {
+          for (int k = cell.begin; k < cell.end; ++k) {
+            if (y_low < cell_items_[k].top) continue;  // above this shape
+            const int j = cell_items_[k].shape;
+            if ((mailbox[0] == j) | (mailbox[1] == j) | (mailbox[2] == j) | (mailbox[3] == j))
+              continue;
+            mailbox[mail_count++ & 3] = j;
+            float t;
+            Eigen::Vector3f nn(0, -1, 0);
+            int ff;
+            if (IntersectShape(shapes_[j], o, d, best, &t, &nn, &ff)) {
+              best = t;
+              n = nn;
+              face = ff;
+              hit.kind = HitKind::kShape;
+              hit.shape = j;
+            }
           }
         }
       }
       if (best <= t_out) break;
       t_in = t_out;
-      if (next_x < next_z) {
-        ix += step_x;
-        next_x += delta_x;
-        if (ix < 0 || ix >= grid_nx_) break;
-      } else {
-        iz += step_z;
-        next_z += delta_z;
-        if (iz < 0 || iz >= grid_nz_) break;
-      }
+      // Branch-free step (the x / z choice is unpredictable for diagonal rays).
+      ix += along_x ? step_x : 0;
+      iz += along_x ? 0 : step_z;
+      c += along_x ? step_x : cell_step_z;
+      next_x += along_x ? delta_x : 0.0f;
+      next_z += along_x ? 0.0f : delta_z;
+      if (static_cast<unsigned>(ix) >= static_cast<unsigned>(grid_nx_) ||
+          static_cast<unsigned>(iz) >= static_cast<unsigned>(grid_nz_))
+        break;
     }
     if (hit.kind == HitKind::kShape) {
       hit.t = best;

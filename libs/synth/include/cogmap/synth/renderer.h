@@ -42,6 +42,11 @@ class StereoRenderer {
   // Scene radiance (0..255, before exposure, vignetting and noise) seen along one ray; t is the
   // hit's ray parameter (0 for sky).
   float Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float footprint_per_t,
+                 float* t) const {
+    return Radiance(world_->Origin(o), d, footprint_per_t, t);
+  }
+  // As above from a precomputed origin (World::Origin, shared by the rays of an image).
+  float Radiance(const RayOrigin& origin, const Eigen::Vector3f& d, float footprint_per_t,
                  float* t) const;
 
   Exposure ExposureAt(std::uint64_t frame_index) const;
@@ -51,7 +56,7 @@ class StereoRenderer {
  private:
   float ShadeGround(const Eigen::Vector3f& p, float footprint) const;
   float ShadeShape(const Shape& s, const Hit& hit, const Eigen::Vector3f& p, float footprint) const;
-  float ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d) const;
+  float ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float d_norm) const;
 
   std::shared_ptr<const World> world_;
   io::StereoCalib calib_;

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace cogmap::synth {
@@ -45,6 +46,13 @@ struct Hit {
   int face = 0;    ///< box: 0 = local x faces, 1 = local z faces, 2 = top/bottom
 };
 
+// A ray origin with the ground under it, shared by all rays of one camera image (saves one
+// height-field lookup per ray).
+struct RayOrigin {
+  Eigen::Vector3f o;
+  float ground_y = 0, dydx = 0, dydz = 0;
+};
+
 class World {
  public:
   // Builds the world along `route` (camera poses T_w_c, in order). Throws std::invalid_argument
@@ -55,7 +63,17 @@ class World {
         const std::vector<Shape>& extra_shapes);
 
   // First intersection of the ray o + t d, 0 < t <= t_max (d need not be unit length).
-  Hit Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const;
+  Hit Trace(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const {
+    return Trace(Origin(o), d, t_max);
+  }
+  // As above from a precomputed origin (Origin(o)); same result.
+  Hit Trace(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max) const;
+  RayOrigin Origin(const Eigen::Vector3f& o) const {
+    RayOrigin r;
+    r.o = o;
+    r.ground_y = GroundY(o.x(), o.z(), &r.dydx, &r.dydz);
+    return r;
+  }
 
   // Ground surface y (down) and its gradient dy/dx, dy/dz at world (x, z).
   float GroundY(float x, float z, float* dydx = nullptr, float* dydz = nullptr) const {
@@ -75,26 +93,27 @@ class World {
     cv::Mat values;  // CV_32F, rows along z, cols along x
     // Inline: this is called several times per pixel.
     float Sample(float x, float z, float* ddx = nullptr, float* ddz = nullptr) const {
-      const float gx = std::clamp((x - x0) / step, 0.0f, max_gx);
-      const float gz = std::clamp((z - z0) / step, 0.0f, max_gz);
+      const float gx = std::clamp((x - x0) * inv_step, 0.0f, max_gx);
+      const float gz = std::clamp((z - z0) * inv_step, 0.0f, max_gz);
       const int ix = static_cast<int>(gx), iz = static_cast<int>(gz);
       const float tx = gx - static_cast<float>(ix), tz = gz - static_cast<float>(iz);
       const float* r0 = data + static_cast<std::size_t>(iz) * stride + ix;
       const float* r1 = r0 + stride;
       const float a = r0[0], b = r0[1], c = r1[0], d = r1[1];
-      if (ddx) *ddx = ((b - a) * (1 - tz) + (d - c) * tz) / step;
-      if (ddz) *ddz = ((c - a) * (1 - tx) + (d - b) * tx) / step;
+      if (ddx) *ddx = ((b - a) * (1 - tz) + (d - c) * tz) * inv_step;
+      if (ddz) *ddz = ((c - a) * (1 - tx) + (d - b) * tx) * inv_step;
       return (a + (b - a) * tx) * (1 - tz) + (c + (d - c) * tx) * tz;
     }
     void Finish() {  // call once `values` is final
       data = values.ptr<float>(0);
+      inv_step = 1.0f / step;  // a multiply instead of a divide per lookup
       stride = values.step1();
       max_gx = static_cast<float>(values.cols - 1) - 1e-3f;
       max_gz = static_cast<float>(values.rows - 1) - 1e-3f;
     }
     const float* data = nullptr;
     std::size_t stride = 0;
-    float max_gx = 0, max_gz = 0;
+    float max_gx = 0, max_gz = 0, inv_step = 1;
   };
   void Densify(const std::vector<Eigen::Isometry3d>& route);
   void BuildRasters();
@@ -102,7 +121,11 @@ class World {
   void BuildGrid();
   bool TryAdd(const Shape& s, float clearance, bool check_overlap);
   bool Overlaps(const Shape& s) const;
-  float TraceGround(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float t_max) const;
+  // Moves a rising ray from its cell (*ix, *iz) to the first cell after the cell's block, at
+  // ray parameter *t; false if it leaves the grid.
+  bool SkipBlock(float gx, float gz, float dx, float dz, float inv_dx, float inv_dz, int step_x,
+                 int step_z, float* t, int* ix, int* iz) const;
+  float TraceGround(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max) const;
   bool IntersectShape(const Shape& s, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
                       float t_max, float* t, Eigen::Vector3f* n, int* face) const;
 
@@ -113,11 +136,25 @@ class World {
   float min_x_ = 0, max_x_ = 0, min_z_ = 0, max_z_ = 0;  // route bounds
   Raster ground_, distance_;
   std::vector<Shape> shapes_;
-  // Uniform 2D grid over the world: per cell a list of shape indices (CSR).
+  // Uniform 2D grid over the world: per cell a range of shape indices in cell_items_ and the
+  // highest point (min y) of its shapes (+inf if empty); 16 bytes, one load per cell step.
+  // block_top: the same over the cell's block of kCoarse x kCoarse cells; a rising ray above it
+  // skips the whole block.
+  struct Cell {
+    int begin = 0, end = 0;
+    float top = std::numeric_limits<float>::infinity();
+    float block_top = std::numeric_limits<float>::infinity();
+  };
   float grid_x0_ = 0, grid_z0_ = 0, cell_ = 4;
   int grid_nx_ = 0, grid_nz_ = 0;
-  std::vector<int> cell_begin_, cell_items_;
-  std::vector<float> cell_top_;  // highest point (min y) of the shapes in a cell; +inf if empty
+  std::vector<Cell> cells_;
+  struct CellItem {
+    int shape;
+    float top;  // the shape's y_top, to skip it without loading the shape
+  };
+  std::vector<CellItem> cell_items_;
+  static constexpr int kCoarse = 8;
+  float top_y_ = 0;  // highest point (min y) of all shapes; +inf if none
   // Route points bucketed on the same kind of grid, for clearance checks while placing.
   std::vector<std::vector<int>> route_buckets_;
   std::vector<std::vector<int>> shape_buckets_;
