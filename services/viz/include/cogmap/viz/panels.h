@@ -1,0 +1,47 @@
+#pragma once
+// The viewer's panels, drawn straight from the topics' arrays (shapes from the messages
+// themselves, as idl/cogmap.idl promises an outside tool can). A malformed sample gives a grey
+// panel that says so, never a crash.
+#include <cogmap.h>
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace cogmap::viz {
+
+constexpr int kPlaceSide = 80;  ///< the DG sheet is 80 x 80 granule cells
+
+// `data` [rows][cols] colour-mapped (jet, min..max of the data), each cell scale x scale px.
+// Most panels are sent at native resolution (a few hundred bytes of PNG, next to nothing to
+// encode) and scaled up by the page with image-rendering: pixelated.
+cv::Mat Heat(const float* data, int rows, int cols, int scale);
+// A grey panel with a message (no data yet, malformed sample).
+cv::Mat Placeholder(int width, int height, const std::string& text);
+
+// The left image, grey.
+cv::Mat CameraPanel(const msg::StereoFrame& f);
+// Rows nu, columns theta (native); an extra top row marks the readout heading in white.
+cv::Mat HdPanel(const msg::HdState& s);
+cv::Mat GridSheetPanel(const msg::GridState& s);
+// Every conjunctive slice (ty, tx) of the module, tiled by velocity cell (nuy rows, nux columns)
+// on one colour scale; the slice holding the most activity is outlined.
+cv::Mat GridConjunctivePanel(const msg::GridState& s);
+// Velocity cell (nuy, nux) of the slice with the most activity, or (-1, -1) if malformed.
+std::pair<int, int> PeakVelocitySlice(const msg::GridState& s);
+
+// The k most active granule cells (id, rate), highest rate first; ties by id.
+std::vector<std::pair<std::uint32_t, float>> TopUnits(const msg::PlaceCode& c, int k);
+// The 80 x 80 code with the top units circled.
+cv::Mat PlacePanel(const msg::PlaceCode& c, int top_k);
+// Vertices, links (loop closures in red), loop events and the current pose; drawn with
+// libs/plot.
+cv::Mat MapPanel(const msg::MapUpdate& m);
+
+std::vector<unsigned char> EncodePng(const cv::Mat& img);
+// The camera: a tenth of PNG's encoding time for a natural image.
+std::vector<unsigned char> EncodeJpeg(const cv::Mat& img);
+
+}  // namespace cogmap::viz
