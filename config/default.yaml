@@ -129,12 +129,26 @@ localview:
   max_shift: 6
   shift_step: 1
 
+  # Vertical shift search, +- template rows (1 row = 6 % of the crop height). Camera pitch and
+  # height differ between visits: synthetic 00 frame 1600 is 0.54 m from frame 156, same heading,
+  # and scored 0.104 against it without the vertical search (it is a revisit the old template
+  # missed). --pr-curve recall at precision >= 99.5 %: 56.0 % without, 74.2 % with +-1 row on every
+  # template, 73.0 % with the cascade below; +-2 rows gave no more (67.2 % vs 67.0 % for +-1 in an
+  # earlier cascade run). 64x12 templates with +-1: 73.3 %, 64x8: 54.6 %.
+  max_vshift: 1
+  # Cascade: the vertical search runs only on this many cells that scored best without it (exact
+  # scores below score_cap), so the matching cost stays that of the horizontal search
+  # (bench_localview: well under 5 ms per frame at 3000 templates).
+  vshift_candidates: 32
+
   # A template re-activates when its mean absolute difference (0..1) is below this.
-  # Measured (README): true revisits on the synthetic KITTI 00 world scored 0.052-0.088; the best
-  # wrong template scored >= 0.090 there and >= 0.092 on the real KITTI 06 clip (frames >= 10.8 m
-  # apart). Synthetic 00 (1648 rendered frames): 0.080 -> 12/12 correct, 0.085 -> 15/15,
-  # 0.090 -> 16/17 (94 %), 0.100 -> 16/220. 0.085 is the largest value measured at 100 %.
-  match_threshold: 0.085
+  # Synthetic KITTI 00 world (data/synth00, all 4541 half-res frames, localview_evidence):
+  #   --pr-curve (single frame, every threshold from one run): precision >= 99.5 % up to 0.0819
+  #   (recall 73.0 %) with max_vshift 1; 0.0830 / 56.0 % without the vertical search.
+  #   Full runs: 0.080 -> 658/659 correct (99.85 %); 0.082 -> 666/668 (99.70 %). The one wrong
+  #   re-activation at 0.080 (frame 2853 -> the cell of frame 1930, 479 m away, a look-alike
+  #   crossing) scores 0.0800. Real KITTI 06 clip: frames >= 10.8 m apart score >= 0.092.
+  match_threshold: 0.080
 
   # Ratio test: the best template must also score below ratio * second_score (the best other
   # place). 1.0 = off.
@@ -147,6 +161,25 @@ localview:
   # second_score ignores templates created within this many frames of the best one (they show the
   # same place); it is the best score of another place.
   competitor_exclusion_frames: 50
+
+  # Sequence matching (SeqSLAM-style, Milford & Wyeth 2012): a frame that is not recognised alone
+  # still re-activates cell j when it and the sequence_length - 1 frames before it, compared with
+  # the cells created just before j at a relative speed from sequence_speeds (first-visit cells per
+  # current frame: the car rarely drives a street at the same speed twice), score a mean below
+  # sequence_threshold. Averaging over the sequence cuts the frame-to-frame noise of the scores,
+  # so it accepts frames above match_threshold without admitting look-alike places.
+  # Synthetic 00, all 4541 frames, match_threshold 0.080 (localview_evidence --seq-thresholds):
+  #   off: 658/659 correct, recall 72.2 %;  0.086: 702/703 correct (99.86 %), recall 77.0 %.
+  # Without the vertical search (earlier run, threshold 0.085): 0.085 -> recall 57.4 -> 60.3 %,
+  # 0.090 -> 62.4 % at the same 5 wrong, 0.095 -> 90 % precision (look-alike streets match as
+  # whole sequences), so the sequence threshold stays close to match_threshold.
+  sequence_length: 10
+  sequence_threshold: 0.086
+  sequence_max_ratio: 1.0      # ratio test on sequences (best < ratio * best other place); off
+  sequence_speeds: [0.7, 0.85, 1.0, 1.2, 1.4]
+  # Scores are computed exactly below this (early termination above it): the sequence test and
+  # the cascade need exact scores of near-miss templates. The reported best score stays exact.
+  score_cap: 0.15
 
   # Bad input: such images create no view cell and match nothing (valid = false).
   min_image_stddev: 6.0        # grey levels of the crop; below = blank / uniform

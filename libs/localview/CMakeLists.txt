@@ -10,3 +10,10 @@ cogmap_test(NAME localview_test
 cogmap_benchmark(NAME bench_localview SOURCES src/local_view_bench.cpp DEPS cogmap_localview cogmap_io)
 cogmap_executable(NAME localview_evidence SOURCES src/localview_evidence.cpp
   DEPS cogmap_localview cogmap_io CLI11::CLI11 opencv_imgcodecs)
+# End-to-end calibration evidence: needs the HD, grid, oracle and plot libraries.
+if(NOT COGMAP_ONLY OR ("hd" IN_LIST COGMAP_ONLY AND "grid" IN_LIST COGMAP_ONLY
+                       AND "oracle" IN_LIST COGMAP_ONLY AND "plot" IN_LIST COGMAP_ONLY))
+  cogmap_executable(NAME calib_evidence SOURCES src/calib_evidence.cpp
+    DEPS cogmap_localview cogmap_hd cogmap_grid cogmap_oracle cogmap_plot cogmap_io CLI11::CLI11
+    opencv_imgproc opencv_imgcodecs)
+endif()

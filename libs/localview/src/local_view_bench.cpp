@@ -2,12 +2,14 @@
 //  BM_StepSynthetic/N: random textures (every stored cell is another place).
 //  BM_StepRealKitti/N: cells from the 51 real KITTI 06 frames, each copied with random
 //    horizontal shifts and sensor noise, so that many cells are near-matches (little pruning);
-//    the query is a further noisy real frame. Skipped when ../shared/data is absent.
+//    the query is a further noisy real frame after 9 others (the sequence test runs on their
+//    history). Skipped when ../shared/data is absent.
 //  BM_NoPruning/N: the same real cells, early termination disabled (brute-force reference).
 #include <benchmark/benchmark.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/localview/local_view_cells.h>
 
+#include <cstdlib>
 #include <memory>
 
 #include "test_images.h"
@@ -19,8 +21,11 @@ using testing::Perturb;
 using testing::RandomScene;
 using testing::ShiftRight;
 
+// The built-in defaults (= config/localview.yaml), or the file named by
+// COGMAP_LOCALVIEW_CONFIG (to measure a candidate configuration).
 LocalViewOptions BenchOptions() {
-  LocalViewOptions o;
+  const char* path = std::getenv("COGMAP_LOCALVIEW_CONFIG");
+  LocalViewOptions o = path ? config::ParseFile<LocalViewOptions>(path) : LocalViewOptions{};
   o.min_rematch_frames = 0;
   return o;
 }
@@ -85,15 +90,19 @@ void RunReal(benchmark::State& state, bool pruning) {
   o.match_threshold = pruning ? o.match_threshold : 1.0;
   LocalViewCells cells(o);
   for (int i = 0; i < n; ++i) cells.AddCellForTesting(i, (*templates)[i]);
+  // A sequence history (the frames before the query), so the sequence test runs too.
+  for (int k = 0; k < o.sequence_length - 1; ++k)
+    cells.Step(n + k, 0, Perturb(frames[16 + k], 500 + k, 3.0));
+  const std::uint64_t seq = n + std::max(0, o.sequence_length - 1);
   const cv::Mat query = Perturb(frames[25], 999, 3.0);
   const ViewTemplate q = MakeTemplate(query, o);
   for (auto _ : state) {
     if (pruning) {
-      benchmark::DoNotOptimize(cells.Peek(n, 0, query));
+      benchmark::DoNotOptimize(cells.Peek(seq, 0, query));
     } else {
       double best = 2.0;
       for (const ViewCell& c : cells.cells()) {
-        const ShiftMatch m = MatchShifted(q, c.view, o.max_shift, o.shift_step, 2.0);
+        const ShiftMatch m = MatchShifted(q, c.view, o.max_shift, o.shift_step, 2.0, o.max_vshift);
         best = std::min(best, m.score);
       }
       benchmark::DoNotOptimize(best);

@@ -21,6 +21,8 @@ void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("patch_radius", &o->patch_radius, 0, 32);
   r.Get("max_shift", &o->max_shift, 0, 512);
   r.Get("shift_step", &o->shift_step, 1, 64);
+  r.Get("max_vshift", &o->max_vshift, 0, 64);
+  r.Get("vshift_candidates", &o->vshift_candidates, 0, 1000000);
   r.Get("match_threshold", &o->match_threshold, 0.0, 1.0);
   r.Get("max_score_ratio", &o->max_score_ratio, 0.0, 1.0);
   r.Get("min_rematch_frames", &o->min_rematch_frames, 0, 1000000);
@@ -30,16 +32,28 @@ void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("max_saturated_fraction", &o->max_saturated_fraction, 0.0, 1.0);
   r.Get("dark_level", &o->dark_level, 0, 254);
   r.Get("max_dark_fraction", &o->max_dark_fraction, 0.0, 1.0);
+  r.Get("sequence_length", &o->sequence_length, 1, 100);
+  r.Get("sequence_threshold", &o->sequence_threshold, 0.0, 1.0);
+  r.Get("sequence_max_ratio", &o->sequence_max_ratio, 0.0, 1.0);
+  r.Get("sequence_speeds", &o->sequence_speeds);
+  r.Get("score_cap", &o->score_cap, 0.0, 1.0);
+  for (double v : o->sequence_speeds)
+    if (!(v > 0.0 && v <= 10.0)) r.Fail("sequence_speeds", "every speed must be in (0, 10]");
+  if (o->sequence_speeds.empty()) r.Fail("sequence_speeds", "needs at least one speed");
   if (o->crop_right <= o->crop_left) r.Fail("crop_right", "must be greater than crop_left");
   if (o->crop_bottom <= o->crop_top) r.Fail("crop_bottom", "must be greater than crop_top");
+  if (2 * o->max_vshift >= o->template_height)
+    r.Fail("max_vshift", "must be less than half of template_height (the overlap would vanish)");
   if (2 * o->max_shift >= o->template_width)
     r.Fail("max_shift", "must be less than half of template_width (the overlap would vanish)");
 }
 
 LocalViewCells::LocalViewCells(const LocalViewOptions& options) : options_(options) {
   if (2 * options_.max_shift >= options_.template_width || options_.template_height < 1 ||
-      options_.shift_step < 1)
+      2 * options_.max_vshift >= options_.template_height || options_.shift_step < 1)
     throw std::invalid_argument("LocalViewOptions: max_shift must be < template_width / 2");
+  if (options_.sequence_length < 1 || options_.sequence_speeds.empty())
+    throw std::invalid_argument("LocalViewOptions: sequence_length >= 1 and a sequence speed");
 }
 
 bool LocalViewCells::Eligible(const ViewCell& c, std::uint64_t frame_seq) const {
@@ -56,24 +70,58 @@ bool LocalViewCells::Competes(const ViewCell& c, const ViewCell& best) const {
 }
 
 void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_seq, Candidate* best,
-                              Candidate* second) const {
+                              Candidate* second, Row* row) const {
   constexpr double kNone = std::numeric_limits<double>::infinity();
   const std::uint32_t npos = std::numeric_limits<std::uint32_t>::max();
   *best = {npos, kNone, 0};
   *second = {npos, kNone, 0};
+  // With a row to fill or a cascade to rank, every score below score_cap must be exact (a
+  // pruned template's lower bound says nothing about its rank); otherwise prune hard.
+  const bool cascade = options_.max_vshift > 0 && options_.vshift_candidates > 0;
+  const double cap = row || cascade ? options_.score_cap : 0.0;
+  if (row) {
+    row->frame_seq = frame_seq;
+    row->scores.assign(cells_.size(), static_cast<float>(options_.score_cap));
+  }
   // Pass 1: the best eligible template, pruning every template that is already worse than the
-  // best so far. Pruned templates keep a lower bound of their score.
+  // best so far (and than the cap). Pruned templates keep a lower bound of their score.
   std::vector<ShiftMatch> matches(cells_.size());
   std::vector<std::uint32_t> eligible;
   eligible.reserve(cells_.size());
   for (std::uint32_t i = 0; i < cells_.size(); ++i) {
     if (!Eligible(cells_[i], frame_seq)) continue;
     eligible.push_back(i);
-    matches[i] =
-        MatchShifted(current, cells_[i].view, options_.max_shift, options_.shift_step, best->score);
+    matches[i] = MatchShifted(current, cells_[i].view, options_.max_shift, options_.shift_step,
+                              std::max(cap, best->score));
     if (matches[i].exact && matches[i].score < best->score)
       *best = {i, matches[i].score, matches[i].shift};
   }
+  // Cascade: the vertical shift search (camera pitch and height differ between visits) only for
+  // the vshift_candidates cells that scored best without it; the cost stays that of pass 1.
+  if (cascade && !eligible.empty()) {
+    std::vector<std::uint32_t> order = eligible;
+    const std::size_t k =
+        std::min(order.size(), static_cast<std::size_t>(options_.vshift_candidates));
+    std::partial_sort(order.begin(), order.begin() + k, order.end(),
+                      [&](std::uint32_t x, std::uint32_t y) {
+                        return matches[x].score < matches[y].score ||
+                               (matches[x].score == matches[y].score && x < y);
+                      });
+    std::sort(order.begin(), order.begin() + k);  // in id order: ties go to the lowest id
+    for (std::size_t n = 0; n < k; ++n) {
+      const std::uint32_t i = order[n];
+      const ShiftMatch m = MatchShifted(current, cells_[i].view, options_.max_shift,
+                                        options_.shift_step, 2.0, options_.max_vshift);
+      if (!matches[i].exact || m.score < matches[i].score) matches[i] = m;
+    }
+    for (std::uint32_t i : eligible)
+      if (matches[i].exact &&
+          (matches[i].score < best->score || (matches[i].score == best->score && i < best->index)))
+        *best = {i, matches[i].score, matches[i].shift};
+  }
+  if (row)
+    for (std::uint32_t i : eligible)
+      row->scores[i] = static_cast<float>(std::min(matches[i].score, cap));
   if (best->index == npos) return;
   // Pass 2: the best competitor (another place: created far in time from the best). Exact scores
   // from pass 1 first, then pruned ones in order of their lower bound until none can be better.
@@ -98,39 +146,94 @@ void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_s
   }
 }
 
-ViewActivation LocalViewCells::Evaluate(std::uint64_t frame_seq, std::int64_t t_ns,
-                                        const cv::Mat& left, ViewTemplate* current,
-                                        ImageQuality* quality, int* shift) const {
-  ViewActivation out;
-  out.frame_seq = frame_seq;
-  out.t_ns = t_ns;
-  out.score = 1.0;
-  out.second_score = 1.0;
+double LocalViewCells::SequenceScore(const Row& row, std::uint32_t j, double v) const {
+  const int length = options_.sequence_length;
+  const ViewCell& cj = cells_[j];
+  double sum = row.scores[j];
+  for (int k = 1; k < length; ++k) {
+    const long offset = std::lround(k * v);
+    if (offset > static_cast<long>(j)) return std::numeric_limits<double>::infinity();
+    const ViewCell& c = cells_[j - offset];
+    // The aligned cells must be one stretch of one drive: consecutive frames, allowing a few
+    // frames that created no cell (re-activations, refused images) in between.
+    if (c.previous_session != cj.previous_session || c.frame_seq > cj.frame_seq ||
+        cj.frame_seq - c.frame_seq > static_cast<std::uint64_t>(2 * offset + 2))
+      return std::numeric_limits<double>::infinity();
+    const Row& h = history_[history_.size() - k];
+    sum += c.id < h.scores.size() ? h.scores[c.id] : options_.score_cap;
+  }
+  return sum / length;
+}
+
+void LocalViewCells::FindSequence(const Row& row, Candidate* best, Candidate* second) const {
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  const std::uint32_t npos = std::numeric_limits<std::uint32_t>::max();
+  *best = {npos, kNone, 0};
+  *second = {npos, kNone, 0};
+  const std::size_t need = static_cast<std::size_t>(options_.sequence_length - 1);
+  if (options_.sequence_length < 2 || history_.size() < need) return;
+  // The query frames must be consecutive too (a gap breaks the sequence).
+  std::uint64_t next = row.frame_seq;
+  for (std::size_t k = 1; k <= need; ++k) {
+    const std::uint64_t f = history_[history_.size() - k].frame_seq;
+    if (f >= next || next - f > 2) return;
+    next = f;
+  }
+  // Only cells the current frame itself resembles (score below the cap) can end a sequence.
+  std::vector<std::pair<std::uint32_t, double>> per_cell;
+  for (std::uint32_t j = 0; j < row.scores.size(); ++j) {
+    if (row.scores[j] >= options_.score_cap) continue;
+    double s = kNone;
+    for (double v : options_.sequence_speeds) s = std::min(s, SequenceScore(row, j, v));
+    if (!std::isfinite(s)) continue;
+    per_cell.emplace_back(j, s);
+    if (s < best->score) *best = {j, s, 0};
+  }
+  if (best->index == npos) return;
+  const ViewCell& b = cells_[best->index];
+  for (const auto& [j, s] : per_cell)
+    if (s < second->score && Competes(cells_[j], b)) *second = {j, s, 0};
+}
+
+bool LocalViewCells::Evaluate(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left,
+                              ViewTemplate* current, ImageQuality* quality, Decision* d) const {
   if (!left.empty() && left.type() != CV_8UC1)
     throw std::invalid_argument("LocalViewCells::Step: the left image must be CV_8UC1");
   *quality = left.empty() ? ImageQuality::kEmpty
                           : CheckImage(left(CropRect(left.size(), options_)), options_);
-  *shift = 0;
   if (*quality != ImageQuality::kOk) {
-    out.valid = false;
-    return out;
+    *d = Decision{};
+    d->out.frame_seq = frame_seq;
+    d->out.t_ns = t_ns;
+    d->out.score = 1.0;
+    d->out.second_score = 1.0;
+    d->out.valid = false;
+    return false;
   }
   *current = MakeTemplate(left, options_);
-  return Decide(frame_seq, t_ns, *current, shift);
+  *d = Decide(frame_seq, t_ns, *current);
+  return true;
 }
 
-ViewActivation LocalViewCells::Decide(std::uint64_t frame_seq, std::int64_t t_ns,
-                                      const ViewTemplate& current, int* shift) const {
-  ViewActivation out;
+LocalViewCells::Decision LocalViewCells::Decide(std::uint64_t frame_seq, std::int64_t t_ns,
+                                                const ViewTemplate& current) const {
+  Decision d;
+  ViewActivation& out = d.out;
   out.frame_seq = frame_seq;
   out.t_ns = t_ns;
   out.score = 1.0;
   out.second_score = 1.0;
+  const bool sequences = options_.sequence_length > 1;
   Candidate best, second;
-  FindBest(current, frame_seq, &best, &second);
-  if (std::isfinite(best.score)) out.score = best.score;
+  FindBest(current, frame_seq, &best, &second, sequences ? &d.row : nullptr);
+  if (std::isfinite(best.score)) {
+    out.score = best.score;
+    d.best_id = static_cast<long>(cells_[best.index].id);
+  }
   if (std::isfinite(second.score)) out.second_score = second.score;
-  *shift = best.shift;
+  d.shift = best.shift;
+  out.view_id = static_cast<std::uint32_t>(cells_.size());
+  out.novel = true;
   // A place is recognised when its template is close enough and (optionally) clearly closer
   // than any other place's: the ratio test rejects matches in look-alike streets.
   const bool distinct = options_.max_score_ratio >= 1.0 || !std::isfinite(second.score) ||
@@ -138,27 +241,63 @@ ViewActivation LocalViewCells::Decide(std::uint64_t frame_seq, std::int64_t t_ns
   if (std::isfinite(best.score) && best.score < options_.match_threshold && distinct) {
     out.view_id = cells_[best.index].id;
     out.novel = false;
-  } else {
-    out.view_id = static_cast<std::uint32_t>(cells_.size());
-    out.novel = true;
   }
-  return out;
+  if (!sequences) return d;
+  // Otherwise the frame may still be recognised as the end of a sequence of frames that all
+  // resemble a stretch of the first visit: averaging over the sequence cuts the frame-to-frame
+  // noise of the scores, so a looser threshold keeps the same precision.
+  Candidate sbest, ssecond;
+  FindSequence(d.row, &sbest, &ssecond);
+  if (!std::isfinite(sbest.score)) return d;
+  d.sequence_score = sbest.score;
+  if (!out.novel) return d;
+  const bool sdistinct = options_.sequence_max_ratio >= 1.0 || !std::isfinite(ssecond.score) ||
+                         sbest.score < options_.sequence_max_ratio * ssecond.score;
+  if (sbest.score < options_.sequence_threshold && sdistinct) {
+    // Reported in sequence terms: the mean score of the aligned sequence and of the best
+    // sequence of another place.
+    out.view_id = cells_[sbest.index].id;
+    out.novel = false;
+    out.score = sbest.score;
+    out.second_score = std::isfinite(ssecond.score) ? ssecond.score : 1.0;
+    d.by_sequence = true;
+  }
+  return d;
+}
+
+void LocalViewCells::Commit(Decision&& d, ViewTemplate&& current) {
+  last_shift_ = d.shift;
+  last_sequence_score_ = d.sequence_score;
+  last_by_sequence_ = d.by_sequence;
+  last_best_id_ = d.best_id;
+  const std::size_t keep = static_cast<std::size_t>(std::max(0, options_.sequence_length - 1));
+  if (!d.out.valid) {
+    history_.clear();  // a refused image breaks every sequence
+    return;
+  }
+  if (d.out.novel)
+    cells_.push_back({d.out.view_id, d.out.frame_seq, d.out.t_ns, false, std::move(current)});
+  if (keep == 0) return;
+  history_.push_back(std::move(d.row));
+  if (history_.size() > keep) history_.erase(history_.begin());
 }
 
 ViewActivation LocalViewCells::Peek(std::uint64_t frame_seq, std::int64_t t_ns,
                                     const cv::Mat& left) const {
   ViewTemplate current;
   ImageQuality quality;
-  int shift;
-  return Evaluate(frame_seq, t_ns, left, &current, &quality, &shift);
+  Decision d;
+  Evaluate(frame_seq, t_ns, left, &current, &quality, &d);
+  return d.out;
 }
 
 ViewActivation LocalViewCells::Step(std::uint64_t frame_seq, std::int64_t t_ns,
                                     const cv::Mat& left) {
   ViewTemplate current;
-  const ViewActivation out =
-      Evaluate(frame_seq, t_ns, left, &current, &last_quality_, &last_shift_);
-  if (out.novel) cells_.push_back({out.view_id, frame_seq, t_ns, false, std::move(current)});
+  Decision d;
+  Evaluate(frame_seq, t_ns, left, &current, &last_quality_, &d);
+  const ViewActivation out = d.out;
+  Commit(std::move(d), std::move(current));
   return out;
 }
 
@@ -167,8 +306,9 @@ ViewActivation LocalViewCells::StepTemplate(std::uint64_t frame_seq, std::int64_
   if (current.width != options_.template_width || current.height != options_.template_height)
     throw std::invalid_argument("LocalViewCells::StepTemplate: template size differs from options");
   last_quality_ = ImageQuality::kOk;
-  const ViewActivation out = Decide(frame_seq, t_ns, current, &last_shift_);
-  if (out.novel) cells_.push_back({out.view_id, frame_seq, t_ns, false, std::move(current)});
+  Decision d = Decide(frame_seq, t_ns, current);
+  const ViewActivation out = d.out;
+  Commit(std::move(d), std::move(current));
   return out;
 }
 
@@ -229,6 +369,7 @@ void LocalViewCells::DeserializeState(const std::string& bytes, bool new_session
     cells.push_back(std::move(c));
   }
   cells_ = std::move(cells);
+  history_.clear();
 }
 
 }  // namespace cogmap::localview

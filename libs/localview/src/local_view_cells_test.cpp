@@ -52,6 +52,66 @@ TEST(LocalViewOptions, DefaultConfigFileParsesAndEqualsTheDefaults) {
   EXPECT_EQ(f.max_saturated_fraction, d.max_saturated_fraction);
   EXPECT_EQ(f.dark_level, d.dark_level);
   EXPECT_EQ(f.max_dark_fraction, d.max_dark_fraction);
+  EXPECT_EQ(f.max_vshift, d.max_vshift);
+  EXPECT_EQ(f.vshift_candidates, d.vshift_candidates);
+  EXPECT_EQ(f.sequence_length, d.sequence_length);
+  EXPECT_EQ(f.sequence_threshold, d.sequence_threshold);
+  EXPECT_EQ(f.sequence_max_ratio, d.sequence_max_ratio);
+  EXPECT_EQ(f.sequence_speeds, d.sequence_speeds);
+  EXPECT_EQ(f.score_cap, d.score_cap);
+}
+
+// Single frames never match here (threshold ~0): only the sequence test can recognise the route.
+LocalViewOptions SequenceOnly() {
+  return Options(
+      "match_threshold: 0.0001\nmin_rematch_frames: 10\nsequence_length: 5\n"
+      "sequence_threshold: 0.08\nsequence_speeds: [1.0]\nscore_cap: 0.15\nmax_vshift: 0\n");
+}
+
+TEST(LocalViewCells, SequenceOfFramesRecognisesARouteDrivenAgain) {
+  LocalViewCells cells(SequenceOnly());
+  std::uint64_t seq = 0;
+  for (std::uint64_t place = 0; place < 20; ++place) cells.Step(seq++, 0, RandomScene(300 + place));
+  ASSERT_EQ(cells.size(), 20u);
+  for (std::uint64_t place = 0; place < 20; ++place) {
+    const ViewActivation a = cells.Step(seq++, 0, Perturb(RandomScene(300 + place), place, 4.0));
+    ASSERT_TRUE(a.valid);
+    if (place < 4) {  // the history is still too short for a sequence of 5
+      EXPECT_TRUE(a.novel) << place;
+      continue;
+    }
+    EXPECT_FALSE(a.novel) << place;
+    EXPECT_EQ(a.view_id, place);
+    EXPECT_TRUE(cells.last_by_sequence());
+    EXPECT_LT(cells.last_sequence_score(), 0.08);
+  }
+}
+
+TEST(LocalViewCells, SequenceOutOfOrderDoesNotMatch) {
+  LocalViewCells cells(SequenceOnly());
+  std::uint64_t seq = 0;
+  for (std::uint64_t place = 0; place < 20; ++place) cells.Step(seq++, 0, RandomScene(300 + place));
+  // The same places in another order: every frame alone resembles a stored cell, but the frames
+  // before it do not resemble the cells before that one.
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    const std::uint64_t place = (7 * k) % 20;
+    const ViewActivation a = cells.Step(seq++, 0, Perturb(RandomScene(300 + place), k, 4.0));
+    EXPECT_TRUE(a.novel) << k;
+    EXPECT_FALSE(cells.last_by_sequence());
+  }
+}
+
+TEST(LocalViewCells, RefusedImageBreaksTheSequence) {
+  LocalViewCells cells(SequenceOnly());
+  std::uint64_t seq = 0;
+  for (std::uint64_t place = 0; place < 20; ++place) cells.Step(seq++, 0, RandomScene(300 + place));
+  for (std::uint64_t place = 0; place < 6; ++place)
+    cells.Step(seq++, 0, Perturb(RandomScene(300 + place), place, 4.0));
+  EXPECT_TRUE(cells.last_by_sequence());
+  EXPECT_FALSE(cells.Step(seq++, 0, cv::Mat(188, 620, CV_8UC1, cv::Scalar(128))).valid);
+  const ViewActivation a = cells.Step(seq++, 0, Perturb(RandomScene(307), 7, 4.0));
+  EXPECT_TRUE(a.novel);  // history restarts after the blank frame
+  EXPECT_FALSE(cells.last_by_sequence());
 }
 
 TEST(LocalViewCells, NovelThenRevisitAfterTheExclusionWindow) {

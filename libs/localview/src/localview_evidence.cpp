@@ -10,6 +10,7 @@
 #include <cogmap/localview/local_view_cells.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -33,7 +34,29 @@ struct Frame {
   ViewTemplate view;
   bool revisit = false;       // within radius of a frame >= gap earlier
   bool revisit_same = false;  // ... of one seen in the same direction
+  int stretch = -1;           // index of the revisit stretch it belongs to
 };
+
+// A run of revisit frames (gaps of at most kStretchGap frames inside).
+struct Stretch {
+  std::size_t first = 0, last = 0;  // frame numbers
+  std::size_t frames = 0, same = 0;
+};
+constexpr std::size_t kStretchGap = 30;
+
+std::vector<Stretch> MarkStretches(std::vector<Frame>* frames) {
+  std::vector<Stretch> out;
+  for (Frame& f : *frames) {
+    if (!f.revisit) continue;
+    if (out.empty() || f.index > out.back().last + kStretchGap) out.push_back({f.index, f.index});
+    Stretch& s = out.back();
+    s.last = f.index;
+    ++s.frames;
+    s.same += f.revisit_same;
+    f.stretch = static_cast<int>(out.size()) - 1;
+  }
+  return out;
+}
 
 double Distance(const Frame& a, const Frame& b) { return std::hypot(a.x - b.x, a.z - b.z); }
 
@@ -57,29 +80,32 @@ void MarkRevisits(std::vector<Frame>* frames, int gap, double radius) {
 
 struct Result {
   double threshold = 0;
-  std::size_t cells = 0, reactivations = 0, correct = 0;
+  std::size_t cells = 0, reactivations = 0, correct = 0, by_sequence = 0;
   std::size_t revisits = 0, revisits_same = 0, recalled = 0, recalled_same = 0;
+  std::vector<std::size_t> stretch_same, stretch_opp;  // recalled per stretch and direction
+  std::vector<std::string> wrong;                      // "frame->matched (distance)"
   double ms_mean = 0, ms_max = 0;
 };
 
-Result Run(const std::vector<Frame>& frames, LocalViewOptions o, double threshold, double ratio,
+Result Run(const std::vector<Frame>& frames, std::size_t n_stretches, LocalViewOptions o,
            double radius, std::ostream* csv) {
-  o.match_threshold = threshold;
-  o.max_score_ratio = ratio;
   LocalViewCells cells(o);
   std::vector<std::size_t> cell_frame;  // view id -> frame index
   Result r;
-  r.threshold = threshold;
+  r.threshold = o.match_threshold;
+  r.stretch_same.assign(n_stretches, 0);
+  r.stretch_opp.assign(n_stretches, 0);
   double ms_total = 0;
   std::size_t n_valid = 0;
   if (csv)
-    *csv << "frame,valid,view_id,novel,score,second_score,matched_frame,distance_m,revisit\n";
+    *csv << "frame,valid,view_id,novel,score,second_score,sequence_score,by_sequence,"
+            "matched_frame,distance_m,revisit\n";
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const Frame& f = frames[i];
     r.revisits += f.revisit;
     r.revisits_same += f.revisit_same;
     if (!f.valid) {
-      if (csv) *csv << f.index << ",0,,,,,,," << f.revisit << "\n";
+      if (csv) *csv << f.index << ",0,,,,,,,,," << f.revisit << "\n";
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -101,15 +127,69 @@ Result Run(const std::vector<Frame>& frames, LocalViewOptions o, double threshol
       r.correct += ok;
       r.recalled += ok && f.revisit;
       r.recalled_same += ok && f.revisit_same;
+      r.by_sequence += cells.last_by_sequence();
+      if (ok && f.stretch >= 0) ++(f.revisit_same ? r.stretch_same : r.stretch_opp)[f.stretch];
+      if (!ok) {
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "%zu->%zu (%.0f m, %.4f%s)", f.index, frames[matched].index,
+                      dist, a.score, cells.last_by_sequence() ? " seq" : "");
+        r.wrong.push_back(buf);
+      }
     }
     if (csv)
       *csv << f.index << ",1," << a.view_id << "," << a.novel << "," << a.score << ","
-           << a.second_score << "," << (matched < 0 ? -1L : long(frames[matched].index)) << ","
-           << dist << "," << f.revisit << "\n";
+           << a.second_score << "," << cells.last_sequence_score() << ","
+           << cells.last_by_sequence() << "," << (matched < 0 ? -1L : long(frames[matched].index))
+           << "," << dist << "," << f.revisit << "\n";
   }
   r.cells = cells.size();
   r.ms_mean = n_valid ? ms_total / n_valid : 0;
   return r;
+}
+
+// Precision/recall of the single-frame test for every threshold from one run that creates a
+// cell on every frame (threshold 0): the best candidate of each frame and whether it is within
+// radius. Approximate (a real run stores no cell on re-activated frames), but it ranks
+// descriptors without a run per threshold.
+void PrintPrCurve(const std::vector<Frame>& frames, LocalViewOptions o, double radius) {
+  o.match_threshold = 0.0;
+  o.sequence_length = 1;
+  LocalViewCells cells(o);
+  std::vector<std::size_t> cell_frame;
+  struct Best {
+    double score;
+    bool correct, revisit;
+  };
+  std::vector<Best> best;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (!frames[i].valid) continue;
+    const cogmap::ViewActivation a = cells.StepTemplate(frames[i].index, 0, frames[i].view);
+    if (cells.last_best_id() >= 0) {
+      const Frame& m = frames[cell_frame.at(cells.last_best_id())];
+      best.push_back({a.score, Distance(frames[i], m) <= radius, frames[i].revisit});
+    }
+    if (a.novel) cell_frame.push_back(i);
+  }
+  std::size_t revisits = 0;
+  for (const Frame& f : frames) revisits += f.revisit;
+  std::sort(best.begin(), best.end(),
+            [](const Best& a, const Best& b) { return a.score < b.score; });
+  std::printf("PR curve (single frame, approximate): %8s %9s %8s\n", "threshold", "precision",
+              "recall");
+  std::size_t correct = 0, recalled = 0, best_recalled = 0;
+  double best_t = 0;
+  for (std::size_t k = 0; k < best.size(); ++k) {
+    correct += best[k].correct;
+    recalled += best[k].correct && best[k].revisit;
+    const double precision = double(correct) / (k + 1);
+    if (precision >= 0.995 && recalled > best_recalled)
+      best_recalled = recalled, best_t = best[k].score;
+    if ((k + 1) % 100 == 0 && k < 2000)
+      std::printf("%38.4f %8.2f%% %7.2f%%\n", best[k].score, 100 * precision,
+                  100.0 * recalled / std::max<std::size_t>(1, revisits));
+  }
+  std::printf("best recall at precision >= 99.5%%: %.2f%% (threshold %.4f)\n",
+              100.0 * best_recalled / std::max<std::size_t>(1, revisits), best_t);
 }
 
 // Score (best over shifts) between frame i and frame i + k for all i: how fast the view changes
@@ -124,7 +204,7 @@ void PrintOffsetCurve(const std::vector<Frame>& frames, const LocalViewOptions& 
       if (!frames[i].valid || !frames[i + k].valid) continue;
       if (frames[i + k].index != frames[i].index + k) continue;  // a gap
       const double s = cogmap::localview::MatchShifted(frames[i + k].view, frames[i].view,
-                                                       o.max_shift, o.shift_step, 2.0)
+                                                       o.max_shift, o.shift_step, 2.0, o.max_vshift)
                            .score;
       dsum += Distance(frames[i], frames[i + k]);
       ssum += s;
@@ -160,7 +240,8 @@ std::vector<double> ParseList(const std::string& arg, double fallback) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Precision/recall of local view cell re-activations against ground truth"};
-  std::string dataset, config_file, csv_file, thresholds_arg, ratios_arg;
+  std::string dataset, config_file, csv_file, thresholds_arg, ratios_arg, seq_arg;
+  bool stretches = false, pr_curve = false;
   std::size_t max_frames = 0;
   int gap = 300;
   int offset_curve = 0;
@@ -171,7 +252,13 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "localview options YAML (default: built-in defaults)");
   app.add_option("--thresholds", thresholds_arg, "comma-separated match thresholds to sweep");
   app.add_option("--ratios", ratios_arg, "comma-separated max_score_ratio values to sweep");
-  app.add_option("--csv", csv_file, "per-frame CSV of the first threshold");
+  app.add_option("--seq-thresholds", seq_arg,
+                 "comma-separated sequence_threshold values to sweep (0 = sequence test off)");
+  app.add_flag("--pr-curve", pr_curve,
+               "precision/recall of the single-frame test for all thresholds (one run)");
+  app.add_flag("--stretches", stretches,
+               "per configuration: recall per revisit stretch and direction, wrong matches");
+  app.add_option("--csv", csv_file, "per-frame CSV of the first configuration");
   app.add_option("--gap", gap, "frames between a revisit and the earlier visit");
   app.add_option("--radius", radius, "metres within which a re-activation is correct");
   app.add_option("--offset-curve", offset_curve,
@@ -188,6 +275,7 @@ int main(int argc, char** argv) {
                                    : cogmap::config::ParseFile<LocalViewOptions>(config_file);
     const std::vector<double> thresholds = ParseList(thresholds_arg, o.match_threshold);
     const std::vector<double> ratios = ParseList(ratios_arg, o.max_score_ratio);
+    const std::vector<double> seqs = ParseList(seq_arg, o.sequence_threshold);
 
     cogmap::io::KittiDataset ds(dataset);
     if (!ds.has_poses()) throw std::runtime_error(dataset + ": no poses.txt (ground truth needed)");
@@ -229,29 +317,55 @@ int main(int argc, char** argv) {
     }
     const std::size_t n = frames.size();
     MarkRevisits(&frames, gap, radius);
+    const std::vector<Stretch> st = MarkStretches(&frames);
     std::printf(
         "dataset %s: %zu frames (%zu refused as bad images), template extraction %.2f ms/frame\n",
         dataset.c_str(), n, invalid, template_ms / std::max<std::size_t>(n, 1));
+    std::printf("revisit stretches (frames within %.0f m of a frame >= %d earlier):\n", radius,
+                gap);
+    for (std::size_t s = 0; s < st.size(); ++s)
+      std::printf("  #%zu frames %zu-%zu: %zu revisit frames, %zu same direction, %zu opposite\n",
+                  s, st[s].first, st[s].last, st[s].frames, st[s].same, st[s].frames - st[s].same);
     if (offset_curve > 0) PrintOffsetCurve(frames, o, offset_curve);
-    std::printf("%6s %9s %6s %7s %8s %9s %8s %8s %11s %8s %8s\n", "ratio", "threshold", "cells",
-                "react", "correct", "precision", "revisits", "recall", "recall_same", "ms_mean",
-                "ms_max");
-    for (std::size_t k = 0; k < thresholds.size() * ratios.size(); ++k) {
+    if (pr_curve) PrintPrCurve(frames, o, radius);
+    std::printf("%6s %9s %7s %6s %7s %8s %9s %8s %8s %11s %10s %7s %8s\n", "ratio", "threshold",
+                "seq_thr", "cells", "react", "correct", "precision", "revisits", "recall",
+                "recall_same", "recall_opp", "by_seq", "ms_mean");
+    // --pr-curve alone: no sweep.
+    const std::size_t combos =
+        pr_curve && thresholds_arg.empty() ? 0 : thresholds.size() * ratios.size() * seqs.size();
+    for (std::size_t k = 0; k < combos; ++k) {
       std::ofstream csv;
       if (k == 0 && !csv_file.empty()) csv.open(csv_file);
-      const double ratio = ratios[k % ratios.size()];
-      const Result r = Run(frames, o, thresholds[k / ratios.size()], ratio, radius,
-                           csv.is_open() ? &csv : nullptr);
+      LocalViewOptions ok = o;
+      ok.sequence_threshold = seqs[k % seqs.size()];
+      ok.max_score_ratio = ratios[(k / seqs.size()) % ratios.size()];
+      ok.match_threshold = thresholds[k / (seqs.size() * ratios.size())];
+      const Result r = Run(frames, st.size(), ok, radius, csv.is_open() ? &csv : nullptr);
       const double precision = r.reactivations ? double(r.correct) / r.reactivations : 1.0;
       const double recall = r.revisits ? double(r.recalled) / r.revisits : 0.0;
       const double recall_same = r.revisits_same ? double(r.recalled_same) / r.revisits_same : 0.0;
-      std::printf("%6.2f %9.4f %6zu %7zu %8zu %8.2f%% %8zu %7.2f%% %10.2f%% %8.3f %8.3f\n", ratio,
-                  r.threshold, r.cells, r.reactivations, r.correct, 100 * precision, r.revisits,
-                  100 * recall, 100 * recall_same, r.ms_mean, r.ms_max);
-      if (k == 0)
+      const std::size_t opp = r.revisits - r.revisits_same;
+      const double recall_opp = opp ? double(r.recalled - r.recalled_same) / opp : 0.0;
+      std::printf(
+          "%6.2f %9.4f %7.4f %6zu %7zu %8zu %8.2f%% %8zu %7.2f%% %10.2f%% %9.2f%% %7zu %8.3f\n",
+          ok.max_score_ratio, ok.match_threshold, ok.sequence_threshold, r.cells, r.reactivations,
+          r.correct, 100 * precision, r.revisits, 100 * recall, 100 * recall_same, 100 * recall_opp,
+          r.by_sequence, r.ms_mean);
+      if (!stretches) continue;
+      for (std::size_t s = 0; s < st.size(); ++s) {
+        const std::size_t so = st[s].frames - st[s].same;
         std::printf(
-            "          (revisit frames: %zu, of which seen before in the same direction: %zu)\n",
-            r.revisits, r.revisits_same);
+            "    stretch #%zu %zu-%zu: same %zu/%zu (%.1f%%), opposite %zu/%zu (%.1f%%)%s\n", s,
+            st[s].first, st[s].last, r.stretch_same[s], st[s].same,
+            st[s].same ? 100.0 * r.stretch_same[s] / st[s].same : 0.0, r.stretch_opp[s], so,
+            so ? 100.0 * r.stretch_opp[s] / so : 0.0,
+            r.stretch_same[s] + r.stretch_opp[s] ? "" : "  NOT CLOSED");
+      }
+      std::printf("    wrong re-activations (%zu):", r.wrong.size());
+      for (std::size_t w = 0; w < r.wrong.size() && w < 20; ++w)
+        std::printf(" %s", r.wrong[w].c_str());
+      std::printf("\n");
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "localview_evidence: %s\n", e.what());

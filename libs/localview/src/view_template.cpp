@@ -126,20 +126,23 @@ const TailMasks kTailMasks;
 }  // namespace
 
 std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored, int shift,
-                         std::uint32_t bound) {
+                         std::uint32_t bound, int vshift) {
   const int w = current.width;
   const int n = w - std::abs(shift);
   const int a_off = std::max(shift, 0);
   const int b_off = std::max(-shift, 0);
+  const int rows = current.height - std::abs(vshift);
+  const int a_row = std::max(vshift, 0);
+  const int b_row = std::max(-vshift, 0);
   std::uint32_t sum = 0;
 #if defined(__SSE2__)
   const int full = n / 16;
   const __m128i mask = _mm_load_si128(reinterpret_cast<const __m128i*>(kTailMasks.m[n % 16]));
   const bool has_tail = (n % 16) != 0;
   __m128i acc = _mm_setzero_si128();
-  for (int y = 0; y < current.height; ++y) {
-    const std::uint8_t* a = current.row(y) + a_off;
-    const std::uint8_t* b = stored.row(y) + b_off;
+  for (int y = 0; y < rows; ++y) {
+    const std::uint8_t* a = current.row(y + a_row) + a_off;
+    const std::uint8_t* b = stored.row(y + b_row) + b_off;
     for (int k = 0; k < full; ++k) {
       const __m128i va = _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 16 * k));
       const __m128i vb = _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * k));
@@ -153,7 +156,7 @@ std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored
           _mm_and_si128(mask, _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * full)));
       acc = _mm_add_epi64(acc, _mm_sad_epu8(va, vb));
     }
-    if ((y & 3) == 3) {  // early termination every 4 rows
+    if ((y & 1) == 1) {  // early termination every 2 rows
       sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) +
                                        _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
       if (sum > bound) return sum;
@@ -162,43 +165,51 @@ std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored
   sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) +
                                    _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
 #else
-  for (int y = 0; y < current.height; ++y) {
-    const std::uint8_t* a = current.row(y) + a_off;
-    const std::uint8_t* b = stored.row(y) + b_off;
+  for (int y = 0; y < rows; ++y) {
+    const std::uint8_t* a = current.row(y + a_row) + a_off;
+    const std::uint8_t* b = stored.row(y + b_row) + b_off;
     for (int x = 0; x < n; ++x) sum += static_cast<std::uint32_t>(std::abs(int(a[x]) - int(b[x])));
-    if ((y & 3) == 3 && sum > bound) return sum;
+    if ((y & 1) == 1 && sum > bound) return sum;
   }
 #endif
   return sum;
 }
 
 ShiftMatch MatchShifted(const ViewTemplate& current, const ViewTemplate& stored, int max_shift,
-                        int shift_step, double bound_score) {
+                        int shift_step, double bound_score, int max_vshift) {
   ShiftMatch best;
   best.score = std::numeric_limits<double>::infinity();
   best.exact = false;
   double lower_bound = std::numeric_limits<double>::infinity();
   double bound = bound_score;
   // Shift 0 first, then outwards: the true shift is usually small, so the bound tightens early.
-  for (int k = 0; k <= max_shift; k += shift_step) {
-    for (int sign : {1, -1}) {
-      if (k == 0 && sign < 0) continue;
-      const int shift = sign * k;
-      const double norm = 255.0 * OverlapPixels(current, shift);
-      const double sad_bound = bound * norm;
-      const std::uint32_t bound_int = sad_bound >= 4.0e9 ? std::numeric_limits<std::uint32_t>::max()
-                                                         : static_cast<std::uint32_t>(sad_bound);
-      const std::uint32_t sad = ShiftedSad(current, stored, shift, bound_int);
-      const double score = sad / norm;
-      if (sad <= bound_int) {
-        if (!best.exact || score < best.score) {
-          best.score = score;
-          best.shift = shift;
-          best.exact = true;
-          bound = std::min(bound, score);
+  for (int dy = 0; dy <= max_vshift; ++dy) {
+    for (int vsign : {1, -1}) {
+      if (dy == 0 && vsign < 0) continue;
+      const int vshift = vsign * dy;
+      for (int k = 0; k <= max_shift; k += shift_step) {
+        for (int sign : {1, -1}) {
+          if (k == 0 && sign < 0) continue;
+          const int shift = sign * k;
+          const double norm = 255.0 * OverlapPixels(current, shift, vshift);
+          const double sad_bound = bound * norm;
+          const std::uint32_t bound_int = sad_bound >= 4.0e9
+                                              ? std::numeric_limits<std::uint32_t>::max()
+                                              : static_cast<std::uint32_t>(sad_bound);
+          const std::uint32_t sad = ShiftedSad(current, stored, shift, bound_int, vshift);
+          const double score = sad / norm;
+          if (sad <= bound_int) {
+            if (!best.exact || score < best.score) {
+              best.score = score;
+              best.shift = shift;
+              best.vshift = vshift;
+              best.exact = true;
+              bound = std::min(bound, score);
+            }
+          } else {
+            lower_bound = std::min(lower_bound, score);
+          }
         }
-      } else {
-        lower_bound = std::min(lower_bound, score);
       }
     }
   }

@@ -51,6 +51,46 @@ TEST(ViewTemplate, SimdSadEqualsReferenceForEveryShiftAndWidth) {
   }
 }
 
+std::uint32_t ReferenceSad2(const ViewTemplate& a, const ViewTemplate& b, int dx, int dy) {
+  std::uint32_t sum = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      const int xa = x + dx, ya = y + dy;
+      if (xa < 0 || xa >= a.width || ya < 0 || ya >= a.height) continue;
+      sum += static_cast<std::uint32_t>(std::abs(int(a.row(ya)[xa]) - int(b.row(y)[x])));
+    }
+  return sum;
+}
+
+TEST(ViewTemplate, VerticalShiftSadEqualsReference) {
+  LocalViewOptions o;
+  o.template_width = 40;
+  o.template_height = 11;
+  const ViewTemplate a = MakeTemplate(RandomScene(12), o);
+  const ViewTemplate b = MakeTemplate(RandomScene(13), o);
+  for (int dy = -3; dy <= 3; ++dy)
+    for (int dx = -5; dx <= 5; ++dx) {
+      EXPECT_EQ(ShiftedSad(a, b, dx, 1u << 30, dy), ReferenceSad2(a, b, dx, dy))
+          << "dx " << dx << " dy " << dy;
+      EXPECT_EQ(OverlapPixels(a, dx, dy), (40 - std::abs(dx)) * (11 - std::abs(dy)));
+    }
+}
+
+TEST(ViewTemplate, VerticalShiftSearchFindsAPitchChange) {
+  LocalViewOptions o;
+  const cv::Mat img = RandomScene(14);
+  // The camera pitched: the scene moves down by about one template row (crop 122 px / 16 rows).
+  cv::Mat moved;
+  const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, 0, 0, 1, 8);
+  cv::warpAffine(img, moved, m, img.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+  const ViewTemplate stored = MakeTemplate(img, o);
+  const ViewTemplate now = MakeTemplate(Perturb(moved, 15, 2.0), o);
+  const ShiftMatch flat = MatchShifted(now, stored, o.max_shift, 1, 2.0, 0);
+  const ShiftMatch searched = MatchShifted(now, stored, o.max_shift, 1, 2.0, 1);
+  EXPECT_EQ(searched.vshift, 1);
+  EXPECT_LT(searched.score, 0.5 * flat.score);
+}
+
 TEST(ViewTemplate, EarlyTerminationGivesALowerBoundAboveTheBound) {
   LocalViewOptions o;
   const ViewTemplate a = MakeTemplate(RandomScene(4), o);

@@ -27,7 +27,9 @@ struct LocalViewOptions {
   int patch_radius = 4;          ///< patch normalisation half size, template pixels (0 = off)
   int max_shift = 6;             ///< horizontal shift search range, +- template columns
   int shift_step = 1;            ///< shift search step, template columns
-  double match_threshold = 0.085;  ///< mean abs difference (0..1) below which a template matches
+  int max_vshift = 1;            ///< vertical shift search range, +- template rows
+  int vshift_candidates = 32;    ///< ... searched only for this many best cells without it
+  double match_threshold = 0.080;  ///< mean abs difference (0..1) below which a template matches
   double max_score_ratio = 1.0;    ///< also require score < ratio * second_score (1 = off)
   int min_rematch_frames = 100;    ///< templates younger than this many frames are not candidates
   int competitor_exclusion_frames = 50;  ///< second_score skips templates this close to the best
@@ -36,6 +38,15 @@ struct LocalViewOptions {
   double max_saturated_fraction = 0.4;   ///< refuse images with more saturated pixels than this
   int dark_level = 5;                    ///< grey level counted as black
   double max_dark_fraction = 0.6;        ///< refuse images with more black pixels than this
+  // Sequence matching (SeqSLAM-style): a frame also re-activates cell j when the last
+  // sequence_length frames, compared with the cells created just before j (at the relative
+  // speeds sequence_speeds), score a mean below sequence_threshold. 1 = single frames only.
+  int sequence_length = 10;
+  double sequence_threshold = 0.086;  ///< mean score of the aligned sequence below which it matches
+  double sequence_max_ratio = 1.0;    ///< also best < ratio * best other place's sequence (1 = off)
+  std::vector<double> sequence_speeds{0.7, 0.85, 1.0, 1.2,
+                                      1.4};  ///< first-visit cells per current frame to try
+  double score_cap = 0.15;  ///< scores are exact below this (early termination above it)
 };
 void ReadOptions(config::Reader& r, LocalViewOptions* o);
 
@@ -67,6 +78,14 @@ class LocalViewCells {
   ImageQuality last_quality() const { return last_quality_; }
   // Shift (template columns) of the last match or best candidate.
   int last_shift() const { return last_shift_; }
+  // Best mean sequence score of the last frame given to Step (1 when sequence matching is off
+  // or the history is too short) and whether the re-activation came from the sequence test
+  // only (the frame alone scored above match_threshold).
+  double last_sequence_score() const { return last_sequence_score_; }
+  bool last_by_sequence() const { return last_by_sequence_; }
+  // Cell with the best single-frame score for the last frame given to Step, matched or not
+  // (-1 when there was no candidate): for precision/recall curves in evidence tools.
+  long last_best_id() const { return last_best_id_; }
 
   const std::vector<ViewCell>& cells() const { return cells_; }
   std::size_t size() const { return cells_.size(); }
@@ -89,13 +108,33 @@ class LocalViewCells {
     double score = 1.0;
     int shift = 0;
   };
-  // Best and best competing eligible templates for `current`.
+  // Scores of one frame against every cell that existed then (capped at score_cap; cells that
+  // were not eligible hold the cap), for the sequence test of the following frames.
+  struct Row {
+    std::uint64_t frame_seq = 0;
+    std::vector<float> scores;
+  };
+  // What Decide found besides the activation (Step keeps it).
+  struct Decision {
+    ViewActivation out;
+    int shift = 0;
+    double sequence_score = 1.0;
+    bool by_sequence = false;
+    long best_id = -1;
+    Row row;
+  };
+  // Best and best competing eligible templates for `current`; fills row (capped scores).
   void FindBest(const ViewTemplate& current, std::uint64_t frame_seq, Candidate* best,
-                Candidate* second) const;
-  ViewActivation Evaluate(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left,
-                          ViewTemplate* current, ImageQuality* quality, int* shift) const;
-  ViewActivation Decide(std::uint64_t frame_seq, std::int64_t t_ns, const ViewTemplate& current,
-                        int* shift) const;
+                Candidate* second, Row* row) const;
+  // Best aligned sequence ending in `row` (index npos when none) and the best other place's.
+  void FindSequence(const Row& row, Candidate* best, Candidate* second) const;
+  // Mean capped score of the sequence ending at cell j (current frame) at speed v; inf if the
+  // cells before j are not a contiguous stretch of one drive.
+  double SequenceScore(const Row& row, std::uint32_t j, double v) const;
+  bool Evaluate(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left,
+                ViewTemplate* current, ImageQuality* quality, Decision* d) const;
+  Decision Decide(std::uint64_t frame_seq, std::int64_t t_ns, const ViewTemplate& current) const;
+  void Commit(Decision&& d, ViewTemplate&& current);
   bool Eligible(const ViewCell& c, std::uint64_t frame_seq) const;
   bool Competes(const ViewCell& c, const ViewCell& best) const;
 
@@ -103,6 +142,12 @@ class LocalViewCells {
   std::vector<ViewCell> cells_;
   ImageQuality last_quality_ = ImageQuality::kOk;
   int last_shift_ = 0;
+  double last_sequence_score_ = 1.0;
+  bool last_by_sequence_ = false;
+  long last_best_id_ = -1;
+  // Rows of the last sequence_length - 1 valid frames, oldest first (not serialised: after a
+  // restart sequence matching resumes once the history has refilled).
+  std::vector<Row> history_;
 };
 
 }  // namespace cogmap::localview

@@ -42,26 +42,29 @@ struct ViewTemplate {
 // [-3, 3] sigma to [0, 255], as OpenRatSLAM maps it to [0, 1]). Deterministic.
 ViewTemplate MakeTemplate(const cv::Mat& left, const LocalViewOptions& o);
 
-// Sum of absolute differences between `current` shifted by `shift` columns and `stored`
-// (current column x + shift against stored column x), over the overlap. Stops as soon as the
-// partial sum exceeds `bound` (returns a value > bound, a lower bound of the full SAD).
+// Sum of absolute differences between `current` shifted by `shift` columns and `vshift` rows
+// and `stored` (current pixel (x + shift, y + vshift) against stored (x, y)), over the overlap.
+// Stops as soon as the partial sum exceeds `bound` (returns a value > bound, a lower bound of
+// the full SAD).
 std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored, int shift,
-                         std::uint32_t bound);
+                         std::uint32_t bound, int vshift = 0);
 
-// Number of pixels compared at `shift`.
-inline int OverlapPixels(const ViewTemplate& t, int shift) {
-  return (t.width - (shift < 0 ? -shift : shift)) * t.height;
+// Number of pixels compared at `shift` (columns) and `vshift` (rows).
+inline int OverlapPixels(const ViewTemplate& t, int shift, int vshift = 0) {
+  return (t.width - (shift < 0 ? -shift : shift)) * (t.height - (vshift < 0 ? -vshift : vshift));
 }
 
 struct ShiftMatch {
   double score = 1.0;  ///< mean absolute difference in [0, 1] (1 = as different as possible)
   int shift = 0;       ///< best shift, template columns
+  int vshift = 0;      ///< best vertical shift, template rows
   bool exact = true;   ///< false: search stopped early, score is only a lower bound > bound
 };
 
-// Best score over shifts -max_shift..max_shift (step shift_step); stops early once every shift
-// is known to be worse than `bound_score`.
+// Best score over shifts -max_shift..max_shift (step shift_step) and vertical shifts
+// -max_vshift..max_vshift rows (camera pitch and height differ between visits); stops early
+// once every shift is known to be worse than `bound_score`.
 ShiftMatch MatchShifted(const ViewTemplate& current, const ViewTemplate& stored, int max_shift,
-                        int shift_step, double bound_score);
+                        int shift_step, double bound_score, int max_vshift = 0);
 
 }  // namespace cogmap::localview
