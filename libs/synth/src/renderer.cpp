@@ -284,7 +284,7 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
   cv::Mat image(h, w, CV_8UC1);
   if (depth) depth->create(h, w, CV_32F);
   const Eigen::Matrix3f R = T_w_cam.linear().cast<float>();
-  const RayOrigin origin = world_->Origin(T_w_cam.translation().cast<float>());
+  const RayOrigin origin = world_->ImageOrigin(T_w_cam.translation().cast<float>());
   const float fx = static_cast<float>(calib_.fx), fy = static_cast<float>(calib_.fy);
   const float cx = static_cast<float>(calib_.cx), cy = static_cast<float>(calib_.cy);
   const Exposure exposure = ExposureAt(frame_index);

@@ -186,6 +186,26 @@ TEST(Renderer, SameInputsAndSeedGiveIdenticalBytes) {
   EXPECT_GT(cv::norm(a.left, d.left, cv::NORM_L1) / a.left.total(), 5.0);  // other world
 }
 
+TEST(DatasetWriter, PngIsLosslessAtEveryLevel) {
+  const Route city = MakeCityRoute(CityOptions{}, 1.65);
+  auto world = std::make_shared<const World>(city.poses, WorldOptions{});
+  const cv::Mat image =
+      StereoRenderer(world, SmallCalib(), PhotometricOptions{}).Render(3, city.poses[40]).left;
+  cv::Mat odd(7, 5, CV_8UC1);  // tiny, every byte value step including the wrap-around
+  for (int i = 0; i < 35; ++i) odd.data[i] = static_cast<std::uint8_t>(i * 97 + (i % 2) * 255);
+  for (const cv::Mat& m : {image, odd}) {
+    for (int level : {0, 1, 3, 6, 9}) {
+      const std::vector<std::uint8_t> png = EncodePng(m, level);
+      const cv::Mat back = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+      ASSERT_EQ(back.type(), CV_8UC1) << "level " << level;
+      ASSERT_EQ(back.size(), m.size());
+      EXPECT_EQ(cv::norm(back, m, cv::NORM_INF), 0.0) << "level " << level;
+    }
+  }
+  // Compressed levels are smaller than the stored (level 0) image.
+  EXPECT_LT(EncodePng(image, 1).size(), EncodePng(image, 0).size() * 3 / 4);
+}
+
 TEST(Renderer, BytesDoNotDependOnTheThreadCount) {
   // Rows are rendered as parallel tasks; every pixel must be a pure function of its inputs.
   const Route city = MakeCityRoute(CityOptions{}, 1.65);

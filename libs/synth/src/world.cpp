@@ -600,6 +600,142 @@ bool World::SkipBlock(float gx, float gz, float dx, float dz, float inv_dx, floa
   return !std::isinf(*t) && *ix >= 0 && *ix < grid_nx_ && *iz >= 0 && *iz < grid_nz_;
 }
 
+namespace {
+
+constexpr int kHorizonBins = 2048;
+
+// Pseudo-angle of the 2D direction (x, z) in [0, 4): monotonic in the true angle, no atan2.
+float PseudoAngle(float x, float z) {
+  const float sum = std::abs(x) + std::abs(z);
+  if (sum == 0) return 0;
+  const float p = x / sum;
+  return z >= 0 ? 1.0f - p : 3.0f + p;
+}
+
+int HorizonBin(float x, float z) {
+  return std::min(kHorizonBins - 1, static_cast<int>(PseudoAngle(x, z) * (kHorizonBins / 4.0f)));
+}
+
+}  // namespace
+
+RayOrigin World::ImageOrigin(const Eigen::Vector3f& o) const {
+  RayOrigin r = Origin(o);
+  r.horizon.assign(kHorizonBins, 0.0f);
+  r.horizon_top.assign(kHorizonBins, 0.0f);
+  const float reach = static_cast<float>(options_.max_distance);
+  // Raises the bound over the azimuth range of the 2D points corners[0..n) (seen from o, all
+  // within less than 180 degrees of each other) to h / near.
+  auto raise = [&](const Eigen::Vector2f* corners, int n, float h, float near) {
+    const float ref = PseudoAngle(corners[0].x(), corners[0].y());
+    float lo = 0, hi = 0;
+    for (int k = 1; k < n; ++k) {
+      float delta = PseudoAngle(corners[k].x(), corners[k].y()) - ref;
+      delta -= delta > 2.0f ? 4.0f : (delta <= -2.0f ? -4.0f : 0.0f);
+      lo = std::min(lo, delta);
+      hi = std::max(hi, delta);
+    }
+    // One bin of margin each side against rounding.
+    const int b0 = static_cast<int>(std::floor((ref + lo) * (kHorizonBins / 4.0f))) - 1;
+    const int b1 = static_cast<int>(std::floor((ref + hi) * (kHorizonBins / 4.0f))) + 1;
+    const float tan_top = h / near;
+    for (int k = b0; k <= b1; ++k) {
+      float& bin =
+          r.horizon[static_cast<std::size_t>((k % kHorizonBins + kHorizonBins) % kHorizonBins)];
+      bin = std::max(bin, tan_top);
+      float& top = r.horizon_top[static_cast<std::size_t>(&bin - r.horizon.data())];
+      top = std::max(top, h);
+    }
+  };
+  float free2 = kInf;  // squared 2D distance to the nearest footprint
+  for (const Shape& s : shapes_) {
+    if (s.kind == ShapeKind::kBox) {
+      const float ox = o.x() - s.cx, oz = o.z() - s.cz;
+      const float ex = std::max(0.0f, std::abs(ox * s.cos_yaw + oz * s.sin_yaw) - s.half_x);
+      const float ez = std::max(0.0f, std::abs(-ox * s.sin_yaw + oz * s.cos_yaw) - s.half_z);
+      free2 = std::min(free2, ex * ex + ez * ez);
+    } else {
+      const float e = std::max(0.0f, std::hypot(o.x() - s.cx, o.z() - s.cz) - s.half_x);
+      free2 = std::min(free2, e * e);
+    }
+  }
+  // 1 mm and 0.1 % margin against rounding.
+  r.free_radius = std::max(0.0f, std::sqrt(free2) * 0.999f - 1e-3f);
+  for (const Shape& s : shapes_) {
+    const float h = o.y() - s.y_top;  // top above the camera (y down)
+    if (h <= 0) continue;             // a rising ray never reaches it
+    // Every point of the shape is at least `near` away (2D) and h above the camera at most,
+    // so a ray rising faster than h / near passes above it.
+    const float cx = s.cx - o.x(), cz = s.cz - o.z();
+    const float radius = s.kind == ShapeKind::kBox ? std::hypot(s.half_x, s.half_z) : s.half_x;
+    const float dist = std::hypot(cx, cz);
+    if (dist - radius >= reach) continue;
+    if (s.kind != ShapeKind::kBox) {
+      const float near = dist - radius;
+      if (near < 0.25f) {  // camera (almost) inside the footprint: no bound at all
+        r.horizon.clear();
+        r.horizon_top.clear();
+        return r;
+      }
+      // Square around the circle: its corners span the circle's azimuth range.
+      const Eigen::Vector2f sq[4] = {{cx - radius, cz - radius},
+                                     {cx + radius, cz - radius},
+                                     {cx - radius, cz + radius},
+                                     {cx + radius, cz + radius}};
+      if (near > 1.5f * radius) {
+        raise(sq, 4, h, near);
+        continue;
+      }
+    }
+    // Boxes (and circles seen from close by, as their bounding square): pieces of <= 4 m a side,
+    // each with its exact distance, so a long facade close by raises only its own azimuths.
+    const bool box = s.kind == ShapeKind::kBox;
+    const float hx = box ? s.half_x : s.half_x, hz = box ? s.half_z : s.half_x;
+    const float cs = box ? s.cos_yaw : 1.0f, sn = box ? s.sin_yaw : 0.0f;
+    const int nx = std::max(1, static_cast<int>(std::ceil(hx / 2.0f)));
+    const int nz = std::max(1, static_cast<int>(std::ceil(hz / 2.0f)));
+    // Camera in the box frame (local x along (cs, sn)).
+    const float ox = -cx * cs - cz * sn, oz = cx * sn - cz * cs;
+    for (int i = 0; i < nx; ++i) {
+      const float x0 = -hx + 2 * hx * i / nx, x1 = -hx + 2 * hx * (i + 1) / nx;
+      for (int j = 0; j < nz; ++j) {
+        const float z0 = -hz + 2 * hz * j / nz, z1 = -hz + 2 * hz * (j + 1) / nz;
+        const float ex = std::max({x0 - ox, ox - x1, 0.0f}),
+                    ez = std::max({z0 - oz, oz - z1, 0.0f});
+        const float near = std::hypot(ex, ez);
+        if (near >= reach) continue;
+        if (near < 0.25f) {
+          r.horizon.clear();
+          r.horizon_top.clear();
+          return r;
+        }
+        Eigen::Vector2f corners[4];
+        int k = 0;
+        for (float lx : {x0, x1})
+          for (float lz : {z0, z1})
+            corners[k++] = Eigen::Vector2f(cx + lx * cs - lz * sn, cz + lx * sn + lz * cs);
+        raise(corners, 4, h, near);
+      }
+    }
+  }
+  return r;
+}
+
+float World::RisingLimit(const RayOrigin& origin, const Eigen::Vector3f& d) const {
+  if (d.y() >= 0) return kInf;
+  // Above every shape beyond the height of the tallest one (y down).
+  float limit = (top_y_ - origin.o.y()) / d.y();
+  if (origin.horizon.empty()) return limit;
+  const auto bin = static_cast<std::size_t>(HorizonBin(d.x(), d.z()));
+  // tan(elevation) = -d.y / |d_xz| above the bin's bound: no shape at all (compared squared,
+  // 0.1 % margin).
+  const float bound = origin.horizon[bin];
+  if (d.y() * d.y() > bound * bound * (d.x() * d.x() + d.z() * d.z()) * 1.002f + 1e-12f) {
+    return -1.0f;
+  }
+  // The ray keeps its azimuth: above the tallest shape of its bin, it is above all of them.
+  return std::min(limit, origin.horizon_top[bin] * 1.001f / -d.y());
+}
+
 Hit World::Trace(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max) const {
   const Eigen::Vector3f& o = origin.o;
   Hit hit;
@@ -619,7 +755,14 @@ Hit World::Trace(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max)
     t1 = std::min(t1, b);
     return t0 < t1;
   };
-  if (clip(gx, inv_dx, static_cast<float>(grid_nx_)) &&
+  // A rising ray is above every shape beyond t_top: sky rays stop walking early (or never start).
+  const float t_top = RisingLimit(origin, d);
+  // No footprint within free_radius (2D) of the origin: the walk starts there.
+  if (origin.free_radius > 0) {
+    const float flat = std::sqrt(d.x() * d.x() + d.z() * d.z());
+    if (flat > 0) t0 = origin.free_radius / flat;
+  }
+  if (t_top >= 0 && clip(gx, inv_dx, static_cast<float>(grid_nx_)) &&
       clip(gz, inv_dz, static_cast<float>(grid_nz_))) {
     const float sx = gx + dx * t0, sz = gz + dz * t0;
     int ix = std::clamp(static_cast<int>(sx), 0, grid_nx_ - 1);
@@ -634,9 +777,7 @@ Hit World::Trace(const RayOrigin& origin, const Eigen::Vector3f& d, float t_max)
     float t_in = t0;
     Eigen::Vector3f n(0, -1, 0);
     int face = 0;
-    // A rising ray (y down) is above every shape beyond t_top: sky rays stop walking early.
     const bool rising = d.y() < 0;
-    const float t_top = rising ? (top_y_ - o.y()) / d.y() : kInf;
     const int cell_step_z = step_z * grid_nx_;
     std::size_t c = static_cast<std::size_t>(iz) * grid_nx_ + ix;
     while (t_in < best && t_in <= t_top) {

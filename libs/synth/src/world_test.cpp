@@ -2,6 +2,8 @@
 #include <cogmap/synth/world.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "test_util.h"
 
 namespace cogmap::synth {
@@ -83,6 +85,40 @@ TEST(World, TraceFindsBoxAndGround) {
   EXPECT_NEAR(h.t, 1.65, 1e-3);
   // Upwards: sky.
   EXPECT_EQ(world.Trace({0, 0, 0}, {0, -1, 1}, 200).kind, HitKind::kSky);
+}
+
+TEST(World, ImageOriginBoundsDoNotChangeAnyHit) {
+  // ImageOrigin adds a horizon bound and a free radius that let rays skip parts of the grid
+  // walk; every hit must stay exactly the one found without them.
+  const World world(City().poses, WorldOptions{});
+  int sky_skipped = 0, rays = 0;
+  for (std::size_t i = 0; i < City().poses.size(); i += 397) {
+    const Eigen::Isometry3d& T = City().poses[i];
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    for (const Eigen::Vector3f& o :
+         {Eigen::Vector3f(T.translation().cast<float>()),
+          Eigen::Vector3f(T.translation().cast<float>() + R * Eigen::Vector3f(0.54f, 0, 0))}) {
+      const RayOrigin plain = world.Origin(o), image = world.ImageOrigin(o);
+      ASSERT_FALSE(image.horizon.empty());
+      EXPECT_GT(image.free_radius, 1.0f);
+      for (int v = 0; v < 376; v += 5) {
+        for (int u = 0; u < 1241; u += 7) {
+          const Eigen::Vector3f d =
+              R * Eigen::Vector3f((u - 607.2f) / 718.9f, (v - 185.2f) / 718.9f, 1.0f);
+          const float t_max = 220.0f / d.norm();
+          const Hit a = world.Trace(plain, d, t_max), b = world.Trace(image, d, t_max);
+          ASSERT_EQ(a.kind, b.kind) << "pose " << i << " pixel " << u << ", " << v;
+          ASSERT_EQ(a.t, b.t);
+          ASSERT_EQ(a.shape, b.shape);
+          ASSERT_EQ(a.face, b.face);
+          ++rays;
+          sky_skipped += a.kind == HitKind::kSky && world.RisingLimit(image, d) < 0;
+        }
+      }
+    }
+  }
+  std::printf("%d rays, %d sky rays skip the walk\n", rays, sky_skipped);
+  EXPECT_GT(sky_skipped, rays / 50);
 }
 
 TEST(World, RejectsEmptyRoute) { EXPECT_THROW(World({}, WorldOptions{}), std::invalid_argument); }

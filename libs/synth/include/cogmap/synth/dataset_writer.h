@@ -20,7 +20,7 @@ struct DatasetJob {
   std::vector<double> times;             ///< s, one per pose, written to times.txt
   std::uint64_t first_frame_index = 0;   ///< frame index (noise, exposure) of poses[0]
   std::uint64_t frame_stride = 1;        ///< frame index step between consecutive poses
-  int png_compression = 1;               ///< cv::IMWRITE_PNG_COMPRESSION
+  int png_compression = 1;               ///< zlib level 0..9 (see EncodePng)
 };
 
 // Called after each finished frame with (frames done, total), from a worker thread, serialised.
@@ -31,7 +31,8 @@ using ProgressFn = std::function<void(std::size_t done, std::size_t total)>;
 void WriteDataset(const StereoRenderer& renderer, const DatasetJob& job, const std::string& out_dir,
                   const ProgressFn& progress = {});
 
-// PNG encoding with the given compression level (the expensive half of writing a frame).
+// PNG encoding with zlib level `compression` (0..9); 8-bit grey images use the Sub row filter
+// and, at levels 1-3, Huffman-only coding (fast; lossless like any PNG).
 std::vector<std::uint8_t> EncodePng(const cv::Mat& image, int compression);
 
 // A grid of `images` (grey), each scaled to `tile_width`, `columns` per row, with a thin gap.

@@ -51,6 +51,12 @@ struct Hit {
 struct RayOrigin {
   Eigen::Vector3f o;
   float ground_y = 0, dydx = 0, dydz = 0;
+  // Optional (World::ImageOrigin): per azimuth bin an upper bound of tan(elevation) of every
+  // shape seen from o. A rising ray above it cannot hit a shape and skips the grid walk (sky
+  // rays otherwise walk ~20 cells each), and the greatest height of those shapes above o: a
+  // rising ray stops walking once above it. Empty: no bound.
+  std::vector<float> horizon, horizon_top;
+  float free_radius = 0;  ///< no shape footprint within this 2D distance of o (ImageOrigin)
 };
 
 class World {
@@ -74,7 +80,12 @@ class World {
     r.ground_y = GroundY(o.x(), o.z(), &r.dydx, &r.dydz);
     return r;
   }
+  // As Origin(o) plus the horizon bound, for the many rays of an image (costs a pass over the
+  // shapes); Trace gives the same hits from either.
+  RayOrigin ImageOrigin(const Eigen::Vector3f& o) const;
 
+  // Ray parameter beyond which a ray cannot hit a shape (rising rays); negative: no shape at all.
+  float RisingLimit(const RayOrigin& origin, const Eigen::Vector3f& d) const;
   // Ground surface y (down) and its gradient dy/dx, dy/dz at world (x, z).
   float GroundY(float x, float z, float* dydx = nullptr, float* dydz = nullptr) const {
     return ground_.Sample(x, z, dydx, dydz);
