@@ -55,8 +55,11 @@ vshift_candidates: 32
 match_threshold: 0.080
 
 # Ratio test: the best template must also score below ratio * second_score (the best other
-# place). 1.0 = off.
-max_score_ratio: 1.0
+# place). 1.0 = off. The built-in city has look-alike streets: localview_evidence on the
+# half-res city (3551 frames, threshold 0.080, no sequence test): ratio 1.0 -> 91.8 % correct
+# (438/477), 0.9 -> 93.9 %, 0.8 -> 99.77 % (426/427, same-direction recall 78.9 %); on
+# synthetic 00 (4541 frames) 0.8 -> 100 % (645/645), recall 70.7 %.
+max_score_ratio: 0.8
 
 # Templates younger than this many frames are not candidates: consecutive frames of a drive
 # never count as revisits (10 s at KITTI's 10 Hz; KITTI 00's revisits are >= 300 frames apart).
@@ -77,7 +80,10 @@ competitor_exclusion_frames: 50
 # Without the vertical search (earlier run, threshold 0.085): 0.085 -> recall 57.4 -> 60.3 %,
 # 0.090 -> 62.4 % at the same 5 wrong, 0.095 -> 90 % precision (look-alike streets match as
 # whole sequences), so the sequence threshold stays close to match_threshold.
-sequence_length: 10
+# OFF by default (1): on the city the sequence test admits whole look-alike streets —
+# ratio 0.8, sequence_threshold 0.082/0.084/0.086 (sequence ratio 0.8): 98.87/98.88/98.65 %
+# correct, below the 99 % bar, while synthetic 00 stays at 100 % (recall 75.8-76.8 %).
+sequence_length: 1
 sequence_threshold: 0.086
 sequence_max_ratio: 1.0      # ratio test on sequences (best < ratio * best other place); off
 sequence_speeds: [0.7, 0.85, 1.0, 1.2, 1.4]

@@ -30,7 +30,7 @@ struct LocalViewOptions {
   int max_vshift = 1;            ///< vertical shift search range, +- template rows
   int vshift_candidates = 32;    ///< ... searched only for this many best cells without it
   double match_threshold = 0.080;  ///< mean abs difference (0..1) below which a template matches
-  double max_score_ratio = 1.0;    ///< also require score < ratio * second_score (1 = off)
+  double max_score_ratio = 0.8;    ///< also require score < ratio * second_score (1 = off)
   int min_rematch_frames = 100;    ///< templates younger than this many frames are not candidates
   int competitor_exclusion_frames = 50;  ///< second_score skips templates this close to the best
   double min_image_stddev = 6.0;         ///< grey levels; lower contrast = uniform image, refused
@@ -41,7 +41,7 @@ struct LocalViewOptions {
   // Sequence matching (SeqSLAM-style): a frame also re-activates cell j when the last
   // sequence_length frames, compared with the cells created just before j (at the relative
   // speeds sequence_speeds), score a mean below sequence_threshold. 1 = single frames only.
-  int sequence_length = 10;
+  int sequence_length = 1;  // 1 = off (config/localview.yaml: look-alike streets of the city)
   double sequence_threshold = 0.086;  ///< mean score of the aligned sequence below which it matches
   double sequence_max_ratio = 1.0;    ///< also best < ratio * best other place's sequence (1 = off)
   std::vector<double> sequence_speeds{0.7, 0.85, 1.0, 1.2,
