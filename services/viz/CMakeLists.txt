@@ -13,7 +13,9 @@ cogmap_test(NAME viz_test SOURCES test/viz_test.cpp DEPS cogmap_viz LABELS viz)
 if(COGMAP_BUILD_TESTS)
   add_test(NAME viz_browser_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/viz_browser_test.sh
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(viz_browser_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+  # RUN_SERIAL: the test measures the page's update rate on the wall clock; with other tests on
+  # the two cores headless Chromium was starved (4.8 page updates/s once, 6.4-9 when alone).
+  set_tests_properties(viz_browser_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     LABELS "multiprocess;viz"
     ENVIRONMENT "COGMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};COGMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin")
 endif()
