@@ -1,5 +1,7 @@
 #include "snapshot.h"
 
+#include <cogmap/plot/figure.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -11,19 +13,11 @@ constexpr int kPanel = 240;  // px, height of every panel
 // A float array [rows][cols] as a colour-mapped panel of height kPanel with a title.
 cv::Mat Panel(const std::vector<float>& data, int rows, int cols, const std::string& title,
               int width) {
-  cv::Mat m(rows, cols, CV_32F);
-  if (static_cast<int>(data.size()) == rows * cols)
-    std::memcpy(m.data, data.data(), data.size() * 4);
-  else
-    m.setTo(0);
-  double lo, hi;
-  cv::minMaxLoc(m, &lo, &hi);
-  cv::Mat grey;
-  m.convertTo(grey, CV_8U, hi > lo ? 255.0 / (hi - lo) : 0.0,
-              hi > lo ? -lo * 255.0 / (hi - lo) : 0);
-  cv::Mat colour, big;
-  cv::applyColorMap(grey, colour, cv::COLORMAP_JET);
-  cv::resize(colour, big, cv::Size(width, kPanel), 0, 0, cv::INTER_NEAREST);
+  const std::vector<float> zeros(static_cast<std::size_t>(rows) * cols, 0.0f);
+  const bool shaped = static_cast<int>(data.size()) == rows * cols;
+  cv::Mat big;
+  cv::resize(plot::HeatMap(shaped ? data.data() : zeros.data(), rows, cols), big,
+             cv::Size(width, kPanel), 0, 0, cv::INTER_NEAREST);
   cv::Mat framed(kPanel + 24, width, CV_8UC3, cv::Scalar(255, 255, 255));
   big.copyTo(framed(cv::Rect(0, 24, width, kPanel)));
   cv::putText(framed, title, {4, 17}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);

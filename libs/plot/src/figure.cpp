@@ -36,6 +36,29 @@ cv::Size TextSize(const std::string& s, double scale = kFontScale) {
 
 }  // namespace
 
+cv::Mat HeatMap(const float* data, int rows, int cols, int scale) {
+  // applyColorMap rebuilds its 256-entry table on every call (most of the cost of a small
+  // panel): build the jet table once and map with cv::LUT.
+  static const cv::Mat lut = [] {
+    cv::Mat ramp(1, 256, CV_8U), table;
+    for (int i = 0; i < 256; ++i) ramp.at<unsigned char>(0, i) = static_cast<unsigned char>(i);
+    cv::applyColorMap(ramp, table, cv::COLORMAP_JET);
+    return table;
+  }();
+  const cv::Mat m(rows, cols, CV_32F, const_cast<float*>(data));
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(m, &lo, &hi);
+  const double a = hi > lo ? 255.0 / (hi - lo) : 0.0;
+  cv::Mat grey, bgr, colour;
+  m.convertTo(grey, CV_8U, a, -lo * a);
+  cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+  cv::LUT(bgr, lut, colour);
+  if (scale <= 1) return colour;
+  cv::Mat big;
+  cv::resize(colour, big, cv::Size(cols * scale, rows * scale), 0, 0, cv::INTER_NEAREST);
+  return big;
+}
+
 cv::Scalar Colormap(double t) {
   t = std::clamp(std::isfinite(t) ? t : 0.0, 0.0, 1.0);
   cv::Mat1b v(1, 1, static_cast<unsigned char>(std::lround(255 * t)));

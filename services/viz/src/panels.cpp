@@ -20,44 +20,11 @@ void Label(cv::Mat* img, const std::string& s, cv::Point p, double scale = 0.45,
   cv::putText(*img, s, p, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
 }
 
-// Grey 0..255 of `m` (CV_32F) over [lo, hi]; a flat array maps to 0.
-cv::Mat Normalise(const cv::Mat& m, double lo, double hi) {
-  cv::Mat grey;
-  const double a = hi > lo ? 255.0 / (hi - lo) : 0.0;
-  m.convertTo(grey, CV_8U, a, -lo * a);
-  return grey;
-}
-
-// applyColorMap rebuilds its 256-entry table on every call (most of the cost of a small panel):
-// build the jet table once and map with cv::LUT.
-cv::Mat Jet(const cv::Mat& grey) {
-  static const cv::Mat lut = [] {
-    cv::Mat ramp(1, 256, CV_8U), table;
-    for (int i = 0; i < 256; ++i) ramp.at<unsigned char>(0, i) = static_cast<unsigned char>(i);
-    cv::applyColorMap(ramp, table, cv::COLORMAP_JET);
-    return table;
-  }();
-  cv::Mat bgr, out;
-  cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
-  cv::LUT(bgr, lut, out);
-  return out;
-}
-
 bool Shaped(std::size_t size, std::uint64_t expected) {
   return expected > 0 && expected < (1u << 26) && size == expected;
 }
 
 }  // namespace
-
-cv::Mat Heat(const float* data, int rows, int cols, int scale) {
-  const cv::Mat m(rows, cols, CV_32F, const_cast<float*>(data));
-  double lo = 0, hi = 0;
-  cv::minMaxLoc(m, &lo, &hi);
-  cv::Mat colour = Jet(Normalise(m, lo, hi)), big;
-  if (scale <= 1) return colour;
-  cv::resize(colour, big, cv::Size(cols * scale, rows * scale), 0, 0, cv::INTER_NEAREST);
-  return big;
-}
 
 cv::Mat Placeholder(int width, int height, const std::string& text) {
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(90, 90, 90));
@@ -79,7 +46,7 @@ cv::Mat HdPanel(const msg::HdState& s) {
   const int cols = static_cast<int>(nt), rows = static_cast<int>(nn);
   // Native resolution (the page scales it up, pixelated); row 0 marks the readout heading.
   cv::Mat img(rows + 1, cols, CV_8UC3, cv::Scalar(40, 40, 40));
-  Heat(s.activity().data(), rows, cols, 1).copyTo(img(cv::Rect(0, 1, cols, rows)));
+  plot::HeatMap(s.activity().data(), rows, cols).copyTo(img(cv::Rect(0, 1, cols, rows)));
   const double psi = std::fmod(std::fmod(s.heading(), 2 * M_PI) + 2 * M_PI, 2 * M_PI);
   const int x = std::min(cols - 1, static_cast<int>(psi / (2 * M_PI) * cols));
   img.at<cv::Vec3b>(0, x) = cv::Vec3b(255, 255, 255);
@@ -89,7 +56,7 @@ cv::Mat HdPanel(const msg::HdState& s) {
 cv::Mat GridSheetPanel(const msg::GridState& s) {
   const std::uint64_t n = s.n_theta();
   if (!Shaped(s.sheet().size(), n * n)) return Placeholder(200, 200, "malformed GridState");
-  return Heat(s.sheet().data(), static_cast<int>(n), static_cast<int>(n), 1);
+  return plot::HeatMap(s.sheet().data(), static_cast<int>(n), static_cast<int>(n));
 }
 
 std::pair<int, int> PeakVelocitySlice(const msg::GridState& s) {
@@ -113,10 +80,7 @@ cv::Mat GridConjunctivePanel(const msg::GridState& s) {
   const int side = v * tile + (v - 1) * gap;
   cv::Mat img(side, side, CV_8UC3, cv::Scalar(40, 40, 40));
   // One colour scale over all slices: how activity spreads over velocity is the point.
-  const cv::Mat all(v * v * n, n, CV_32F, const_cast<float*>(s.activity().data()));
-  double lo = 0, hi = 0;
-  cv::minMaxLoc(all, &lo, &hi);
-  const cv::Mat colour = Jet(Normalise(all, lo, hi));  // slices stacked vertically
+  const cv::Mat colour = plot::HeatMap(s.activity().data(), v * v * n, n);  // slices stacked
   for (int k = 0; k < v * v; ++k) {
     const int iy = k / v, ix = k % v;
     colour(cv::Rect(0, k * n, n, n))
@@ -147,7 +111,7 @@ cv::Mat PlacePanel(const msg::PlaceCode& c, int top_k) {
   for (std::size_t i = 0; i < c.ids().size(); ++i) {
     if (c.ids()[i] < sheet.size()) sheet[c.ids()[i]] = c.rates()[i];
   }
-  cv::Mat img = Heat(sheet.data(), kPlaceSide, kPlaceSide, kCell);
+  cv::Mat img = plot::HeatMap(sheet.data(), kPlaceSide, kPlaceSide, kCell);
   for (const auto& [id, rate] : TopUnits(c, top_k)) {
     if (id >= sheet.size()) continue;
     const cv::Point centre(static_cast<int>(id % kPlaceSide) * kCell + kCell / 2,

@@ -15,6 +15,9 @@ inline const cv::Scalar kBlack(0, 0, 0), kGrey(170, 170, 170), kRed(40, 40, 220)
 
 // Jet-like colour of t in [0, 1] (OpenCV COLORMAP_JET: blue = 0 ... red = 1, as in the paper).
 cv::Scalar Colormap(double t);
+// `data` [rows][cols] colour-mapped (jet) over its own min..max (a flat array is all blue), each
+// cell scale x scale pixels.
+cv::Mat HeatMap(const float* data, int rows, int cols, int scale = 1);
 // Tick positions "nice" for [lo, hi] with about `target` ticks.
 std::vector<double> NiceTicks(double lo, double hi, int target = 6);
 

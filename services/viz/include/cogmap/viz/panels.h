@@ -14,10 +14,8 @@ namespace cogmap::viz {
 
 constexpr int kPlaceSide = 80;  ///< the DG sheet is 80 x 80 granule cells
 
-// `data` [rows][cols] colour-mapped (jet, min..max of the data), each cell scale x scale px.
-// Most panels are sent at native resolution (a few hundred bytes of PNG, next to nothing to
-// encode) and scaled up by the page with image-rendering: pixelated.
-cv::Mat Heat(const float* data, int rows, int cols, int scale);
+// Heat maps (plot::HeatMap) are sent at native resolution (a few hundred bytes of PNG, next to
+// nothing to encode) and scaled up by the page with image-rendering: pixelated.
 // A grey panel with a message (no data yet, malformed sample).
 cv::Mat Placeholder(int width, int height, const std::string& text);
 
