@@ -39,6 +39,23 @@ loop_confirm_window: 4
 # The newest N vertices are never candidates (they share the current code by construction).
 # 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
 loop_exclude_recent: 30
+# Follow a known path: after a closure, a frame that leaves its vertex moves onto a vertex at
+# most follow_hops links away (the old path's next one) when that lies within vertex_distance_m
+# and vertex_turn_rad of the frame's map pose and its code overlaps >= follow_overlap, instead of
+# making a new vertex; the frame keeps its map pose (no snap). Without it a revisit stays
+# localised only while the view keeps matching, and each gap costs a new vertex and a 6-frame
+# re-confirmation. Measured with cogmap-expmap-replay --set follow_hops=N on recorded runs
+# (revisit frames on a first-pass vertex | map ATE SE(3) | closures, all correct):
+#   synthetic 00 half res (4541 frames): 0 -> 62.4 % | 1.641 m | 22;  2 -> 75.0 % | 1.538 m | 5
+#   synthetic 00 full res (4541 frames): 0 -> 61.2 % | 1.786 m | 19;  2 -> 76.4 % | 1.205 m | 5
+#   built-in city, half res (3551):      0 -> 23.1 % | 2.445 m |  9;  2 -> 24.1 % | 2.559 m | 4
+# Hops 3 and 5 gave the same as 2 on synthetic 00; follow_overlap 0.2 / 0.35 / 0.5: 75.9 / 75.0 /
+# 74.2 %, 1.543 / 1.538 / 1.506 m. Followed frames stand within 3.5 m (half) / 4.9 m (full res) of the
+# frame that made their vertex. The frame's heading is not corrected while following (a closure
+# keeps it): with odometry drifting 0.1 rad per lap the frame leaves the path after ~20 m and
+# makes new vertices again (expmap_test FollowingAKnownPath...).
+follow_hops: 2
+follow_overlap: 0.35
 # Heading on a closure: keep = translation-only constraint (keep the current heading estimate);
 # along_or_against = snap the heading to the matched vertex's (or its reverse). Synthetic
 # route (odometry ATE 14.0 m): keep gave map ATE 10.4 m (relaxation) / 4.7 m (Ceres),

@@ -1,6 +1,8 @@
 // cogmap-expmap-replay: re-runs the experience map offline on the recorded inputs of a run
 // folder (vo_poses.txt for odometry, codes.csv for the place codes, trace.csv for the views),
 // with other options: tuning and optimiser comparisons in seconds instead of a whole run.
+// --out writes a run folder (map_poses.txt, loops.csv, trace.csv with the replayed vertices,
+// the recorded vo_poses.txt and codes.csv) that `cogmap report --run` scores.
 #include <cogmap/config/reader.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/expmap/experience_map.h>
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
       throw std::runtime_error(run + ": vo_poses, codes and trace differ in length");
     }
     expmap::ExperienceMap map(o);
+    std::vector<expmap::TraceRow> replayed = trace;
     for (std::size_t i = 0; i < vo.size(); ++i) {
       Odometry odo;
       odo.frame_seq = i;
@@ -58,13 +61,20 @@ int main(int argc, char** argv) {
       view.view_id = trace[i].view_id;
       view.novel = trace[i].view_novel;
       HdState hd;
-      map.Step(odo, code, view, hd);
+      replayed[i].vertex = map.Step(odo, code, view, hd).vertex;
     }
     map.Finish();
     if (!out.empty()) {
       std::filesystem::create_directories(out);
       expmap::WriteMapPoses(out + "/map_poses.txt", map);
       expmap::WriteLoopsCsv(out + "/loops.csv", map.loops());
+      // With the recorded inputs and the replayed vertices the folder is a run that
+      // cogmap-report can score (revisits need each frame's vertex).
+      expmap::WriteTraceCsv(out + "/trace.csv", replayed);
+      for (const char* f : {"vo_poses.txt", "codes.csv"}) {
+        std::filesystem::copy_file(run + "/" + f, out + "/" + f,
+                                   std::filesystem::copy_options::overwrite_existing);
+      }
     }
     std::size_t wrong = 0;
     double ate = 0;

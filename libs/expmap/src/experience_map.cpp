@@ -18,6 +18,8 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("loop_confirm_frames", &o->loop_confirm_frames, 1, 1000);
   r.Get("loop_confirm_window", &o->loop_confirm_window, 0, 1000000);
   r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
+  r.Get("follow_hops", &o->follow_hops, 0, 1000);
+  r.Get("follow_overlap", &o->follow_overlap, 0.0, 1.0);
   r.GetChoice("loop_heading", &o->loop_heading, {"along_or_against", "keep"});
   r.GetChoice("optimizer", &o->optimizer, {"relaxation", "ceres"});
   r.Get("relax_correction", &o->relax_correction, 0.0, 0.5);
@@ -103,6 +105,46 @@ bool ExperienceMap::Linked(std::uint32_t a, std::uint32_t b) const {
     if (links_[l].from == b || links_[l].to == b) return true;
   }
   return false;
+}
+
+std::vector<std::uint32_t> ExperienceMap::Neighbourhood(std::uint32_t start, int hops) const {
+  std::vector<std::uint32_t> found{start};
+  std::size_t ring_begin = 0;
+  for (int h = 0; h < hops; ++h) {
+    const std::size_t ring_end = found.size();
+    for (std::size_t k = ring_begin; k < ring_end; ++k) {
+      for (const std::uint32_t l : links_of_[found[k]]) {
+        const std::uint32_t other = links_[l].from == found[k] ? links_[l].to : links_[l].from;
+        if (std::find(found.begin(), found.end(), other) == found.end()) found.push_back(other);
+      }
+    }
+    ring_begin = ring_end;
+  }
+  found.erase(found.begin());
+  return found;
+}
+
+std::uint32_t ExperienceMap::FollowKnownPath(const Pose2& pose, const PlaceCode& code) const {
+  // Once a closure has put the frame on a path driven before, the next vertex of that path is a
+  // few links away and a few metres ahead: standing on it keeps the frame localised between the
+  // view matches, which a closure needs several of in a row. The graph neighbourhood, not the
+  // whole map, keeps aliased codes far away out of reach.
+  if (options_.follow_hops <= 0 || static_cast<int>(code.ids.size()) < options_.loop_min_active) {
+    return kNoVertex;
+  }
+  std::uint32_t best = kNoVertex;
+  double best_dist = options_.vertex_distance_m;
+  for (const std::uint32_t v : Neighbourhood(current_, options_.follow_hops)) {
+    const Vertex& vx = vertices_[v];
+    const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
+    if (dist > best_dist || std::fabs(WrapAngle(vx.pose.yaw - pose.yaw)) > options_.vertex_turn_rad ||
+        CodeOverlap(code.ids, vx.code) < options_.follow_overlap) {
+      continue;
+    }
+    best = v;
+    best_dist = dist;
+  }
+  return best;
 }
 
 ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewActivation& view,
@@ -247,6 +289,12 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
                               CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
     if (m.vertex != kNoVertex && Confirmed(m.vertex) && m.vertex != current_) {
       CloseLoop(m, odo.frame_seq, &r);
+    } else if (const std::uint32_t next = (far || code_changed) ? FollowKnownPath(pose, sorted)
+                                                                  : kNoVertex;
+               next != kNoVertex) {
+      current_ = next;
+      offset_ = Between(vertices_[next].pose, pose);
+      r.relocalised = true;
     } else if (far || code_changed) {
       const std::uint32_t id = AddVertex(pose, sorted, view);
       AddLink(current_, id, offset_, false);

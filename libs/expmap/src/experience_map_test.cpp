@@ -208,6 +208,62 @@ TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
   EXPECT_LT(worst, 8.0);
 }
 
+// Second lap of a block whose views are recognised only along the first 20 m of its second
+// side (the camera sees something else later): returns, for each second-lap frame, whether it stands on a
+// first-lap vertex within 6 m of its true position, and counts the wrong ones.
+struct SecondLap {
+  int frames = 0;
+  int on_first_lap = 0;
+  int wrong = 0;
+};
+SecondLap DriveSecondLap(int follow_hops) {
+  SyntheticRouteOptions ro;
+  ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}, {0, 0}};
+  // A closure keeps the frame's heading and following does not correct it: with the route's
+  // default yaw bias (0.1 rad per lap) the frame leaves the old path sideways after ~20 m. VO
+  // drifts ~0.05 deg per 100 m (synthetic 00), so the test drives with a scale error only.
+  ro.yaw_bias_per_m = 0.0;
+  const SyntheticRoute route = MakeSyntheticRoute(ro);
+  std::size_t lap = 0;  // first frame of the second lap's second side (the first one's start
+                        // differs: lap 1 starts at rest, lap 2 out of a corner)
+  for (std::size_t i = 300; i < route.gt.size() && lap == 0; ++i) {
+    if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
+  }
+  ExpMapOptions o;
+  o.loop_require_view = true;
+  o.loop_confirm_frames = 6;
+  o.follow_hops = follow_hops;
+  ExperienceMap map(o);
+  SecondLap s;
+  for (std::size_t i = 0; i < route.gt.size(); ++i) {
+    ViewActivation v = route.views[i];
+    if (i >= lap + 20) {  // a view never seen before
+      v.view_id = static_cast<std::uint32_t>(1000000 + i);
+      v.novel = true;
+    }
+    const FrameResult r = map.Step(route.odometry[i], route.codes[i], v, route.hd[i]);
+    if (i < lap + 30) continue;  // the closure needs a few frames
+    ++s.frames;
+    const std::uint64_t made = map.vertices()[r.vertex].frame_seq;
+    if (made >= lap) continue;
+    ++s.on_first_lap;
+    const Pose2& a = route.gt[i];
+    const Pose2& b = route.gt[made];
+    s.wrong += std::hypot(a.x - b.x, a.y - b.y) > 6.0 ? 1 : 0;
+  }
+  return s;
+}
+
+TEST(ExperienceMap, FollowingAKnownPathStaysLocalisedBetweenViewMatches) {
+  const SecondLap follow = DriveSecondLap(2);
+  const SecondLap no_follow = DriveSecondLap(0);
+  ASSERT_GT(follow.frames, 150);
+  // Without following, a frame leaves the old path at the first vertex after the last view match.
+  EXPECT_LT(no_follow.on_first_lap, follow.frames / 10);
+  EXPECT_GT(follow.on_first_lap, follow.frames * 9 / 10);
+  EXPECT_EQ(follow.wrong, 0);
+}
+
 TEST(ExperienceMap, CorruptStateThrowsAndLeavesMapUnchanged) {
   ExperienceMap map;
   for (std::uint64_t f = 0; f < 20; ++f) map.Step(Forward(f, 1.0), Code(f, {1, 2, 3, 4}), {}, {});

@@ -35,6 +35,11 @@ struct ExpMapOptions {
                                          ///< loop_confirm_window vertices) before a closure
   int loop_confirm_window = 4;           ///< vertices between consecutive frames' matches
   int loop_exclude_recent = 30;          ///< the newest N vertices are never loop candidates
+  int follow_hops = 0;                   ///< follow a known path: a frame leaving its vertex
+                                         ///< moves onto a vertex up to this many links away
+                                         ///< (0 = off) instead of making a new one, when
+  double follow_overlap = 0.35;          ///< its code overlaps at least this much and it lies
+                                         ///< within vertex_distance_m / vertex_turn_rad
   std::string loop_heading = "keep";     ///< along_or_against | keep: yaw on a closure
   std::string optimizer = "relaxation";  ///< relaxation | ceres
   double relax_correction = 0.5;         ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
@@ -147,6 +152,11 @@ class ExperienceMap {
   };
   Match FindMatch(const PlaceCode& code, const ViewActivation& view, const Pose2& pose) const;
   bool Linked(std::uint32_t a, std::uint32_t b) const;
+  // The vertices at most `hops` links from `start` (without it), in breadth-first order.
+  std::vector<std::uint32_t> Neighbourhood(std::uint32_t start, int hops) const;
+  // A vertex of the current one's neighbourhood that this frame can stand on (see
+  // ExpMapOptions::follow_hops), or kNoVertex.
+  std::uint32_t FollowKnownPath(const Pose2& pose, const PlaceCode& code) const;
   bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
   bool Confirmed(std::uint32_t vertex);
   void CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result);
