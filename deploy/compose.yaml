@@ -16,6 +16,9 @@
 #   COGMAP_FRAMES   number of frames (default -1: all)
 #   COGMAP_ODOMETRY vo (default) or oracle: set COMPOSE_PROFILES=oracle and COGMAP_ODOMETRY=oracle
 #                   to replace the VO by poses.txt
+#   COGMAP_WAIT_REGIONS the regions the player waits for (their --name, comma-separated);
+#                   default vo,localview,hd,grid0,grid1,grid2,dg,expmap (put oracle for vo with
+#                   the oracle profile)
 #   COGMAP_DDS_PROFILE DDS profiles file inside the image (FASTRTPS_DEFAULT_PROFILES_FILE).
 #                   Default /etc/cogmap/profiles_udp.xml: UDPv4 only. Each container has its own
 #                   /dev/shm, so shared memory cannot carry data between containers; UDPv4 over the
@@ -51,6 +54,7 @@ services:
     <<: *region
     command: [cogmap-player, --dataset, /data, --domain, "${COGMAP_DOMAIN:-0}", --name, player,
               --frames, "${COGMAP_FRAMES:--1}", --wait-subscribers, "2",
+              --wait-regions, "${COGMAP_WAIT_REGIONS:-vo,localview,hd,grid0,grid1,grid2,dg,expmap}",
               --timeout, "${COGMAP_TIMEOUT:-60}", --startup-timeout, "300"]
     volumes:
       - ${COGMAP_DATASET:-../data/sequence}:/data:ro

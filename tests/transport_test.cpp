@@ -90,6 +90,32 @@ TEST(Transport, KilledConsumerIsNamedByLockstepPlayer) {
   EXPECT_NE(log.find("sinkregion"), std::string::npos) << log;
 }
 
+TEST(Transport, PlayerStartsOnlyWhenTheNamedRegionsRun) {
+  const std::string clip = Clip();
+  if (clip.empty()) GTEST_SKIP() << "../shared/data absent";
+  const std::string dir = TempDir("waitregions");
+  // A matched frame reader (here: a region that is running) is not enough when another named
+  // region has not reported "running": an outside viewer must not start the pipeline early.
+  Process sink({TestBinDir() + "/frame_sink", "--domain", "26", "--out", dir + "/frames.txt",
+                "--name", "sinkok"},
+               dir + "/sink.log");
+  Process early({BinDir() + "/cogmap-player", "--dataset", clip, "--domain", "26", "--wait-regions",
+                 "sinkok,ghost", "--startup-timeout", "3"},
+                dir + "/early.log");
+  EXPECT_EQ(early.Wait(60), 2);
+  const std::string early_log = ReadFile(dir + "/early.log");
+  EXPECT_NE(early_log.find("not running after 3 s: ghost"), std::string::npos) << early_log;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/frames.txt") &&
+               !ReadFile(dir + "/frames.txt").empty())
+      << "frames were played before every region ran";
+  Process player({BinDir() + "/cogmap-player", "--dataset", clip, "--domain", "26",
+                  "--wait-regions", "sinkok", "--startup-timeout", "30"},
+                 dir + "/player.log");
+  ASSERT_EQ(player.Wait(120), 0) << ReadFile(dir + "/player.log");
+  ASSERT_EQ(sink.Wait(30), 0) << ReadFile(dir + "/sink.log");
+  EXPECT_EQ(Lines(ReadFile(dir + "/frames.txt")).size(), 51u);
+}
+
 TEST(Transport, PlayerRejectsBadDatasetWithOneLine) {
   const std::string dir = TempDir("baddata");
   std::filesystem::create_directories(dir + "/ds/image_0");

@@ -93,6 +93,12 @@ ProcessSpec Spec(const std::string& name, const std::string& exe, std::vector<st
   return s;
 }
 
+std::string RegionNames(const Graph& g) {
+  std::string names;
+  for (const auto& p : g.processes) names += (names.empty() ? "" : ",") + p.name;
+  return names;
+}
+
 Graph BuildGraph(const RunArgs& a, const std::string& config) {
   Graph g;
   auto common = [&](const std::string& name) { return Common(a, config, name); };
@@ -125,6 +131,8 @@ Graph BuildGraph(const RunArgs& a, const std::string& config) {
                                   "player",
                                   "--wait-subscribers",
                                   "2",
+                                  "--wait-regions",
+                                  RegionNames(g),
                                   "--timeout",
                                   std::to_string(a.timeout_s)};
   if (a.frames >= 0) player.insert(player.end(), {"--frames", std::to_string(a.frames)});

@@ -8,8 +8,10 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <map>
 #include <sstream>
+#include <thread>
 
 namespace cogmap {
 namespace {
@@ -27,6 +29,7 @@ struct PlayerArgs {
   double timeout_s = 30.0;
   double startup_timeout_s = 120.0;
   int wait_subscribers = 1;
+  std::vector<std::string> wait_regions;
   bool progress = false;
 };
 
@@ -61,6 +64,9 @@ class Player {
                     args_.startup_timeout_s);
       return 2;
     }
+    // A viewer or another outside reader counts as a frame subscriber too: only the regions'
+    // own "running" reports say that every region's readers exist.
+    if (!WaitForRegions(args_.startup_timeout_s)) return 2;
     services::ProgressBar bar("cogmap", last - first, args_.progress);
     const auto t0 = std::chrono::steady_clock::now();
     for (std::uint64_t k = first; k < last; ++k) {
@@ -111,6 +117,31 @@ class Player {
       if (done_->Take(&done, 20ms) && done.header().frame_seq() >= k) return true;
     }
     return false;
+  }
+
+  bool WaitForRegions(double timeout_s) {
+    const auto deadline = std::chrono::steady_clock::now() + Seconds(timeout_s);
+    std::vector<std::string> missing = args_.wait_regions;
+    while (!missing.empty()) {
+      DrainHealth();
+      missing.erase(std::remove_if(missing.begin(), missing.end(),
+                                   [this](const std::string& name) {
+                                     const auto it = health_by_source_.find(name);
+                                     return it != health_by_source_.end() &&
+                                            it->second.last.state() == "running";
+                                   }),
+                    missing.end());
+      if (missing.empty()) break;
+      if (transport::ShutdownRequested()) return false;
+      if (std::chrono::steady_clock::now() > deadline) {
+        std::string names;
+        for (const auto& m : missing) names += (names.empty() ? "" : ", ") + m;
+        spdlog::error("region(s) not running after {} s: {}", timeout_s, names);
+        return false;
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+    return true;
   }
 
   void DrainHealth() {
@@ -179,6 +210,9 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", args.timeout_s, "lockstep timeout per frame, s");
   app.add_option("--startup-timeout", args.startup_timeout_s, "timeout for the first frame, s");
   app.add_option("--wait-subscribers", args.wait_subscribers, "frame subscribers to wait for");
+  app.add_option("--wait-regions", args.wait_regions,
+                 "regions (Health source names) that must report running before frame 0")
+      ->delimiter(',');
   app.add_flag("--progress", args.progress, "force the progress bar even when not a terminal");
   CLI11_PARSE(app, argc, argv);
   transport::InstallSignalHandlers();

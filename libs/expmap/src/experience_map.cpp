@@ -137,7 +137,8 @@ std::uint32_t ExperienceMap::FollowKnownPath(const Pose2& pose, const PlaceCode&
   for (const std::uint32_t v : Neighbourhood(current_, options_.follow_hops)) {
     const Vertex& vx = vertices_[v];
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
-    if (dist > best_dist || std::fabs(WrapAngle(vx.pose.yaw - pose.yaw)) > options_.vertex_turn_rad ||
+    if (dist > best_dist ||
+        std::fabs(WrapAngle(vx.pose.yaw - pose.yaw)) > options_.vertex_turn_rad ||
         CodeOverlap(code.ids, vx.code) < options_.follow_overlap) {
       continue;
     }
@@ -289,8 +290,8 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
                               CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
     if (m.vertex != kNoVertex && Confirmed(m.vertex) && m.vertex != current_) {
       CloseLoop(m, odo.frame_seq, &r);
-    } else if (const std::uint32_t next = (far || code_changed) ? FollowKnownPath(pose, sorted)
-                                                                  : kNoVertex;
+    } else if (const std::uint32_t next =
+                   (far || code_changed) ? FollowKnownPath(pose, sorted) : kNoVertex;
                next != kNoVertex) {
       current_ = next;
       offset_ = Between(vertices_[next].pose, pose);

@@ -209,8 +209,8 @@ TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
 }
 
 // Second lap of a block whose views are recognised only along the first 20 m of its second
-// side (the camera sees something else later): returns, for each second-lap frame, whether it stands on a
-// first-lap vertex within 6 m of its true position, and counts the wrong ones.
+// side (the camera sees something else later): returns, for each second-lap frame, whether it
+// stands on a first-lap vertex within 6 m of its true position, and counts the wrong ones.
 struct SecondLap {
   int frames = 0;
   int on_first_lap = 0;
