@@ -30,6 +30,7 @@
 #include "cogmap/dg/dentate_gyrus.h"
 #include "cogmap/dg/ideal_grid.h"
 #include "cogmap/io/kitti.h"
+#include "cogmap/plot/figure.h"
 #ifdef COGMAP_DG_WITH_GRID
 #include "cogmap/grid/grid_module.h"
 #include "cogmap/oracle/oracle_odometry.h"
@@ -290,14 +291,6 @@ Metrics Measure(const Run& run, const std::vector<Xy>& xy, const std::vector<Pai
 
 // ---- drawing (OpenCV) ----
 
-cv::Scalar Jet(double t) {
-  cv::Mat v(1, 1, CV_8UC1, cv::Scalar(std::clamp(t, 0.0, 1.0) * 255.0));
-  cv::Mat c;
-  cv::applyColorMap(v, c, cv::COLORMAP_JET);
-  const auto p = c.at<cv::Vec3b>(0, 0);
-  return cv::Scalar(p[0], p[1], p[2]);
-}
-
 void PutText(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.5,
              cv::Scalar colour = cv::Scalar(0, 0, 0)) {
   cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
@@ -383,7 +376,7 @@ void DrawRateMap(const std::vector<Xy>& xy, const std::vector<double>& rate,
   std::sort(order.begin(), order.end(), [&](auto a, auto b) { return rate[a] < rate[b]; });
   for (std::size_t k : order) {
     if (rate[k] <= 0.0 || peak <= 0.0) continue;
-    cv::circle(img, f(xy[k]), 4, Jet(rate[k] / peak), cv::FILLED, cv::LINE_AA);
+    cv::circle(img, f(xy[k]), 4, plot::Colormap(rate[k] / peak), cv::FILLED, cv::LINE_AA);
   }
   PutText(img, title, {20, 30}, 0.6);
   PutText(img, "peak rate " + Fmt(peak, 3) + " (jet: 0 blue .. peak red; grey: not firing)",

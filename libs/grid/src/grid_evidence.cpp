@@ -8,6 +8,7 @@
 #include <cogmap/core/planar.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/oracle/oracle_odometry.h>
+#include <cogmap/plot/figure.h>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -102,19 +103,14 @@ int Drift(const GridOptions& o, double seconds) {
   return 0;
 }
 
-cv::Mat Heat(const std::vector<float>& a, int n, int cell) {
-  cv::Mat m(n, n, CV_32F);
-  for (int y = 0; y < n; ++y) {
-    for (int x = 0; x < n; ++x) m.at<float>(n - 1 - y, x) = a[y * n + x];  // theta_y up
-  }
-  double lo, hi;
-  cv::minMaxLoc(m, &lo, &hi);
-  cv::Mat u8;
-  m.convertTo(u8, CV_8U, hi > lo ? 255.0 / (hi - lo) : 0, hi > lo ? -255.0 * lo / (hi - lo) : 0);
-  cv::Mat big, color;
-  cv::resize(u8, big, cv::Size(n * cell, n * cell), 0, 0, cv::INTER_NEAREST);
-  cv::applyColorMap(big, color, cv::COLORMAP_JET);
-  return color;
+// One sheet, theta_y up: colour-mapped over its own min..max (or a given range), cell x cell px.
+cv::Mat Heat(const float* a, int n, int cell, plot::HeatMapOptions::Range range, double hi = 1.0) {
+  plot::HeatMapOptions o;
+  o.range = range;
+  o.hi = hi;
+  o.flip_vertical = true;
+  o.cell_width = o.cell_height = cell;
+  return plot::HeatMap(a, n, n, o);
 }
 
 void Label(cv::Mat* img, const std::string& text, cv::Point at) {
@@ -130,19 +126,9 @@ void WriteConjunctive(const GridModule& g, const std::string& path) {
   cv::Mat img(nn * (side + gap) + 30, nn * (side + gap), CV_8UC3, cv::Scalar(255, 255, 255));
   for (int vy = 0; vy < nn; ++vy) {
     for (int vx = 0; vx < nn; ++vx) {
-      std::vector<float> slice(m.begin() + (vy * nn + vx) * N * N,
-                               m.begin() + (vy * nn + vx + 1) * N * N);
-      slice.push_back(hi);  // common scale: include the global max and 0 as reference
-      slice.back() = 0;
-      cv::Mat s(N, N, CV_32F);
-      for (int y = 0; y < N; ++y) {
-        for (int x = 0; x < N; ++x) s.at<float>(N - 1 - y, x) = slice[y * N + x];
-      }
-      cv::Mat u8, big, color;
-      s.convertTo(u8, CV_8U, 255.0 / hi);
-      cv::resize(u8, big, cv::Size(side, side), 0, 0, cv::INTER_NEAREST);
-      cv::applyColorMap(big, color, cv::COLORMAP_JET);
-      color.copyTo(img(cv::Rect(vx * (side + gap), 30 + (nn - 1 - vy) * (side + gap), side, side)));
+      // One colour scale for all slices: 0 .. the global maximum.
+      Heat(m.data() + (vy * nn + vx) * N * N, N, cell, plot::HeatMapOptions::Range::kFixed, hi)
+          .copyTo(img(cv::Rect(vx * (side + gap), 30 + (nn - 1 - vy) * (side + gap), side, side)));
     }
   }
   Label(&img, "module " + std::to_string(g.module_index()) + ": m(theta | nu), nu_x right, nu_y up",
@@ -155,7 +141,9 @@ void WriteSheets(const std::vector<GridModule>& mods, const std::string& path) {
   cv::Mat img(side + 30, static_cast<int>(mods.size()) * (side + gap), CV_8UC3,
               cv::Scalar(255, 255, 255));
   for (std::size_t i = 0; i < mods.size(); ++i) {
-    Heat(mods[i].Sheet(), N, cell).copyTo(img(cv::Rect(i * (side + gap), 30, side, side)));
+    const std::vector<float> sheet = mods[i].Sheet();
+    Heat(sheet.data(), N, cell, plot::HeatMapOptions::Range::kMinMax)
+        .copyTo(img(cv::Rect(i * (side + gap), 30, side, side)));
     std::ostringstream label;
     label << "grid " << i << " (S=" << mods[i].spacing() << " m)";
     Label(&img, label.str(), cv::Point(i * (side + gap) + 5, 20));

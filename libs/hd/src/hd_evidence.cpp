@@ -12,6 +12,7 @@
 #include <cogmap/core/planar.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/oracle/oracle_odometry.h>
+#include <cogmap/plot/figure.h>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -341,16 +342,12 @@ void Calibration(const HdOptions& base) {
 
 // theta horizontal, nu vertical (increasing upwards), jet colour map from 0 to the maximum.
 cv::Mat Panel(const std::vector<float>& m, int nt, int nn, const std::string& title) {
-  cv::Mat a(nn, nt, CV_32F);
-  for (int k = 0; k < nn; ++k) {
-    for (int j = 0; j < nt; ++j) a.at<float>(nn - 1 - k, j) = m[k * nt + j];
-  }
-  double mx = 0;
-  cv::minMaxLoc(a, nullptr, &mx);
-  cv::Mat u8, big, colour;
-  a.convertTo(u8, CV_8U, mx > 0 ? 255.0 / mx : 0.0);
-  cv::resize(u8, big, cv::Size(nt * 2, nn * 8), 0, 0, cv::INTER_NEAREST);
-  cv::applyColorMap(big, colour, cv::COLORMAP_JET);
+  cogmap::plot::HeatMapOptions heat;
+  heat.range = cogmap::plot::HeatMapOptions::Range::kZeroMax;
+  heat.flip_vertical = true;
+  heat.cell_width = 2;
+  heat.cell_height = 8;
+  const cv::Mat colour = cogmap::plot::HeatMap(m.data(), nn, nt, heat);
   cv::Mat framed(colour.rows + 60, colour.cols + 50, CV_8UC3, cv::Scalar(255, 255, 255));
   colour.copyTo(framed(cv::Rect(40, 30, colour.cols, colour.rows)));
   const auto font = cv::FONT_HERSHEY_SIMPLEX;

@@ -112,15 +112,11 @@ std::vector<Stretch> Stretches(const std::vector<long>& nearest) {
 }
 
 cv::Mat SheetImage(const std::vector<float>& sheet, int n, int scale, const std::string& label) {
-  const float mx = *std::max_element(sheet.begin(), sheet.end());
-  cv::Mat g(n, n, CV_8UC1);
-  for (int y = 0; y < n; ++y)
-    for (int x = 0; x < n; ++x)  // theta_y up, as in the paper's panels
-      g.at<std::uint8_t>(n - 1 - y, x) = static_cast<std::uint8_t>(
-          std::lround(255.0 * std::max(0.0f, sheet[y * n + x]) / std::max(mx, 1e-6f)));
-  cv::Mat big, color;
-  cv::resize(g, big, cv::Size(n * scale, n * scale), 0, 0, cv::INTER_NEAREST);
-  cv::applyColorMap(big, color, cv::COLORMAP_JET);
+  plot::HeatMapOptions heat;  // 0 .. the sheet's maximum, theta_y up as in the paper's panels
+  heat.range = plot::HeatMapOptions::Range::kZeroMax;
+  heat.flip_vertical = true;
+  heat.cell_width = heat.cell_height = scale;
+  const cv::Mat color = plot::HeatMap(sheet.data(), n, n, heat);
   cv::Mat panel(color.rows + 24, color.cols, CV_8UC3, cv::Scalar(255, 255, 255));
   color.copyTo(panel(cv::Rect(0, 24, color.cols, color.rows)));
   cv::putText(panel, label, cv::Point(4, 17), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0),

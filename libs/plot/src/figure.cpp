@@ -36,7 +36,7 @@ cv::Size TextSize(const std::string& s, double scale = kFontScale) {
 
 }  // namespace
 
-cv::Mat HeatMap(const float* data, int rows, int cols, int scale) {
+cv::Mat HeatMap(const float* data, int rows, int cols, const HeatMapOptions& options) {
   // applyColorMap rebuilds its 256-entry table on every call (most of the cost of a small
   // panel): build the jet table once and map with cv::LUT.
   static const cv::Mat lut = [] {
@@ -46,17 +46,26 @@ cv::Mat HeatMap(const float* data, int rows, int cols, int scale) {
     return table;
   }();
   const cv::Mat m(rows, cols, CV_32F, const_cast<float*>(data));
-  double lo = 0, hi = 0;
-  cv::minMaxLoc(m, &lo, &hi);
+  double lo = options.lo, hi = options.hi;
+  if (options.range != HeatMapOptions::Range::kFixed) cv::minMaxLoc(m, &lo, &hi);
+  if (options.range == HeatMapOptions::Range::kZeroMax) lo = 0.0;
   const double a = hi > lo ? 255.0 / (hi - lo) : 0.0;
   cv::Mat grey, bgr, colour;
   m.convertTo(grey, CV_8U, a, -lo * a);
+  if (options.flip_vertical) cv::flip(grey, grey, 0);
   cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
   cv::LUT(bgr, lut, colour);
-  if (scale <= 1) return colour;
+  const int cw = std::max(1, options.cell_width), ch = std::max(1, options.cell_height);
+  if (cw == 1 && ch == 1) return colour;
   cv::Mat big;
-  cv::resize(colour, big, cv::Size(cols * scale, rows * scale), 0, 0, cv::INTER_NEAREST);
+  cv::resize(colour, big, cv::Size(cols * cw, rows * ch), 0, 0, cv::INTER_NEAREST);
   return big;
+}
+
+cv::Mat HeatMap(const float* data, int rows, int cols, int scale) {
+  HeatMapOptions o;
+  o.cell_width = o.cell_height = scale;
+  return HeatMap(data, rows, cols, o);
 }
 
 cv::Scalar Colormap(double t) {

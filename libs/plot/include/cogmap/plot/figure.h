@@ -15,8 +15,22 @@ inline const cv::Scalar kBlack(0, 0, 0), kGrey(170, 170, 170), kRed(40, 40, 220)
 
 // Jet-like colour of t in [0, 1] (OpenCV COLORMAP_JET: blue = 0 ... red = 1, as in the paper).
 cv::Scalar Colormap(double t);
-// `data` [rows][cols] colour-mapped (jet) over its own min..max (a flat array is all blue), each
-// cell scale x scale pixels.
+// How HeatMap maps a float array to the jet scale and to pixels.
+struct HeatMapOptions {
+  enum class Range {
+    kMinMax,   // the array's own min (blue) .. max (red)
+    kZeroMax,  // 0 .. the array's max (an activity's absolute level; below 0 saturates to blue)
+    kFixed,    // lo .. hi below (one colour scale shared by several panels)
+  };
+  Range range = Range::kMinMax;
+  double lo = 0.0, hi = 1.0;  // kFixed only
+  // Data row 0 drawn at the bottom (a y-up axis, as in the paper's panels).
+  bool flip_vertical = false;
+  int cell_width = 1, cell_height = 1;  // pixels per cell
+};
+// `data` [rows][cols] colour-mapped (jet); a range with hi <= lo (a flat array) is all blue.
+cv::Mat HeatMap(const float* data, int rows, int cols, const HeatMapOptions& options);
+// The default options: own min..max, each cell scale x scale pixels.
 cv::Mat HeatMap(const float* data, int rows, int cols, int scale = 1);
 // Tick positions "nice" for [lo, hi] with about `target` ticks.
 std::vector<double> NiceTicks(double lo, double hi, int target = 6);
