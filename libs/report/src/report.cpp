@@ -21,6 +21,7 @@ void ReadOptions(config::Reader& r, ReportOptions* o) {
   r.Get("stretch_merge_gap_frames", &o->stretch_merge_gap_frames, 1, 100000);
   r.Get("code_far_m", &o->code_far_m, 0.0, 10000.0);
   r.Get("code_pair_stride", &o->code_pair_stride, 1, 100000);
+  r.Get("code_tuning_max_frames", &o->code_tuning_max_frames, 1, 100000);
   r.Get("hd_preferred_rad", &o->hd_preferred_rad, -10.0, 10.0);
   r.Get("hd_kappa", &o->hd_kappa, 0.01, 1000.0);
   r.Get("grid_module", &o->grid_module, 0, 2);
@@ -142,6 +143,28 @@ RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
   return s;
 }
 
+std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
+                                  const std::vector<Pose2>& gt, const ReportOptions& o) {
+  const std::size_t n = std::min(codes.size(), gt.size());
+  std::vector<TuningBin> bins(static_cast<std::size_t>(std::max(1.0, std::ceil(o.code_far_m))));
+  std::vector<double> sum(bins.size(), 0.0);
+  const auto stride = static_cast<std::size_t>(o.code_pair_stride);
+  const auto window = static_cast<std::size_t>(o.code_tuning_max_frames);
+  for (std::size_t a = 0; a < n; a += stride) {
+    for (std::size_t b = a + 1; b < n && b <= a + window; ++b) {
+      const auto bin = static_cast<std::size_t>(Dist(gt[a], gt[b]));
+      if (bin >= bins.size()) continue;
+      ++bins[bin].pairs;
+      sum[bin] += expmap::CodeOverlap(codes[a].ids, codes[b].ids);
+    }
+  }
+  for (std::size_t k = 0; k < bins.size(); ++k) {
+    bins[k].from_m = static_cast<double>(k);
+    bins[k].mean_overlap = bins[k].pairs ? sum[k] / bins[k].pairs : 0.0;
+  }
+  return bins;
+}
+
 eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vector<Pose2>& gt,
                      const RevisitScore& revisits, const ReportOptions& o) {
   eval::Json j = eval::Json::Object();
@@ -186,6 +209,15 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
   j["overlap_revisit_frames"] = static_cast<int>(rev.size());
   j["overlap_revisit_mean"] = mean(rev);
   j["far_m"] = o.code_far_m;
+  eval::Json tuning = eval::Json::Array();
+  for (const TuningBin& b : CodeTuning(codes, gt, o)) {
+    eval::Json e = eval::Json::Object();
+    e["from_m"] = b.from_m;
+    e["pairs"] = b.pairs;
+    e["mean_overlap"] = b.mean_overlap;
+    tuning.push_back(e);
+  }
+  j["overlap_by_distance"] = tuning;
   return j;
 }
 
@@ -220,6 +252,24 @@ void TrajectoryFigure(const std::string& path, const std::vector<Pose2>& gt,
     Xy(map, &x, &y);
     f.Line(x, y, plot::kRed, 1, "experience map");
   }
+  f.Save(path);
+}
+
+void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
+                  const ReportOptions& o) {
+  plot::Figure f(700, 450, "Place-code overlap vs distance (frames <= " +
+                               std::to_string(o.code_tuning_max_frames) + " apart)");
+  f.XLabel("ground-truth distance [m]");
+  f.YLabel("mean code overlap");
+  std::vector<double> x, y;
+  for (const TuningBin& b : bins) {
+    if (b.pairs == 0) continue;
+    x.push_back(b.from_m + 0.5);
+    y.push_back(b.mean_overlap);
+  }
+  f.Limits(0.0, std::max(1.0, o.code_far_m), 0.0, 1.0);
+  f.Line(x, y, plot::kRed, 2, "overlap");
+  f.Scatter(x, y, plot::kRed, 4, "");
   f.Save(path);
 }
 
@@ -435,6 +485,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
       }
       RateFigure(save("rate_place_unit.png"), "Place unit " + std::to_string(unit), gt2, rate,
                  "active");
+      TuningFigure(save("place_code_tuning.png"), CodeTuning(codes, gt2, o), o);
       j["place_unit_plotted"] = unit;
     }
     j["figures"] = figs;

@@ -100,6 +100,32 @@ TEST_F(ReportTest, RevisitScoring) {
   EXPECT_EQ(score.correct, 1);
 }
 
+TEST(CodeTuning, OverlapFallsWithDistanceAsTheCodesShiftApart) {
+  // 1 m per frame along a line; frame i's code is units i..i+9, so frames d metres apart share
+  // 10 - d of 10 units: bin d must hold (10 - d) / 10, and only pairs within the window count.
+  std::vector<Pose2> gt;
+  std::vector<expmap::CodeRow> codes;
+  for (std::uint32_t i = 0; i < 200; ++i) {
+    gt.push_back({static_cast<double>(i), 0.0, 0.0});
+    expmap::CodeRow c;
+    c.frame = i;
+    for (std::uint32_t u = i; u < i + 10; ++u) c.ids.push_back(u);
+    codes.push_back(c);
+  }
+  ReportOptions o;
+  o.code_far_m = 12.0;
+  o.code_pair_stride = 1;
+  o.code_tuning_max_frames = 8;
+  const std::vector<TuningBin> bins = CodeTuning(codes, gt, o);
+  ASSERT_EQ(bins.size(), 12u);
+  EXPECT_EQ(bins[0].pairs, 0);  // no pair of distinct frames is < 1 m apart
+  for (int d = 1; d <= 8; ++d) {
+    EXPECT_GT(bins[static_cast<std::size_t>(d)].pairs, 150) << d;
+    EXPECT_NEAR(bins[static_cast<std::size_t>(d)].mean_overlap, (10.0 - d) / 10.0, 1e-9) << d;
+  }
+  EXPECT_EQ(bins[9].pairs, 0);  // 9 frames apart: outside the window
+}
+
 TEST_F(ReportTest, MissingGroundTruthIsAClearError) {
   try {
     WriteRunReport(dir_.string(), (dir_ / "nope.txt").string(), {});

@@ -22,6 +22,8 @@ struct ReportOptions {
   int stretch_merge_gap_frames = 10;  ///< revisit frames this close form one stretch
   double code_far_m = 20.0;           ///< code pairs at least this far apart are "distant"
   int code_pair_stride = 7;           ///< frame stride when sampling distant code pairs
+  int code_tuning_max_frames = 40;    ///< tuning curve: pairs at most this many frames apart
+                                      ///< (seconds, so path-integration drift plays no part)
   double hd_preferred_rad = 0.0;      ///< preferred direction of the plotted HD unit
   double hd_kappa = 4.0;              ///< von-Mises concentration of its tuning
   int grid_module = 0;                ///< grid module of the plotted grid unit
@@ -65,6 +67,16 @@ struct RevisitScore {
 RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
                            const std::vector<std::int64_t>& vertex_of_frame,
                            const std::vector<expmap::LoopEvent>& loops, const ReportOptions& o);
+
+// Place-code overlap against ground-truth distance, 1 m bins from 0 to code_far_m, from frame
+// pairs at most code_tuning_max_frames apart: the DG's spatial tuning without drift.
+struct TuningBin {
+  double from_m = 0.0;
+  int pairs = 0;
+  double mean_overlap = 0.0;
+};
+std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
+                                  const std::vector<Pose2>& gt, const ReportOptions& o);
 
 // Place-code statistics from codes.csv.
 eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vector<Pose2>& gt,
