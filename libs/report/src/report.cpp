@@ -255,10 +255,36 @@ void TrajectoryFigure(const std::string& path, const std::vector<Pose2>& gt,
   f.Save(path);
 }
 
+// How near the stretch comes to the frames it revisits, and how alike their place codes are
+// (compare with place_codes.overlap_by_distance at that distance).
+void AddStretchDistances(const RevisitStretch& st, const std::vector<int>& revisit_of,
+                         const std::vector<Pose2>& gt, const std::vector<expmap::CodeRow>& codes,
+                         eval::Json* e) {
+  double min_d = 1e300, sum_d = 0.0, sum_overlap = 0.0;
+  int n = 0;
+  for (int i = st.first_frame; i <= st.last_frame; ++i) {
+    const int j = revisit_of[static_cast<std::size_t>(i)];
+    if (j < 0) continue;
+    const double d = Dist(gt[static_cast<std::size_t>(i)], gt[static_cast<std::size_t>(j)]);
+    min_d = std::min(min_d, d);
+    sum_d += d;
+    if (static_cast<std::size_t>(i) < codes.size()) {
+      sum_overlap += expmap::CodeOverlap(codes[static_cast<std::size_t>(i)].ids,
+                                         codes[static_cast<std::size_t>(j)].ids);
+    }
+    ++n;
+  }
+  if (n == 0) return;
+  (*e)["distance_min_m"] = min_d;
+  (*e)["distance_mean_m"] = sum_d / n;
+  if (!codes.empty()) (*e)["code_overlap_mean"] = sum_overlap / n;
+}
+
 void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
                   const ReportOptions& o) {
-  plot::Figure f(700, 450, "Place-code overlap vs distance (frames <= " +
-                               std::to_string(o.code_tuning_max_frames) + " apart)");
+  plot::Figure f(700, 450,
+                 "Place-code overlap vs distance (frames <= " +
+                     std::to_string(o.code_tuning_max_frames) + " apart)");
   f.XLabel("ground-truth distance [m]");
   f.YLabel("mean code overlap");
   std::vector<double> x, y;
@@ -420,6 +446,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
     e["loop_closures"] = st.loops;
     e["direction"] = st.same_direction ? "same" : "opposite";
     e["closed"] = st.closed;
+    AddStretchDistances(st, rs.revisit_of, gt2, codes, &e);
     list.push_back(e);
   }
   jr["stretch_list"] = list;

@@ -63,14 +63,16 @@ TEST_F(ReportTest, WritesMetricsAndFigures) {
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string s = ss.str();
-  for (const char* key : {"\"vo\"", "\"map\"", "\"loops\"", "\"revisits\"", "\"place_codes\"",
-                          "\"stretches_closed_fraction\"", "\"overlap_far_mean\"", "\"ate_se3\""}) {
+  for (const char* key :
+       {"\"vo\"", "\"map\"", "\"loops\"", "\"revisits\"", "\"place_codes\"",
+        "\"stretches_closed_fraction\"", "\"overlap_far_mean\"", "\"ate_se3\"",
+        "\"overlap_by_distance\"", "\"distance_min_m\"", "\"code_overlap_mean\""}) {
     EXPECT_NE(s.find(key), std::string::npos) << key;
   }
   EXPECT_NE(s.find("\"total\": " + std::to_string(n_loops_)), std::string::npos) << s;
   EXPECT_NE(s.find("\"incorrect\": 0"), std::string::npos);
   for (const char* png : {"map_vs_gt.png", "experience_graph.png", "rate_hd_unit.png",
-                          "rate_grid_unit.png", "rate_place_unit.png"}) {
+                          "rate_grid_unit.png", "rate_place_unit.png", "place_code_tuning.png"}) {
     const cv::Mat img = cv::imread((dir_ / "report" / png).string());
     EXPECT_FALSE(img.empty()) << png;
   }
