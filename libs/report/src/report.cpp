@@ -113,7 +113,6 @@ RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
     RevisitStretch& st = s.stretch_list.back();
     st.closed = st.loops > 0 || st.closed_frames > 0;
     st.same_direction = 2 * same_direction_votes >= st.frames;
-    if (st.closed) ++s.closed_stretches;
   };
   for (int i = 0; i < n; ++i) {
     const int j = s.revisit_of[static_cast<std::size_t>(i)];
@@ -139,7 +138,6 @@ RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
     last = i;
   }
   finish();
-  s.stretches = static_cast<int>(s.stretch_list.size());
   return s;
 }
 
@@ -431,10 +429,10 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   jr["frames_closed"] = rs.closed_frames;
   jr["frames_closed_fraction"] =
       rs.revisit_frames ? static_cast<double>(rs.closed_frames) / rs.revisit_frames : 0.0;
-  jr["stretches"] = rs.stretches;
-  jr["stretches_closed"] = rs.closed_stretches;
+  jr["stretches"] = rs.stretches();
+  jr["stretches_closed"] = rs.closed_stretches();
   jr["stretches_closed_fraction"] =
-      rs.stretches ? static_cast<double>(rs.closed_stretches) / rs.stretches : 0.0;
+      rs.stretches() ? static_cast<double>(rs.closed_stretches()) / rs.stretches() : 0.0;
   eval::Json list = eval::Json::Array();
   for (const RevisitStretch& st : rs.stretch_list) {
     eval::Json e = eval::Json::Object();
@@ -459,7 +457,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   }
   bars["all_loop_closures_correct"] = ls.total == ls.correct;
   bars["revisit_stretches_closed_ge_90pct"] =
-      rs.stretches > 0 && rs.closed_stretches >= 0.9 * rs.stretches;
+      rs.stretches() > 0 && rs.closed_stretches() >= 0.9 * rs.stretches();
 
   if (o.figures) {
     const fs::path out = dir / "report";

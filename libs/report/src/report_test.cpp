@@ -86,8 +86,8 @@ TEST_F(ReportTest, RevisitScoring) {
   ReportOptions o;
   std::vector<expmap::LoopEvent> loops{{700, 99, 0, 0, 1.0}};
   const auto s = ScoreRevisits(gt, {}, loops, o);
-  EXPECT_EQ(s.stretches, 1);
-  EXPECT_EQ(s.closed_stretches, 1);
+  EXPECT_EQ(s.stretches(), 1);
+  EXPECT_EQ(s.closed_stretches(), 1);
   EXPECT_GT(s.revisit_frames, 200);
   EXPECT_EQ(s.closed_frames, 0);  // no trace: frame-level closure is not scored
   ASSERT_EQ(s.stretch_list.size(), 1u);
@@ -96,7 +96,7 @@ TEST_F(ReportTest, RevisitScoring) {
   EXPECT_TRUE(s.stretch_list[0].closed);
   EXPECT_LT(s.stretch_list[0].first_revisited, s.stretch_list[0].last_revisited);
   const auto none = ScoreRevisits(gt, {}, {}, o);
-  EXPECT_EQ(none.closed_stretches, 0);
+  EXPECT_EQ(none.closed_stretches(), 0);
   const auto score = ScoreLoops({{700, 99, 0, 0, 1.0}, {700, 300, 0, 0, 1.0}}, gt, 10.0);
   EXPECT_EQ(score.total, 2);
   EXPECT_EQ(score.correct, 1);

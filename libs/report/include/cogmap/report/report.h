@@ -9,6 +9,7 @@
 #include <cogmap/expmap/experience_map.h>
 #include <cogmap/expmap/outputs.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -57,11 +58,14 @@ struct RevisitStretch {
 
 struct RevisitScore {
   int revisit_frames = 0;
-  int closed_frames = 0;  ///< the frame's vertex was made near it, >= gap frames earlier
-  int stretches = 0;
-  int closed_stretches = 0;     ///< holds a loop closure or a closed frame
+  int closed_frames = 0;        ///< the frame's vertex was made near it, >= gap frames earlier
   std::vector<int> revisit_of;  ///< per frame: the nearest earlier frame it revisits, or -1
   std::vector<RevisitStretch> stretch_list;
+  int stretches() const { return static_cast<int>(stretch_list.size()); }
+  int closed_stretches() const {  ///< holding a loop closure or a closed frame
+    return static_cast<int>(std::count_if(stretch_list.begin(), stretch_list.end(),
+                                          [](const RevisitStretch& s) { return s.closed; }));
+  }
 };
 // `vertex_of_frame` from trace.csv (may be empty: frame-level closure then is not scored).
 RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
