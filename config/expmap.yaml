@@ -50,9 +50,9 @@ loop_exclude_recent: 30
 #   synthetic 00 full res (4541 frames): 0 -> 61.2 % | 1.786 m | 19;  2 -> 76.4 % | 1.205 m | 5
 #   built-in city, half res (3551):      0 -> 23.1 % | 2.445 m |  9;  2 -> 24.1 % | 2.559 m | 4
 # Hops 3 and 5 gave the same as 2 on synthetic 00; follow_overlap 0.2 / 0.35 / 0.5: 75.9 / 75.0 /
-# 74.2 %, 1.543 / 1.538 / 1.506 m. Followed frames stand within 3.5 m (half) / 4.9 m (full res) of the
+# 74.2 %, 1.543 / 1.538 / 1.506 m. Followed frames stand within 3.5 m (half) / 4.9 m (full) of the
 # frame that made their vertex. The frame's heading is not corrected while following (a closure
-# keeps it): with odometry drifting 0.1 rad per lap the frame leaves the path after ~20 m and
+# keeps it): with odometry drifting 0.1 rad per lap the frame leaves the path after ~30 m and
 # makes new vertices again (expmap_test FollowingAKnownPath...).
 follow_hops: 2
 follow_overlap: 0.35

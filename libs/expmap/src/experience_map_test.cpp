@@ -220,7 +220,7 @@ SecondLap DriveSecondLap(int follow_hops) {
   SyntheticRouteOptions ro;
   ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}, {0, 0}};
   // A closure keeps the frame's heading and following does not correct it: with the route's
-  // default yaw bias (0.1 rad per lap) the frame leaves the old path sideways after ~20 m. VO
+  // default yaw bias (0.1 rad per lap) the frame leaves the old path sideways after ~30 m. VO
   // drifts ~0.05 deg per 100 m (synthetic 00), so the test drives with a scale error only.
   ro.yaw_bias_per_m = 0.0;
   const SyntheticRoute route = MakeSyntheticRoute(ro);
