@@ -390,6 +390,10 @@ expmap:
   # loop_confirm_window vertices of each other). Measured by replaying the full half-resolution
   # city run (3551 frames, VO, cogmap-expmap-replay): 1 frame -> 46 closures, 14 wrong, map ATE
   # 92.7 m; 4 -> 29, 7 wrong, 62.6 m; 6 -> 18, 1 wrong, 4.6 m; 10 -> 16, 1 wrong, 4.5 m.
+  # With follow_hops 2 (below), replayed on synthetic 00 half / full res / city: 2, 3, 4, 6, 8
+  # frames all gave only correct closures (4-5 per run); map ATE 1.83/1.60/1.71/1.54/1.80 m (half),
+  # 1.26/1.15/1.19/1.21/1.09 m (full), 2.83/2.65/2.51/2.56/2.64 m (city): no value wins everywhere,
+  # 6 stays.
   loop_confirm_frames: 6
   loop_confirm_window: 4
   # The newest N vertices are never candidates (they share the current code by construction).
