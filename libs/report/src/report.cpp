@@ -102,6 +102,7 @@ RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
       }
     }
   }
+  s.frame_closed = closed;
   std::vector<bool> loop_at(static_cast<std::size_t>(n), false);
   for (const auto& e : loops) {
     if (e.frame < static_cast<std::uint64_t>(n)) loop_at[e.frame] = true;
@@ -297,6 +298,34 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
   f.Save(path);
 }
 
+// Where the revisits are and which were closed: the route in grey, revisit frames on a
+// first-pass vertex green, the rest of a closed stretch orange, unclosed stretches red.
+void RevisitFigure(const std::string& path, const std::vector<Pose2>& gt, const RevisitScore& rs) {
+  plot::Figure f(900, 800, "Revisits (ground truth)");
+  f.XLabel("x [m] (forward at frame 0)");
+  f.YLabel("y [m] (left)");
+  f.EqualAspect();
+  std::vector<double> x, y;
+  Xy(gt, &x, &y);
+  f.Line(x, y, plot::kGrey, 1, "route");
+  std::vector<double> on_x, on_y, off_x, off_y, open_x, open_y;
+  for (const RevisitStretch& st : rs.stretch_list) {
+    for (int i = st.first_frame; i <= st.last_frame; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (rs.revisit_of[k] < 0) continue;
+      const bool on = k < rs.frame_closed.size() && rs.frame_closed[k];
+      std::vector<double>& px = !st.closed ? open_x : on ? on_x : off_x;
+      std::vector<double>& py = !st.closed ? open_y : on ? on_y : off_y;
+      px.push_back(gt[k].x);
+      py.push_back(gt[k].y);
+    }
+  }
+  f.Scatter(on_x, on_y, plot::kGreen, 3, "revisit frame on a first-pass vertex");
+  f.Scatter(off_x, off_y, plot::kOrange, 3, "other frame of a closed stretch");
+  f.Scatter(open_x, open_y, plot::kRed, 3, "stretch not closed");
+  f.Save(path);
+}
+
 void GraphFigure(const std::string& path, const std::vector<Pose2>& map,
                  const std::vector<std::int64_t>& vertex_of_frame,
                  const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
@@ -468,6 +497,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
       return (out / name).string();
     };
     TrajectoryFigure(save("map_vs_gt.png"), gt2, Planar(vo), Planar(map));
+    if (!rs.stretch_list.empty()) RevisitFigure(save("revisits.png"), gt2, rs);
     if (!map.empty() && map.size() == gt.size() && !trace.empty()) {
       GraphFigure(save("experience_graph.png"), Planar(map), vertex_of_frame, loops, gt2,
                   o.loop_correct_m);

@@ -71,8 +71,9 @@ TEST_F(ReportTest, WritesMetricsAndFigures) {
   }
   EXPECT_NE(s.find("\"total\": " + std::to_string(n_loops_)), std::string::npos) << s;
   EXPECT_NE(s.find("\"incorrect\": 0"), std::string::npos);
-  for (const char* png : {"map_vs_gt.png", "experience_graph.png", "rate_hd_unit.png",
-                          "rate_grid_unit.png", "rate_place_unit.png", "place_code_tuning.png"}) {
+  for (const char* png :
+       {"map_vs_gt.png", "experience_graph.png", "rate_hd_unit.png", "rate_grid_unit.png",
+        "rate_place_unit.png", "place_code_tuning.png", "revisits.png"}) {
     const cv::Mat img = cv::imread((dir_ / "report" / png).string());
     EXPECT_FALSE(img.empty()) << png;
   }

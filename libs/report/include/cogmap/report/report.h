@@ -58,8 +58,9 @@ struct RevisitStretch {
 
 struct RevisitScore {
   int revisit_frames = 0;
-  int closed_frames = 0;        ///< the frame's vertex was made near it, >= gap frames earlier
-  std::vector<int> revisit_of;  ///< per frame: the nearest earlier frame it revisits, or -1
+  int closed_frames = 0;           ///< the frame's vertex was made near it, >= gap frames earlier
+  std::vector<int> revisit_of;     ///< per frame: the nearest earlier frame it revisits, or -1
+  std::vector<bool> frame_closed;  ///< per frame: a revisit frame counted in closed_frames
   std::vector<RevisitStretch> stretch_list;
   int stretches() const { return static_cast<int>(stretch_list.size()); }
   int closed_stretches() const {  ///< holding a loop closure or a closed frame
