@@ -5,6 +5,7 @@
 #include <cogmap/transport/node.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -71,6 +72,15 @@ class RunMonitor {
   std::uint64_t frames_done_ = 0, last_done_ = 0;
   std::map<std::string, msg::Health> health_by_source_;
 };
+
+// The monitor counts FrameDone as it arrives; a short run can finish before its reader has
+// discovered the map's writer, so the map's own output (one line per frame) is counted too.
+std::uint64_t FramesDone(const RunMonitor& monitor, const std::string& out) {
+  std::ifstream in(out + "/map_poses.txt");
+  std::uint64_t lines = 0;
+  for (std::string l; std::getline(in, l);) lines += l.empty() ? 0 : 1;
+  return std::max(monitor.frames_done(), lines);
+}
 
 std::vector<std::string> Common(const RunArgs& a, const std::string& config,
                                 const std::string& name) {
@@ -224,14 +234,14 @@ int Run(const RunArgs& a) {
   monitor.Finish();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   monitor.WriteHealth(a.out + "/health.json");
-  WriteRunInfo(a, monitor.frames_done(), secs);
+  const std::uint64_t frames = FramesDone(monitor, a.out);
+  WriteRunInfo(a, frames, secs);
   if (r.exit_code != 0) {
     std::cerr << "cogmap run: " << r.message << "\n";
     return r.exit_code;
   }
-  std::cerr << "cogmap run: " << monitor.frames_done() << " frames in " << std::fixed
-            << std::setprecision(1) << secs << " s (" << monitor.frames_done() / secs
-            << " frames/s), outputs in " << a.out << "\n";
+  std::cerr << "cogmap run: " << frames << " frames in " << std::fixed << std::setprecision(1)
+            << secs << " s (" << frames / secs << " frames/s), outputs in " << a.out << "\n";
   if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb",
                "--note", "dataset " + a.dataset + ", odometry " + a.odometry}) != 0) {
     std::cerr << "cogmap run: could not assemble " << a.out << "/map.pb\n";
