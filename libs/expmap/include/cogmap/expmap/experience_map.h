@@ -5,6 +5,8 @@
 // when it has moved far enough from the current vertex or its place code has changed; it closes
 // a loop when its place code matches an older vertex's code. Loop closures are absorbed by
 // graph relaxation (OpenRatSLAM / Duckett 2002) or, optionally, pose-graph optimisation (Ceres).
+// After a closure the frame follows the old path: leaving its vertex, it steps onto a nearby
+// vertex a few links away whose code still matches instead of making a new one.
 #include <cogmap/config/reader.h>
 #include <cogmap/core/planar.h>
 #include <cogmap/core/types.h>
