@@ -232,15 +232,24 @@ eval::Json EvalOrNote(const io::Poses& gt, const io::Poses& est, const std::stri
   return eval::ToJson(eval::Evaluate(gt, est));
 }
 
-void TrajectoryFigure(const std::string& path, const std::vector<Pose2>& gt,
-                      const std::vector<Pose2>& vo, const std::vector<Pose2>& map) {
-  plot::Figure f(900, 800, "Map vs ground truth (top view)");
+// A top view of the ground-truth route, in the planar frame of the first pose.
+plot::Figure RouteFigure(const std::string& title, const std::vector<Pose2>& gt,
+                         const cv::Scalar& color, int thickness, const std::string& label) {
+  plot::Figure f(900, 800, title);
   f.XLabel("x [m] (forward at frame 0)");
   f.YLabel("y [m] (left)");
   f.EqualAspect();
   std::vector<double> x, y;
   Xy(gt, &x, &y);
-  f.Line(x, y, plot::kBlack, 2, "ground truth");
+  f.Line(x, y, color, thickness, label);
+  return f;
+}
+
+void TrajectoryFigure(const std::string& path, const std::vector<Pose2>& gt,
+                      const std::vector<Pose2>& vo, const std::vector<Pose2>& map) {
+  plot::Figure f =
+      RouteFigure("Map vs ground truth (top view)", gt, plot::kBlack, 2, "ground truth");
+  std::vector<double> x, y;
   if (!vo.empty()) {
     x.clear(), y.clear();
     Xy(vo, &x, &y);
@@ -301,13 +310,7 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
 // Where the revisits are and which were closed: the route in grey, revisit frames on a
 // first-pass vertex green, the rest of a closed stretch orange, unclosed stretches red.
 void RevisitFigure(const std::string& path, const std::vector<Pose2>& gt, const RevisitScore& rs) {
-  plot::Figure f(900, 800, "Revisits (ground truth)");
-  f.XLabel("x [m] (forward at frame 0)");
-  f.YLabel("y [m] (left)");
-  f.EqualAspect();
-  std::vector<double> x, y;
-  Xy(gt, &x, &y);
-  f.Line(x, y, plot::kGrey, 1, "route");
+  plot::Figure f = RouteFigure("Revisits (ground truth)", gt, plot::kGrey, 1, "route");
   std::vector<double> on_x, on_y, off_x, off_y, open_x, open_y;
   for (const RevisitStretch& st : rs.stretch_list) {
     for (int i = st.first_frame; i <= st.last_frame; ++i) {
