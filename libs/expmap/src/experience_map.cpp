@@ -107,20 +107,25 @@ bool ExperienceMap::Linked(std::uint32_t a, std::uint32_t b) const {
   return false;
 }
 
-std::vector<std::uint32_t> ExperienceMap::Neighbourhood(std::uint32_t start, int hops) const {
+std::vector<std::uint32_t> ExperienceMap::Reachable(std::uint32_t start, int max_hops) const {
+  std::vector<bool> seen(vertices_.size(), false);
   std::vector<std::uint32_t> found{start};
-  std::size_t ring_begin = 0;
-  for (int h = 0; h < hops; ++h) {
-    const std::size_t ring_end = found.size();
-    for (std::size_t k = ring_begin; k < ring_end; ++k) {
-      for (const std::uint32_t l : links_of_[found[k]]) {
-        const std::uint32_t other = links_[l].from == found[k] ? links_[l].to : links_[l].from;
-        if (std::find(found.begin(), found.end(), other) == found.end()) found.push_back(other);
-      }
+  seen[start] = true;
+  std::size_t ring_end = found.size();  // found[k] is `hops` links away for k < ring_end
+  int hops = 0;
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    if (k == ring_end) {
+      ++hops;
+      ring_end = found.size();
     }
-    ring_begin = ring_end;
+    if (max_hops >= 0 && hops >= max_hops) break;
+    for (const std::uint32_t l : links_of_[found[k]]) {
+      const std::uint32_t other = links_[l].from == found[k] ? links_[l].to : links_[l].from;
+      if (seen[other]) continue;
+      seen[other] = true;
+      found.push_back(other);
+    }
   }
-  found.erase(found.begin());
   return found;
 }
 
@@ -134,15 +139,16 @@ std::uint32_t ExperienceMap::FollowKnownPath(const Pose2& pose, const PlaceCode&
   }
   std::uint32_t best = kNoVertex;
   double best_dist = options_.vertex_distance_m;
-  for (const std::uint32_t v : Neighbourhood(current_, options_.follow_hops)) {
-    const Vertex& vx = vertices_[v];
+  const std::vector<std::uint32_t> near = Reachable(current_, options_.follow_hops);
+  for (auto it = near.begin() + 1; it != near.end(); ++it) {  // all but the current vertex
+    const Vertex& vx = vertices_[*it];
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
     if (dist > best_dist ||
         std::fabs(WrapAngle(vx.pose.yaw - pose.yaw)) > options_.vertex_turn_rad ||
         CodeOverlap(code.ids, vx.code) < options_.follow_overlap) {
       continue;
     }
-    best = v;
+    best = *it;
     best_dist = dist;
   }
   return best;
@@ -206,26 +212,11 @@ bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex)
   return std::labs(d) <= options_.loop_view_window;
 }
 
-std::vector<std::uint32_t> ExperienceMap::ComponentOf(std::uint32_t start,
-                                                      std::uint32_t stop_at) const {
-  std::vector<bool> seen(vertices_.size(), false);
-  std::vector<std::uint32_t> component{start};
-  seen[start] = true;
-  for (std::size_t k = 0; k < component.size(); ++k) {
-    for (const std::uint32_t l : links_of_[component[k]]) {
-      const std::uint32_t other = links_[l].from == component[k] ? links_[l].to : links_[l].from;
-      if (seen[other]) continue;
-      if (other == stop_at) return {};
-      seen[other] = true;
-      component.push_back(other);
-    }
-  }
-  return component;
-}
-
 void ExperienceMap::MergeComponent(const Pose2& frame_pose, const Vertex& target) {
-  const std::vector<std::uint32_t> component = ComponentOf(current_, target.id);
-  if (component.empty()) return;  // already one graph
+  const std::vector<std::uint32_t> component = Reachable(current_, -1);
+  if (std::find(component.begin(), component.end(), target.id) != component.end()) {
+    return;  // already one graph
+  }
   // A component from a new session (--load-map) has an arbitrary origin and heading: move it
   // rigidly so that this frame sits on the matched vertex, facing the same way (its view
   // matched, and a forward camera only matches a view seen in the same direction).

@@ -154,16 +154,15 @@ class ExperienceMap {
   };
   Match FindMatch(const PlaceCode& code, const ViewActivation& view, const Pose2& pose) const;
   bool Linked(std::uint32_t a, std::uint32_t b) const;
-  // The vertices at most `hops` links from `start` (without it), in breadth-first order.
-  std::vector<std::uint32_t> Neighbourhood(std::uint32_t start, int hops) const;
+  // `start` and the vertices at most `max_hops` links from it (all connected ones when
+  // max_hops < 0), in breadth-first order.
+  std::vector<std::uint32_t> Reachable(std::uint32_t start, int max_hops) const;
   // A vertex of the current one's neighbourhood that this frame can stand on (see
   // ExpMapOptions::follow_hops), or kNoVertex.
   std::uint32_t FollowKnownPath(const Pose2& pose, const PlaceCode& code) const;
   bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
   bool Confirmed(std::uint32_t vertex);
   void CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result);
-  // The vertices connected to `start`, or nothing when `stop_at` is among them.
-  std::vector<std::uint32_t> ComponentOf(std::uint32_t start, std::uint32_t stop_at) const;
   // Joins the current vertex's component to the target's one when they are not yet connected.
   void MergeComponent(const Pose2& frame_pose, const Vertex& target);
   void RebuildIndex();
