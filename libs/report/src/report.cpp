@@ -165,7 +165,8 @@ std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
 }
 
 eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vector<Pose2>& gt,
-                     const RevisitScore& revisits, const ReportOptions& o) {
+                     const RevisitScore& revisits, const std::vector<TuningBin>& tuning,
+                     const ReportOptions& o) {
   eval::Json j = eval::Json::Object();
   const std::size_t n = std::min(codes.size(), gt.size());
   if (n == 0) return j;
@@ -208,15 +209,15 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
   j["overlap_revisit_frames"] = static_cast<int>(rev.size());
   j["overlap_revisit_mean"] = mean(rev);
   j["far_m"] = o.code_far_m;
-  eval::Json tuning = eval::Json::Array();
-  for (const TuningBin& b : CodeTuning(codes, gt, o)) {
+  eval::Json by_distance = eval::Json::Array();
+  for (const TuningBin& b : tuning) {
     eval::Json e = eval::Json::Object();
     e["from_m"] = b.from_m;
     e["pairs"] = b.pairs;
     e["mean_overlap"] = b.mean_overlap;
-    tuning.push_back(e);
+    by_distance.push_back(e);
   }
-  j["overlap_by_distance"] = tuning;
+  j["overlap_by_distance"] = by_distance;
   return j;
 }
 
@@ -480,7 +481,9 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
     list.push_back(e);
   }
   jr["stretch_list"] = list;
-  if (!codes.empty()) j["place_codes"] = CodeStats(codes, gt2, rs, o);
+  const std::vector<TuningBin> tuning =
+      codes.empty() ? std::vector<TuningBin>{} : CodeTuning(codes, gt2, o);
+  if (!codes.empty()) j["place_codes"] = CodeStats(codes, gt2, rs, tuning, o);
   // The bars of DESIGN.md section 5 for the experience map.
   eval::Json& bars = j["design_bars"];
   if (!map.empty() && map.size() == gt.size()) {
@@ -543,7 +546,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
       }
       RateFigure(save("rate_place_unit.png"), "Place unit " + std::to_string(unit), gt2, rate,
                  "active");
-      TuningFigure(save("place_code_tuning.png"), CodeTuning(codes, gt2, o), o);
+      TuningFigure(save("place_code_tuning.png"), tuning, o);
       j["place_unit_plotted"] = unit;
     }
     j["figures"] = figs;

@@ -83,9 +83,10 @@ struct TuningBin {
 std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
                                   const std::vector<Pose2>& gt, const ReportOptions& o);
 
-// Place-code statistics from codes.csv.
+// Place-code statistics from codes.csv, with the tuning curve of CodeTuning().
 eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vector<Pose2>& gt,
-                     const RevisitScore& revisits, const ReportOptions& o);
+                     const RevisitScore& revisits, const std::vector<TuningBin>& tuning,
+                     const ReportOptions& o);
 
 // Reads DIR/{vo_poses.txt,map_poses.txt,loops.csv,trace.csv,codes.csv} (each optional) and
 // the ground truth, writes DIR/metrics.json and DIR/report/*.png, returns the metrics.
