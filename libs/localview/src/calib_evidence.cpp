@@ -12,6 +12,7 @@
 //                  [--hd-config FILE] [--grid-config FILE] [--v-noise 0.2] [--omega-noise 0.02]
 //                  [--v-scale 1.03] [--omega-bias 0.002] [--seed 1] [--png-dir docs] [--csv F]
 #include <cogmap/core/planar.h>
+#include <cogmap/core/revisits.h>
 #include <cogmap/grid/grid_module.h>
 #include <cogmap/hd/hd_network.h>
 #include <cogmap/io/kitti.h>
@@ -85,23 +86,10 @@ double Correlation(const std::vector<float>& a, const std::vector<float>& b) {
   return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
 }
 
-// Ground-truth revisits: the nearest frame >= gap earlier, if within radius (else -1).
-std::vector<long> NearestEarlier(const std::vector<Pose2>& p, int gap, double radius) {
-  std::vector<long> out(p.size(), -1);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    double best = radius;
-    for (std::size_t j = 0; j + gap <= i; ++j) {
-      const double d = std::hypot(p[i].x - p[j].x, p[i].y - p[j].y);
-      if (d <= best) best = d, out[i] = static_cast<long>(j);
-    }
-  }
-  return out;
-}
-
 struct Stretch {
   std::size_t first = 0, last = 0;
 };
-std::vector<Stretch> Stretches(const std::vector<long>& nearest) {
+std::vector<Stretch> Stretches(const std::vector<int>& nearest) {
   std::vector<Stretch> out;
   for (std::size_t i = 0; i < nearest.size(); ++i) {
     if (nearest[i] < 0) continue;
@@ -213,7 +201,7 @@ int Main(const Args& a) {
               rms(with.hd_error, 0, n), rms(without.hd_error, 0, n));
 
   // Per revisit stretch: HD error and sheet correlation with the nearest earlier frame.
-  const std::vector<long> nearest = NearestEarlier(truth, a.gap, a.radius);
+  const std::vector<int> nearest = NearestEarlierWithin(truth, a.gap, a.radius);
   const std::vector<Stretch> st = Stretches(nearest);
   std::printf("%-14s %6s %6s | %9s %9s | %s\n", "stretch", "frames", "react", "HD_cal", "HD_uncal",
               "sheet corr with first visit, module 0/1/2: calibrated | uncalibrated");
@@ -296,7 +284,7 @@ int Main(const Args& a) {
     WriteRevisitFigure(with, without, static_cast<std::size_t>(nearest[pick]), pick, go.n_theta,
                        a.png_dir + "/calib_grid_revisit.png");
     std::printf(
-        "figures: %s/calib_hd_error.png, %s/calib_grid_revisit.png (first visit %ld, "
+        "figures: %s/calib_hd_error.png, %s/calib_grid_revisit.png (first visit %d, "
         "revisit %zu)\n",
         a.png_dir.c_str(), a.png_dir.c_str(), nearest[pick], pick);
   }

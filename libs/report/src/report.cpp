@@ -1,5 +1,6 @@
 #include "cogmap/report/report.h"
 
+#include <cogmap/core/revisits.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/plot/figure.h>
@@ -72,17 +73,7 @@ RevisitScore ScoreRevisits(const std::vector<Pose2>& gt,
                            const std::vector<expmap::LoopEvent>& loops, const ReportOptions& o) {
   RevisitScore s;
   const int n = static_cast<int>(gt.size());
-  s.revisit_of.assign(static_cast<std::size_t>(n), -1);
-  for (int i = o.revisit_min_gap_frames; i < n; ++i) {
-    double best = o.revisit_radius_m;
-    for (int j = 0; j <= i - o.revisit_min_gap_frames; ++j) {
-      const double d = Dist(gt[static_cast<std::size_t>(i)], gt[static_cast<std::size_t>(j)]);
-      if (d <= best) {
-        best = d;
-        s.revisit_of[static_cast<std::size_t>(i)] = j;
-      }
-    }
-  }
+  s.revisit_of = NearestEarlierWithin(gt, o.revisit_min_gap_frames, o.revisit_radius_m);
   // A vertex was created on the first frame that reports it.
   std::map<std::int64_t, int> created;
   for (int i = 0; i < static_cast<int>(vertex_of_frame.size()); ++i) {
