@@ -194,6 +194,35 @@ localview:
   dark_level: 5
   max_dark_fraction: 0.6       # fraction of crop pixels <= dark_level
 
+  # Geometric verification (issue "Metric loop closure"): every new cell keeps up to max_stored
+  # ORB keypoints of its frame with stereo depth; a template match re-activates the cell only
+  # when those points register to this frame (PnP + RANSAC, LM refinement) with enough inliers,
+  # a small reprojection error and a vehicle-like relative pose. The measured transform and its
+  # covariance travel in ViewActivation; a match that does not verify makes a new cell.
+  geometry:
+    verify: true
+    max_features: 1000
+    max_stored: 300
+    fast_threshold: 12
+    orb_levels: 4
+    stereo_patch: 9
+    min_disparity: 2.0
+    max_disparity: 128
+    stereo_max_cost: 0.2
+    stereo_uniqueness: 0.8
+    match_ratio: 0.8
+    max_hamming: 64
+    guided_radius_px: 6.0
+    max_hamming_guided: 80
+    ransac_reprojection_px: 2.0
+    ransac_iterations: 200
+    min_inliers: 30
+    min_inlier_ratio: 0.25
+    max_rms_px: 1.5
+    max_translation_m: 20.0
+    max_height_m: 2.0
+    max_tilt_rad: 0.15
+
 hd:
   # HD-by-velocity network (cogmap::hd::HdOptions, libs/hd). Every option is listed.
   # Paper: "HD-by-Velocity Cell Model" (sparse-spatial-codes.tex). The paper fixes tau, the form
@@ -239,6 +268,16 @@ hd:
                       # not bring back 179 deg within 5 frames. Weaker is safer against a false view
                       # match, so the smallest strength that corrects any displacement in one frame
     frames: 1         # frames per recurrence; a view that keeps matching re-injects every frame
+    # Gate (DESIGN.md 1: a recognised place is a measurement): only a verified re-activation
+    # (localview PnP on the stored stereo keypoints) measured this near calibrates, and the stored
+    # m(theta) is rotated by the measured yaw first (linear interpolation between theta samples;
+    # hd_test CalibrationRotatesSnapshotByMeasuredYaw: a 0.4 rad turn, rotated injection moves the
+    # bump 0.007 deg, unrotated 22.7 deg back towards the stored heading). Views stored 10-40 m
+    # away had pulled the bump 26 deg off on a held-out route.
+    max_distance_m: 2.5  # measured sqrt(x^2 + y^2); the aim is no injection from a view stored
+                         # > 3 m away in ground truth, leaving 0.5 m for the measurement's error
+    max_yaw_deg: 30.0    # measured |yaw|; the rotation itself is exact, the limit rejects the
+                         # registrations of a view seen at a wide angle (few shared keypoints)
 
 grid:
   # Grid-by-velocity networks (libs/grid, cogmap::grid::GridOptions), the three modules.
@@ -281,6 +320,14 @@ grid:
                        # for c >= 0.85 in every module (0.7 fails module 2, 0.5 all three); along x
                        # c >= 0.25 suffices. grid_test HalfPeriod/CalibrationTest checks both.
     frames: 1          # injection lasts the recurrence frame only (the note: one frame suffices)
+    # Gate and move, as in hd.yaml: only a verified re-activation measured this near calibrates;
+    # the stored sheet is moved (bilinearly on the torus) by the measured displacement rotated by
+    # the heading stored with it, n_theta / (k S) samples per metre. grid_test
+    # CalibrationMovesSnapshotByMeasuredDisplacement (5.6 m, two headings): moved injection
+    # leaves the lattice 0.044 / 0.006 / 0.026 rad from where integration put it in modules
+    # 0 / 1 / 2, unmoved it pulls it back 1.52 / 1.06 / 0.71 rad of 1.59 / 1.13 / 0.81.
+    max_distance_m: 2.5  # as hd.yaml: no injection from a view stored > 3 m away in ground truth
+    max_yaw_deg: 30.0    # as hd.yaml
 
   # S: velocity scale of u(V) = (1/k) atan(2 pi tau beta V / S); gains x1.4 (paper).
   # time_compression beta: the low-speed fix (note's suggestion, paper's form kept): feed beta*V
@@ -379,12 +426,13 @@ expmap:
   loop_overlap: 0.35
   # Codes with fewer active units never match (an empty or nearly empty DG output says nothing).
   loop_min_active: 4
-  # Also require the local view to agree: the frame's re-activated view cell must have been new
-  # within loop_view_window vertices of the candidate. Measured on 300 frames of the synthetic
+  # A closure also needs the local view to agree: the frame's re-activated view cell must be
+  # geometrically verified and must have been new within loop_view_window vertices of the
+  # candidate; the loop link then goes to that view's home vertex and holds the view's measured
+  # transform (unverified template matches never close). Measured on 300 frames of the synthetic
   # city with VO (no true revisit): the place code alone made 59 closures, all wrong, at ~82 m
   # and ~200 m along straight streets where the three grid modules' phases nearly realign
   # (4 x 20 = 80, 3 x 28 = 84, 2 x 39.2 = 78.4 m). The view check removes them (see README).
-  loop_require_view: true
   loop_view_window: 5
   # A closure needs this many consecutive frames whose matches walk along the old path (within
   # loop_confirm_window vertices of each other). Measured by replaying the full half-resolution
@@ -416,29 +464,46 @@ expmap:
   # makes new vertices again (expmap_test FollowingAKnownPath...).
   follow_hops: 2
   follow_overlap: 0.35
-  # Heading on a closure: keep = translation-only constraint (keep the current heading estimate);
-  # along_or_against = snap the heading to the matched vertex's (or its reverse). Synthetic
-  # route (odometry ATE 14.0 m): keep gave map ATE 10.4 m (relaxation) / 4.7 m (Ceres),
-  # along_or_against 25.8 / 12.4 m, because corners match at other headings.
-  loop_heading: keep
+  # A closure no longer has a heading option: the loop link holds the verified view's measured
+  # x, y, yaw and height (expmap_test LoopLinkHoldsTheMeasuredOffset), and the frame continues
+  # from the measured pose (no snap onto the vertex).
 
-  # relaxation: OpenRatSLAM's iterative correction (the paper's graph relaxation, Duckett 2002);
-  # ceres: SE(2) pose-graph optimisation after every closure. Synthetic route, same input:
-  # relaxation 10.4 m, Ceres 4.7 m map ATE (odometry 14.0 m). Relaxation stays the default as the
-  # paper's method; use ceres for the better map.
-  optimizer: relaxation
-  # Share of a link's disagreement moved per sweep, per end (OpenRatSLAM EXP_CORRECTION = 0.5).
+  # ceres: SE(2)-plus-height pose-graph optimisation after every closure and at the end;
+  # relaxation: OpenRatSLAM's iterative correction (the paper's graph relaxation, Duckett 2002),
+  # each link's share weighted by its stiffness. Synthetic route (cogmap-expmap-compare
+  # --loop-confirm 6, exact verified views with sigma 0.1 m / 0.01 rad, odometry ATE 13.99 m):
+  # relaxation 1.64 m, Ceres 1.06 m map ATE (132/132 closures correct). Relaxation with the loop
+  # links as soft as 1 m / 0.1 rad (close to the old unweighted behaviour) gave 3.96 m; Ceres
+  # 1.16 m. Ceres is the default: it solves the weighted least-squares problem the weights define,
+  # relaxation only approaches it (0.7 s vs 1.2 s for the 1780 frames).
+  optimizer: ceres
+  # Share of a link's disagreement moved per sweep, per end, for the stiffest link at that end
+  # (OpenRatSLAM EXP_CORRECTION = 0.5).
   relax_correction: 0.5
-  # Sweeps per frame (OpenRatSLAM exp_loops is 20-100). 100 instead of 20: synthetic map ATE
-  # 11.4 m instead of 10.4 m at 4x the run time (5.6 s vs 1.3 s for 1780 frames): no gain.
+  # Sweeps per frame (OpenRatSLAM exp_loops is 20-100).
   relax_iterations_per_frame: 20
   # Sweeps at the end of the run (converges the long loops before map_poses.txt is written).
   relax_iterations_final: 2000
 
-  # Ceres: iterations per optimisation and the link standard deviations.
+  # Ceres iterations per optimisation.
   ceres_max_iterations: 100
-  odom_sigma_xy: 0.05       # m per link (VO drift ~1 % of a 3 m link)
-  odom_sigma_yaw: 0.005     # rad per link
-  loop_sigma_xy: 1.0        # m: a code match says "same place" to about a code field's size
-  loop_sigma_yaw: 0.05      # rad (loop_heading keep makes this constraint uninformative)
-  loop_cauchy_scale: 0.0    # 0: plain least squares; > 0 damps wrong closures
+  # Link standard deviations (both optimisers). Odometric link: min + per_m * length. VO drifts
+  # ~0.1 % of the distance, but mostly systematically (scale, heading bias), which a random-walk
+  # model underestimates over a loop of ~100 links by ~sqrt(100): 1 % per metre keeps the chain
+  # as soft as the drift it really accumulates. Synthetic route (Ceres): per_m 0.001 / 0.01 / 0.03
+  # (yaw 1e-4 / 1e-3 / 3e-3 rad/m) gave map ATE 1.10 / 1.06 / 1.04 m (relaxation 1.88 / 1.64 /
+  # 1.80 m); the middle one keeps relaxation best. z uses the xy deviation.
+  odom_sigma_xy_min: 0.01     # m
+  odom_sigma_xy_per_m: 0.01   # m per m of link
+  odom_sigma_yaw_min: 0.001   # rad
+  odom_sigma_yaw_per_m: 0.001 # rad per m of link
+  # Loop link: the view measurement's own deviations, floored (PnP covariances are optimistic
+  # and the place may have changed).
+  loop_sigma_xy_min: 0.05     # m
+  loop_sigma_yaw_min: 0.01    # rad
+  # Robust loss on loop links (Ceres), scale in standard deviations: a wrong closure that got
+  # through the code, view and verification checks pulls with a bounded force. Huber is convex,
+  # so a correct closure with a large initial error still converges; on the synthetic route none,
+  # huber 3 and cauchy 3 gave 1.058 / 1.058 / 1.057 m (all closures correct there).
+  loop_loss: huber
+  loop_loss_scale: 3.0

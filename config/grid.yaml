@@ -38,6 +38,14 @@ injection:
                      # for c >= 0.85 in every module (0.7 fails module 2, 0.5 all three); along x
                      # c >= 0.25 suffices. grid_test HalfPeriod/CalibrationTest checks both.
   frames: 1          # injection lasts the recurrence frame only (the note: one frame suffices)
+  # Gate and move, as in hd.yaml: only a verified re-activation measured this near calibrates;
+  # the stored sheet is moved (bilinearly on the torus) by the measured displacement rotated by
+  # the heading stored with it, n_theta / (k S) samples per metre. grid_test
+  # CalibrationMovesSnapshotByMeasuredDisplacement (5.6 m, two headings): moved injection
+  # leaves the lattice 0.044 / 0.006 / 0.026 rad from where integration put it in modules
+  # 0 / 1 / 2, unmoved it pulls it back 1.52 / 1.06 / 0.71 rad of 1.59 / 1.13 / 0.81.
+  max_distance_m: 2.5  # as hd.yaml: no injection from a view stored > 3 m away in ground truth
+  max_yaw_deg: 30.0    # as hd.yaml
 
 # S: velocity scale of u(V) = (1/k) atan(2 pi tau beta V / S); gains x1.4 (paper).
 # time_compression beta: the low-speed fix (note's suggestion, paper's form kept): feed beta*V

@@ -42,3 +42,13 @@ injection:          # calibration: I_view = strength * m_stored(theta) on every 
                     # not bring back 179 deg within 5 frames. Weaker is safer against a false view
                     # match, so the smallest strength that corrects any displacement in one frame
   frames: 1         # frames per recurrence; a view that keeps matching re-injects every frame
+  # Gate (DESIGN.md 1: a recognised place is a measurement): only a verified re-activation
+  # (localview PnP on the stored stereo keypoints) measured this near calibrates, and the stored
+  # m(theta) is rotated by the measured yaw first (linear interpolation between theta samples;
+  # hd_test CalibrationRotatesSnapshotByMeasuredYaw: a 0.4 rad turn, rotated injection moves the
+  # bump 0.007 deg, unrotated 22.7 deg back towards the stored heading). Views stored 10-40 m
+  # away had pulled the bump 26 deg off on a held-out route.
+  max_distance_m: 2.5  # measured sqrt(x^2 + y^2); the aim is no injection from a view stored
+                       # > 3 m away in ground truth, leaving 0.5 m for the measurement's error
+  max_yaw_deg: 30.0    # measured |yaw|; the rotation itself is exact, the limit rejects the
+                       # registrations of a view seen at a wide angle (few shared keypoints)

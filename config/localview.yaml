@@ -97,3 +97,32 @@ saturated_level: 250
 max_saturated_fraction: 0.4  # fraction of crop pixels >= saturated_level
 dark_level: 5
 max_dark_fraction: 0.6       # fraction of crop pixels <= dark_level
+
+# Geometric verification (issue "Metric loop closure"): every new cell keeps up to max_stored
+# ORB keypoints of its frame with stereo depth; a template match re-activates the cell only
+# when those points register to this frame (PnP + RANSAC, LM refinement) with enough inliers,
+# a small reprojection error and a vehicle-like relative pose. The measured transform and its
+# covariance travel in ViewActivation; a match that does not verify makes a new cell.
+geometry:
+  verify: true
+  max_features: 1000
+  max_stored: 300
+  fast_threshold: 12
+  orb_levels: 4
+  stereo_patch: 9
+  min_disparity: 2.0
+  max_disparity: 128
+  stereo_max_cost: 0.2
+  stereo_uniqueness: 0.8
+  match_ratio: 0.8
+  max_hamming: 64
+  guided_radius_px: 6.0
+  max_hamming_guided: 80
+  ransac_reprojection_px: 2.0
+  ransac_iterations: 200
+  min_inliers: 30
+  min_inlier_ratio: 0.25
+  max_rms_px: 1.5
+  max_translation_m: 20.0
+  max_height_m: 2.0
+  max_tilt_rad: 0.15

@@ -216,7 +216,9 @@ void Body(V& j, const msg::Odometry& m, bool) {
 void Body(V& j, const msg::ViewActivation& m, bool) {
   j.Add("view_id", V::Num(m.view_id())).Add("novel", V::Num(m.novel()));
   j.Add("score", V::Num(m.score())).Add("second_score", V::Num(m.second_score()));
-  j.Add("valid", V::Num(m.valid()));
+  j.Add("valid", V::Num(m.valid())).Add("verified", V::Num(m.verified()));
+  j.Add("view_frame_seq", V::Num(m.view_frame_seq())).Add("inliers", V::Num(m.inliers()));
+  j.Add("T_view_cur", V::NumList(m.T_view_cur())).Add("covariance", V::NumList(m.covariance()));
 }
 void Body(V& j, const msg::HdState& m, bool full) {
   j.Add("heading", V::Num(m.heading())).Add("omega", V::Num(m.omega()));

@@ -41,8 +41,15 @@ int main(int argc, char** argv) {
     services::StateHooks hooks{"grid" + std::to_string(module),
                                [&] { return network.SerializeState(); },
                                [&](const std::string& b, bool) { network.DeserializeState(b); }};
-    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
+    return host.Run(hooks, [&](std::uint64_t frame, Inputs& in) {
       writer.Write(services::ToMsg(network.Step(*in.odo, in.hd->heading, &*in.view), args.name));
+      if (const auto& c = network.last_calibration()) {
+        spdlog::info(
+            "calibration: frame {} view {} (stored at frame {}), shift ({:.2f}, {:.2f}) m, "
+            "yaw {:.2f} deg",
+            frame, c->view_id, c->view_frame, c->measurement.x, c->measurement.y,
+            c->measurement.yaw * 180.0 / M_PI);
+      }
     });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -34,8 +34,12 @@ int main(int argc, char** argv) {
     hd::HdNetwork network(*options);
     services::StateHooks hooks{"hd", [&] { return network.SerializeState(); },
                                [&](const std::string& b, bool) { network.DeserializeState(b); }};
-    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
+    return host.Run(hooks, [&](std::uint64_t frame, Inputs& in) {
       writer.Write(services::ToMsg(network.Step(*in.odo, &*in.view), args.name));
+      if (const auto& c = network.last_calibration()) {
+        spdlog::info("calibration: frame {} view {} (stored at frame {}), yaw shift {:.2f} deg",
+                     frame, c->view_id, c->view_frame, c->measurement.yaw * 180.0 / M_PI);
+      }
     });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -4,10 +4,12 @@
 #include <cogmap/services/service.h>
 
 using namespace cogmap;
+using cogmap::localview::Registration;
 
 namespace {
 struct Inputs {
   std::optional<io::StereoPair> frame;
+  std::optional<io::StereoCalib> calib;
   bool Complete() const { return frame.has_value(); }
 };
 }  // namespace
@@ -25,13 +27,27 @@ int main(int argc, char** argv) {
     services::RegionHost<Inputs> host(args);
     auto writer = host.node.CreateWriter<msg::ViewActivation>();
     host.region.Input<msg::StereoFrame>(
-        [](const msg::StereoFrame& m, Inputs* in) { return services::FillStereo(m, &in->frame); });
+        [](const msg::StereoFrame& m, Inputs* in) {
+          return services::FillStereo(m, &in->frame, &in->calib);
+        });
     localview::LocalViewCells cells(*options);
     services::StateHooks hooks{
         "localview", [&] { return cells.SerializeState(); },
         [&](const std::string& b, bool from_map) { cells.DeserializeState(b, from_map); }};
     return host.Run(hooks, [&](std::uint64_t seq, Inputs& in) {
-      writer.Write(services::ToMsg(cells.Step(seq, in.frame->t_ns, in.frame->left), args.name));
+      const io::StereoCalib& c = *in.calib;
+      const localview::StereoView view{seq, in.frame->t_ns, in.frame->left, in.frame->right,
+                                       {c.fx, c.fy, c.cx, c.cy, c.baseline}};
+      const ViewActivation a = cells.Step(view);
+      const Registration& reg = cells.last_registration();
+      if (a.verified) {
+        spdlog::info("frame {}: view {} verified against frame {} ({} of {} matches, {:.2f} px)",
+                     seq, a.view_id, a.view_frame_seq, reg.inliers, reg.matches, reg.rms_px);
+      } else if (reg.reason != "not tried") {
+        spdlog::info("frame {}: template match refused: {} ({} inliers of {} matches)", seq,
+                     reg.reason, reg.inliers, reg.matches);
+      }
+      writer.Write(services::ToMsg(a, args.name));
     });
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

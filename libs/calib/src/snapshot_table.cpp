@@ -12,11 +12,6 @@ namespace {
 constexpr std::uint32_t kFormatVersion = 1;
 }  // namespace
 
-void ReadOptions(config::Reader& r, InjectionOptions* o) {
-  r.Get("strength", &o->strength, 0.0, 1000.0);
-  r.Get("frames", &o->frames, 0, 1000);
-}
-
 void SnapshotTable::Store(std::uint32_t view_id, std::vector<float> snapshot) {
   table_[view_id] = std::move(snapshot);
 }

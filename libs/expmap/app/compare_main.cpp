@@ -101,9 +101,15 @@ int main(int argc, char** argv) {
   app.add_option("--loop-overlap", o.loop_overlap)->capture_default_str();
   app.add_option("--relax-per-frame", o.relax_iterations_per_frame)->capture_default_str();
   app.add_option("--relax-final", o.relax_iterations_final)->capture_default_str();
-  app.add_option("--loop-heading", o.loop_heading)->capture_default_str();
-  app.add_option("--loop-sigma-yaw", o.loop_sigma_yaw)->capture_default_str();
-  app.add_option("--loop-sigma-xy", o.loop_sigma_xy)->capture_default_str();
+  app.add_option("--loop-confirm", o.loop_confirm_frames)->capture_default_str();
+  app.add_option("--loop-sigma-yaw-min", o.loop_sigma_yaw_min)->capture_default_str();
+  app.add_option("--loop-sigma-xy-min", o.loop_sigma_xy_min)->capture_default_str();
+  app.add_option("--odom-sigma-xy-per-m", o.odom_sigma_xy_per_m)->capture_default_str();
+  app.add_option("--odom-sigma-yaw-per-m", o.odom_sigma_yaw_per_m)->capture_default_str();
+  app.add_option("--loop-loss", o.loop_loss)->capture_default_str();
+  app.add_option("--loop-loss-scale", o.loop_loss_scale)->capture_default_str();
+  app.add_option("--view-sigma-xy", ro.view_sigma_xy, "stated std-dev of the view measurements")
+      ->capture_default_str();
   std::string out_dir;
   app.add_option("--write-runs", out_dir, "write run folders DIR/relaxation and DIR/ceres");
   CLI11_PARSE(app, argc, argv);

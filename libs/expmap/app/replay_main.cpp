@@ -1,5 +1,6 @@
 // cogmap-expmap-replay: re-runs the experience map offline on the recorded inputs of a run
-// folder (vo_poses.txt for odometry, codes.csv for the place codes, trace.csv for the views),
+// folder (vo_poses.txt for odometry, codes.csv for the place codes, trace.csv for the views and
+// their verified measurements),
 // with other options: tuning and optimiser comparisons in seconds instead of a whole run.
 // --out writes a run folder (map_poses.txt, loops.csv, trace.csv with the replayed vertices,
 // the recorded vo_poses.txt and codes.csv) that `cogmap report --run` scores.
@@ -56,12 +57,11 @@ int main(int argc, char** argv) {
       PlaceCode code;
       code.frame_seq = i;
       code.ids = codes[i].ids;
-      ViewActivation view;
-      view.frame_seq = i;
-      view.view_id = trace[i].view_id;
-      view.novel = trace[i].view_novel;
+      // The view as the live map saw it: its measurement exactly as recorded (%.17g).
+      const ViewActivation view = expmap::ViewFromTraceRow(trace[i]);
       HdState hd;
-      replayed[i].vertex = map.Step(odo, code, view, hd).vertex;
+      replayed[i].vertex =
+          map.Step(odo, code, view, expmap::MeasurementFromTraceRow(trace[i]), hd).vertex;
     }
     map.Finish();
     if (!out.empty()) {

@@ -1,6 +1,7 @@
 #include "cogmap/expmap/experience_map.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -13,24 +14,25 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("vertex_code_overlap", &o->vertex_code_overlap, 0.0, 1.0);
   r.Get("loop_overlap", &o->loop_overlap, 0.0, 1.0);
   r.Get("loop_min_active", &o->loop_min_active, 1, 1000000);
-  r.Get("loop_require_view", &o->loop_require_view);
   r.Get("loop_view_window", &o->loop_view_window, 0, 1000000);
   r.Get("loop_confirm_frames", &o->loop_confirm_frames, 1, 1000);
   r.Get("loop_confirm_window", &o->loop_confirm_window, 0, 1000000);
   r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
   r.Get("follow_hops", &o->follow_hops, 0, 1000);
   r.Get("follow_overlap", &o->follow_overlap, 0.0, 1.0);
-  r.GetChoice("loop_heading", &o->loop_heading, {"along_or_against", "keep"});
   r.GetChoice("optimizer", &o->optimizer, {"relaxation", "ceres"});
   r.Get("relax_correction", &o->relax_correction, 0.0, 0.5);
   r.Get("relax_iterations_per_frame", &o->relax_iterations_per_frame, 0, 100000);
   r.Get("relax_iterations_final", &o->relax_iterations_final, 0, 10000000);
   r.Get("ceres_max_iterations", &o->ceres_max_iterations, 1, 100000);
-  r.Get("odom_sigma_xy", &o->odom_sigma_xy, 1e-6, 1000.0);
-  r.Get("odom_sigma_yaw", &o->odom_sigma_yaw, 1e-6, 10.0);
-  r.Get("loop_sigma_xy", &o->loop_sigma_xy, 1e-6, 1000.0);
-  r.Get("loop_sigma_yaw", &o->loop_sigma_yaw, 1e-6, 10.0);
-  r.Get("loop_cauchy_scale", &o->loop_cauchy_scale, 0.0, 1000.0);
+  r.Get("odom_sigma_xy_min", &o->odom_sigma_xy_min, 1e-6, 1000.0);
+  r.Get("odom_sigma_xy_per_m", &o->odom_sigma_xy_per_m, 0.0, 10.0);
+  r.Get("odom_sigma_yaw_min", &o->odom_sigma_yaw_min, 1e-6, 10.0);
+  r.Get("odom_sigma_yaw_per_m", &o->odom_sigma_yaw_per_m, 0.0, 10.0);
+  r.Get("loop_sigma_xy_min", &o->loop_sigma_xy_min, 1e-6, 1000.0);
+  r.Get("loop_sigma_yaw_min", &o->loop_sigma_yaw_min, 1e-6, 10.0);
+  r.GetChoice("loop_loss", &o->loop_loss, {"none", "huber", "cauchy"});
+  r.Get("loop_loss_scale", &o->loop_loss_scale, 1e-6, 1000.0);
 }
 
 Pose2 Compose(const Pose2& a, const Pose2& b) {
@@ -53,6 +55,11 @@ Pose2 PlanarMotion(const Odometry& odo, bool from_velocity) {
   return {chord * std::cos(0.5 * dyaw), chord * std::sin(0.5 * dyaw), WrapAngle(dyaw)};
 }
 
+Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c) {
+  const Eigen::Matrix3d heading = CameraFromPlanar(PlanarFromCamera(T_w_c)).linear();
+  return Eigen::Quaterniond(heading.transpose() * T_w_c.linear()).normalized();
+}
+
 double CodeOverlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
   if (a.empty() || b.empty()) return 0.0;
   std::size_t i = 0, j = 0, common = 0;
@@ -68,13 +75,34 @@ double CodeOverlap(const std::vector<std::uint32_t>& a, const std::vector<std::u
   return static_cast<double>(common) / static_cast<double>(std::max(a.size(), b.size()));
 }
 
+namespace {
+
+Pose2 Inverse(const Pose2& p) { return Between(p, Pose2{}); }
+
+// A verified view's measurement moved into the level (heading-only) frame of the view's frame:
+// on a slope that camera is pitched, and the map's planar frames are level. The yaw stays as
+// measured (the tilt changes it only to second order).
+struct LevelMeasurement {
+  Pose2 pose;
+  double dz = 0.0;
+};
+LevelMeasurement Level(const PlanarViewMeasurement& m, const Eigen::Quaterniond& tilt) {
+  const Eigen::Vector3d t = tilt * Eigen::Vector3d(-m.y, -m.dz, m.x);  // camera axes
+  return {{t.z(), -t.x(), m.yaw}, -t.y()};
+}
+
+double Length(const Pose2& d, double dz) { return std::hypot(std::hypot(d.x, d.y), dz); }
+
+}  // namespace
+
 ExperienceMap::ExperienceMap(const ExpMapOptions& options) : options_(options) {}
 
-std::uint32_t ExperienceMap::AddVertex(const Pose2& pose, const PlaceCode& code,
+std::uint32_t ExperienceMap::AddVertex(const Pose2& pose, double z, const PlaceCode& code,
                                        const ViewActivation& view) {
   Vertex v;
   v.id = static_cast<std::uint32_t>(vertices_.size());
   v.pose = pose;
+  v.z = z;
   v.code = code.ids;
   std::sort(v.code.begin(), v.code.end());
   v.view_id = view.view_id;
@@ -87,13 +115,17 @@ std::uint32_t ExperienceMap::AddVertex(const Pose2& pose, const PlaceCode& code,
   return vertices_.back().id;
 }
 
-void ExperienceMap::AddLink(std::uint32_t from, std::uint32_t to, const Pose2& delta, bool loop) {
+void ExperienceMap::AddLink(std::uint32_t from, std::uint32_t to, const Pose2& delta, double dz,
+                            bool loop, double sigma_xy, double sigma_yaw) {
   Link l;
   l.from = from;
   l.to = to;
   l.delta = delta;
   l.loop = loop;
   l.frame_seq = step_frame_;
+  l.dz = dz;
+  l.sigma_xy = sigma_xy;
+  l.sigma_yaw = sigma_yaw;
   const auto id = static_cast<std::uint32_t>(links_.size());
   links_.push_back(l);
   links_of_[from].push_back(id);
@@ -179,7 +211,7 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
     const double overlap =
         static_cast<double>(count) / static_cast<double>(std::max(code.ids.size(), vx.code.size()));
     if (static_cast<int>(vx.code.size()) < options_.loop_min_active) continue;
-    if (options_.loop_require_view && !ViewAgrees(view, v)) continue;
+    if (!ViewAgrees(view, v)) continue;
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
     // Highest overlap wins; among equals the vertex nearest in the map.
     if (overlap > best.overlap || (overlap == best.overlap && dist < best_dist)) {
@@ -204,99 +236,153 @@ bool ExperienceMap::Confirmed(std::uint32_t vertex) {
 
 bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const {
   // A re-activated view cell says "I have been here": where the map stood when that view was
-  // new must be near the vertex the place code points to.
-  if (!view.valid || view.novel) return false;
+  // new must be near the vertex the place code points to. Only a verified view measures where
+  // the frame stands; an unverified one cannot give the loop link its transform.
+  if (!view.valid || view.novel || !view.verified) return false;
   const auto it = view_home_.find(view.view_id);
   if (it == view_home_.end()) return false;
-  const long d = static_cast<long>(it->second) - static_cast<long>(vertex);
+  const long d = static_cast<long>(it->second.vertex) - static_cast<long>(vertex);
   return std::labs(d) <= options_.loop_view_window;
 }
 
-void ExperienceMap::MergeComponent(const Pose2& frame_pose, const Vertex& target) {
+void ExperienceMap::MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur) {
   const std::vector<std::uint32_t> component = Reachable(current_, -1);
-  if (std::find(component.begin(), component.end(), target.id) != component.end()) {
+  if (std::find(component.begin(), component.end(), home) != component.end()) {
     return;  // already one graph
   }
   // A component from a new session (--load-map) has an arbitrary origin and heading: move it
-  // rigidly so that this frame sits on the matched vertex, facing the same way (its view
-  // matched, and a forward camera only matches a view seen in the same direction).
-  const Pose2 T_target_component = Compose(target.pose, Between(frame_pose, Pose2{}));
+  // rigidly so that this frame lands where the view measurement puts it.
+  const Pose2 frame_now = Compose(vertices_[current_].pose, offset_);
+  const Pose2 frame_there = Compose(vertices_[home].pose, T_home_cur);
+  const Pose2 move = Compose(frame_there, Inverse(frame_now));
+  const double lift = vertices_[home].z + z_home_cur - (vertices_[current_].z + offset_dz_);
   for (const std::uint32_t v : component) {
-    vertices_[v].pose = Compose(T_target_component, vertices_[v].pose);
+    vertices_[v].pose = Compose(move, vertices_[v].pose);
+    vertices_[v].z += lift;
   }
 }
 
-void ExperienceMap::CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result) {
-  const Vertex& target = vertices_[m.vertex];
-  MergeComponent(Compose(vertices_[current_].pose, offset_), target);
-  const Pose2 frame_pose = Compose(vertices_[current_].pose, offset_);
-  // The code says "same place" but not "same heading": assume the frame faces along or against
-  // the matched vertex (a road is driven both ways), or keep the current heading estimate.
-  const double diff = WrapAngle(frame_pose.yaw - target.pose.yaw);
-  double rel = diff;
-  if (options_.loop_heading == "along_or_against") rel = std::fabs(diff) <= M_PI / 2 ? 0.0 : M_PI;
-  if (!Linked(current_, m.vertex)) {
-    // Pose of the matched vertex seen from the current vertex: frame (+) (0, 0, -rel).
-    AddLink(current_, m.vertex, Compose(offset_, Pose2{0.0, 0.0, -rel}), true);
+bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
+                              const PlanarViewMeasurement& measured, FrameResult* result) {
+  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch checked ViewAgrees
+  if (home.vertex == current_) return false;
+  // The link goes to the vertex the measurement refers to (the view's home H, near the code's
+  // candidate): the frame in H is the view's frame in H (+) the measured frame in the view's
+  // frame. The first part is odometry within one vertex (a few metres), so the link keeps the
+  // measurement's standard deviations.
+  const LevelMeasurement level = Level(measured, home.tilt);
+  const Pose2 T_H_cur = Compose(home.offset, level.pose);
+  const double z_H_cur = home.dz + level.dz;
+  MergeComponent(home.vertex, T_H_cur, z_H_cur);
+  if (!Linked(current_, home.vertex)) {
+    const Pose2 delta = Compose(offset_, Inverse(T_H_cur));  // H in the current vertex's frame
+    const double dz = offset_dz_ - z_H_cur;
+    AddLink(current_, home.vertex, delta, dz, true,
+            std::max(measured.sigma_xy, options_.loop_sigma_xy_min),
+            std::max(measured.sigma_yaw, options_.loop_sigma_yaw_min));
     LoopEvent e;
-    e.frame = frame_seq;
-    e.matched_frame = target.frame_seq;
+    e.frame = step_frame_;
+    e.matched_frame = vertices_[home.vertex].frame_seq;
     e.vertex = current_;
-    e.matched_vertex = m.vertex;
+    e.matched_vertex = home.vertex;
     e.overlap = m.overlap;
+    e.vertex_frame = vertices_[current_].frame_seq;
+    e.view_frame = view.view_frame_seq;
+    e.link = delta;
+    e.link_dz = dz;
+    e.inliers = view.inliers;
     loops_.push_back(e);
     result->loop = e;
   } else {
     result->relocalised = true;
   }
-  current_ = m.vertex;
-  offset_ = Pose2{0.0, 0.0, WrapAngle(rel)};
+  current_ = home.vertex;
+  offset_ = T_H_cur;  // where the measurement puts the frame: no snap onto the vertex
+  offset_dz_ = z_H_cur;
+  return true;
+}
+
+Pose2 ExperienceMap::Integrate(const Odometry& odo, double* dz, Eigen::Quaterniond* tilt) {
+  const Eigen::Isometry3d before = T_w_c_;
+  T_w_c_ = T_w_c_ * odo.T_prev_cur;
+  *dz = before.translation().y() - T_w_c_.translation().y();  // camera y points down
+  *tilt = TiltOf(T_w_c_);
+  if (options_.odometry_source == "velocity") return PlanarMotion(odo, true);
+  // Between the planar poses of the integrated VO, not the planar projection of the relative
+  // motion: on a slope the camera's own x-z plane is tilted, and projecting the motion in it
+  // shortens and turns it, so the map would leave VO.
+  return Between(PlanarFromCamera(before), PlanarFromCamera(T_w_c_));
+}
+
+void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
+                            const PlanarViewMeasurement& measured, FrameResult* r) {
+  const Pose2 pose = Compose(vertices_[current_].pose, offset_);
+  const double z = vertices_[current_].z + offset_dz_;
+  const Match m = FindMatch(code, view, pose);
+  r->best_overlap = m.overlap;
+  if (m.vertex == kNoVertex) {
+    streak_ = 0;
+    streak_vertex_ = kNoVertex;
+  }
+  if (m.vertex != kNoVertex && Confirmed(m.vertex) && m.vertex != current_ &&
+      CloseLoop(m, view, measured, r)) {
+    return;
+  }
+  const Vertex& cur = vertices_[current_];
+  const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||
+                   std::fabs(offset_.yaw) > options_.vertex_turn_rad;
+  const bool code_changed = static_cast<int>(code.ids.size()) >= options_.loop_min_active &&
+                            CodeOverlap(code.ids, cur.code) < options_.vertex_code_overlap;
+  if (!far && !code_changed) return;
+  if (const std::uint32_t next = FollowKnownPath(pose, code); next != kNoVertex) {
+    current_ = next;
+    offset_ = Between(vertices_[next].pose, pose);  // the frame keeps its map pose
+    offset_dz_ = z - vertices_[next].z;
+    r->relocalised = true;
+    return;
+  }
+  // Odometric links: VO's error grows with the distance driven (see config/expmap.yaml).
+  const double length = Length(offset_, offset_dz_);
+  const std::uint32_t id = AddVertex(pose, z, code, view);
+  AddLink(current_, id, offset_, offset_dz_, false,
+          options_.odom_sigma_xy_min + options_.odom_sigma_xy_per_m * length,
+          options_.odom_sigma_yaw_min + options_.odom_sigma_yaw_per_m * length);
+  current_ = id;
+  offset_ = Pose2{};
+  offset_dz_ = 0.0;
+  r->new_vertex = true;
 }
 
 FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
-                                const ViewActivation& view, const HdState& /*hd*/) {
+                                const ViewActivation& view, const HdState& hd) {
+  return Step(odo, code, view, PlanarFromView(view), hd);
+}
+
+FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
+                                const ViewActivation& view, const PlanarViewMeasurement& measured,
+                                const HdState& /*hd*/) {
   FrameResult r;
   r.frame_seq = odo.frame_seq;
   step_frame_ = odo.frame_seq;
-  const Pose2 motion = PlanarMotion(odo, options_.odometry_source == "velocity");
+  double dz = 0.0;
+  Eigen::Quaterniond tilt;
+  const Pose2 motion = Integrate(odo, &dz, &tilt);
   PlaceCode sorted = code;
   std::sort(sorted.ids.begin(), sorted.ids.end());
   if (current_ == kNoVertex) {
-    current_ = AddVertex(Pose2{}, sorted, view);
+    current_ = AddVertex(PlanarFromCamera(T_w_c_), -T_w_c_.translation().y(), sorted, view);
     offset_ = Pose2{};
+    offset_dz_ = 0.0;
     r.new_vertex = true;
   } else {
     offset_ = Compose(offset_, motion);
-    const Pose2 pose = Compose(vertices_[current_].pose, offset_);
-    const Match m = FindMatch(sorted, view, pose);
-    r.best_overlap = m.overlap;
-    if (m.vertex == kNoVertex) {
-      streak_ = 0;
-      streak_vertex_ = kNoVertex;
-    }
-    const Vertex& cur = vertices_[current_];
-    const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||
-                     std::fabs(offset_.yaw) > options_.vertex_turn_rad;
-    const bool code_changed = static_cast<int>(sorted.ids.size()) >= options_.loop_min_active &&
-                              CodeOverlap(sorted.ids, cur.code) < options_.vertex_code_overlap;
-    if (m.vertex != kNoVertex && Confirmed(m.vertex) && m.vertex != current_) {
-      CloseLoop(m, odo.frame_seq, &r);
-    } else if (const std::uint32_t next =
-                   (far || code_changed) ? FollowKnownPath(pose, sorted) : kNoVertex;
-               next != kNoVertex) {
-      current_ = next;
-      offset_ = Between(vertices_[next].pose, pose);
-      r.relocalised = true;
-    } else if (far || code_changed) {
-      const std::uint32_t id = AddVertex(pose, sorted, view);
-      AddLink(current_, id, offset_, false);
-      current_ = id;
-      offset_ = Pose2{};
-      r.new_vertex = true;
-    }
+    offset_dz_ += dz;
+    Advance(sorted, view, measured, &r);
   }
-  frames_.push_back({odo.frame_seq, current_, offset_});
-  if (view.valid && view.novel) view_home_[view.view_id] = current_;
+  frames_.push_back({odo.frame_seq, current_, offset_, offset_dz_, tilt});
+  if (view.valid && view.novel) {
+    view_home_[view.view_id] = {current_, offset_, offset_dz_, tilt};
+  }
   if (options_.optimizer == "ceres") {
     if (r.loop) Optimize(options_.ceres_max_iterations);
   } else {
@@ -319,23 +405,40 @@ void ExperienceMap::Finish() {
 }
 
 void ExperienceMap::Relax(int iterations) {
-  // OpenRatSLAM's iterative correction: each link moves both ends by `c` of its disagreement,
-  // positions and headings separately (Duckett et al. 2002 style relaxation).
+  // OpenRatSLAM's iterative correction: each link moves both ends by a share of its
+  // disagreement, positions, headings and heights separately (Duckett et al. 2002). The share
+  // at an end is c times the link's stiffness (1 / sigma^2) relative to the stiffest link at
+  // that end, so a precise loop measurement bends less than the odometric links around it;
+  // with equal links it is OpenRatSLAM's c. Each share is at most c <= 0.5: no overshoot.
+  if (links_.empty() || iterations <= 0) return;
+  std::vector<std::array<double, 2>> stiffest(vertices_.size(), {0.0, 0.0});
+  for (const Link& l : links_) {
+    for (const std::uint32_t v : {l.from, l.to}) {
+      stiffest[v][0] = std::max(stiffest[v][0], 1.0 / (l.sigma_xy * l.sigma_xy));
+      stiffest[v][1] = std::max(stiffest[v][1], 1.0 / (l.sigma_yaw * l.sigma_yaw));
+    }
+  }
   const double c = options_.relax_correction;
   for (int it = 0; it < iterations; ++it) {
     for (const Link& l : links_) {
       Vertex& a = vertices_[l.from];
       Vertex& b = vertices_[l.to];
+      const double w_xy = 1.0 / (l.sigma_xy * l.sigma_xy);
+      const double w_yaw = 1.0 / (l.sigma_yaw * l.sigma_yaw);
+      const double ca = c * w_xy / stiffest[l.from][0], cb = c * w_xy / stiffest[l.to][0];
       const Pose2 predicted = Compose(a.pose, l.delta);
       const double ex = b.pose.x - predicted.x;
       const double ey = b.pose.y - predicted.y;
-      a.pose.x += ex * c;
-      a.pose.y += ey * c;
-      b.pose.x -= ex * c;
-      b.pose.y -= ey * c;
+      const double ez = b.z - (a.z + l.dz);
+      a.pose.x += ex * ca;
+      a.pose.y += ey * ca;
+      a.z += ez * ca;
+      b.pose.x -= ex * cb;
+      b.pose.y -= ey * cb;
+      b.z -= ez * cb;
       const double eyaw = WrapAngle(b.pose.yaw - predicted.yaw);
-      a.pose.yaw = WrapAngle(a.pose.yaw + eyaw * c);
-      b.pose.yaw = WrapAngle(b.pose.yaw - eyaw * c);
+      a.pose.yaw = WrapAngle(a.pose.yaw + eyaw * c * w_yaw / stiffest[l.from][1]);
+      b.pose.yaw = WrapAngle(b.pose.yaw - eyaw * c * w_yaw / stiffest[l.to][1]);
     }
   }
 }
@@ -347,11 +450,24 @@ std::vector<Pose2> ExperienceMap::FramePoses() const {
   return poses;
 }
 
+std::vector<double> ExperienceMap::FrameHeights() const {
+  std::vector<double> z;
+  z.reserve(frames_.size());
+  for (const FrameRecord& f : frames_) z.push_back(vertices_[f.vertex].z + f.dz);
+  return z;
+}
+
 void ExperienceMap::BeginSession() {
+  // The new session's odometry starts from its own first camera frame; view homes stay, so a
+  // verified view of the stored map closes metrically into it.
   frames_.clear();
   loops_.clear();
   current_ = kNoVertex;
   offset_ = Pose2{};
+  offset_dz_ = 0.0;
+  T_w_c_ = Eigen::Isometry3d::Identity();
+  streak_ = 0;
+  streak_vertex_ = kNoVertex;
 }
 
 void ExperienceMap::RebuildIndex() {

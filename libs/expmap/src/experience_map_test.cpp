@@ -3,9 +3,12 @@
 #include <cogmap/eval/metrics.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 
+#include "cogmap/expmap/outputs.h"
 #include "cogmap/expmap/synthetic_route.h"
 
 namespace cogmap::expmap {
@@ -78,7 +81,9 @@ TEST(ExperienceMap, NewVertexByDistanceAndByCodeChange) {
   ExperienceMap map(o);
   const std::vector<std::uint32_t> a{1, 2, 3, 4}, b{10, 11, 12, 13};
   std::vector<FrameResult> r;
-  for (std::uint64_t f = 0; f < 4; ++f) r.push_back(map.Step(Forward(f, 1.0), Code(f, a), {}, {}));
+  for (std::uint64_t f = 0; f < 4; ++f) {
+    r.push_back(map.Step(Forward(f, f ? 1.0 : 0.0), Code(f, a), {}, {}));
+  }
   // Frame 0 makes vertex 0; after 3 m (frame 3) the distance rule makes vertex 1.
   EXPECT_TRUE(r[0].new_vertex);
   EXPECT_FALSE(r[2].new_vertex);
@@ -103,20 +108,202 @@ TEST(ExperienceMap, RecentVerticesAreNeverLoopCandidates) {
   EXPECT_TRUE(map.loops().empty());
 }
 
-TEST(ExperienceMap, RequiringTheViewBlocksClosuresWithOtherViews) {
+TEST(ExperienceMap, OnlyVerifiedViewsOfTheCandidateClose) {
   SyntheticRouteOptions ro;
   ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}};
   const SyntheticRoute route = MakeSyntheticRoute(ro);
-  ExpMapOptions o;
-  o.loop_require_view = true;
-  ExperienceMap map(o);
+  const ExpMapOptions o;
+  ExperienceMap other_views(o), unverified(o);
   for (std::size_t i = 0; i < route.gt.size(); ++i) {
     ViewActivation v = route.views[i];
     v.view_id = static_cast<std::uint32_t>(1000000 + i);  // a view never seen before
-    map.Step(route.odometry[i], route.codes[i], v, route.hd[i]);
+    other_views.Step(route.odometry[i], route.codes[i], v, route.hd[i]);
+    v = route.views[i];
+    v.verified = false;  // a template match that failed geometric verification
+    unverified.Step(route.odometry[i], route.codes[i], v, route.hd[i]);
   }
-  EXPECT_TRUE(map.loops().empty());
+  EXPECT_TRUE(other_views.loops().empty());
+  EXPECT_TRUE(unverified.loops().empty());
   EXPECT_FALSE(RunRoute(o, route).loops().empty());
+}
+
+// A route with hills (slopes up to ~6 %), pitch along the slope, some roll and turns, no
+// closure: the map's frames are VO's integrated poses in all six axes.
+TEST(ExperienceMap, WithoutClosureMapPosesAreVoPosesInSixAxes) {
+  for (const std::string optimizer : {"relaxation", "ceres"}) {
+    ExpMapOptions o;
+    o.optimizer = optimizer;
+    o.follow_hops = 2;
+    ExperienceMap map(o);
+    std::vector<Eigen::Isometry3d> vo;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    for (std::uint64_t f = 0; f < 600; ++f) {
+      const double s = static_cast<double>(f);
+      Odometry odo = Forward(f, f ? 1.0 : 0.0);
+      if (f > 0) {
+        // Forward 1 m, turning in S bends, pitch and roll varying with the terrain.
+        const double yaw = 0.04 * std::sin(s / 40.0);
+        const double pitch = 0.06 * std::cos(s / 25.0) - 0.06 * std::cos((s - 1) / 25.0);
+        const double roll = 0.02 * std::sin(s / 15.0) - 0.02 * std::sin((s - 1) / 15.0);
+        odo.T_prev_cur.linear() = (Eigen::AngleAxisd(yaw, -Eigen::Vector3d::UnitY()) *
+                                   Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+                                   Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+                                      .toRotationMatrix();
+        odo.T_prev_cur.translation() = Eigen::Vector3d(0.01, -0.03 * std::sin(s / 25.0), 1.0);
+      }
+      T = T * odo.T_prev_cur;
+      vo.push_back(T);
+      ViewActivation v;
+      v.view_id = static_cast<std::uint32_t>(f);
+      v.novel = true;
+      map.Step(odo, Code(f, {1, 2, 3, 4, 5}), v, {});
+    }
+    map.Finish();
+    ASSERT_GT(map.vertices().size(), 100u);
+    const auto poses = MapPosesCamera(map);
+    ASSERT_EQ(poses.size(), vo.size());
+    double worst = 0.0, height = 0.0;
+    for (std::size_t i = 0; i < vo.size(); ++i) {
+      worst = std::max(worst, (poses[i].matrix() - vo[i].matrix()).cwiseAbs().maxCoeff());
+      height = std::max(height, std::fabs(vo[i].translation().y()));
+    }
+    EXPECT_LT(worst, 1e-9) << optimizer;
+    EXPECT_GT(height, 5.0);  // the route does climb
+  }
+}
+
+// A street driven east (frames on y = 0), a detour north and back, then the street again 2 m
+// to the left at 5 degrees: the place code and a verified view of each 4 m cell of the street
+// recognise it, and the view measures the frame exactly from the ground truth.
+struct TwoPasses {
+  std::vector<Pose2> gt, dead_reckoning;
+  std::vector<Odometry> odometry;
+  std::vector<PlaceCode> codes;
+  std::vector<ViewActivation> views;
+};
+TwoPasses MakeTwoPasses(double yaw_bias_per_m, double scale_error) {
+  std::vector<std::pair<Pose2, bool>> path;  // pose, on the street
+  for (int k = 0; k < 50; ++k) path.push_back({{1.0 * k, 0.0, 0.0}, true});
+  for (int j = 1; j <= 10; ++j) path.push_back({{50.0, 2.0 * j, M_PI / 2}, false});
+  for (int j = 1; j <= 25; ++j) path.push_back({{50.0 - 2.0 * j, 20.0, M_PI}, false});
+  for (int j = 1; j <= 8; ++j) path.push_back({{0.0, 20.0 - 2.0 * j, -M_PI / 2}, false});
+  const double a = 5.0 * M_PI / 180.0;
+  for (int k = 0; k < 45; ++k) {
+    path.push_back({{k * std::cos(a), 2.0 + k * std::sin(a), a}, true});
+  }
+  TwoPasses t;
+  std::map<int, std::uint64_t> view_frame;  // street cell -> frame that created its view
+  Pose2 dr;
+  for (std::size_t f = 0; f < path.size(); ++f) {
+    const Pose2& p = path[f].first;
+    Pose2 step = f ? Between(path[f - 1].first, p) : Pose2{};
+    step = {step.x * (1 + scale_error), step.y * (1 + scale_error),
+            step.yaw + yaw_bias_per_m * std::hypot(step.x, step.y)};
+    dr = Compose(dr, step);
+    Odometry odo = Forward(f, 0.0);
+    odo.T_prev_cur = CameraFromPlanar(step);
+    ViewActivation v;
+    v.frame_seq = f;
+    std::vector<std::uint32_t> ids;
+    const int cell = static_cast<int>(std::floor(p.x / 4.0));
+    for (std::uint32_t j = 0; j < 8; ++j) {
+      ids.push_back(path[f].second ? 100 * static_cast<std::uint32_t>(cell) + j
+                                   : 100000 + 8 * static_cast<std::uint32_t>(f) + j);
+    }
+    if (!path[f].second) {
+      v.view_id = 1000 + static_cast<std::uint32_t>(f);
+      v.novel = true;
+    } else if (view_frame.count(cell) == 0) {
+      view_frame[cell] = f;
+      v.view_id = static_cast<std::uint32_t>(cell);
+      v.novel = true;
+    } else {
+      v.view_id = static_cast<std::uint32_t>(cell);
+      v.verified = true;
+      v.view_frame_seq = view_frame[cell];
+      v.inliers = 50;
+      v.T_view_cur = CameraFromPlanar(Between(path[view_frame[cell]].first, p));
+      v.covariance.diagonal() << 0.01, 0.01, 0.01, 1e-4, 1e-4, 1e-4;
+    }
+    t.gt.push_back(p);
+    t.dead_reckoning.push_back(dr);
+    t.odometry.push_back(odo);
+    t.codes.push_back(Code(f, ids));
+    t.views.push_back(v);
+  }
+  return t;
+}
+
+ExperienceMap DriveTwoPasses(const TwoPasses& t, const std::string& optimizer) {
+  ExpMapOptions o;
+  o.optimizer = optimizer;
+  o.loop_confirm_frames = 3;
+  o.loop_exclude_recent = 10;
+  ExperienceMap map(o);
+  for (std::size_t f = 0; f < t.gt.size(); ++f) {
+    map.Step(t.odometry[f], t.codes[f], t.views[f], HdState{});
+  }
+  map.Finish();
+  return map;
+}
+
+TEST(ExperienceMap, LoopLinkHoldsTheMeasuredOffset) {
+  const TwoPasses t = MakeTwoPasses(0.0, 0.0);
+  const ExperienceMap map = DriveTwoPasses(t, "ceres");
+  // The second pass stands 2 m off the first one's vertices, so it makes its own and links
+  // each to the first pass.
+  ASSERT_GE(map.loops().size(), 5u);
+  EXPECT_EQ(map.loops()[0].view_frame, 0u);  // the street's first cell
+  for (const LoopEvent& e : map.loops()) {
+    EXPECT_EQ(e.inliers, 50u);
+    EXPECT_EQ(e.vertex_frame, map.vertices()[e.vertex].frame_seq);
+    EXPECT_EQ(e.matched_frame, map.vertices()[e.matched_vertex].frame_seq);
+    // With exact odometry the link is the true pose of H's frame seen from C's frame (about
+    // 2 m to the right and 5 degrees clockwise), not an identity.
+    const Pose2 truth = Between(t.gt[e.vertex_frame], t.gt[e.matched_frame]);
+    EXPECT_NEAR(e.link.x, truth.x, 1e-9);
+    EXPECT_NEAR(e.link.y, truth.y, 1e-9);
+    EXPECT_NEAR(e.link.yaw, truth.yaw, 1e-9);
+    EXPECT_NEAR(e.link_dz, 0.0, 1e-9);
+  }
+  EXPECT_NEAR(map.loops()[0].link.yaw, -5.0 * M_PI / 180.0, 1e-9);
+  EXPECT_LT(map.loops()[0].link.y, -1.8);
+  const auto l =
+      std::find_if(map.links().begin(), map.links().end(), [](const Link& k) { return k.loop; });
+  ASSERT_NE(l, map.links().end());
+  EXPECT_EQ(l->delta.x, map.loops()[0].link.x);
+  EXPECT_DOUBLE_EQ(l->sigma_xy, 0.1);                                // measured
+  EXPECT_DOUBLE_EQ(l->sigma_yaw, map.options().loop_sigma_yaw_min);  // 0.01 measured, floored
+  // The frame stays where the measurement puts it, and every frame is where it truly was.
+  const std::vector<Pose2> poses = map.FramePoses();
+  for (std::size_t f = 0; f < poses.size(); ++f) {
+    EXPECT_NEAR(poses[f].x, t.gt[f].x, 1e-6) << f;
+    EXPECT_NEAR(poses[f].y, t.gt[f].y, 1e-6) << f;
+    EXPECT_NEAR(WrapAngle(poses[f].yaw - t.gt[f].yaw), 0.0, 1e-6) << f;
+  }
+}
+
+TEST(ExperienceMap, MeasuredClosureBeatsDriftedOdometry) {
+  const TwoPasses t = MakeTwoPasses(2e-3, 0.01);  // 0.3 rad and 1.5 m off at the second pass
+  const auto gt = ToCamera(t.gt);
+  const double odo_ate =
+      eval::AbsoluteTrajectoryError(gt, ToCamera(t.dead_reckoning), eval::AlignMode::kSe3).rmse;
+  for (const std::string optimizer : {"relaxation", "ceres"}) {
+    const ExperienceMap map = DriveTwoPasses(t, optimizer);
+    ASSERT_GE(map.loops().size(), 5u) << optimizer;
+    for (const LoopEvent& e : map.loops()) {
+      // C's offset is a few metres of drifting odometry; the rest is measured.
+      const Pose2 truth = Between(t.gt[e.vertex_frame], t.gt[e.matched_frame]);
+      EXPECT_NEAR(e.link.x, truth.x, 0.1) << optimizer;
+      EXPECT_NEAR(e.link.y, truth.y, 0.1) << optimizer;
+      EXPECT_NEAR(e.link.yaw, truth.yaw, 0.02) << optimizer;
+    }
+    const double map_ate =
+        eval::AbsoluteTrajectoryError(gt, ToCamera(map.FramePoses()), eval::AlignMode::kSe3).rmse;
+    EXPECT_LT(map_ate, 0.25 * odo_ate)  // 2.12 m -> 0.18 m (relaxation), 0.19 m (Ceres) <<
+                                        // optimizer << ": odometry " << odo_ate << " m, map "
+        << map_ate << " m";
+  }
 }
 
 class SyntheticRouteTest : public ::testing::TestWithParam<std::string> {};
@@ -144,6 +331,25 @@ TEST_P(SyntheticRouteTest, EveryClosureCorrectAndMapBeatsOdometry) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, SyntheticRouteTest, ::testing::Values("relaxation", "ceres"));
+
+TEST(ExperienceMap, VelocityOdometryStillMaps) {
+  // odometry_source velocity integrates v, omega, dt instead of VO's poses (tilt and height
+  // still come from VO); on flat ground both give the same map.
+  const SyntheticRoute route = MakeSyntheticRoute({});
+  ExpMapOptions o;
+  const ExperienceMap transform = RunRoute(o, route);
+  o.odometry_source = "velocity";
+  const ExperienceMap velocity = RunRoute(o, route);
+  const auto gt = ToCamera(route.gt);
+  const double a =
+      eval::AbsoluteTrajectoryError(gt, ToCamera(transform.FramePoses()), eval::AlignMode::kSe3)
+          .rmse;
+  const double b =
+      eval::AbsoluteTrajectoryError(gt, ToCamera(velocity.FramePoses()), eval::AlignMode::kSe3)
+          .rmse;
+  EXPECT_GE(velocity.loops().size(), 20u);
+  EXPECT_NEAR(b, a, 0.2 * a) << "transform " << a << " m, velocity " << b << " m";
+}
 
 TEST(ExperienceMap, DeterministicAndStateRoundTrip) {
   SyntheticRouteOptions ro;
@@ -205,7 +411,9 @@ TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
     const Pose2& g = route.gt[lap + k];
     worst = std::max(worst, std::hypot(poses[k].x - g.x, poses[k].y - g.y));
   }
-  EXPECT_LT(worst, 8.0);
+  // The merge and the link use the measured transform (the frame does not sit on the matched
+  // vertex): 0.24 m, from the route's yaw noise (it was 8 m when closures assumed that).
+  EXPECT_LT(worst, 0.5);
 }
 
 // Second lap of a block whose views are recognised only along the first 20 m of its second
@@ -219,8 +427,7 @@ struct SecondLap {
 SecondLap DriveSecondLap(int follow_hops) {
   SyntheticRouteOptions ro;
   ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}, {0, 0}};
-  // A closure keeps the frame's heading and following does not correct it: with the route's
-  // default yaw bias (0.1 rad per lap) the frame leaves the old path sideways after ~30 m. VO
+  // Following does not correct the heading (only a closure does, with the measured yaw): VO
   // drifts ~0.05 deg per 100 m (synthetic 00), so the test drives with a scale error only.
   ro.yaw_bias_per_m = 0.0;
   const SyntheticRoute route = MakeSyntheticRoute(ro);
@@ -230,7 +437,6 @@ SecondLap DriveSecondLap(int follow_hops) {
     if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
   }
   ExpMapOptions o;
-  o.loop_require_view = true;
   o.loop_confirm_frames = 6;
   o.follow_hops = follow_hops;
   ExperienceMap map(o);
@@ -277,10 +483,11 @@ TEST(ExperienceMap, CorruptStateThrowsAndLeavesMapUnchanged) {
 
 TEST(ExperienceMap, OptionsFromYaml) {
   const auto o = config::ParseString<ExpMapOptions>(
-      "optimizer: ceres\nloop_overlap: 0.6\nloop_require_view: true\n");
-  EXPECT_EQ(o.optimizer, "ceres");
+      "optimizer: relaxation\nloop_overlap: 0.6\nloop_loss: cauchy\n");
+  EXPECT_EQ(o.optimizer, "relaxation");
   EXPECT_DOUBLE_EQ(o.loop_overlap, 0.6);
-  EXPECT_TRUE(o.loop_require_view);
+  EXPECT_EQ(o.loop_loss, "cauchy");
+  EXPECT_THROW(config::ParseString<ExpMapOptions>("loop_heading: keep\n"), config::ConfigError);
   EXPECT_THROW(config::ParseString<ExpMapOptions>("optimiser: ceres\n"), config::ConfigError);
   EXPECT_THROW(config::ParseString<ExpMapOptions>("loop_overlap: 2\n"), config::ConfigError);
 }
@@ -297,7 +504,10 @@ TEST(ExperienceMap, DefaultConfigFileParses) {
   const ExpMapOptions defaults;
   EXPECT_EQ(o.optimizer, defaults.optimizer);
   EXPECT_DOUBLE_EQ(o.loop_overlap, defaults.loop_overlap);
-  EXPECT_EQ(o.loop_heading, defaults.loop_heading);
+  EXPECT_EQ(o.loop_loss, defaults.loop_loss);
+  EXPECT_DOUBLE_EQ(o.loop_loss_scale, defaults.loop_loss_scale);
+  EXPECT_DOUBLE_EQ(o.odom_sigma_xy_per_m, defaults.odom_sigma_xy_per_m);
+  EXPECT_DOUBLE_EQ(o.loop_sigma_xy_min, defaults.loop_sigma_xy_min);
 }
 }  // namespace
 }  // namespace cogmap::expmap

@@ -1,7 +1,10 @@
-// Pose-graph optimisation of the experience map with Ceres: SE(2) relative-pose residuals on
-// every link, odometric and loop links weighted by their own standard deviations.
+// Pose-graph optimisation of the experience map with Ceres: SE(2)-plus-height relative-pose
+// residuals on every link, each weighted by the link's own standard deviations (odometric ones
+// grow with the link's length, loop ones come from the view measurement), with a robust loss on
+// loop links so that a wrong closure cannot bend the whole map.
 #include <ceres/ceres.h>
 
+#include <array>
 #include <numeric>
 
 #include "cogmap/expmap/experience_map.h"
@@ -15,9 +18,10 @@ T NormalizeAngle(const T& a) {
   return a - two_pi * ceres::floor((a + T(M_PI)) / two_pi);
 }
 
+// Parameters per vertex: x, y, yaw, z.
 struct RelativePoseResidual {
-  RelativePoseResidual(const Pose2& m, double sigma_xy, double sigma_yaw)
-      : m_(m), w_xy_(1.0 / sigma_xy), w_yaw_(1.0 / sigma_yaw) {}
+  explicit RelativePoseResidual(const Link& l)
+      : m_(l.delta), dz_(l.dz), w_xy_(1.0 / l.sigma_xy), w_yaw_(1.0 / l.sigma_yaw) {}
   template <typename T>
   bool operator()(const T* a, const T* b, T* r) const {
     const T c = ceres::cos(a[2]), s = ceres::sin(a[2]);
@@ -25,11 +29,19 @@ struct RelativePoseResidual {
     r[0] = (c * dx + s * dy - T(m_.x)) * T(w_xy_);
     r[1] = (-s * dx + c * dy - T(m_.y)) * T(w_xy_);
     r[2] = NormalizeAngle(b[2] - a[2] - T(m_.yaw)) * T(w_yaw_);
+    r[3] = (b[3] - a[3] - T(dz_)) * T(w_xy_);
     return true;
   }
   Pose2 m_;
-  double w_xy_, w_yaw_;
+  double dz_, w_xy_, w_yaw_;
 };
+
+// The loss on a loop link's whitened residual (scale in standard deviations).
+ceres::LossFunction* LoopLoss(const ExpMapOptions& o) {
+  if (o.loop_loss == "huber") return new ceres::HuberLoss(o.loop_loss_scale);
+  if (o.loop_loss == "cauchy") return new ceres::CauchyLoss(o.loop_loss_scale);
+  return nullptr;
+}
 
 std::uint32_t FindRoot(std::vector<std::uint32_t>* parent, std::uint32_t v) {
   while ((*parent)[v] != v) v = (*parent)[v] = (*parent)[(*parent)[v]];
@@ -40,21 +52,17 @@ std::uint32_t FindRoot(std::vector<std::uint32_t>* parent, std::uint32_t v) {
 
 double ExperienceMap::Optimize(int max_iterations) {
   if (links_.empty()) return 0.0;
-  std::vector<std::array<double, 3>> x(vertices_.size());
+  std::vector<std::array<double, 4>> x(vertices_.size());
   for (std::size_t i = 0; i < vertices_.size(); ++i) {
-    x[i] = {vertices_[i].pose.x, vertices_[i].pose.y, vertices_[i].pose.yaw};
+    const Vertex& v = vertices_[i];
+    x[i] = {v.pose.x, v.pose.y, v.pose.yaw, v.z};
   }
   ceres::Problem problem;
   for (const Link& l : links_) {
-    const double sxy = l.loop ? options_.loop_sigma_xy : options_.odom_sigma_xy;
-    const double syaw = l.loop ? options_.loop_sigma_yaw : options_.odom_sigma_yaw;
-    auto* cost = new ceres::AutoDiffCostFunction<RelativePoseResidual, 3, 3, 3>(
-        new RelativePoseResidual(l.delta, sxy, syaw));
-    ceres::LossFunction* loss = nullptr;
-    if (l.loop && options_.loop_cauchy_scale > 0) {
-      loss = new ceres::CauchyLoss(options_.loop_cauchy_scale);
-    }
-    problem.AddResidualBlock(cost, loss, x[l.from].data(), x[l.to].data());
+    auto* cost =
+        new ceres::AutoDiffCostFunction<RelativePoseResidual, 4, 4, 4>(new RelativePoseResidual(l));
+    problem.AddResidualBlock(cost, l.loop ? LoopLoss(options_) : nullptr, x[l.from].data(),
+                             x[l.to].data());
   }
   // Gauge: hold the first vertex of every connected component where it is.
   std::vector<std::uint32_t> parent(vertices_.size());
@@ -77,6 +85,7 @@ double ExperienceMap::Optimize(int max_iterations) {
   ceres::Solve(so, &problem, &summary);
   for (std::size_t i = 0; i < vertices_.size(); ++i) {
     vertices_[i].pose = {x[i][0], x[i][1], WrapAngle(x[i][2])};
+    vertices_[i].z = x[i][3];
   }
   return summary.final_cost;
 }

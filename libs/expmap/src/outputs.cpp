@@ -2,6 +2,7 @@
 
 #include <cogmap/core/planar.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -49,16 +50,27 @@ long long ToInt(const std::string& s, const std::string& path, int line) {
   }
 }
 
-// Reads a CSV with the exact header; calls `row(fields, lineno)` for each data line.
+std::size_t FieldCount(const std::string& header) {
+  return static_cast<std::size_t>(std::count(header.begin(), header.end(), ',')) + 1;
+}
+
+// Reads a CSV whose header is one of `headers` (the current one first, then older ones); calls
+// `row(fields, lineno, header_index)` for each data line.
 template <typename F>
-void ReadCsv(const std::string& path, const std::string& header, std::size_t fields, F row) {
+void ReadCsv(const std::string& path, const std::vector<std::string>& headers, F row) {
   std::ifstream in(path);
   if (!in) throw OutputError(path + ": cannot open");
   std::string line;
-  if (!std::getline(in, line)) throw OutputError(path + ": empty file, expected header " + header);
+  if (!std::getline(in, line)) {
+    throw OutputError(path + ": empty file, expected header " + headers[0]);
+  }
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line != header)
-    throw OutputError(path + ":1: expected header '" + header + "', got '" + line + "'");
+  const auto h = std::find(headers.begin(), headers.end(), line);
+  if (h == headers.end()) {
+    throw OutputError(path + ":1: expected header '" + headers[0] + "', got '" + line + "'");
+  }
+  const auto which = static_cast<std::size_t>(h - headers.begin());
+  const std::size_t fields = FieldCount(*h);
   int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
@@ -68,9 +80,14 @@ void ReadCsv(const std::string& path, const std::string& header, std::size_t fie
       Bad(path, lineno,
           "expected " + std::to_string(fields) + " fields, got " + std::to_string(f.size()));
     }
-    row(f, lineno);
+    row(f, lineno, which);
   }
 }
+
+constexpr const char* kLegacyLoopsHeader = "frame,matched_frame,vertex,matched_vertex";
+constexpr const char* kLegacyTraceHeader =
+    "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,grid2_px,"
+    "grid2_py,dg_active,vertex";
 
 std::ofstream OpenOut(const std::string& path) {
   std::ofstream out(path, std::ios::trunc);
@@ -81,8 +98,16 @@ std::ofstream OpenOut(const std::string& path) {
 }  // namespace
 
 std::vector<Eigen::Isometry3d> MapPosesCamera(const ExperienceMap& map) {
+  const std::vector<Pose2> poses = map.FramePoses();
+  const std::vector<double> heights = map.FrameHeights();
   std::vector<Eigen::Isometry3d> out;
-  for (const Pose2& p : map.FramePoses()) out.push_back(CameraFromPlanar(p));
+  out.reserve(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    Eigen::Isometry3d T = CameraFromPlanar(poses[i]);
+    T.linear() = T.linear() * map.frames()[i].tilt.toRotationMatrix();
+    T.translation().y() = -heights[i];
+    out.push_back(T);
+  }
   return out;
 }
 
@@ -104,21 +129,39 @@ void WriteMapPoses(const std::string& path, const ExperienceMap& map) {
 
 void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops) {
   auto out = OpenOut(path);
-  out << "frame,matched_frame,vertex,matched_vertex\n";
+  out << kLoopsHeader << "\n";
+  char buf[512];
   for (const LoopEvent& e : loops) {
-    out << e.frame << "," << e.matched_frame << "," << e.vertex << "," << e.matched_vertex << "\n";
+    std::snprintf(buf, sizeof(buf), "%llu,%llu,%u,%u,%llu,%llu,%.17g,%.17g,%.17g,%.17g,%u",
+                  static_cast<unsigned long long>(e.frame),
+                  static_cast<unsigned long long>(e.matched_frame), e.vertex, e.matched_vertex,
+                  static_cast<unsigned long long>(e.vertex_frame),
+                  static_cast<unsigned long long>(e.view_frame), e.link.x, e.link.y, e.link.yaw,
+                  e.link_dz, e.inliers);
+    out << buf << "\n";
   }
 }
 
 std::vector<LoopEvent> ReadLoopsCsv(const std::string& path) {
   std::vector<LoopEvent> loops;
-  ReadCsv(path, "frame,matched_frame,vertex,matched_vertex", 4,
-          [&](const std::vector<std::string>& f, int line) {
+  ReadCsv(path, {kLoopsHeader, kLegacyLoopsHeader},
+          [&](const std::vector<std::string>& f, int line, std::size_t legacy) {
+            const auto u = [&](int i) {
+              return static_cast<std::uint64_t>(ToInt(f[i], path, line));
+            };
             LoopEvent e;
-            e.frame = static_cast<std::uint64_t>(ToInt(f[0], path, line));
-            e.matched_frame = static_cast<std::uint64_t>(ToInt(f[1], path, line));
-            e.vertex = static_cast<std::uint32_t>(ToInt(f[2], path, line));
-            e.matched_vertex = static_cast<std::uint32_t>(ToInt(f[3], path, line));
+            e.frame = u(0);
+            e.matched_frame = u(1);
+            e.vertex = static_cast<std::uint32_t>(u(2));
+            e.matched_vertex = static_cast<std::uint32_t>(u(3));
+            if (!legacy) {
+              e.vertex_frame = u(4);
+              e.view_frame = u(5);
+              e.link = {ToDouble(f[6], path, line), ToDouble(f[7], path, line),
+                        ToDouble(f[8], path, line)};
+              e.link_dz = ToDouble(f[9], path, line);
+              e.inliers = static_cast<std::uint32_t>(u(10));
+            }
             loops.push_back(e);
           });
   return loops;
@@ -139,16 +182,62 @@ TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewAc
   }
   row.dg_active = static_cast<int>(code.ids.size());
   row.vertex = result.vertex == kNoVertex ? -1 : static_cast<std::int64_t>(result.vertex);
+  row.view_verified = view.verified;
+  row.view_frame = view.view_frame_seq;
+  row.view_inliers = view.inliers;
+  const PlanarViewMeasurement m = PlanarFromView(view);
+  row.view_x = m.x;
+  row.view_y = m.y;
+  row.view_yaw = m.yaw;
+  row.view_dz = m.dz;
+  row.view_sigma_xy = m.sigma_xy;
+  row.view_sigma_yaw = m.sigma_yaw;
+  row.hd_calibrated = hd.calibrated;
+  for (const GridState& g : grids) row.grid_calibrated += g.calibrated ? 1 : 0;
   return row;
 }
 
 std::string FormatTraceRow(const TraceRow& r) {
-  char buf[512];
-  std::snprintf(buf, sizeof(buf), "%llu,%.9g,%.9g,%u,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%lld",
+  char buf[1024];
+  std::snprintf(buf, sizeof(buf),
+                "%llu,%.9g,%.9g,%u,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%lld,%d,%llu,%u,%.17g,%.17g,"
+                "%.17g,%.17g,%.17g,%.17g,%d,%d",
                 static_cast<unsigned long long>(r.frame), r.hd_heading, r.hd_omega, r.view_id,
                 r.view_novel ? 1 : 0, r.grid_px[0], r.grid_py[0], r.grid_px[1], r.grid_py[1],
-                r.grid_px[2], r.grid_py[2], r.dg_active, static_cast<long long>(r.vertex));
+                r.grid_px[2], r.grid_py[2], r.dg_active, static_cast<long long>(r.vertex),
+                r.view_verified ? 1 : 0, static_cast<unsigned long long>(r.view_frame),
+                r.view_inliers, r.view_x, r.view_y, r.view_yaw, r.view_dz, r.view_sigma_xy,
+                r.view_sigma_yaw, r.hd_calibrated ? 1 : 0, r.grid_calibrated);
   return buf;
+}
+
+ViewActivation ViewFromTraceRow(const TraceRow& r) {
+  ViewActivation v;
+  v.frame_seq = r.frame;
+  v.view_id = r.view_id;
+  v.novel = r.view_novel;
+  v.verified = r.view_verified;
+  v.view_frame_seq = r.view_frame;
+  v.inliers = r.view_inliers;
+  if (!r.view_verified) return v;
+  v.T_view_cur = CameraFromPlanar({r.view_x, r.view_y, r.view_yaw});
+  v.T_view_cur.translation().y() = -r.view_dz;
+  const double sxy2 = r.view_sigma_xy * r.view_sigma_xy;
+  const double syaw2 = r.view_sigma_yaw * r.view_sigma_yaw;
+  v.covariance.diagonal() << sxy2, sxy2, sxy2, syaw2, syaw2, syaw2;
+  return v;
+}
+
+PlanarViewMeasurement MeasurementFromTraceRow(const TraceRow& r) {
+  PlanarViewMeasurement m;
+  if (!r.view_verified) return m;
+  m.x = r.view_x;
+  m.y = r.view_y;
+  m.yaw = r.view_yaw;
+  m.dz = r.view_dz;
+  m.sigma_xy = r.view_sigma_xy;
+  m.sigma_yaw = r.view_sigma_yaw;
+  return m;
 }
 
 void WriteTraceCsv(const std::string& path, const std::vector<TraceRow>& rows) {
@@ -159,21 +248,37 @@ void WriteTraceCsv(const std::string& path, const std::vector<TraceRow>& rows) {
 
 std::vector<TraceRow> ReadTraceCsv(const std::string& path) {
   std::vector<TraceRow> rows;
-  ReadCsv(path, kTraceHeader, 13, [&](const std::vector<std::string>& f, int line) {
-    TraceRow r;
-    r.frame = static_cast<std::uint64_t>(ToInt(f[0], path, line));
-    r.hd_heading = ToDouble(f[1], path, line);
-    r.hd_omega = ToDouble(f[2], path, line);
-    r.view_id = static_cast<std::uint32_t>(ToInt(f[3], path, line));
-    r.view_novel = ToInt(f[4], path, line) != 0;
-    for (std::size_t m = 0; m < 3; ++m) {
-      r.grid_px[m] = ToDouble(f[5 + 2 * m], path, line);
-      r.grid_py[m] = ToDouble(f[6 + 2 * m], path, line);
-    }
-    r.dg_active = static_cast<int>(ToInt(f[11], path, line));
-    r.vertex = ToInt(f[12], path, line);
-    rows.push_back(r);
-  });
+  ReadCsv(path, {kTraceHeader, kLegacyTraceHeader},
+          [&](const std::vector<std::string>& f, int line, std::size_t legacy) {
+            const auto d = [&](int i) { return ToDouble(f[i], path, line); };
+            const auto n = [&](int i) { return ToInt(f[i], path, line); };
+            TraceRow r;
+            r.frame = static_cast<std::uint64_t>(n(0));
+            r.hd_heading = d(1);
+            r.hd_omega = d(2);
+            r.view_id = static_cast<std::uint32_t>(n(3));
+            r.view_novel = n(4) != 0;
+            for (int m = 0; m < 3; ++m) {
+              r.grid_px[static_cast<std::size_t>(m)] = d(5 + 2 * m);
+              r.grid_py[static_cast<std::size_t>(m)] = d(6 + 2 * m);
+            }
+            r.dg_active = static_cast<int>(n(11));
+            r.vertex = n(12);
+            if (!legacy) {
+              r.view_verified = n(13) != 0;
+              r.view_frame = static_cast<std::uint64_t>(n(14));
+              r.view_inliers = static_cast<std::uint32_t>(n(15));
+              r.view_x = d(16);
+              r.view_y = d(17);
+              r.view_yaw = d(18);
+              r.view_dz = d(19);
+              r.view_sigma_xy = d(20);
+              r.view_sigma_yaw = d(21);
+              r.hd_calibrated = n(22) != 0;
+              r.grid_calibrated = static_cast<int>(n(23));
+            }
+            rows.push_back(r);
+          });
   return rows;
 }
 
@@ -194,7 +299,7 @@ void WriteCodesCsv(const std::string& path, const std::vector<CodeRow>& rows) {
 
 std::vector<CodeRow> ReadCodesCsv(const std::string& path) {
   std::vector<CodeRow> rows;
-  ReadCsv(path, "frame,ids", 2, [&](const std::vector<std::string>& f, int line) {
+  ReadCsv(path, {"frame,ids"}, [&](const std::vector<std::string>& f, int line, std::size_t) {
     CodeRow r;
     r.frame = static_cast<std::uint64_t>(ToInt(f[0], path, line));
     std::istringstream is(f[1]);

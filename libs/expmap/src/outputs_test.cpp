@@ -71,11 +71,81 @@ TEST_F(OutputsTest, RunFilesRoundTrip) {
   std::getline(t, header);
   EXPECT_EQ(header,
             "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,"
-            "grid2_px,grid2_py,dg_active,vertex");
+            "grid2_px,grid2_py,dg_active,vertex,view_verified,view_frame,view_inliers,view_x,"
+            "view_y,view_yaw,view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated");
+  std::ifstream l(P("loops.csv"));
+  std::getline(l, header);
+  EXPECT_EQ(header,
+            "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,"
+            "link_dyaw,link_dz,inliers");
+  for (std::size_t i = 0; i < loops.size(); ++i) {
+    const LoopEvent& a = map.loops()[i];
+    const LoopEvent& b = loops[i];
+    EXPECT_EQ(b.vertex_frame, a.vertex_frame);
+    EXPECT_EQ(b.view_frame, a.view_frame);
+    EXPECT_EQ(b.inliers, a.inliers);
+    EXPECT_EQ(b.link.x, a.link.x);  // all digits
+    EXPECT_EQ(b.link.yaw, a.link.yaw);
+    EXPECT_EQ(b.link_dz, a.link_dz);
+  }
+}
+
+// cogmap-expmap-replay rebuilds the map's view input from trace.csv: the replayed map is the
+// live one, bit for bit (same odometry here; the replay reads it from vo_poses.txt).
+TEST_F(OutputsTest, ReplayFromTraceReproducesTheMap) {
+  SyntheticRouteOptions ro;
+  ro.waypoints = {{80, 0}, {80, 40}, {0, 40}, {0, 0}, {80, 0}, {80, 40}};
+  ro.view_sigma_xy = 0.123456789;
+  const auto route = MakeSyntheticRoute(ro);
+  ExpMapOptions o;
+  o.loop_confirm_frames = 3;
+  o.follow_hops = 2;
+  ExperienceMap live(o);
+  std::vector<TraceRow> trace;
+  for (std::size_t i = 0; i < route.gt.size(); ++i) {
+    const auto r = live.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
+    trace.push_back(MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {}));
+  }
+  live.Finish();
+  ASSERT_FALSE(live.loops().empty());
+  WriteTraceCsv(P("trace.csv"), trace);
+  const auto rows = ReadTraceCsv(P("trace.csv"));
+  ExperienceMap replay(o);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const ViewActivation v = ViewFromTraceRow(rows[i]);
+    EXPECT_EQ(v.verified, route.views[i].verified);
+    replay.Step(route.odometry[i], route.codes[i], v, MeasurementFromTraceRow(rows[i]),
+                route.hd[i]);
+  }
+  replay.Finish();
+  EXPECT_EQ(replay.SerializeState(), live.SerializeState());
+  // The rebuilt ViewActivation itself gives the same measurement to ~1 ulp.
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const PlanarViewMeasurement a = PlanarFromView(ViewFromTraceRow(rows[i]));
+    const PlanarViewMeasurement b = PlanarFromView(route.views[i]);
+    EXPECT_NEAR(a.x, b.x, 1e-12);
+    EXPECT_NEAR(a.yaw, b.yaw, 1e-12);
+    EXPECT_NEAR(a.sigma_xy, b.sigma_xy, 1e-12);
+  }
+}
+
+TEST_F(OutputsTest, OlderRunFilesStillRead) {
+  std::ofstream(P("loops.csv")) << "frame,matched_frame,vertex,matched_vertex\n700,99,5,2\n";
+  const auto loops = ReadLoopsCsv(P("loops.csv"));
+  ASSERT_EQ(loops.size(), 1u);
+  EXPECT_EQ(loops[0].matched_vertex, 2u);
+  EXPECT_EQ(loops[0].inliers, 0u);
+  std::ofstream(P("trace.csv"))
+      << "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,"
+         "grid2_px,grid2_py,dg_active,vertex\n3,0.5,0,7,1,0,0,0,0,0,0,20,4\n";
+  const auto rows = ReadTraceCsv(P("trace.csv"));
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].vertex, 4);
+  EXPECT_FALSE(rows[0].view_verified);
 }
 
 TEST_F(OutputsTest, BadCsvNamesFileAndLine) {
-  std::ofstream(P("loops.csv")) << "frame,matched_frame,vertex,matched_vertex\n1,2,3\n";
+  std::ofstream(P("loops.csv")) << kLoopsHeader << "\n1,2,3\n";
   try {
     ReadLoopsCsv(P("loops.csv"));
     FAIL();

@@ -43,6 +43,19 @@ std::vector<std::array<double, 2>> DefaultWaypoints() {
           {300, 0}, {150, 0},   {150, 100}, {0, 100}, {0, 0},   {0, 100},   {150, 100}};
 }
 
+// The view's frame and the exact pose of the current one in it (localview's registration).
+void MeasureView(const SyntheticRouteOptions& o, const std::vector<Pose2>& gt, const Pose2& pose,
+                 std::uint64_t view_frame, ViewActivation* view) {
+  view->view_frame_seq = view_frame;
+  if (view->novel) return;
+  view->verified = true;
+  view->inliers = 100;
+  view->T_view_cur = CameraFromPlanar(Between(gt[view_frame], pose));
+  const double sxy2 = o.view_sigma_xy * o.view_sigma_xy;
+  const double syaw2 = o.view_sigma_yaw * o.view_sigma_yaw;
+  view->covariance.diagonal() << sxy2, sxy2, sxy2, syaw2, syaw2, syaw2;
+}
+
 }  // namespace
 
 SyntheticRoute MakeSyntheticRoute(const SyntheticRouteOptions& o) {
@@ -53,6 +66,7 @@ SyntheticRoute MakeSyntheticRoute(const SyntheticRouteOptions& o) {
   Pose2 pose;  // at the origin facing +X
   Pose2 dr;
   std::map<std::uint64_t, std::uint32_t> view_of_cell;
+  std::vector<std::uint64_t> view_frame;  // view id -> frame that created it
   std::size_t wp = 0;
   const auto emit = [&](const Pose2& prev, std::uint64_t frame) {
     const Pose2 true_step = Between(prev, pose);
@@ -85,7 +99,11 @@ SyntheticRoute MakeSyntheticRoute(const SyntheticRouteOptions& o) {
     const auto it = view_of_cell.find(key);
     view.novel = it == view_of_cell.end();
     view.view_id = view.novel ? static_cast<std::uint32_t>(view_of_cell.size()) : it->second;
-    if (view.novel) view_of_cell[key] = view.view_id;
+    if (view.novel) {
+      view_of_cell[key] = view.view_id;
+      view_frame.push_back(frame);
+    }
+    MeasureView(o, r.gt, pose, view_frame[view.view_id], &view);
     HdState hd;
     hd.frame_seq = frame;
     hd.t_ns = odo.t_ns;

@@ -12,7 +12,14 @@
 namespace cogmap::grid {
 
 namespace {
-constexpr std::uint32_t kFormatVersion = 1;
+// 2: a snapshot is the sheet followed by the heading it was stored at.
+constexpr std::uint32_t kFormatVersion = 2;
+
+// (x, y) rotated by `angle`: a displacement in a frame of that heading, in the world frame.
+std::pair<double, double> Rotate(double x, double y, double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  return {c * x - s * y, s * x + c * y};
+}
 }  // namespace
 
 void ReadOptions(config::Reader& r, ModuleOptions* o) {
@@ -102,38 +109,80 @@ void GridModule::Integrate(double seconds, double ux, double uy, const std::vect
   dynamics_->Run(n, seconds / n, i_view.empty() ? nullptr : i_view.data());
 }
 
-std::vector<float> GridModule::InjectionFor(std::uint32_t view_id) const {
+double GridModule::SamplesPerMetre() const {
+  // phase_x = arg(sum sheet e^{i k theta_x}) advances 2 pi per S metres along X (GridModule::Step),
+  // and one sample along tx advances it by 2 pi k / n_theta.
+  return options_.n_theta / (options_.k * module_.S);
+}
+
+std::vector<float> GridModule::InjectionFor(std::uint32_t view_id, double shift_x,
+                                            double shift_y) const {
   const std::vector<float>* stored = table_.Find(view_id);
-  if (!stored || stored->empty()) return {};
-  const float peak = *std::max_element(stored->begin(), stored->end());
+  const std::size_t cells = static_cast<std::size_t>(options_.n_theta) * options_.n_theta;
+  if (!stored || stored->size() != cells + 1) return {};
+  const std::vector<float> sheet(stored->begin(), stored->begin() + cells);
+  const float peak = *std::max_element(sheet.begin(), sheet.end());
   if (!(peak > 0.f)) return {};
+  std::vector<float> i_view = calib::ShiftTorus(sheet, options_.n_theta, shift_x, shift_y);
   const float scale = static_cast<float>(options_.injection.strength * options_.I_t) / peak;
-  std::vector<float> i_view(stored->size());
-  for (std::size_t i = 0; i < i_view.size(); ++i) i_view[i] = scale * (*stored)[i];
+  for (float& x : i_view) x *= scale;
   return i_view;
+}
+
+void GridModule::OnRecurrence(const ViewActivation& view) {
+  const auto m = calib::GatedMeasurement(view, options_.injection);
+  if (!m || options_.injection.frames <= 0) return;
+  const std::vector<float>* stored = table_.Find(view.view_id);
+  const std::size_t cells = static_cast<std::size_t>(options_.n_theta) * options_.n_theta;
+  if (stored == nullptr || stored->size() != cells + 1) return;
+  // The measurement is in the stored frame; the sheet moves in the world frame of the heading
+  // the module integrated along when it stored the snapshot.
+  const auto [dx, dy] = Rotate(m->x, m->y, (*stored)[cells]);
+  inject_view_id_ = view.view_id;
+  inject_frames_left_ = options_.injection.frames;
+  inject_shift_x_ = dx * SamplesPerMetre();
+  inject_shift_y_ = dy * SamplesPerMetre();
+  last_calibration_ = calib::Calibration{view.view_id, view.view_frame_seq, *m};
+}
+
+void GridModule::StoreSnapshot(const ViewActivation& view, double heading) {
+  if (view.novel) {
+    std::vector<float> snapshot = Sheet();
+    snapshot.push_back(static_cast<float>(heading));
+    table_.Store(view.view_id, std::move(snapshot));
+    return;
+  }
+  if (table_.Find(view.view_id) != nullptr) return;
+  // A recurrence of a view this module never stored (it was restarted): store the sheet as it
+  // was at the view's frame, the current one moved back by the measurement, so that later
+  // recurrences of the view measure from the same place the snapshot stands for.
+  const auto m = calib::GatedMeasurement(view, options_.injection);
+  if (!m) return;
+  const double stored_heading = heading - m->yaw;
+  const auto [dx, dy] = Rotate(m->x, m->y, stored_heading);
+  std::vector<float> snapshot = calib::ShiftTorus(Sheet(), options_.n_theta,
+                                                  -dx * SamplesPerMetre(), -dy * SamplesPerMetre());
+  snapshot.push_back(static_cast<float>(stored_heading));
+  table_.Store(view.view_id, std::move(snapshot));
 }
 
 GridState GridModule::Step(const Odometry& odo, double heading, const ViewActivation* view) {
   const bool view_ok = view != nullptr && view->valid;
-  if (view_ok && !view->novel && table_.Contains(view->view_id)) {
-    inject_view_id_ = view->view_id;
-    inject_frames_left_ = options_.injection.frames;
-  }
+  const double h = std::isfinite(heading) ? heading : 0.0;
+  last_calibration_.reset();
+  if (view_ok) OnRecurrence(*view);
   std::vector<float> i_view;
   if (inject_frames_left_ > 0) {
-    i_view = InjectionFor(inject_view_id_);
+    i_view = InjectionFor(inject_view_id_, inject_shift_x_, inject_shift_y_);
     --inject_frames_left_;
   }
   double dt = std::isfinite(odo.dt) ? std::clamp(odo.dt, 0.0, options_.max_frame_dt) : 0.0;
   const double v = std::isfinite(odo.v) ? odo.v : 0.0;
-  const double h = std::isfinite(heading) ? heading : 0.0;
   const double ux = NeuralVelocity(v * std::cos(h));
   const double uy = NeuralVelocity(v * std::sin(h));
   Integrate(dt / module_.time_compression, ux, uy, i_view);
   // The view belongs to the pose reached at the end of this frame.
-  if (view_ok && (view->novel || !table_.Contains(view->view_id))) {
-    table_.Store(view->view_id, Sheet());
-  }
+  if (view_ok) StoreSnapshot(*view, h);
   ++frames_;
   return MakeState(odo, !i_view.empty());
 }
@@ -190,6 +239,8 @@ std::string GridModule::SerializeState() const {
   msg.set_calib_table(table_.Serialize());
   msg.set_inject_view_id(inject_view_id_);
   msg.set_inject_frames_left(inject_frames_left_);
+  msg.set_inject_shift_x(inject_shift_x_);
+  msg.set_inject_shift_y(inject_shift_y_);
   msg.set_frames(frames_);
   std::string bytes;
   if (!msg.SerializeToString(&bytes)) throw std::runtime_error("grid: serialisation failed");
@@ -203,7 +254,8 @@ void GridModule::DeserializeState(const std::string& bytes) {
   };
   if (!msg.ParseFromString(bytes)) fail("corrupt data (not a cogmap.grid.pb.GridModuleState)");
   if (msg.format_version() != kFormatVersion) {
-    fail("format_version " + std::to_string(msg.format_version()) + ", expected 1");
+    fail("format_version " + std::to_string(msg.format_version()) + ", expected " +
+         std::to_string(kFormatVersion));
   }
   if (static_cast<int>(msg.module_index()) != module_index_) {
     fail("state of module " + std::to_string(msg.module_index()) + ", this is module " +
@@ -225,14 +277,19 @@ void GridModule::DeserializeState(const std::string& bytes) {
     if (!std::isfinite(x) || x < 0.f) fail("activity is not finite and non-negative");
   }
   if (msg.inject_frames_left() < 0) fail("negative inject_frames_left");
+  if (!std::isfinite(msg.inject_shift_x()) || !std::isfinite(msg.inject_shift_y())) {
+    fail("inject_shift is not finite");
+  }
   calib::SnapshotTable table;
   const std::size_t cells = static_cast<std::size_t>(options_.n_theta) * options_.n_theta;
-  table.Deserialize(msg.calib_table(), cells);  // throws std::runtime_error
+  table.Deserialize(msg.calib_table(), cells + 1);  // sheet + heading; throws runtime_error
   // Everything checked: commit.
   dynamics_->m().assign(msg.activity().begin(), msg.activity().end());
   table_ = std::move(table);
   inject_view_id_ = msg.inject_view_id();
   inject_frames_left_ = msg.inject_frames_left();
+  inject_shift_x_ = msg.inject_shift_x();
+  inject_shift_y_ = msg.inject_shift_y();
   frames_ = msg.frames();
 }
 

@@ -2,10 +2,12 @@
 
 #include "grid_dynamics.h"
 
+#include <cogmap/core/planar.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <cstring>
 #include <numeric>
 #include <random>
@@ -262,6 +264,7 @@ TEST_P(CalibrationTest, ReturnsDisplacedLatticeToStoredPattern) {
     g.SetActivity(Roll(g.Activity(), o.n_theta, dx, dy));
     ASSERT_GT(std::abs(Wrap(g.phase_x() - px)), 3.0);
     view.novel = false;
+    view.verified = true;                     // measured at the stored pose
     GridState s = g.Step(still, 0.0, &view);  // one recurrence frame
     EXPECT_TRUE(s.calibrated);
     for (int f = 0; f < 5; ++f) s = g.Step(still, 0.0, nullptr);
@@ -275,8 +278,107 @@ TEST_P(CalibrationTest, ReturnsDisplacedLatticeToStoredPattern) {
 INSTANTIATE_TEST_SUITE_P(HalfPeriod, CalibrationTest,
                          ::testing::Values(std::make_pair(5, 0), std::make_pair(5, 5)));
 
+// A module's state copied into a second one (GridModule is move-only).
+GridModule Clone(const GridModule& g) {
+  GridModule c(g.options(), g.module_index());
+  c.DeserializeState(g.SerializeState());
+  return c;
+}
+
+ViewActivation Recurrence(std::uint32_t id, const Pose2& measured) {
+  ViewActivation v;
+  v.view_id = id;
+  v.verified = true;
+  v.T_view_cur = CameraFromPlanar(measured);
+  return v;
+}
+
+// Store at A, drive on to B (two legs at different headings, ~5.6 m), then inject A's snapshot
+// moved by the true A -> B displacement (given in A's frame, as localview measures it): the
+// lattice stays where integration put it. Unmoved (identity measurement) it is pulled back.
+TEST(GridModule, CalibrationMovesSnapshotByMeasuredDisplacement) {
+  GridOptions o = FastOptions();
+  o.injection = config::ParseFile<GridOptions>("config/grid.yaml").injection;  // as shipped
+  o.injection.max_distance_m = 10.0;  // the gate is tested in the HD and calib tests
+  o.injection.max_yaw_deg = 90.0;
+  Odometry odo;
+  odo.dt = 0.1;
+  odo.v = 2.0;
+  for (int module = 0; module < 3; ++module) {
+    SCOPED_TRACE("module " + std::to_string(module));
+    GridModule g(o, module);
+    for (int f = 0; f < 10; ++f) g.Step(odo, 0.3, nullptr);
+    ViewActivation novel;
+    novel.view_id = 5;
+    novel.novel = true;
+    g.Step(odo, 0.3, &novel);  // A: the end of this frame
+    double wx = 0, wy = 0;     // world displacement from A
+    const auto drive = [&](GridModule* m, double h, int frames) {
+      for (int f = 0; f < frames; ++f) {
+        m->Step(odo, h, nullptr);
+        wx += odo.v * odo.dt * std::cos(h);
+        wy += odo.v * odo.dt * std::sin(h);
+      }
+    };
+    drive(&g, 0.3, 15);
+    drive(&g, 1.2, 12);
+    GridModule moved = Clone(g), unmoved = Clone(g);
+    drive(&g, 1.2, 1);  // the recurrence frame: B is its end; g is the control
+    const double c = std::cos(0.3), s = std::sin(0.3);
+    const ViewActivation at_b = Recurrence(5, {c * wx + s * wy, -s * wx + c * wy, 0.9});
+    const ViewActivation at_a = Recurrence(5, {0.0, 0.0, 0.0});
+    const GridState sm = moved.Step(odo, 1.2, &at_b);
+    const GridState su = unmoved.Step(odo, 1.2, &at_a);
+    ASSERT_TRUE(sm.calibrated);
+    ASSERT_TRUE(su.calibrated);
+    const double kept =
+        std::hypot(Wrap(moved.phase_x() - g.phase_x()), Wrap(moved.phase_y() - g.phase_y()));
+    const double pulled =
+        std::hypot(Wrap(unmoved.phase_x() - g.phase_x()), Wrap(unmoved.phase_y() - g.phase_y()));
+    const double travelled = 2 * kPi * std::hypot(wx, wy) / g.spacing();
+    std::printf("module %d: A -> B %.2f rad of phase; moved injection %.3f rad off, unmoved %.3f\n",
+                module, travelled, kept, pulled);
+    EXPECT_LT(kept, 0.1);
+    EXPECT_GT(pulled, 0.4 * travelled);
+    EXPECT_EQ(Peaks(moved.Sheet(), o.n_theta).size(), 4u);
+  }
+}
+
+// A restarted module that never stored a view stores, on a gated recurrence, its sheet moved
+// back to the view's frame: the same lattice phase the module that saw the novel view stored.
+TEST(GridModule, UnknownRecurrenceStoresSheetAtTheViewsFrame) {
+  GridOptions o = FastOptions();
+  Odometry odo;
+  odo.dt = 0.1;
+  odo.v = 2.0;
+  GridModule seen(o, 0);
+  for (int f = 0; f < 10; ++f) seen.Step(odo, 0.5, nullptr);
+  GridModule restarted = Clone(seen);
+  ViewActivation novel;
+  novel.view_id = 9;
+  novel.novel = true;
+  seen.Step(odo, 0.5, &novel);
+  restarted.Step(odo, 0.5, nullptr);
+  for (int f = 0; f < 9; ++f) restarted.Step(odo, 0.5, nullptr);
+  // 1.8 m on along heading 0.5, plus the recurrence frame: 2.0 m straight ahead of A.
+  const ViewActivation again = Recurrence(9, {2.0, 0.0, 0.0});
+  EXPECT_FALSE(restarted.Step(odo, 0.5, &again).calibrated);  // nothing stored to inject yet
+  ASSERT_NE(restarted.table().Find(9), nullptr);
+  const std::size_t cells = static_cast<std::size_t>(o.n_theta) * o.n_theta;
+  const auto phase = [&](const GridModule& m) {
+    const std::vector<float>& v = *m.table().Find(9);
+    EXPECT_EQ(v.size(), cells + 1);
+    EXPECT_NEAR(v[cells], 0.5, 1e-6);  // the heading at the view's frame
+    return LatticePhase(std::vector<float>(v.begin(), v.begin() + cells), o.n_theta, o.k);
+  };
+  const auto [ax, ay] = phase(seen);
+  const auto [bx, by] = phase(restarted);
+  EXPECT_LT(std::hypot(Wrap(ax - bx), Wrap(ay - by)), 0.08);
+}
+
 TEST(GridModule, SerializeRoundTripContinuesBitIdentically) {
   GridOptions o = FastOptions();
+  o.injection.frames = 3;
   GridModule a(o, 1);
   Odometry odo;
   odo.dt = 0.1036;
@@ -286,6 +388,8 @@ TEST(GridModule, SerializeRoundTripContinuesBitIdentically) {
   view.novel = true;
   a.Step(odo, 0.4, &view);
   view.novel = false;
+  view.verified = true;
+  view.T_view_cur = CameraFromPlanar({0.8, -0.3, 0.1});
   a.Step(odo, 0.5, &view);  // an injection is pending for the next frames
   const std::string bytes = a.SerializeState();
   GridOptions o2 = o;

@@ -326,6 +326,7 @@ void Calibration(const HdOptions& base) {
       const double stored = net.Heading();
       net.SetActivity(Rotated(net.activity(), o.n_theta, static_cast<int>(d / 360 * o.n_theta)));
       view.novel = false;
+      view.verified = true;  // seen again from the stored pose: identity measurement
       std::printf("  d %5.1f deg, c %.2f: errors", d, c);
       int frames_to_1deg = -1;
       for (int f = 1; f <= 5; ++f) {

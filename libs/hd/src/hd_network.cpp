@@ -187,23 +187,34 @@ void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
   }
 }
 
+void HdNetwork::StartInjection(const ViewActivation* view) {
+  last_calibration_.reset();
+  if (view == nullptr || options_.injection.frames <= 0 || !snapshots_.Contains(view->view_id)) {
+    return;
+  }
+  const auto m = calib::GatedMeasurement(*view, options_.injection);
+  if (!m) return;  // unverified or too far: a recognition, not a measurement to calibrate on
+  injection_frames_left_ = options_.injection.frames;  // a recurrence restarts the injection
+  injection_view_id_ = view->view_id;
+  injection_yaw_ = m->yaw;
+  last_calibration_ = calib::Calibration{view->view_id, view->view_frame_seq, *m};
+}
+
+std::vector<float> HdNetwork::PendingInjection() const {
+  if (injection_frames_left_ <= 0) return {};
+  // m_stored(theta - yaw): the bump where the stored heading plus the measured turn puts it.
+  const double shift = injection_yaw_ * nt_ / (2.0 * M_PI);
+  std::vector<float> injection = calib::ShiftRing(*snapshots_.Find(injection_view_id_), shift);
+  for (float& x : injection) x = static_cast<float>(options_.injection.strength * x);
+  return injection;
+}
+
 HdState HdNetwork::Step(const Odometry& odo, const ViewActivation* view) {
   const double V = VelocityUsable(odo) ? odo.omega : 0.0;
   const double duration = (std::isfinite(odo.dt) && odo.dt > 0) ? odo.dt : options_.fallback_dt;
   const bool view_valid = view != nullptr && view->valid;
-  if (view_valid && !view->novel && options_.injection.frames > 0 &&
-      snapshots_.Contains(view->view_id)) {
-    injection_frames_left_ = options_.injection.frames;  // a recurrence restarts the injection
-    injection_view_id_ = view->view_id;
-  }
-  std::vector<float> injection;
-  if (injection_frames_left_ > 0) {
-    const std::vector<float>* stored = snapshots_.Find(injection_view_id_);
-    injection.resize(nt_);
-    for (int j = 0; j < nt_; ++j) {
-      injection[j] = static_cast<float>(options_.injection.strength * (*stored)[j]);
-    }
-  }
+  StartInjection(view);
+  const std::vector<float> injection = PendingInjection();
   Integrate(duration, V, injection.empty() ? nullptr : &injection);
   if (injection_frames_left_ > 0) --injection_frames_left_;
   if (view_valid && view->novel) snapshots_.Store(view->view_id, ThetaProfile());
@@ -267,6 +278,7 @@ std::string HdNetwork::SerializeState() const {
   msg.set_snapshot_table(snapshots_.Serialize());
   msg.set_injection_frames_left(injection_frames_left_);
   msg.set_injection_view_id(injection_view_id_);
+  msg.set_injection_yaw(injection_yaw_);
   std::string bytes;
   if (!msg.SerializeToString(&bytes)) {
     throw std::runtime_error("HdNetwork: protobuf serialisation failed");
@@ -301,6 +313,7 @@ void HdNetwork::DeserializeState(const std::string& bytes) {
     fail(e.what());
   }
   if (msg.injection_frames_left() < 0) fail("negative injection_frames_left");
+  if (!std::isfinite(msg.injection_yaw())) fail("injection_yaw is not finite");
   if (msg.injection_frames_left() > 0 && !table.Contains(msg.injection_view_id())) {
     fail("injection of view " + std::to_string(msg.injection_view_id()) +
          " has no stored snapshot");
@@ -310,6 +323,7 @@ void HdNetwork::DeserializeState(const std::string& bytes) {
   snapshots_ = std::move(table);
   injection_frames_left_ = msg.injection_frames_left();
   injection_view_id_ = msg.injection_view_id();
+  injection_yaw_ = msg.injection_yaw();
 }
 
 }  // namespace cogmap::hd

@@ -183,6 +183,8 @@ TEST(HdNetwork, DefaultConfigFileMatchesDefaults) {
   EXPECT_DOUBLE_EQ(file.max_substep, def.max_substep);
   EXPECT_DOUBLE_EQ(file.injection.strength, def.injection.strength);
   EXPECT_EQ(file.injection.frames, def.injection.frames);
+  EXPECT_DOUBLE_EQ(file.injection.max_distance_m, def.injection.max_distance_m);
+  EXPECT_DOUBLE_EQ(file.injection.max_yaw_deg, def.injection.max_yaw_deg);
 }
 
 TEST(HdNetwork, StepTracksYawCounterClockwise) {
@@ -244,6 +246,7 @@ TEST(HdNetwork, CalibrationReturnsDisplacedBumpLikeFig6) {
   // The view recurs on three consecutive frames, as when a car passes a known place.
   ViewActivation seen;
   seen.view_id = 42;
+  seen.verified = true;  // measured at the stored pose
   const HdState s1 = net.Step(Odo(20, 0.1, 0.0), &seen);
   EXPECT_TRUE(s1.calibrated);
   EXPECT_EQ(net.injection_frames_left(), net.options().injection.frames - 1);
@@ -272,6 +275,69 @@ TEST(HdNetwork, CalibrationReturnsDisplacedBumpLikeFig6) {
   EXPECT_NEAR(std::abs(WrapAngle(control.Heading() - stored)), 90 * kDeg, 1 * kDeg);
 }
 
+// A verified recurrence at pose B of a view stored at pose A, turned by yaw since.
+ViewActivation SeenFrom(std::uint32_t id, double x, double y, double yaw) {
+  ViewActivation v;
+  v.view_id = id;
+  v.verified = true;
+  v.T_view_cur = CameraFromPlanar({x, y, yaw});
+  return v;
+}
+
+// Store at A, turn on by a fractional number of theta samples to B, then inject A's snapshot
+// rotated by the true A -> B yaw: the bump stays where integration put it. Unrotated (the old
+// behaviour, identity measurement) the injection pulls it back towards A.
+TEST(HdNetwork, CalibrationRotatesSnapshotByMeasuredYaw) {
+  HdNetwork net(HdOptions{});
+  for (int i = 1; i <= 5; ++i) net.Step(Odo(i, 0.1, 0.2), nullptr);
+  ViewActivation novel;
+  novel.view_id = 3;
+  novel.novel = true;
+  net.Step(Odo(6, 0.1, 0.0), &novel);
+  for (int i = 7; i < 10; ++i) net.Step(Odo(i, 0.1, 0.0), nullptr);
+  const double at_a = net.Heading();
+  for (int i = 10; i < 14; ++i) net.Step(Odo(i, 0.1, 1.0), nullptr);  // ~0.4 rad: 16.3 samples
+  for (int i = 14; i < 17; ++i) net.Step(Odo(i, 0.1, 0.0), nullptr);  // let the bump settle
+  const double yaw = WrapAngle(net.Heading() - at_a);                 // the true A -> B turn
+  ASSERT_NEAR(yaw, 0.4, 0.02);
+  HdNetwork unrotated = net, control = net;
+  const ViewActivation measured = SeenFrom(3, 1.0, 0.5, yaw), identity = SeenFrom(3, 1, 0.5, 0);
+  const HdState s = net.Step(Odo(17, 0.1, 0.0), &measured);
+  ASSERT_TRUE(s.calibrated);
+  ASSERT_TRUE(net.last_calibration().has_value());
+  EXPECT_NEAR(net.last_calibration()->measurement.yaw, yaw, 1e-9);
+  const HdState u = unrotated.Step(Odo(17, 0.1, 0.0), &identity);
+  ASSERT_TRUE(u.calibrated);
+  control.Step(Odo(17, 0.1, 0.0), nullptr);
+  const double kept = WrapAngle(net.Heading() - control.Heading());
+  const double pulled = WrapAngle(unrotated.Heading() - control.Heading());
+  std::cout << "rotated injection moved the bump " << kept / kDeg << " deg, unrotated "
+            << pulled / kDeg << " deg\n";
+  EXPECT_LT(std::abs(kept), 0.1 * kDeg);
+  EXPECT_LT(pulled, -10 * kDeg);  // towards A
+  EXPECT_EQ(CountBumps(net.ThetaProfile()), 1);
+}
+
+// Only a verified, near, small-turn measurement calibrates (calib::InjectionOptions gate).
+TEST(HdNetwork, CalibrationGate) {
+  HdNetwork net(HdOptions{});
+  ViewActivation novel;
+  novel.view_id = 3;
+  novel.novel = true;
+  net.Step(Odo(1, 0.1, 0.0), &novel);
+  ViewActivation unverified = SeenFrom(3, 0, 0, 0);
+  unverified.verified = false;
+  EXPECT_FALSE(net.Step(Odo(2, 0.1, 0.0), &unverified).calibrated);
+  const ViewActivation far = SeenFrom(3, 2.0, 1.6, 0);     // 2.56 m > 2.5 m
+  const ViewActivation turned = SeenFrom(3, 0, 0, 0.6);    // 34 deg > 30 deg
+  const ViewActivation near = SeenFrom(3, 2.0, 1.4, 0.5);  // 2.44 m, 29 deg
+  EXPECT_FALSE(net.Step(Odo(3, 0.1, 0.0), &far).calibrated);
+  EXPECT_FALSE(net.Step(Odo(4, 0.1, 0.0), &turned).calibrated);
+  EXPECT_FALSE(net.last_calibration().has_value());
+  EXPECT_TRUE(net.Step(Odo(5, 0.1, 0.0), &near).calibrated);
+  EXPECT_EQ(net.last_calibration()->view_id, 3u);
+}
+
 TEST(HdNetwork, SerializeRoundTripContinuesBitIdentically) {
   HdOptions o;
   o.injection.frames = 3;
@@ -280,6 +346,7 @@ TEST(HdNetwork, SerializeRoundTripContinuesBitIdentically) {
   for (int i = 1; i <= 30; ++i) {
     v.view_id = static_cast<std::uint32_t>(i % 7);
     v.novel = i < 7;
+    v.verified = !v.novel;
     a.Step(Odo(i, 0.1, 0.4 * std::sin(0.2 * i)), &v);
   }
   ASSERT_GT(a.injection_frames_left(), 0);  // checkpoint in the middle of an injection
@@ -293,6 +360,8 @@ TEST(HdNetwork, SerializeRoundTripContinuesBitIdentically) {
   for (int i = 31; i <= 60; ++i) {
     v.view_id = static_cast<std::uint32_t>(i % 9);
     v.novel = i % 9 == 8;
+    v.verified = !v.novel;
+    v.T_view_cur = CameraFromPlanar({0.5, 0.2, 0.01 * (i % 5)});
     const HdState sa = a.Step(Odo(i, 0.1, 0.6 * std::cos(0.1 * i)), &v);
     const HdState sb = b.Step(Odo(i, 0.1, 0.6 * std::cos(0.1 * i)), &v);
     ASSERT_EQ(sa.activity.size(), sb.activity.size());

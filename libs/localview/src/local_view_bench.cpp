@@ -5,9 +5,14 @@
 //    the query is a further noisy real frame after 9 others (the sequence test runs on their
 //    history). Skipped when ../shared/data is absent.
 //  BM_NoPruning/N: the same real cells, early termination disabled (brute-force reference).
+//  BM_ExtractFeatures: ORB keypoints + stereo depth of one real 1226x370 KITTI 06 pair (paid on
+//    every valid frame by the stereo Step).
+//  BM_Register/k: verification of a re-activation: the view stored at frame 9 registered to
+//    frame 9 + k (1.2 m per frame), descriptor matching + PnP RANSAC + refinement.
 #include <benchmark/benchmark.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/localview/local_view_cells.h>
+#include <cogmap/localview/view_geometry.h>
 
 #include <cstdlib>
 #include <memory>
@@ -119,5 +124,60 @@ BENCHMARK(BM_StepSynthetic)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_StepRealKitti)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoPruning)->Arg(3000)->Unit(benchmark::kMillisecond);
 
+
+struct RealPairs {
+  std::vector<io::StereoPair> pairs;
+  StereoCamera camera;
+};
+const RealPairs& Pairs() {
+  static const RealPairs r = [] {
+    RealPairs out;
+    const auto shared = io::SharedDataDir();
+    if (!shared) return out;
+    io::KittiDataset ds(*shared + "/kitti/images/KITTI_sequence_1");
+    for (std::size_t i = 0; i < 16; ++i) out.pairs.push_back(ds.Load(i));
+    const io::StereoCalib& k = ds.calib();
+    out.camera = {k.fx, k.fy, k.cx, k.cy, k.baseline};
+    return out;
+  }();
+  return r;
+}
+
+void BM_ExtractFeatures(benchmark::State& state) {
+  if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
+  const GeometryOptions o = BenchOptions().geometry;
+  const io::StereoPair& p = Pairs().pairs[9];
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        StoredFeatures(ExtractFeatures(p.left, o), p.left, p.right, Pairs().camera, o));
+  }
+  state.SetLabel("real KITTI 06 pair, 1226x370");
+}
+
+void BM_Register(benchmark::State& state) {
+  if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
+  const GeometryOptions o = BenchOptions().geometry;
+  const auto& [pairs, cam] = Pairs();
+  const ViewFeatures stored =
+      StoredFeatures(ExtractFeatures(pairs[9].left, o), pairs[9].left, pairs[9].right, cam, o);
+  const std::size_t k = static_cast<std::size_t>(state.range(0));
+  const ViewFeatures current = ExtractFeatures(pairs[9 + k].left, o);
+  int inliers = 0;
+  for (auto _ : state) {
+    const Registration r = Register(stored, current, cam, o);
+    inliers = r.inliers;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["inliers"] = inliers;
+}
+void BM_DetectOnly(benchmark::State& state) {
+  if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
+  const GeometryOptions o = BenchOptions().geometry;
+  for (auto _ : state) benchmark::DoNotOptimize(ExtractFeatures(Pairs().pairs[9].left, o));
+  state.SetLabel("ORB + sub-pixel corners, no depth");
+}
+BENCHMARK(BM_DetectOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExtractFeatures)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Register)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace cogmap::localview

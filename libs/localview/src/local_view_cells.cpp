@@ -37,6 +37,8 @@ void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("sequence_max_ratio", &o->sequence_max_ratio, 0.0, 1.0);
   r.Get("sequence_speeds", &o->sequence_speeds);
   r.Get("score_cap", &o->score_cap, 0.0, 1.0);
+  config::Reader geometry = r.Child("geometry");
+  ReadOptions(geometry, &o->geometry);
   for (double v : o->sequence_speeds)
     if (!(v > 0.0 && v <= 10.0)) r.Fail("sequence_speeds", "every speed must be in (0, 10]");
   if (o->sequence_speeds.empty()) r.Fail("sequence_speeds", "needs at least one speed");
@@ -265,7 +267,47 @@ LocalViewCells::Decision LocalViewCells::Decide(std::uint64_t frame_seq, std::in
   return d;
 }
 
-void LocalViewCells::Commit(Decision&& d, ViewTemplate&& current) {
+void LocalViewCells::Verify(const ViewFeatures& current, const StereoCamera& camera,
+                            Decision* d) {
+  ViewActivation& out = d->out;
+  const ViewCell& cell = cells_[out.view_id];
+  last_registration_ = Register(cell.features, current, camera, options_.geometry);
+  if (last_registration_.ok) {
+    ++verified_count_;
+    out.verified = true;
+    out.view_frame_seq = cell.frame_seq;
+    out.T_view_cur = last_registration_.T_view_cur;
+    out.inliers = static_cast<std::uint32_t>(last_registration_.inliers);
+    out.covariance = last_registration_.covariance;
+    return;
+  }
+  // Recognised by appearance, refused by geometry: a new place as far as the circuit knows.
+  ++refused_count_;
+  out.view_id = static_cast<std::uint32_t>(cells_.size());
+  out.novel = true;
+}
+
+ViewActivation LocalViewCells::Step(const StereoView& frame) {
+  ViewTemplate current;
+  Decision d;
+  Evaluate(frame.frame_seq, frame.t_ns, frame.left, &current, &last_quality_, &d);
+  last_registration_ = Registration{};
+  last_registration_.reason = "not tried";
+  ViewFeatures features;
+  if (d.out.valid && options_.geometry.verify) {
+    const ViewFeatures all = ExtractFeatures(frame.left, options_.geometry);
+    if (!d.out.novel) Verify(all, frame.camera, &d);
+    if (d.out.novel) {
+      features = StoredFeatures(all, frame.left, frame.right, frame.camera, options_.geometry);
+    }
+  }
+  if (d.out.valid && d.out.novel) d.out.view_frame_seq = frame.frame_seq;
+  const ViewActivation out = d.out;
+  Commit(std::move(d), std::move(current), std::move(features));
+  return out;
+}
+
+void LocalViewCells::Commit(Decision&& d, ViewTemplate&& current, ViewFeatures&& features) {
   last_shift_ = d.shift;
   last_sequence_score_ = d.sequence_score;
   last_by_sequence_ = d.by_sequence;
@@ -276,7 +318,8 @@ void LocalViewCells::Commit(Decision&& d, ViewTemplate&& current) {
     return;
   }
   if (d.out.novel)
-    cells_.push_back({d.out.view_id, d.out.frame_seq, d.out.t_ns, false, std::move(current)});
+    cells_.push_back({d.out.view_id, d.out.frame_seq, d.out.t_ns, false, std::move(current),
+                      std::move(features)});
   if (keep == 0) return;
   history_.push_back(std::move(d.row));
   if (history_.size() > keep) history_.erase(history_.begin());
@@ -314,12 +357,12 @@ ViewActivation LocalViewCells::StepTemplate(std::uint64_t frame_seq, std::int64_
 
 void LocalViewCells::AddCellForTesting(std::uint64_t frame_seq, ViewTemplate view) {
   const auto id = static_cast<std::uint32_t>(cells_.size());
-  cells_.push_back({id, frame_seq, 0, false, std::move(view)});
+  cells_.push_back({id, frame_seq, 0, false, std::move(view), {}});
 }
 
 std::string LocalViewCells::SerializeState() const {
   proto::LocalViewState state;
-  state.set_version(1);
+  state.set_version(2);
   state.set_template_width(static_cast<std::uint32_t>(options_.template_width));
   state.set_template_height(static_cast<std::uint32_t>(options_.template_height));
   const std::size_t n =
@@ -331,6 +374,7 @@ std::string LocalViewCells::SerializeState() const {
     p->set_t_ns(c.t_ns);
     p->set_previous_session(c.previous_session);
     p->set_pixels(reinterpret_cast<const char*>(c.view.pixels.data()), n);
+    FeaturesToBytes(c.features, p->mutable_points(), p->mutable_descriptors());
   }
   return state.SerializeAsString();
 }
@@ -339,9 +383,11 @@ void LocalViewCells::DeserializeState(const std::string& bytes, bool new_session
   proto::LocalViewState state;
   if (!state.ParseFromString(bytes))
     throw std::runtime_error("localview state: not a valid LocalViewState protobuf");
-  if (state.version() != 1)
+  // Version 1 (before geometric verification) has no keypoints: its cells can still be
+  // recognised by template but never verified.
+  if (state.version() != 1 && state.version() != 2)
     throw std::runtime_error("localview state: unsupported version " +
-                             std::to_string(state.version()) + " (expected 1)");
+                             std::to_string(state.version()) + " (expected 1 or 2)");
   const int w = static_cast<int>(state.template_width());
   const int h = static_cast<int>(state.template_height());
   if (w != options_.template_width || h != options_.template_height)
@@ -361,7 +407,12 @@ void LocalViewCells::DeserializeState(const std::string& bytes, bool new_session
       throw std::runtime_error("localview state: cell " + std::to_string(i) + " has " +
                                std::to_string(p.pixels().size()) + " pixels, expected " +
                                std::to_string(n));
-    ViewCell c{p.id(), p.frame_seq(), p.t_ns(), p.previous_session() || new_session, {}};
+    ViewCell c{p.id(), p.frame_seq(), p.t_ns(), p.previous_session() || new_session, {}, {}};
+    try {
+      c.features = FeaturesFromBytes(p.points(), p.descriptors());
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("localview state: cell " + std::to_string(i) + ": " + e.what());
+    }
     c.view.width = w;
     c.view.height = h;
     c.view.pixels.assign(n + 16, 0);

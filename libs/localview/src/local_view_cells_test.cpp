@@ -59,6 +59,30 @@ TEST(LocalViewOptions, DefaultConfigFileParsesAndEqualsTheDefaults) {
   EXPECT_EQ(f.sequence_max_ratio, d.sequence_max_ratio);
   EXPECT_EQ(f.sequence_speeds, d.sequence_speeds);
   EXPECT_EQ(f.score_cap, d.score_cap);
+  const GeometryOptions& fg = f.geometry;
+  const GeometryOptions& dg = d.geometry;
+  EXPECT_EQ(fg.verify, dg.verify);
+  EXPECT_EQ(fg.max_features, dg.max_features);
+  EXPECT_EQ(fg.max_stored, dg.max_stored);
+  EXPECT_EQ(fg.fast_threshold, dg.fast_threshold);
+  EXPECT_EQ(fg.orb_levels, dg.orb_levels);
+  EXPECT_EQ(fg.stereo_patch, dg.stereo_patch);
+  EXPECT_EQ(fg.min_disparity, dg.min_disparity);
+  EXPECT_EQ(fg.max_disparity, dg.max_disparity);
+  EXPECT_EQ(fg.stereo_max_cost, dg.stereo_max_cost);
+  EXPECT_EQ(fg.stereo_uniqueness, dg.stereo_uniqueness);
+  EXPECT_EQ(fg.match_ratio, dg.match_ratio);
+  EXPECT_EQ(fg.max_hamming, dg.max_hamming);
+  EXPECT_EQ(fg.guided_radius_px, dg.guided_radius_px);
+  EXPECT_EQ(fg.max_hamming_guided, dg.max_hamming_guided);
+  EXPECT_EQ(fg.ransac_reprojection_px, dg.ransac_reprojection_px);
+  EXPECT_EQ(fg.ransac_iterations, dg.ransac_iterations);
+  EXPECT_EQ(fg.min_inliers, dg.min_inliers);
+  EXPECT_EQ(fg.min_inlier_ratio, dg.min_inlier_ratio);
+  EXPECT_EQ(fg.max_rms_px, dg.max_rms_px);
+  EXPECT_EQ(fg.max_translation_m, dg.max_translation_m);
+  EXPECT_EQ(fg.max_height_m, dg.max_height_m);
+  EXPECT_EQ(fg.max_tilt_rad, dg.max_tilt_rad);
 }
 
 // Single frames never match here (threshold ~0): only the sequence test can recognise the route.

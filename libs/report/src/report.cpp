@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <sstream>
 
 namespace cogmap::report {
 namespace fs = std::filesystem;
@@ -31,6 +32,9 @@ void ReadOptions(config::Reader& r, ReportOptions* o) {
   r.Get("grid_kappa", &o->grid_kappa, 0.01, 1000.0);
   r.Get("place_unit", &o->place_unit, std::int64_t{-1}, std::int64_t{1} << 32);
   r.Get("figures", &o->figures);
+  r.Get("link_ok_m", &o->link_ok_m, 0.0, 1000.0);
+  r.Get("link_ok_deg", &o->link_ok_deg, 0.0, 180.0);
+  r.Get("injection_far_m", &o->injection_far_m, 0.0, 1000.0);
 }
 
 namespace {
@@ -50,7 +54,94 @@ void Xy(const std::vector<Pose2>& p, std::vector<double>* x, std::vector<double>
   }
 }
 
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double Max(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+}
+
+double RmsDeg(const std::vector<double>& rad) {
+  double sum = 0.0;
+  for (double e : rad) sum += e * e;
+  return rad.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(rad.size())) * 180.0 / M_PI;
+}
+
+constexpr double kDegPerRad = 180.0 / M_PI;
+
 }  // namespace
+
+LinkScore ScoreLoopLinks(const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
+                         const ReportOptions& o) {
+  LinkScore s;
+  std::vector<double> trans, yaw;
+  for (const auto& e : loops) {
+    if (e.vertex_frame >= gt.size() || e.matched_frame >= gt.size()) continue;
+    const Pose2 truth = expmap::Between(gt[e.vertex_frame], gt[e.matched_frame]);
+    LinkError le{e.frame, e.vertex_frame, e.matched_frame,
+                 std::hypot(e.link.x - truth.x, e.link.y - truth.y),
+                 std::abs(WrapAngle(e.link.yaw - truth.yaw)) * kDegPerRad};
+    s.within += le.trans_m <= o.link_ok_m && le.yaw_deg <= o.link_ok_deg ? 1 : 0;
+    trans.push_back(le.trans_m);
+    yaw.push_back(le.yaw_deg);
+    s.links.push_back(le);
+  }
+  s.trans_median_m = Median(trans);
+  s.trans_max_m = Max(trans);
+  s.yaw_median_deg = Median(yaw);
+  s.yaw_max_deg = Max(yaw);
+  return s;
+}
+
+InjectionScore ScoreInjections(const std::vector<expmap::TraceRow>& trace,
+                               const std::vector<Pose2>& gt, Network network,
+                               const ReportOptions& o) {
+  InjectionScore s;
+  for (const auto& t : trace) {
+    const bool injected = network == Network::kHd ? t.hd_calibrated : t.grid_calibrated > 0;
+    if (!injected) continue;
+    ++s.injections;
+    if (t.frame >= gt.size() || t.view_frame >= gt.size()) continue;
+    const double d = Dist(gt[t.frame], gt[t.view_frame]);
+    s.distance_m.push_back(d);
+    s.far += d > o.injection_far_m ? 1 : 0;
+  }
+  s.median_m = Median(s.distance_m);
+  s.max_m = Max(s.distance_m);
+  return s;
+}
+
+HeadingScore ScoreHeading(const std::vector<expmap::TraceRow>& trace,
+                          const std::vector<Pose2>& gt) {
+  HeadingScore s;
+  std::vector<double> err;
+  double c = 0.0, sn = 0.0;
+  for (const auto& t : trace) {
+    if (t.frame >= gt.size()) continue;
+    const double e = WrapAngle(t.hd_heading - gt[t.frame].yaw);
+    err.push_back(e);
+    c += std::cos(e);
+    sn += std::sin(e);
+  }
+  if (err.empty()) return s;
+  // The circular mean: a constant offset is a choice of the heading's zero, not an error.
+  const double offset = std::atan2(sn, c);
+  std::vector<double> centred, abs_err;
+  for (double e : err) {
+    centred.push_back(WrapAngle(e - offset));
+    abs_err.push_back(std::abs(e));
+  }
+  s.frames = static_cast<int>(err.size());
+  s.rms_deg = RmsDeg(err);
+  s.max_deg = Max(abs_err) * kDegPerRad;
+  s.offset_deg = offset * kDegPerRad;
+  s.rms_offset_removed_deg = RmsDeg(centred);
+  return s;
+}
 
 LoopScore ScoreLoops(const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
                      double radius_m) {
@@ -214,14 +305,107 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
 
 namespace {
 
-eval::Json EvalOrNote(const io::Poses& gt, const io::Poses& est, const std::string& name) {
+// The evaluation of `est` as JSON; its SE(3) ATE RMSE in *ate_m (negative when not scored).
+eval::Json EvalOrNote(const io::Poses& gt, const io::Poses& est, const std::string& name,
+                      double* ate_m) {
   eval::Json j;
+  *ate_m = -1.0;
   if (est.size() != gt.size()) {
     j["error"] = name + " has " + std::to_string(est.size()) + " poses, ground truth " +
                  std::to_string(gt.size());
     return j;
   }
-  return eval::ToJson(eval::Evaluate(gt, est));
+  const eval::EvalResult r = eval::Evaluate(gt, est);
+  *ate_m = r.ate_se3.rmse;
+  return eval::ToJson(r);
+}
+
+// Whether the CSV file's header names `column` (older run folders lack the metric columns).
+bool HeaderHas(const fs::path& csv, const std::string& column) {
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  std::stringstream ss(header);
+  for (std::string c; std::getline(ss, c, ',');) {
+    if (c == column) return true;
+  }
+  return false;
+}
+
+eval::Json LinkJson(const LinkScore& s, const ReportOptions& o) {
+  eval::Json j = eval::Json::Object();
+  j["scored"] = static_cast<int>(s.links.size());
+  j["within"] = s.within;
+  j["within_definition"] = "translation error <= " + std::to_string(o.link_ok_m) +
+                           " m and yaw error <= " + std::to_string(o.link_ok_deg) + " deg";
+  j["trans_median_m"] = s.trans_median_m;
+  j["trans_max_m"] = s.trans_max_m;
+  j["yaw_median_deg"] = s.yaw_median_deg;
+  j["yaw_max_deg"] = s.yaw_max_deg;
+  eval::Json list = eval::Json::Array();
+  for (const LinkError& e : s.links) {
+    eval::Json l = eval::Json::Object();
+    l["frame"] = e.frame;
+    l["vertex_frame"] = e.vertex_frame;
+    l["matched_frame"] = e.matched_frame;
+    l["trans_m"] = e.trans_m;
+    l["yaw_deg"] = e.yaw_deg;
+    list.push_back(l);
+  }
+  j["list"] = list;
+  return j;
+}
+
+eval::Json InjectionJson(const InjectionScore& s, const ReportOptions& o) {
+  eval::Json j = eval::Json::Object();
+  j["injections"] = s.injections;
+  j["scored"] = static_cast<int>(s.distance_m.size());
+  j["distance_median_m"] = s.median_m;
+  j["distance_max_m"] = s.max_m;
+  j["far"] = s.far;
+  j["far_definition"] =
+      "snapshot stored > " + std::to_string(o.injection_far_m) + " m (GT) from the injecting frame";
+  return j;
+}
+
+// The metric behaviour at a glance: ATE ratio, loop-link errors, calibration distances, HD
+// heading error. Keys of parts that could not be scored are left out.
+void FillSummary(double vo_ate, double map_ate, const LinkScore* links, const InjectionScore* hd,
+                 const InjectionScore* grid, const HeadingScore* heading, eval::Json* j) {
+  eval::Json& s = *j;
+  if (vo_ate >= 0) s["vo_ate_se3_m"] = vo_ate;
+  if (map_ate >= 0) s["map_ate_se3_m"] = map_ate;
+  if (vo_ate > 0 && map_ate >= 0) s["map_ate_over_vo_ate"] = map_ate / vo_ate;
+  if (links) {
+    s["loop_links"] = static_cast<int>(links->links.size());
+    s["loop_links_within"] = links->within;
+    s["loop_link_trans_median_m"] = links->trans_median_m;
+    s["loop_link_trans_max_m"] = links->trans_max_m;
+    s["loop_link_yaw_median_deg"] = links->yaw_median_deg;
+    s["loop_link_yaw_max_deg"] = links->yaw_max_deg;
+  }
+  for (const auto& [name, inj] : {std::make_pair("hd", hd), std::make_pair("grid", grid)}) {
+    if (!inj) continue;
+    const std::string p = std::string(name) + "_injections";
+    s[p] = inj->injections;
+    s[p + "_distance_median_m"] = inj->median_m;
+    s[p + "_distance_max_m"] = inj->max_m;
+    s[p + "_far"] = inj->far;
+  }
+  if (heading) {
+    s["hd_heading_rms_deg"] = heading->rms_deg;
+    s["hd_heading_rms_offset_removed_deg"] = heading->rms_offset_removed_deg;
+  }
+}
+
+eval::Json HeadingJson(const HeadingScore& s) {
+  eval::Json j = eval::Json::Object();
+  j["frames"] = s.frames;
+  j["rms_deg"] = s.rms_deg;
+  j["max_deg"] = s.max_deg;
+  j["offset_deg"] = s.offset_deg;
+  j["rms_offset_removed_deg"] = s.rms_offset_removed_deg;
+  return j;
 }
 
 // A top view of the ground-truth route, in the planar frame of the first pose.
@@ -391,6 +575,8 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   if (!fs::is_directory(dir)) throw std::runtime_error(run_dir + ": not a directory");
   io::Poses gt = io::ReadKittiPoses(gt_path);
   eval::Json j = eval::Json::Object();
+  // First in metrics.json and in cogmap-report's output; filled once everything is scored.
+  j["summary"] = eval::Json::Object();
   j["run"] = run_dir;
   j["gt"] = gt_path;
   eval::Json missing = eval::Json::Array();
@@ -422,8 +608,9 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   }
   j["frames"] = static_cast<int>(gt.size());
   j["missing"] = missing;
-  if (!vo.empty()) j["vo"] = EvalOrNote(gt, vo, "vo_poses.txt");
-  if (!map.empty()) j["map"] = EvalOrNote(gt, map, "map_poses.txt");
+  double vo_ate = -1.0, map_ate = -1.0;
+  if (!vo.empty()) j["vo"] = EvalOrNote(gt, vo, "vo_poses.txt", &vo_ate);
+  if (!map.empty()) j["map"] = EvalOrNote(gt, map, "map_poses.txt", &map_ate);
 
   const std::vector<Pose2> gt2 = Planar(gt);
   const LoopScore ls = ScoreLoops(loops, gt2, o.loop_correct_m);
@@ -441,6 +628,22 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
     wrong.push_back(w);
   }
   jl["incorrect_list"] = wrong;
+  const bool has_links = !loops.empty() && HeaderHas(dir / "loops.csv", "link_dx");
+  const LinkScore links = has_links ? ScoreLoopLinks(loops, gt2, o) : LinkScore{};
+  if (has_links) j["loop_links"] = LinkJson(links, o);
+  const bool has_calib = !trace.empty() && HeaderHas(dir / "trace.csv", "hd_calibrated");
+  const InjectionScore hd_inj =
+      has_calib ? ScoreInjections(trace, gt2, Network::kHd, o) : InjectionScore{};
+  const InjectionScore grid_inj =
+      has_calib ? ScoreInjections(trace, gt2, Network::kGrid, o) : InjectionScore{};
+  if (has_calib) {
+    j["calibration"]["hd"] = InjectionJson(hd_inj, o);
+    j["calibration"]["grid"] = InjectionJson(grid_inj, o);
+  }
+  const HeadingScore heading = ScoreHeading(trace, gt2);
+  if (!trace.empty()) j["hd_heading"] = HeadingJson(heading);
+  FillSummary(vo_ate, map_ate, has_links ? &links : nullptr, has_calib ? &hd_inj : nullptr,
+              has_calib ? &grid_inj : nullptr, trace.empty() ? nullptr : &heading, &j["summary"]);
 
   std::vector<std::int64_t> vertex_of_frame;
   for (const auto& t : trace) vertex_of_frame.push_back(t.vertex);

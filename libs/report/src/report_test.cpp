@@ -1,10 +1,13 @@
 #include "cogmap/report/report.h"
 
+#include <cogmap/eval/metrics.h>
 #include <cogmap/expmap/synthetic_route.h>
 #include <cogmap/io/kitti.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -127,6 +130,149 @@ TEST(CodeTuning, OverlapFallsWithDistanceAsTheCodesShiftApart) {
     EXPECT_NEAR(bins[static_cast<std::size_t>(d)].mean_overlap, (10.0 - d) / 10.0, 1e-9) << d;
   }
   EXPECT_EQ(bins[9].pairs, 0);  // 9 frames apart: outside the window
+}
+
+// A small hand-made run folder with the metric columns: 10 frames, two loop links (one within
+// 0.5 m & 1 deg), HD injections from 1.1 m and 6.7 m away, a heading with a constant offset.
+class MetricReportTest : public ReportTest {
+ protected:
+  static Pose2 Gt(int i) { return {1.0 * i, 0.5 * i, 0.05 * i}; }
+  static constexpr double kDeg = M_PI / 180.0;
+
+  void MakeMetricRun() {
+    io::Poses gt, vo, map;
+    for (int i = 0; i < 10; ++i) {
+      gt.push_back(CameraFromPlanar(Gt(i)));
+      vo.push_back(CameraFromPlanar({Gt(i).x, Gt(i).y + 0.2 * i, Gt(i).yaw}));
+      map.push_back(CameraFromPlanar({Gt(i).x, Gt(i).y + 0.05 * i, Gt(i).yaw}));
+    }
+    io::WriteKittiPoses((dir_ / "gt.txt").string(), gt);
+    io::WriteKittiPoses((dir_ / "vo_poses.txt").string(), vo);
+    io::WriteKittiPoses((dir_ / "map_poses.txt").string(), map);
+    loops_.resize(2);
+    loops_[0].frame = 8;
+    loops_[0].vertex_frame = 8;
+    loops_[0].matched_frame = 2;
+    loops_[0].link = expmap::Between(Gt(8), Gt(2));
+    loops_[0].link.x += 0.1;
+    loops_[0].link.y += 0.2;
+    loops_[0].link.yaw += 0.5 * kDeg;
+    loops_[1].frame = 9;
+    loops_[1].vertex_frame = 7;  // the link leaves an older vertex than the frame's
+    loops_[1].matched_frame = 1;
+    loops_[1].link = expmap::Between(Gt(7), Gt(1));
+    loops_[1].link.x -= 1.0;
+    loops_[1].link.yaw -= 2.0 * kDeg;
+    expmap::WriteLoopsCsv((dir_ / "loops.csv").string(), loops_);
+    for (int i = 0; i < 10; ++i) {
+      expmap::TraceRow t;
+      t.frame = static_cast<std::uint64_t>(i);
+      t.hd_heading = Gt(i).yaw + 0.1 + (i % 2 ? 0.02 : -0.02);
+      trace_.push_back(t);
+    }
+    trace_[5].hd_calibrated = true;
+    trace_[5].view_frame = 4;  // 1.118 m
+    trace_[5].grid_calibrated = 3;
+    trace_[9].hd_calibrated = true;
+    trace_[9].view_frame = 3;  // 6.708 m
+    expmap::WriteTraceCsv((dir_ / "trace.csv").string(), trace_);
+  }
+  std::vector<Pose2> PlanarGt() const {
+    std::vector<Pose2> gt;
+    for (int i = 0; i < 10; ++i) gt.push_back(Gt(i));
+    return gt;
+  }
+  std::vector<expmap::LoopEvent> loops_;
+  std::vector<expmap::TraceRow> trace_;
+};
+
+TEST_F(MetricReportTest, ScoresLoopLinksAgainstGroundTruth) {
+  MakeMetricRun();
+  const LinkScore s = ScoreLoopLinks(expmap::ReadLoopsCsv((dir_ / "loops.csv").string()),
+                                     PlanarGt(), ReportOptions{});
+  ASSERT_EQ(s.links.size(), 2u);
+  EXPECT_NEAR(s.links[0].trans_m, std::hypot(0.1, 0.2), 1e-6);
+  EXPECT_NEAR(s.links[0].yaw_deg, 0.5, 1e-6);
+  EXPECT_NEAR(s.links[1].trans_m, 1.0, 1e-6);
+  EXPECT_NEAR(s.links[1].yaw_deg, 2.0, 1e-6);
+  EXPECT_EQ(s.links[1].vertex_frame, 7u);
+  EXPECT_EQ(s.within, 1);
+  EXPECT_NEAR(s.trans_median_m, 0.5 * (std::hypot(0.1, 0.2) + 1.0), 1e-6);
+  EXPECT_NEAR(s.trans_max_m, 1.0, 1e-6);
+  EXPECT_NEAR(s.yaw_median_deg, 1.25, 1e-6);
+  EXPECT_NEAR(s.yaw_max_deg, 2.0, 1e-6);
+}
+
+TEST_F(MetricReportTest, ScoresInjectionDistancesAndHeading) {
+  MakeMetricRun();
+  const auto trace = expmap::ReadTraceCsv((dir_ / "trace.csv").string());
+  const ReportOptions o;
+  const InjectionScore hd = ScoreInjections(trace, PlanarGt(), Network::kHd, o);
+  EXPECT_EQ(hd.injections, 2);
+  ASSERT_EQ(hd.distance_m.size(), 2u);
+  EXPECT_NEAR(hd.distance_m[0], std::hypot(1.0, 0.5), 1e-9);
+  EXPECT_NEAR(hd.max_m, std::hypot(6.0, 3.0), 1e-9);
+  EXPECT_NEAR(hd.median_m, 0.5 * (std::hypot(1.0, 0.5) + std::hypot(6.0, 3.0)), 1e-9);
+  EXPECT_EQ(hd.far, 1);
+  const InjectionScore grid = ScoreInjections(trace, PlanarGt(), Network::kGrid, o);
+  EXPECT_EQ(grid.injections, 1);
+  EXPECT_EQ(grid.far, 0);
+  const HeadingScore h = ScoreHeading(trace, PlanarGt());
+  EXPECT_EQ(h.frames, 10);
+  EXPECT_NEAR(h.rms_deg, std::sqrt(0.1 * 0.1 + 0.02 * 0.02) / kDeg, 1e-6);
+  EXPECT_NEAR(h.offset_deg, 0.1 / kDeg, 1e-6);
+  EXPECT_NEAR(h.rms_offset_removed_deg, 0.02 / kDeg, 1e-6);
+  EXPECT_NEAR(h.max_deg, 0.12 / kDeg, 1e-6);
+}
+
+// The number after "key": in a JSON dump (the writer has no reader).
+double NumberAfter(const std::string& s, const std::string& key) {
+  const std::size_t at = s.find("\"" + key + "\": ");
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(s.c_str() + at + key.size() + 4, nullptr);
+}
+
+TEST_F(MetricReportTest, SummaryComesFirstWithTheMetricScores) {
+  MakeMetricRun();
+  ReportOptions o;
+  o.figures = false;
+  const std::string s = WriteRunReport(dir_.string(), (dir_ / "gt.txt").string(), o).Dump(2);
+  EXPECT_EQ(s.find("\"summary\""), s.find('"')) << s;  // the first key
+  EXPECT_LT(s.find("\"summary\""), s.find("\"run\""));
+  const io::Poses gt = io::ReadKittiPoses((dir_ / "gt.txt").string());
+  const double vo =
+      eval::AbsoluteTrajectoryError(gt, io::ReadKittiPoses((dir_ / "vo_poses.txt").string()),
+                                    eval::AlignMode::kSe3)
+          .rmse;
+  const double map =
+      eval::AbsoluteTrajectoryError(gt, io::ReadKittiPoses((dir_ / "map_poses.txt").string()),
+                                    eval::AlignMode::kSe3)
+          .rmse;
+  ASSERT_GT(vo, 0.0);
+  EXPECT_NEAR(NumberAfter(s, "map_ate_over_vo_ate"), map / vo, 1e-6);
+  EXPECT_EQ(NumberAfter(s, "loop_links"), 2);
+  EXPECT_EQ(NumberAfter(s, "loop_links_within"), 1);
+  EXPECT_NEAR(NumberAfter(s, "loop_link_trans_max_m"), 1.0, 1e-6);
+  EXPECT_EQ(NumberAfter(s, "hd_injections"), 2);
+  EXPECT_EQ(NumberAfter(s, "hd_injections_far"), 1);
+  EXPECT_EQ(NumberAfter(s, "grid_injections"), 1);
+  EXPECT_NEAR(NumberAfter(s, "hd_heading_rms_offset_removed_deg"), 0.02 / kDeg, 1e-6);
+  for (const char* key : {"\"loop_links\": {", "\"calibration\"", "\"hd_heading\": {"}) {
+    EXPECT_NE(s.find(key), std::string::npos) << key;
+  }
+}
+
+// Older run folders (4-column loops.csv, 13-column trace.csv) are reported without the
+// metric parts rather than with zeros.
+TEST_F(MetricReportTest, OldFilesLeaveTheMetricPartsOut) {
+  MakeMetricRun();
+  std::ofstream((dir_ / "loops.csv").string()) << "frame,matched_frame,vertex,matched_vertex\n"
+                                                  "8,2,5,1\n";
+  ReportOptions o;
+  o.figures = false;
+  const std::string s = WriteRunReport(dir_.string(), (dir_ / "gt.txt").string(), o).Dump(2);
+  EXPECT_EQ(s.find("\"loop_links\""), std::string::npos);
+  EXPECT_NE(s.find("\"hd_injections\""), std::string::npos);
 }
 
 TEST_F(ReportTest, MissingGroundTruthIsAClearError) {

@@ -147,6 +147,11 @@ msg::ViewActivation ToMsg(const ViewActivation& v, const std::string& source) {
   m.score(v.score);
   m.second_score(v.second_score);
   m.valid(v.valid);
+  m.verified(v.verified);
+  m.view_frame_seq(v.view_frame_seq);
+  PoseToArray(v.T_view_cur, &m.T_view_cur());
+  m.inliers(v.inliers);
+  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.covariance().data()) = v.covariance;
   return m;
 }
 
@@ -158,6 +163,11 @@ std::string FromMsg(const msg::ViewActivation& m, ViewActivation* v) {
   v->score = m.score();
   v->second_score = m.second_score();
   v->valid = m.valid();
+  v->verified = m.verified();
+  v->view_frame_seq = m.view_frame_seq();
+  v->T_view_cur = PoseFromArray(m.T_view_cur());
+  v->inliers = m.inliers();
+  v->covariance = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.covariance().data());
   return "";
 }
 

@@ -3,7 +3,7 @@
 // snapshot, taken when a local view is novel and re-injected when that view recurs (the paper's
 // "Calibration from Local View Cells"). Generic: a snapshot is just a float vector whose layout
 // the owning network defines. Deterministic: iteration and serialisation are in view-id order.
-#include <cogmap/config/reader.h>
+#include <cogmap/calib/injection.h>  // InjectionOptions, kept here for the networks
 
 #include <cstddef>
 #include <cstdint>
@@ -16,13 +16,6 @@ namespace cogmap::calib {
 namespace pb {
 class SnapshotTable;
 }  // namespace pb
-
-// How a stored snapshot is injected back into its network when its view recurs.
-struct InjectionOptions {
-  double strength = 0.1;  ///< c: injected current = c * (network-defined scaling of) snapshot
-  int frames = 1;         ///< duration: number of frames the injection lasts after a recurrence
-};
-void ReadOptions(config::Reader& r, InjectionOptions* o);
 
 class SnapshotTable {
  public:

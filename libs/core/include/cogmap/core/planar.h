@@ -1,6 +1,9 @@
 #pragma once
 // The 2-D frame of the networks and the map, from KITTI's camera-0 world frame
 // (x right, y down, z forward): X = z (forward at frame 0), Y = -x (left), yaw CCW from above.
+#include <cogmap/core/types.h>
+
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -31,6 +34,24 @@ inline Eigen::Isometry3d CameraFromPlanar(const Pose2& p) {
   T.linear() = Eigen::AngleAxisd(p.yaw, -Eigen::Vector3d::UnitY()).toRotationMatrix();
   T.translation() = Eigen::Vector3d(-p.y, 0.0, p.x);
   return T;
+}
+
+// The planar measurement of a verified view (zero when not verified).
+inline PlanarViewMeasurement PlanarFromView(const ViewActivation& view) {
+  PlanarViewMeasurement m;
+  if (!view.verified) return m;
+  const Pose2 p = PlanarFromCamera(view.T_view_cur);
+  m.x = p.x;
+  m.y = p.y;
+  m.yaw = p.yaw;
+  m.dz = -view.T_view_cur.translation().y();
+  // Planar x, y are the camera's z, -x: their covariance block is that of (t_z, t_x) up to sign.
+  Eigen::Matrix2d c;
+  c << view.covariance(2, 2), view.covariance(2, 0), view.covariance(0, 2), view.covariance(0, 0);
+  const double largest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(c).eigenvalues().maxCoeff();
+  m.sigma_xy = std::sqrt(std::max(0.0, largest));
+  m.sigma_yaw = std::sqrt(std::max(0.0, view.covariance(4, 4)));
+  return m;
 }
 
 }  // namespace cogmap

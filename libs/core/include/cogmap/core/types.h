@@ -37,6 +37,26 @@ struct ViewActivation {
   double score = 0.0;         ///< match error of view_id (lower is better)
   double second_score = 0.0;  ///< error of the best competing template
   bool valid = true;          ///< false on blank/saturated images: no view, no calibration
+  // Geometric verification of a re-activation (novel = false): the stored view's stereo
+  // keypoints registered to this frame (PnP + RANSAC, then refinement). A re-activation is
+  // always verified; the fields are zero on novel and invalid frames.
+  bool verified = false;
+  std::uint64_t view_frame_seq = 0;  ///< frame that created view_id (== frame_seq when novel)
+  /// Current camera pose in the camera frame of view_frame_seq (x right, y down, z forward).
+  Eigen::Isometry3d T_view_cur = Eigen::Isometry3d::Identity();
+  std::uint32_t inliers = 0;  ///< RANSAC inliers of the registration
+  /// Covariance of T_view_cur: [t_x, t_y, t_z, r_x, r_y, r_z] (translation in the view's
+  /// camera frame, m; rotation vector of a right perturbation, rad).
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+};
+
+// The planar part of a verified view measurement (cogmap/core/planar.h frame of the view's
+// frame: x forward, y left, yaw CCW), with scalar standard deviations for the graph.
+struct PlanarViewMeasurement {
+  double x = 0.0, y = 0.0, yaw = 0.0;  ///< current frame in the view frame's planar frame
+  double dz = 0.0;                     ///< height gain from the view frame to this one, m (up)
+  double sigma_xy = 0.0;               ///< m, largest std-dev of the horizontal translation
+  double sigma_yaw = 0.0;              ///< rad
 };
 
 struct HdState {

@@ -1,16 +1,21 @@
 #pragma once
 // The experience map (the paper's "Cognitive Map", after OpenRatSLAM's experience map): a graph
-// of vertices (pose x, y, theta in the planar frame of cogmap/core/planar.h, place code, view id)
-// joined by links that hold the odometric transition between them. A frame creates a vertex
-// when it has moved far enough from the current vertex or its place code has changed; it closes
-// a loop when its place code matches an older vertex's code. Loop closures are absorbed by
-// graph relaxation (OpenRatSLAM / Duckett 2002) or, optionally, pose-graph optimisation (Ceres).
-// After a closure the frame follows the old path: leaving its vertex, it steps onto a nearby
-// vertex a few links away whose code still matches instead of making a new one.
+// of vertices (pose x, y, theta in the planar frame of cogmap/core/planar.h, plus height z, place
+// code, view id) joined by links that hold the transition between them and its standard
+// deviations. A frame creates a vertex when it has moved far enough from the current vertex or
+// its place code has changed. It closes a loop when its place code matches an older vertex's
+// code for a few frames and a geometrically verified view, first seen near that vertex, measures
+// where the frame stands: the loop link holds that measurement (DESIGN.md section 1, "a
+// recognised place is a measurement, not an identity"). Closures are absorbed by pose-graph
+// optimisation (Ceres) or graph relaxation (OpenRatSLAM / Duckett 2002), both weighted by the
+// links' standard deviations. After a closure the frame follows the old path: leaving its
+// vertex, it steps onto a nearby vertex a few links away whose code still matches.
+// Every frame keeps its height offset and VO tilt, so with no closure the map reproduces VO.
 #include <cogmap/config/reader.h>
 #include <cogmap/core/planar.h>
 #include <cogmap/core/types.h>
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -20,53 +25,62 @@
 
 namespace cogmap::expmap {
 
+namespace pb {
+class ExperienceMap;  // proto/expmap.proto
+}
+
 inline constexpr std::uint32_t kNoVertex = 0xffffffffu;
 
 struct ExpMapOptions {
   std::string odometry_source = "transform";  ///< transform (T_prev_cur) | velocity (v, omega, dt)
   double vertex_distance_m = 3.0;             ///< new vertex when this far from the current one
   double vertex_turn_rad = 0.5;               ///< ... or turned this much relative to it
-  double vertex_code_overlap = 0.5;      ///< ... or code overlap with the current vertex below this
-  double loop_overlap = 0.35;            ///< loop closure when code overlap with a vertex >= this
-  int loop_min_active = 4;               ///< codes with fewer active units never match
-  bool loop_require_view = false;        ///< a closure also needs the local view to agree: the
-                                         ///< current (re-activated) view was first seen within
-                                         ///< loop_view_window vertices of the candidate
-  int loop_view_window = 5;              ///< vertices (about 3 m each) around a view's home
-  int loop_confirm_frames = 1;           ///< consecutive frames whose matches agree (within
-                                         ///< loop_confirm_window vertices) before a closure
-  int loop_confirm_window = 4;           ///< vertices between consecutive frames' matches
-  int loop_exclude_recent = 30;          ///< the newest N vertices are never loop candidates
-  int follow_hops = 0;                   ///< follow a known path: a frame leaving its vertex
-                                         ///< moves onto a vertex up to this many links away
-                                         ///< (0 = off) instead of making a new one, when
-  double follow_overlap = 0.35;          ///< its code overlaps at least this much and it lies
-                                         ///< within vertex_distance_m / vertex_turn_rad
-  std::string loop_heading = "keep";     ///< along_or_against | keep: yaw on a closure
-  std::string optimizer = "relaxation";  ///< relaxation | ceres
-  double relax_correction = 0.5;         ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
-  int relax_iterations_per_frame = 20;   ///< relaxation sweeps after every frame
-  int relax_iterations_final = 2000;     ///< sweeps in Finish()
-  int ceres_max_iterations = 100;        ///< LM iterations per optimisation
-  double odom_sigma_xy = 0.05;           ///< std-dev of an odometric link's translation, m
-  double odom_sigma_yaw = 0.005;         ///< std-dev of an odometric link's rotation, rad
-  double loop_sigma_xy = 1.0;            ///< std-dev of a loop link's translation, m
-  double loop_sigma_yaw = 0.05;          ///< std-dev of a loop link's rotation, rad
-  double loop_cauchy_scale = 0.0;        ///< Cauchy loss on loop links (0 = plain least squares)
+  double vertex_code_overlap = 0.5;     ///< ... or code overlap with the current vertex below this
+  double loop_overlap = 0.35;           ///< loop closure when code overlap with a vertex >= this
+  int loop_min_active = 4;              ///< codes with fewer active units never match
+  int loop_view_window = 5;             ///< a closure needs a verified view first seen within
+                                        ///< this many vertices (about 3 m each) of the candidate
+  int loop_confirm_frames = 1;          ///< consecutive frames whose matches agree (within
+                                        ///< loop_confirm_window vertices) before a closure
+  int loop_confirm_window = 4;          ///< vertices between consecutive frames' matches
+  int loop_exclude_recent = 30;         ///< the newest N vertices are never loop candidates
+  int follow_hops = 0;                  ///< follow a known path: a frame leaving its vertex
+                                        ///< moves onto a vertex up to this many links away
+                                        ///< (0 = off) instead of making a new one, when
+  double follow_overlap = 0.35;         ///< its code overlaps at least this much and it lies
+                                        ///< within vertex_distance_m / vertex_turn_rad
+  std::string optimizer = "ceres";      ///< relaxation | ceres
+  double relax_correction = 0.5;        ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
+  int relax_iterations_per_frame = 20;  ///< relaxation sweeps after every frame
+  int relax_iterations_final = 2000;    ///< sweeps in Finish()
+  int ceres_max_iterations = 100;       ///< LM iterations per optimisation
+  double odom_sigma_xy_min = 0.01;      ///< m, std-dev of an odometric link's translation ...
+  double odom_sigma_xy_per_m = 0.01;    ///< ... plus this per metre of link length
+  double odom_sigma_yaw_min = 0.001;    ///< rad, std-dev of an odometric link's rotation ...
+  double odom_sigma_yaw_per_m = 0.001;  ///< ... plus this per metre of link length
+  double loop_sigma_xy_min = 0.05;      ///< m, floor of a loop link's (measured) std-dev
+  double loop_sigma_yaw_min = 0.01;     ///< rad, floor of a loop link's (measured) std-dev
+  std::string loop_loss = "huber";      ///< none | huber | cauchy: Ceres loss on loop links
+  double loop_loss_scale = 3.0;         ///< loss scale in standard deviations
 };
 void ReadOptions(config::Reader& r, ExpMapOptions* o);
 
 // Planar pose algebra: a (+) b, and a^-1 (+) b.
 Pose2 Compose(const Pose2& a, const Pose2& b);
 Pose2 Between(const Pose2& a, const Pose2& b);
-// The planar motion of one frame from its odometry.
+// The planar motion of one frame from its odometry (relative motion projected to the plane;
+// the map itself uses the planar poses of the integrated VO, see ExperienceMap::Step).
 Pose2 PlanarMotion(const Odometry& odo, bool from_velocity);
+// The tilt of a camera pose: CameraFromPlanar(PlanarFromCamera(T)).linear()^T * T.linear(), the
+// rotation that is left once the heading is taken out (pitch and roll).
+Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c);
 // |A ∩ B| / max(|A|, |B|) of two ascending id lists (0 when either is empty).
 double CodeOverlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b);
 
 struct Vertex {
   std::uint32_t id = 0;
   Pose2 pose;                       ///< relaxed map pose
+  double z = 0.0;                   ///< relaxed height, m (up)
   std::vector<std::uint32_t> code;  ///< place code (active ids, ascending) when created
   std::uint32_t view_id = 0;
   bool view_valid = false;
@@ -80,12 +94,26 @@ struct Link {
   Pose2 delta;        ///< pose of `to` in the frame of `from`
   bool loop = false;  ///< made by a loop closure
   std::uint64_t frame_seq = 0;
+  double dz = 0.0;         ///< height of `to` minus height of `from`, m
+  double sigma_xy = 1.0;   ///< std-dev of delta.x, delta.y and dz, m
+  double sigma_yaw = 1.0;  ///< std-dev of delta.yaw, rad
 };
 
 struct FrameRecord {
   std::uint64_t frame_seq = 0;
   std::uint32_t vertex = kNoVertex;
-  Pose2 offset;  ///< frame pose in the frame of its vertex (odometry since the vertex)
+  Pose2 offset;     ///< frame pose in the frame of its vertex (odometry since the vertex)
+  double dz = 0.0;  ///< frame height minus its vertex's height, m
+  Eigen::Quaterniond tilt = Eigen::Quaterniond::Identity();  ///< VO pitch and roll (TiltOf)
+};
+
+// Where a view cell was new: its vertex and the pose of the view's frame in that vertex's frame,
+// so that a later verified match (the current frame in the view's frame) is a metric link.
+struct ViewHome {
+  std::uint32_t vertex = 0;
+  Pose2 offset;
+  double dz = 0.0;
+  Eigen::Quaterniond tilt = Eigen::Quaterniond::Identity();  ///< of the view's frame
 };
 
 struct LoopEvent {
@@ -94,6 +122,11 @@ struct LoopEvent {
   std::uint32_t vertex = 0;         ///< current vertex the loop link leaves
   std::uint32_t matched_vertex = 0;
   double overlap = 0.0;
+  std::uint64_t vertex_frame = 0;  ///< frame that created `vertex`
+  std::uint64_t view_frame = 0;    ///< frame that created the verified view
+  Pose2 link{};                    ///< the loop link's delta: matched vertex in vertex's frame
+  double link_dz = 0.0;            ///< the loop link's height difference, m
+  std::uint32_t inliers = 0;       ///< of the view's registration
 };
 
 struct FrameResult {
@@ -116,6 +149,10 @@ class ExperienceMap {
   // One frame; inputs are joined by frame_seq by the caller. Deterministic.
   FrameResult Step(const Odometry& odo, const PlaceCode& code, const ViewActivation& view,
                    const HdState& hd);
+  // The same with the view's planar measurement given (the map uses only these quantities of
+  // a verified view, so a replay from trace.csv reproduces the live map exactly).
+  FrameResult Step(const Odometry& odo, const PlaceCode& code, const ViewActivation& view,
+                   const PlanarViewMeasurement& measured, const HdState& hd);
   // End of a run: the final relaxation (or optimisation) of the whole map.
   void Finish();
 
@@ -127,6 +164,8 @@ class ExperienceMap {
 
   // Each frame's pose in the current map: its vertex's pose (+) its offset.
   std::vector<Pose2> FramePoses() const;
+  // Each frame's height in the current map: its vertex's height + its offset.
+  std::vector<double> FrameHeights() const;
 
   const ExpMapOptions& options() const { return options_; }
   const std::vector<Vertex>& vertices() const { return vertices_; }
@@ -146,8 +185,12 @@ class ExperienceMap {
   void DeserializeState(const std::string& bytes);
 
  private:
-  std::uint32_t AddVertex(const Pose2& pose, const PlaceCode& code, const ViewActivation& view);
-  void AddLink(std::uint32_t from, std::uint32_t to, const Pose2& delta, bool loop);
+  std::uint32_t AddVertex(const Pose2& pose, double z, const PlaceCode& code,
+                          const ViewActivation& view);
+  void AddLink(std::uint32_t from, std::uint32_t to, const Pose2& delta, double dz, bool loop,
+               double sigma_xy, double sigma_yaw);
+  // The VO pose after this frame's motion; returns the planar motion and height gain.
+  Pose2 Integrate(const Odometry& odo, double* dz, Eigen::Quaterniond* tilt);
   struct Match {
     std::uint32_t vertex = kNoVertex;
     double overlap = 0.0;
@@ -162,10 +205,21 @@ class ExperienceMap {
   std::uint32_t FollowKnownPath(const Pose2& pose, const PlaceCode& code) const;
   bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
   bool Confirmed(std::uint32_t vertex);
-  void CloseLoop(const Match& m, std::uint64_t frame_seq, FrameResult* result);
-  // Joins the current vertex's component to the target's one when they are not yet connected.
-  void MergeComponent(const Pose2& frame_pose, const Vertex& target);
+  // A confirmed match: links the current vertex to the view's home with the measured transform
+  // and moves the frame there. False (nothing done) when the home is the current vertex.
+  bool CloseLoop(const Match& m, const ViewActivation& view, const PlanarViewMeasurement& measured,
+                 FrameResult* result);
+  // One frame after the first: closure, following, new vertex or staying.
+  void Advance(const PlaceCode& code, const ViewActivation& view,
+               const PlanarViewMeasurement& measured, FrameResult* r);
+  // Joins the current vertex's component to the home's one when they are not yet connected,
+  // moving it rigidly so that the frame lands where the measurement puts it.
+  void MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur);
   void RebuildIndex();
+  // Parts of DeserializeState (into a fresh map; throw on corrupt input).
+  void ReadGraph(const pb::ExperienceMap& m);
+  void ReadFrames(const pb::ExperienceMap& m);
+  void ReadViewHomes(const pb::ExperienceMap& m);
 
   ExpMapOptions options_;
   std::vector<Vertex> vertices_;
@@ -175,10 +229,14 @@ class ExperienceMap {
   std::vector<LoopEvent> loops_;
   std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> index_;  ///< unit -> vertices
   std::uint32_t current_ = kNoVertex;
-  std::map<std::uint32_t, std::uint32_t> view_home_;  ///< view id -> vertex where first seen
-  std::uint32_t streak_vertex_ = kNoVertex;           ///< last frame's candidate (sequence check)
-  int streak_ = 0;                                    ///< consecutive agreeing candidates
+  std::map<std::uint32_t, ViewHome> view_home_;  ///< view id -> where it was first seen
+  std::uint32_t streak_vertex_ = kNoVertex;      ///< last frame's candidate (sequence check)
+  int streak_ = 0;                               ///< consecutive agreeing candidates
   Pose2 offset_;
+  double offset_dz_ = 0.0;  ///< height of the frame above its vertex
+  /// Integrated VO (world = the session's first camera frame): the map follows its planar
+  /// poses and height, so with no closure the map's frames are VO's in all six axes.
+  Eigen::Isometry3d T_w_c_ = Eigen::Isometry3d::Identity();
   std::uint64_t step_frame_ = 0;  ///< frame being processed (stamps new vertices and links)
 };
 

@@ -20,17 +20,23 @@ class OutputError : public std::runtime_error {
 };
 
 // ---- map_poses.txt: every frame's pose in the final map, KITTI 3x4, camera-0 frame ----
+// [CameraFromPlanar(map pose).linear() * tilt | (-y, -z, x)]: VO's pose when there is no closure.
 std::vector<Eigen::Isometry3d> MapPosesCamera(const ExperienceMap& map);
 void WriteMapPoses(const std::string& path, const ExperienceMap& map);
 
-// ---- loops.csv: frame,matched_frame,vertex,matched_vertex ----
+// ---- loops.csv: one loop link per line (vertex -> matched_vertex, link_* its delta) ----
+inline constexpr const char* kLoopsHeader =
+    "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,link_dyaw,"
+    "link_dz,inliers";
 void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops);
-std::vector<LoopEvent> ReadLoopsCsv(const std::string& path);  ///< overlap is not stored
+/// Overlap is not stored. Also reads the older frame,matched_frame,vertex,matched_vertex files.
+std::vector<LoopEvent> ReadLoopsCsv(const std::string& path);
 
 // ---- trace.csv ----
 inline constexpr const char* kTraceHeader =
     "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,grid2_px,"
-    "grid2_py,dg_active,vertex";
+    "grid2_py,dg_active,vertex,view_verified,view_frame,view_inliers,view_x,view_y,view_yaw,"
+    "view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated";
 
 struct TraceRow {
   std::uint64_t frame = 0;
@@ -42,12 +48,26 @@ struct TraceRow {
   std::array<double, 3> grid_py{};
   int dg_active = 0;         ///< active place units
   std::int64_t vertex = -1;  ///< experience-map vertex of the frame (-1: none)
+  // The view's verification and its planar measurement (PlanarFromView), written with all
+  // digits: the replay rebuilds the map's view input from them exactly.
+  bool view_verified = false;
+  std::uint64_t view_frame = 0;  ///< frame that created the view
+  std::uint32_t view_inliers = 0;
+  double view_x = 0.0, view_y = 0.0, view_yaw = 0.0, view_dz = 0.0;
+  double view_sigma_xy = 0.0, view_sigma_yaw = 0.0;
+  bool hd_calibrated = false;
+  int grid_calibrated = 0;  ///< grid modules that were calibrated on this frame
 };
 // A row from one frame's inputs and result; `grids` in module order (missing modules give 0).
 TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewActivation& view,
                       const PlaceCode& code, const std::vector<GridState>& grids);
 std::string FormatTraceRow(const TraceRow& row);
+// The map's view input of a recorded row: the ViewActivation (T_view_cur from x, y, yaw, dz;
+// covariance diagonal from the sigmas) and the exact measurement ExperienceMap::Step uses.
+ViewActivation ViewFromTraceRow(const TraceRow& row);
+PlanarViewMeasurement MeasurementFromTraceRow(const TraceRow& row);
 void WriteTraceCsv(const std::string& path, const std::vector<TraceRow>& rows);
+/// Also reads the older 13-column files (the view and calibration columns are then zero).
 std::vector<TraceRow> ReadTraceCsv(const std::string& path);
 
 // ---- codes.csv: frame,ids (space separated) ----

@@ -2,7 +2,9 @@
 // A synthetic drive with known revisits, for tests and the relaxation-vs-Ceres comparison:
 // a car follows waypoints; odometry has a scale error, a yaw bias and noise; place codes come
 // from a hash of the ground-truth position cell (with per-frame dropout), so a revisit gives
-// an overlapping code and distant places share nothing.
+// an overlapping code and distant places share nothing. A view cell per code cell: its first
+// frame creates it; a revisit re-activates it, verified, with the exact ground-truth pose of the
+// frame in the view's frame (stated standard deviations view_sigma_xy / view_sigma_yaw).
 #include <cogmap/core/planar.h>
 #include <cogmap/core/types.h>
 
@@ -25,6 +27,8 @@ struct SyntheticRouteOptions {
   std::uint32_t n_cells = 6400;  ///< place units
   double code_dropout = 0.2;     ///< share of a frame's units replaced by random ones
   std::uint64_t seed = 7;
+  double view_sigma_xy = 0.1;    ///< m, stated in the views' covariance
+  double view_sigma_yaw = 0.01;  ///< rad
 };
 
 struct SyntheticRoute {

@@ -23,12 +23,14 @@
 // fold each nu sheet (sum of its k x k tiles), DFT the 45 non-Nyquist half-spectrum bins,
 // apply per bin the fixed operator K^(w) C diag(exp(-i w.nu')) with C = cos(lambda|nu-nu'|)
 // replaced by its low-rank eigen-expansion, inverse DFT, tile. All in float.
+#include <cogmap/calib/injection.h>
 #include <cogmap/calib/snapshot_table.h>
 #include <cogmap/config/reader.h>
 #include <cogmap/core/types.h>
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -59,7 +61,8 @@ struct GridOptions {
   double init_amplitude = 0.1;     ///< initial activity is uniform random in [0, this)
   double warmup = 0.5;             ///< s of network time without input run by the constructor
   std::uint64_t seed = 1;          ///< seed of the initial activity (module index is added)
-  calib::InjectionOptions injection{0.5, 1};  ///< I_view = strength * I_t * m_stored / max
+  /// I_view = strength * I_t * m_stored / max, m_stored moved by the measured displacement
+  calib::InjectionOptions injection{0.5, 1};
   std::vector<ModuleOptions> modules{{20.0, 1.4}, {28.0, 1.96}, {39.2, 2.744}};  ///< per module
 };
 void ReadOptions(config::Reader& r, GridOptions* o);
@@ -77,9 +80,13 @@ class GridModule {
 
   // One frame: integrates odo.v along `heading` (rad, planar world frame; the HD network's
   // HdState.heading) over odo.dt. `view` may be null (no local-view input this frame).
-  // A valid view whose id is novel (or unknown to this module) stores the sheet after this
-  // frame's motion; a valid recurring view starts an injection of its stored sheet, expanded
-  // over nu, during this and the next injection.frames - 1 frames.
+  // A valid novel view stores the sheet after this frame's motion, with `heading` (snapshot
+  // layout: n_theta^2 sheet values [ty][tx], then the heading). A known view that passes
+  // calib::GatedMeasurement starts an injection, during this and the next injection.frames - 1
+  // frames, of its stored sheet moved by the measured displacement: (x, y) of the current frame
+  // in the stored frame, rotated by the stored heading into the world frame, n_theta / (k S)
+  // samples per metre. A gated recurrence of a view this module does not know (a restarted
+  // module) stores the sheet moved back to the view's frame.
   //
   // GridState.phase_x / phase_y: lattice phase, rad in (-pi, pi]:
   //   phase_x = arg( sum_theta sheet(theta) exp(i k theta_x) ),  theta_x = 2 pi tx / n_theta,
@@ -98,6 +105,10 @@ class GridModule {
   const std::vector<float>& Activity() const;     ///< [nuy][nux][ty][tx]
   void SetActivity(const std::vector<float>& m);  ///< for tests and tools; size checked
   const calib::SnapshotTable& table() const { return table_; }
+  /// The recurrence accepted by the last Step (for the service's log), or nullopt.
+  const std::optional<calib::Calibration>& last_calibration() const { return last_calibration_; }
+  /// Sheet samples the lattice moves per metre of travel along world X or Y: n_theta / (k S).
+  double SamplesPerMetre() const;
   int module_index() const { return module_index_; }
   const GridOptions& options() const { return options_; }
   double spacing() const { return module_.S; }  ///< design spacing, m
@@ -110,7 +121,13 @@ class GridModule {
 
  private:
   GridState MakeState(const Odometry& odo, bool calibrated) const;
-  std::vector<float> InjectionFor(std::uint32_t view_id) const;
+  // Starts an injection (or stores a moved-back sheet) for a gated recurrence.
+  void OnRecurrence(const ViewActivation& view);
+  // Stores the sheet (after this frame's motion) of a novel view, or of a gated recurrence of
+  // a view this module does not know, moved back to the view's frame.
+  void StoreSnapshot(const ViewActivation& view, double heading);
+  // The stored sheet of view_id moved by (shift_x, shift_y) samples, as I_view; or empty.
+  std::vector<float> InjectionFor(std::uint32_t view_id, double shift_x, double shift_y) const;
 
   GridOptions options_;
   ModuleOptions module_;
@@ -119,6 +136,8 @@ class GridModule {
   calib::SnapshotTable table_;
   std::uint32_t inject_view_id_ = 0;
   int inject_frames_left_ = 0;
+  double inject_shift_x_ = 0.0, inject_shift_y_ = 0.0;  // samples, of the pending injection
+  std::optional<calib::Calibration> last_calibration_;
   std::uint64_t frames_ = 0;
 };
 

@@ -11,11 +11,13 @@
 // splits into cos*cos + sin*sin, the recurrent input is exact with three sums per nu row
 // (sum m, sum m cos theta, sum m sin theta), a rotation by nu' and a rank-2 nu mixing:
 // O(N_theta N_nu) per substep instead of O((N_theta N_nu)^2).
+#include <cogmap/calib/injection.h>
 #include <cogmap/calib/snapshot_table.h>
 #include <cogmap/config/reader.h>
 #include <cogmap/core/types.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,7 +39,8 @@ struct HdOptions {
   bool init_bump_at_zero = true;  ///< start from a bump at psi = 0, else from random activity
   double settle_time = 0.5;       ///< s, relaxation at V = 0 in the constructor
   std::uint64_t seed = 1;         ///< seed of the random initial activity
-  calib::InjectionOptions injection{0.1, 1};  ///< I_view = strength * stored m(theta), frames
+  /// I_view = strength * stored m(theta) rotated by the measured yaw; frames; gate
+  calib::InjectionOptions injection{0.1, 1};
 };
 void ReadOptions(config::Reader& r, HdOptions* o);
 // Throws std::invalid_argument naming the first inconsistent field.
@@ -49,9 +52,10 @@ class HdNetwork {
 
   // One frame: integrates odo.omega over odo.dt (no velocity input, V = 0, when the status is
   // not kOk/kDegraded; relaxes for fallback_dt when dt <= 0). `view` may be null. A valid novel
-  // view stores the current m(theta) under its id (after integrating); a valid known view
-  // starts `injection.frames` frames of I_view = strength * m_stored on every nu row, this
-  // frame included.
+  // view stores the current m(theta) under its id (after integrating). A known view that passes
+  // calib::GatedMeasurement (verified, near, small yaw) starts `injection.frames` frames of
+  // I_view = strength * m_stored(theta - yaw) on every nu row, this frame included: the heading
+  // now is the heading when stored plus the measured yaw.
   HdState Step(const Odometry& odo, const ViewActivation* view);
 
   // Lower level (tools, tests): integrates `duration` s at angular velocity V, adding
@@ -68,6 +72,8 @@ class HdNetwork {
   void SetActivity(const std::vector<float>& activity);      ///< [nu][theta]; throws on size
   const calib::SnapshotTable& snapshots() const { return snapshots_; }
   int injection_frames_left() const { return injection_frames_left_; }
+  /// The recurrence accepted by the last Step (for the service's log), or nullopt.
+  const std::optional<calib::Calibration>& last_calibration() const { return last_calibration_; }
   const HdOptions& options() const { return options_; }
 
   // Checkpoint: activity, snapshot table, injection countdown. DeserializeState throws
@@ -82,6 +88,10 @@ class HdNetwork {
   void InitialiseActivity();
   void Substep(float rate, const std::vector<float>& input_nu, const std::vector<float>* inject);
   void VelocityInput(double V, std::vector<float>* input_nu) const;
+  // Starts an injection when `view` is an accepted recurrence of a stored view.
+  void StartInjection(const ViewActivation* view);
+  // I_view of the pending injection (n_theta values), or empty.
+  std::vector<float> PendingInjection() const;
 
   HdOptions options_;
   int nt_ = 0, nn_ = 0;
@@ -92,6 +102,8 @@ class HdNetwork {
   calib::SnapshotTable snapshots_;
   int injection_frames_left_ = 0;
   std::uint32_t injection_view_id_ = 0;
+  double injection_yaw_ = 0.0;  // rad, measured yaw of the pending injection
+  std::optional<calib::Calibration> last_calibration_;
 };
 
 }  // namespace cogmap::hd

@@ -6,6 +6,7 @@
 // frames of a drive never count as revisits: a re-activation always means "I was here before".
 #include <cogmap/config/reader.h>
 #include <cogmap/core/types.h>
+#include <cogmap/localview/view_geometry.h>
 #include <cogmap/localview/view_template.h>
 
 #include <opencv2/core.hpp>
@@ -47,6 +48,7 @@ struct LocalViewOptions {
   std::vector<double> sequence_speeds{0.7, 0.85, 1.0, 1.2,
                                       1.4};  ///< first-visit cells per current frame to try
   double score_cap = 0.15;  ///< scores are exact below this (early termination above it)
+  GeometryOptions geometry;  ///< geometric verification of re-activations (section `geometry`)
 };
 void ReadOptions(config::Reader& r, LocalViewOptions* o);
 
@@ -57,6 +59,15 @@ struct ViewCell {
   std::int64_t t_ns = 0;
   bool previous_session = false;  ///< loaded from an earlier run's map: always a candidate
   ViewTemplate view;
+  ViewFeatures features;  ///< stereo keypoints of the creating frame (empty: cannot verify)
+};
+
+// One stereo frame for Step.
+struct StereoView {
+  std::uint64_t frame_seq = 0;
+  std::int64_t t_ns = 0;
+  cv::Mat left, right;  ///< CV_8UC1, rectified
+  StereoCamera camera;
 };
 
 class LocalViewCells {
@@ -67,6 +78,14 @@ class LocalViewCells {
   // Invalid images (empty/uniform/saturated/dark) return valid = false, view_id 0, and change
   // nothing. Otherwise view_id is the re-activated cell (novel = false) or a new one
   // (novel = true, score = best candidate score or 1 when there was none).
+  //
+  // The stereo Step is the region's: with geometry.verify, a template match becomes a
+  // re-activation only when the cell's stored keypoints register to this frame (the result
+  // carries the measured T_view_cur, inliers and covariance: verified = true); a match that
+  // does not verify makes a new cell, like an unmatched frame. Every new cell stores this
+  // frame's keypoints with depth. The left-only Step matches templates only (verified is
+  // false on every re-activation): for evidence tools that study the templates themselves.
+  ViewActivation Step(const StereoView& frame);
   ViewActivation Step(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left);
   // Step on a template made earlier by MakeTemplate with these options from an image that
   // passed CheckImage (evidence sweeps over thresholds reuse the templates of a whole dataset).
@@ -86,6 +105,11 @@ class LocalViewCells {
   // Cell with the best single-frame score for the last frame given to Step, matched or not
   // (-1 when there was no candidate): for precision/recall curves in evidence tools.
   long last_best_id() const { return last_best_id_; }
+  // The registration tried on the last stereo frame (ok = false, reason "not tried" when the
+  // template did not match) and running counts of verified and refused template matches.
+  const Registration& last_registration() const { return last_registration_; }
+  std::uint64_t verified_count() const { return verified_count_; }
+  std::uint64_t refused_count() const { return refused_count_; }
 
   const std::vector<ViewCell>& cells() const { return cells_; }
   std::size_t size() const { return cells_.size(); }
@@ -134,7 +158,9 @@ class LocalViewCells {
   bool Evaluate(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left,
                 ViewTemplate* current, ImageQuality* quality, Decision* d) const;
   Decision Decide(std::uint64_t frame_seq, std::int64_t t_ns, const ViewTemplate& current) const;
-  void Commit(Decision&& d, ViewTemplate&& current);
+  void Commit(Decision&& d, ViewTemplate&& current, ViewFeatures&& features = {});
+  // Registers the matched cell to `current`; on failure turns the decision into a new cell.
+  void Verify(const ViewFeatures& current, const StereoCamera& camera, Decision* d);
   bool Eligible(const ViewCell& c, std::uint64_t frame_seq) const;
   bool Competes(const ViewCell& c, const ViewCell& best) const;
 
@@ -145,6 +171,8 @@ class LocalViewCells {
   double last_sequence_score_ = 1.0;
   bool last_by_sequence_ = false;
   long last_best_id_ = -1;
+  Registration last_registration_;
+  std::uint64_t verified_count_ = 0, refused_count_ = 0;
   // Rows of the last sequence_length - 1 valid frames, oldest first (not serialised: after a
   // restart sequence matching resumes once the history has refilled).
   std::vector<Row> history_;

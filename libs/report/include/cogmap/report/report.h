@@ -33,6 +33,9 @@ struct ReportOptions {
   double grid_kappa = 2.0;       ///< concentration of the grid unit's phase tuning
   std::int64_t place_unit = -1;  ///< plotted place unit (-1: the one most often active)
   bool figures = true;           ///< write report/*.png
+  double link_ok_m = 0.5;        ///< a loop link is metric within this translation error, m
+  double link_ok_deg = 1.0;      ///< ... and this yaw error, deg
+  double injection_far_m = 3.0;  ///< a calibration from a snapshot stored farther is counted
 };
 void ReadOptions(config::Reader& r, ReportOptions* o);
 
@@ -43,6 +46,48 @@ struct LoopScore {
 };
 LoopScore ScoreLoops(const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
                      double radius_m);
+
+// Loop links against ground truth. The link of a closure goes from the vertex created at
+// vertex_frame to the vertex created at matched_frame, so its ground-truth counterpart is
+// Between(gt[vertex_frame], gt[matched_frame]) (planar frames).
+struct LinkError {
+  std::uint64_t frame = 0;          ///< frame of the closure
+  std::uint64_t vertex_frame = 0;   ///< frame that created the vertex the link leaves
+  std::uint64_t matched_frame = 0;  ///< frame that created the matched vertex
+  double trans_m = 0.0;             ///< |link translation - gt translation|
+  double yaw_deg = 0.0;             ///< |wrap(link yaw - gt yaw)|
+};
+struct LinkScore {
+  std::vector<LinkError> links;  ///< in loops.csv order
+  int within = 0;                ///< links within link_ok_m and link_ok_deg
+  double trans_median_m = 0.0, trans_max_m = 0.0;
+  double yaw_median_deg = 0.0, yaw_max_deg = 0.0;
+};
+LinkScore ScoreLoopLinks(const std::vector<expmap::LoopEvent>& loops, const std::vector<Pose2>& gt,
+                         const ReportOptions& o);
+
+// Calibration injections (trace.csv rows with hd_calibrated, or grid_calibrated > 0): the
+// ground-truth distance between the frame and the frame that stored the snapshot (view_frame).
+struct InjectionScore {
+  int injections = 0;              ///< frames with an injection
+  std::vector<double> distance_m;  ///< per injection (frames with ground truth)
+  double median_m = 0.0, max_m = 0.0;
+  int far = 0;  ///< injections from farther than injection_far_m
+};
+enum class Network { kHd, kGrid };
+InjectionScore ScoreInjections(const std::vector<expmap::TraceRow>& trace,
+                               const std::vector<Pose2>& gt, Network network,
+                               const ReportOptions& o);
+
+// HD heading (trace.csv hd_heading) against the ground-truth yaw, deg: as is, and with the
+// constant offset (the circular mean of the error) removed.
+struct HeadingScore {
+  int frames = 0;
+  double rms_deg = 0.0, max_deg = 0.0;
+  double offset_deg = 0.0;
+  double rms_offset_removed_deg = 0.0;
+};
+HeadingScore ScoreHeading(const std::vector<expmap::TraceRow>& trace, const std::vector<Pose2>& gt);
 
 struct RevisitStretch {
   int first_frame = 0;  ///< first and last revisit frame of the stretch

@@ -1,0 +1,88 @@
+#pragma once
+// Geometric verification of a recognised view (issue "Metric loop closure"): a view cell keeps
+// ORB keypoints of the frame that created it with their stereo depth; when a later frame's
+// template matches the cell, the stored 3-D points are registered to the current frame's
+// keypoints (PnP + RANSAC, then Levenberg-Marquardt on the inliers). The result is the pose of
+// the current camera in the stored view's camera frame with its covariance, or a refusal that
+// says why: a template match alone is a hypothesis, the registration makes it a measurement.
+#include <cogmap/config/reader.h>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cogmap::localview {
+
+// Rectified stereo pinhole pair (left camera is the reference).
+struct StereoCamera {
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  double baseline = 0.0;  ///< m
+};
+
+struct GeometryOptions {
+  bool verify = true;          ///< false: template matching only (re-activations unverified)
+  int max_features = 1000;     ///< ORB keypoints detected per left image
+  int max_stored = 300;        ///< keypoints with stereo depth kept per view cell (best first)
+  int fast_threshold = 12;     ///< ORB's FAST threshold
+  int orb_levels = 4;          ///< ORB pyramid levels (scale 1.2): revisits are metres apart
+  int stereo_patch = 9;        ///< stereo block size, px (odd)
+  double min_disparity = 2.0;  ///< px; farther points carry no usable depth
+  double max_disparity = 128;  ///< px (3 m at full KITTI resolution)
+  double stereo_max_cost = 0.2;    ///< 1 - ZNCC of the best disparity above which refused
+  double stereo_uniqueness = 0.8;  ///< best cost < ratio * best cost outside +-2 px
+  double match_ratio = 0.8;        ///< descriptor ratio test (best < ratio * second)
+  int max_hamming = 64;            ///< descriptor distance above which a match is dropped
+  double guided_radius_px = 6.0;   ///< after RANSAC: search radius around each projected point
+  int max_hamming_guided = 80;     ///< ... and the descriptor distance accepted there
+  double ransac_reprojection_px = 2.0;  ///< RANSAC inlier threshold
+  int ransac_iterations = 200;          ///< RANSAC hypotheses
+  int min_inliers = 30;                 ///< fewer inliers: not verified
+  double min_inlier_ratio = 0.25;       ///< inliers / matches below this: not verified
+  double max_rms_px = 1.5;              ///< reprojection RMS of the inliers above this: refused
+  double max_translation_m = 20.0;      ///< a larger measured displacement is implausible
+  double max_height_m = 2.0;            ///< |vertical displacement| above this is implausible
+  double max_tilt_rad = 0.15;           ///< |relative pitch| or |roll| above this: implausible
+};
+void ReadOptions(config::Reader& r, GeometryOptions* o);
+
+// Keypoints of one frame, strongest first. `points` (camera frame, m) hold stereo depth where
+// `has_depth[i]`; a stored view has depth for all of its points. Descriptors are ORB rows.
+struct ViewFeatures {
+  std::vector<cv::Point2f> pixels;
+  std::vector<cv::Point3f> points;
+  std::vector<std::uint8_t> has_depth;
+  cv::Mat descriptors;
+  std::size_t size() const { return pixels.size(); }
+};
+
+// ORB keypoints of a left image (CV_8UC1), corners refined to sub-pixel, strongest first,
+// without depth: what a frame needs to be registered to a stored view. Deterministic.
+ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o);
+// What a new view cell stores: the strongest max_stored keypoints of `f` that get a stereo
+// depth by ZNCC block matching along the row of `right`.
+ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv::Mat& right,
+                            const StereoCamera& cam, const GeometryOptions& o);
+
+struct Registration {
+  bool ok = false;
+  std::string reason;  ///< why it was refused (empty when ok)
+  Eigen::Isometry3d T_view_cur = Eigen::Isometry3d::Identity();
+  int matches = 0;
+  int inliers = 0;
+  double rms_px = 0.0;
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  ///< t, r
+};
+
+// Registers the stored view's 3-D points (`stored`, all with depth) to `current`'s keypoints.
+Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
+                      const StereoCamera& cam, const GeometryOptions& o);
+
+// Compact binary form of stored features (little-endian floats and descriptor bytes) for the
+// local view state. FeaturesFromBytes throws std::runtime_error on inconsistent sizes.
+void FeaturesToBytes(const ViewFeatures& f, std::string* points, std::string* descriptors);
+ViewFeatures FeaturesFromBytes(const std::string& points, const std::string& descriptors);
+
+}  // namespace cogmap::localview
