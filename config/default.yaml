@@ -206,8 +206,9 @@ localview:
     fast_threshold: 12
     orb_levels: 4
     stereo_patch: 9
-    min_disparity: 2.0
-    max_disparity: 128
+    min_depth_m: 3.0
+    max_depth_m: 80.0
+    store_every: 3
     stereo_max_cost: 0.2
     stereo_uniqueness: 0.8
     match_ratio: 0.8

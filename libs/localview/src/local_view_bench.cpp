@@ -14,6 +14,8 @@
 #include <cogmap/localview/local_view_cells.h>
 #include <cogmap/localview/view_geometry.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <cstdlib>
 #include <memory>
 
@@ -177,6 +179,23 @@ void BM_DetectOnly(benchmark::State& state) {
   state.SetLabel("ORB + sub-pixel corners, no depth");
 }
 BENCHMARK(BM_DetectOnly)->Unit(benchmark::kMillisecond);
+
+// The same at half resolution (613x185), as the demo runs.
+void BM_ExtractFeaturesHalf(benchmark::State& state) {
+  if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
+  const GeometryOptions o = BenchOptions().geometry;
+  cv::Mat l, r;
+  cv::resize(Pairs().pairs[9].left, l, {}, 0.5, 0.5, cv::INTER_AREA);
+  cv::resize(Pairs().pairs[9].right, r, {}, 0.5, 0.5, cv::INTER_AREA);
+  StereoCamera cam = Pairs().camera;
+  cam.fx *= 0.5, cam.fy *= 0.5, cam.cx *= 0.5, cam.cy *= 0.5;
+  for (auto _ : state) {
+    const ViewFeatures f = ExtractFeatures(l, o);
+    if (state.range(0)) benchmark::DoNotOptimize(StoredFeatures(f, l, r, cam, o));
+  }
+  state.SetLabel(state.range(0) ? "detect + stereo depth" : "detect only");
+}
+BENCHMARK(BM_ExtractFeaturesHalf)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExtractFeatures)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Register)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 }  // namespace

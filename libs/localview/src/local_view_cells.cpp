@@ -267,15 +267,42 @@ LocalViewCells::Decision LocalViewCells::Decide(std::uint64_t frame_seq, std::in
   return d;
 }
 
+long LocalViewCells::NearestWithKeypoints(std::uint32_t index) const {
+  // Cells are created at most one per frame, so those within store_every frames of the match
+  // lie within store_every places of it in the list.
+  const long n = static_cast<long>(cells_.size()), k = options_.geometry.store_every;
+  long best = -1;
+  std::uint64_t best_gap = 0;
+  for (long j = std::max(0L, static_cast<long>(index) - k);
+       j <= std::min(n - 1, static_cast<long>(index) + k); ++j) {
+    if (cells_[j].features.size() < static_cast<std::size_t>(options_.geometry.min_inliers)) {
+      continue;
+    }
+    const std::uint64_t a = cells_[j].frame_seq, b = cells_[index].frame_seq;
+    const std::uint64_t gap = a > b ? a - b : b - a;
+    if (gap > static_cast<std::uint64_t>(k)) continue;
+    if (best < 0 || gap < best_gap) best = j, best_gap = gap;
+  }
+  return best;
+}
+
 void LocalViewCells::Verify(const ViewFeatures& current, const StereoCamera& camera,
                             Decision* d) {
   ViewActivation& out = d->out;
-  const ViewCell& cell = cells_[out.view_id];
-  last_registration_ = Register(cell.features, current, camera, options_.geometry);
-  if (last_registration_.ok) {
+  // The template names the place; the neighbouring cell that kept keypoints is the one whose
+  // frame the measurement (and the networks' snapshots of that cell) refer to.
+  const long j = NearestWithKeypoints(out.view_id);
+  if (j < 0) {
+    last_registration_ = Registration{};
+    last_registration_.reason = "no stored keypoints near the matched cell";
+  } else {
+    last_registration_ = Register(cells_[j].features, current, camera, options_.geometry);
+  }
+  if (j >= 0 && last_registration_.ok) {
     ++verified_count_;
+    out.view_id = cells_[j].id;
     out.verified = true;
-    out.view_frame_seq = cell.frame_seq;
+    out.view_frame_seq = cells_[j].frame_seq;
     out.T_view_cur = last_registration_.T_view_cur;
     out.inliers = static_cast<std::uint32_t>(last_registration_.inliers);
     out.covariance = last_registration_.covariance;
@@ -287,6 +314,17 @@ void LocalViewCells::Verify(const ViewFeatures& current, const StereoCamera& cam
   out.novel = true;
 }
 
+bool LocalViewCells::StoresKeypoints(std::uint64_t frame_seq) const {
+  for (auto it = cells_.rbegin(); it != cells_.rend(); ++it) {
+    if (it->previous_session || frame_seq < it->frame_seq) break;
+    if (frame_seq - it->frame_seq >= static_cast<std::uint64_t>(options_.geometry.store_every)) {
+      break;
+    }
+    if (!it->features.pixels.empty() || !it->features.points.empty()) return false;
+  }
+  return true;
+}
+
 ViewActivation LocalViewCells::Step(const StereoView& frame) {
   ViewTemplate current;
   Decision d;
@@ -294,10 +332,12 @@ ViewActivation LocalViewCells::Step(const StereoView& frame) {
   last_registration_ = Registration{};
   last_registration_.reason = "not tried";
   ViewFeatures features;
-  if (d.out.valid && options_.geometry.verify) {
+  const bool verify = d.out.valid && options_.geometry.verify;
+  // Keypoints are the expensive part: only for a match to verify or a cell that keeps them.
+  if (verify && (!d.out.novel || StoresKeypoints(frame.frame_seq))) {
     const ViewFeatures all = ExtractFeatures(frame.left, options_.geometry);
     if (!d.out.novel) Verify(all, frame.camera, &d);
-    if (d.out.novel) {
+    if (d.out.novel && StoresKeypoints(frame.frame_seq)) {
       features = StoredFeatures(all, frame.left, frame.right, frame.camera, options_.geometry);
     }
   }

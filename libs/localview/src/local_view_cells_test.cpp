@@ -67,8 +67,9 @@ TEST(LocalViewOptions, DefaultConfigFileParsesAndEqualsTheDefaults) {
   EXPECT_EQ(fg.fast_threshold, dg.fast_threshold);
   EXPECT_EQ(fg.orb_levels, dg.orb_levels);
   EXPECT_EQ(fg.stereo_patch, dg.stereo_patch);
-  EXPECT_EQ(fg.min_disparity, dg.min_disparity);
-  EXPECT_EQ(fg.max_disparity, dg.max_disparity);
+  EXPECT_EQ(fg.min_depth_m, dg.min_depth_m);
+  EXPECT_EQ(fg.max_depth_m, dg.max_depth_m);
+  EXPECT_EQ(fg.store_every, dg.store_every);
   EXPECT_EQ(fg.stereo_max_cost, dg.stereo_max_cost);
   EXPECT_EQ(fg.stereo_uniqueness, dg.stereo_uniqueness);
   EXPECT_EQ(fg.match_ratio, dg.match_ratio);

@@ -22,8 +22,9 @@ void ReadOptions(config::Reader& r, GeometryOptions* o) {
   r.Get("fast_threshold", &o->fast_threshold, 1, 100);
   r.Get("orb_levels", &o->orb_levels, 1, 12);
   r.Get("stereo_patch", &o->stereo_patch, 3, 31);
-  r.Get("min_disparity", &o->min_disparity, 0.1, 1000.0);
-  r.Get("max_disparity", &o->max_disparity, 1.0, 1000.0);
+  r.Get("min_depth_m", &o->min_depth_m, 0.1, 1000.0);
+  r.Get("max_depth_m", &o->max_depth_m, 0.2, 10000.0);
+  r.Get("store_every", &o->store_every, 1, 100);
   r.Get("stereo_max_cost", &o->stereo_max_cost, 0.0, 4.0);
   r.Get("stereo_uniqueness", &o->stereo_uniqueness, 0.0, 1.0);
   r.Get("match_ratio", &o->match_ratio, 0.0, 1.0);
@@ -39,9 +40,7 @@ void ReadOptions(config::Reader& r, GeometryOptions* o) {
   r.Get("max_height_m", &o->max_height_m, 0.0, 1000.0);
   r.Get("max_tilt_rad", &o->max_tilt_rad, 0.0, 3.2);
   if (o->stereo_patch % 2 == 0) r.Fail("stereo_patch", "must be odd");
-  if (o->max_disparity <= o->min_disparity) {
-    r.Fail("max_disparity", "must be greater than min_disparity");
-  }
+  if (o->max_depth_m <= o->min_depth_m) r.Fail("max_depth_m", "must be greater than min_depth_m");
   if (o->max_stored > o->max_features) r.Fail("max_stored", "must not exceed max_features");
 }
 
@@ -89,13 +88,15 @@ std::vector<float> ZnccCosts(const cv::Mat& patch, const cv::Mat& strip) {
 // parabola through the three costs around the minimum; NaN when ambiguous or out of range.
 // Patches are sampled at p's sub-pixel position, so the disparity belongs to p.
 double StereoDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Point2f& p,
-                       const GeometryOptions& o) {
+                       double fb, const GeometryOptions& o) {
   const int h = o.stereo_patch / 2;
   if (p.y - h < 1 || p.y + h >= left.rows - 1 || p.x - h < 1 || p.x + h >= left.cols - 1) {
     return NAN;
   }
-  const int d_max = std::min(static_cast<int>(o.max_disparity), static_cast<int>(p.x) - h - 1);
-  const int d_min = static_cast<int>(std::floor(o.min_disparity));
+  // The depth range in disparities of this camera (half resolution searches half as far).
+  const int d_max = std::min(static_cast<int>(std::ceil(fb / o.min_depth_m)),
+                             static_cast<int>(p.x) - h - 1);
+  const int d_min = static_cast<int>(std::floor(fb / o.max_depth_m));
   if (d_max - d_min < 3) return NAN;
   cv::Mat patch, strip;
   cv::getRectSubPix(left, cv::Size(2 * h + 1, 2 * h + 1), p, patch, CV_32F);
@@ -175,9 +176,11 @@ ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv
   ViewFeatures out;
   for (std::size_t i = 0; i < f.size() && static_cast<int>(out.size()) < o.max_stored; ++i) {
     const cv::Point2f& px = f.pixels[i];
-    const double d = StereoDisparity(left, right, px, o);
-    if (!(std::isfinite(d) && d >= o.min_disparity)) continue;
-    const double z = cam.fx * cam.baseline / d;
+    const double fb = cam.fx * cam.baseline;
+    const double d = StereoDisparity(left, right, px, fb, o);
+    if (!(std::isfinite(d) && d > 0.0)) continue;
+    const double z = fb / d;
+    if (z < o.min_depth_m || z > o.max_depth_m) continue;
     out.pixels.push_back(px);
     out.points.emplace_back(static_cast<float>((px.x - cam.cx) * z / cam.fx),
                             static_cast<float>((px.y - cam.cy) * z / cam.fy),

@@ -161,6 +161,12 @@ class LocalViewCells {
   void Commit(Decision&& d, ViewTemplate&& current, ViewFeatures&& features = {});
   // Registers the matched cell to `current`; on failure turns the decision into a new cell.
   void Verify(const ViewFeatures& current, const StereoCamera& camera, Decision* d);
+  // The cell with keypoints nearest in creation frame to cell `index` (within
+  // geometry.store_every frames), or -1.
+  long NearestWithKeypoints(std::uint32_t index) const;
+  // Whether a new cell made on this frame keeps keypoints (none of the last store_every - 1
+  // frames' cells did).
+  bool StoresKeypoints(std::uint64_t frame_seq) const;
   bool Eligible(const ViewCell& c, std::uint64_t frame_seq) const;
   bool Competes(const ViewCell& c, const ViewCell& best) const;
 

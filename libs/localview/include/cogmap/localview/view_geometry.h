@@ -29,8 +29,11 @@ struct GeometryOptions {
   int fast_threshold = 12;     ///< ORB's FAST threshold
   int orb_levels = 4;          ///< ORB pyramid levels (scale 1.2): revisits are metres apart
   int stereo_patch = 9;        ///< stereo block size, px (odd)
-  double min_disparity = 2.0;  ///< px; farther points carry no usable depth
-  double max_disparity = 128;  ///< px (3 m at full KITTI resolution)
+  double min_depth_m = 3.0;    ///< stereo search range: nearest depth, m
+  double max_depth_m = 80.0;   ///< ... and farthest (a farther depth is too uncertain)
+  int store_every = 3;         ///< a new cell stores keypoints only if no cell of the last
+                               ///< store_every - 1 frames did (a match of a cell without
+                               ///< keypoints is verified against the nearest cell with them)
   double stereo_max_cost = 0.2;    ///< 1 - ZNCC of the best disparity above which refused
   double stereo_uniqueness = 0.8;  ///< best cost < ratio * best cost outside +-2 px
   double match_ratio = 0.8;        ///< descriptor ratio test (best < ratio * second)
