@@ -41,11 +41,12 @@ int main(int argc, char** argv) {
       const ViewActivation a = cells.Step(view);
       const Registration& reg = cells.last_registration();
       if (a.verified) {
-        spdlog::info("frame {}: view {} verified against frame {} ({} of {} matches, {:.2f} px)",
+        spdlog::info("frame {}: view {} verified against frame {} ({} inliers from {} descriptor "
+                     "matches, {:.2f} px)",
                      seq, a.view_id, a.view_frame_seq, reg.inliers, reg.matches, reg.rms_px);
       } else if (reg.reason != "not tried") {
-        spdlog::info("frame {}: template match refused: {} ({} inliers of {} matches)", seq,
-                     reg.reason, reg.inliers, reg.matches);
+        spdlog::info("frame {}: template match refused: {} ({} inliers, {} descriptor matches)",
+                     seq, reg.reason, reg.inliers, reg.matches);
       }
       writer.Write(services::ToMsg(a, args.name));
     });

@@ -644,6 +644,19 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   if (!trace.empty()) j["hd_heading"] = HeadingJson(heading);
   FillSummary(vo_ate, map_ate, has_links ? &links : nullptr, has_calib ? &hd_inj : nullptr,
               has_calib ? &grid_inj : nullptr, trace.empty() ? nullptr : &heading, &j["summary"]);
+  if (!trace.empty() && vo.size() == gt.size()) {
+    // The same score for VO's own yaw: the HD network integrates it, so it is the floor.
+    std::vector<expmap::TraceRow> vo_yaw(vo.size());
+    const std::vector<Pose2> vo2 = Planar(vo);
+    for (std::size_t i = 0; i < vo.size(); ++i) {
+      vo_yaw[i].frame = i;
+      vo_yaw[i].hd_heading = vo2[i].yaw;
+    }
+    const HeadingScore vs = ScoreHeading(vo_yaw, gt2);
+    j["hd_heading"]["vo_yaw_rms_deg"] = vs.rms_deg;
+    j["hd_heading"]["vo_yaw_rms_offset_removed_deg"] = vs.rms_offset_removed_deg;
+    j["summary"]["vo_yaw_rms_deg"] = vs.rms_deg;
+  }
 
   std::vector<std::int64_t> vertex_of_frame;
   for (const auto& t : trace) vertex_of_frame.push_back(t.vertex);
