@@ -2,8 +2,9 @@
 """Adds rolling hills to a KITTI pose file, for evaluation routes with height change.
 
 Every pose T_w_c keeps its horizontal path; the camera rises by
-  h(s) = amplitude * sin(2 pi s / wavelength)   (s = distance driven, m)
-and pitches with the slope (camera y is down, so up is -y). The synthetic world's ground follows
+  h(s) = amplitude * (1 - cos(2 pi s / wavelength))   (s = distance driven, m)
+and pitches with the slope (camera y is down, so up is -y); it starts level, as VO's world
+frame is the first camera frame. The synthetic world's ground follows
 the route, so `cogmap synth --poses OUT` renders a drive over hills.
 
   scripts/make_hill_route.py IN OUT [--amplitude 10] [--wavelength 400]
@@ -46,8 +47,8 @@ def main():
                 s += math.hypot(x - prev[0], z - prev[1])
             prev = (x, z)
             k = 2 * math.pi / a.wavelength
-            h = a.amplitude * math.sin(k * s)
-            pitch = math.atan(a.amplitude * k * math.cos(k * s))  # nose up when climbing
+            h = a.amplitude * (1.0 - math.cos(k * s))
+            pitch = math.atan(a.amplitude * k * math.sin(k * s))  # nose up when climbing
             R = [[p[0], p[1], p[2]], [p[4], p[5], p[6]], [p[8], p[9], p[10]]]
             c, sn = math.cos(pitch), math.sin(pitch)
             # Rotation about the camera x axis: forward (z) towards up (-y) for pitch > 0.
