@@ -51,6 +51,31 @@ class ProgressBar {
   double last_print_ = -1e9;
 };
 
+// A motorway: wide road (3 lanes + shoulder), guard rails on both edges, open land with far
+// structures, hardly any facades near the road, no parked cars; rays reach 400 m.
+void SetHighway(cogmap::synth::WorldOptions* w) {
+  w->building_density = 0.05;
+  w->car_density = 0.0;
+  w->tree_density = 0.3;
+  w->road_half_width = 7.5;
+  w->sidewalk_width = 1.0;
+  w->guard_rails = true;
+  w->far_lateral_scale = 2.5;
+  w->pole_spacing = 50.0;
+  w->max_distance = 400.0;
+  w->fog_start = 250.0;
+}
+
+// Imperfections of a real stereo rig, mild but all at once.
+void SetCameraEffects(cogmap::synth::PhotometricOptions* p) {
+  p->right_gain = 1.06;
+  p->right_gamma = 0.93;
+  p->right_noise_sigma = 2.0;
+  p->right_v_offset = 0.3;
+  p->motion_blur = 0.3;
+  p->blur_samples = 4;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,6 +87,8 @@ int main(int argc, char** argv) {
   int width = 1241, height = 376;
   int threads = 0;
   bool no_noise = false, no_vignette = false, no_exposure = false;
+  bool highway = false, camera_effects = false;
+  double right_gain = -1, right_gamma = -1, right_v_offset = 1e9, motion_blur = -1;
   auto* poses_opt =
       app.add_option("--poses", poses_file, "KITTI pose file (T_w_c per line) to render along");
   auto* route_opt = app.add_option("--route", route, "built-in route instead of --poses")
@@ -90,6 +117,19 @@ int main(int argc, char** argv) {
   app.add_flag("--no-noise", no_noise, "disable sensor noise");
   app.add_flag("--no-vignette", no_vignette, "disable vignetting");
   app.add_flag("--no-exposure", no_exposure, "disable the exposure drift");
+  app.add_flag("--highway", highway,
+               "highway world: open road with guard rails, far structures, few facades, no cars");
+  app.add_flag("--camera-effects", camera_effects,
+               "a real rig's imperfections: right gain x1.06, gamma 0.93, noise 2.0, 0.3 px "
+               "vertical offset, motion blur over 30 % of the frame interval");
+  app.add_option("--right-gain", right_gain, "right camera gain relative to the left")
+      ->check(CLI::Range(0.5, 2.0));
+  app.add_option("--right-gamma", right_gamma, "right camera response exponent")
+      ->check(CLI::Range(0.3, 3.0));
+  app.add_option("--right-v-offset", right_v_offset, "px, vertical offset of the right camera")
+      ->check(CLI::Range(-5.0, 5.0));
+  app.add_option("--motion-blur", motion_blur, "shutter time / frame interval (0 = none)")
+      ->check(CLI::Range(0.0, 1.0));
   CLI11_PARSE(app, argc, argv);
   if (poses_file.empty() && route.empty()) {
     std::cerr << "cogmap-synth: error: give --poses FILE or --route city\n";
@@ -109,6 +149,12 @@ int main(int argc, char** argv) {
     if (no_noise) options.photometric.noise = false;
     if (no_vignette) options.photometric.vignette = false;
     if (no_exposure) options.photometric.exposure = false;
+    if (highway) SetHighway(&options.world);
+    if (camera_effects) SetCameraEffects(&options.photometric);
+    if (right_gain > 0) options.photometric.right_gain = right_gain;
+    if (right_gamma > 0) options.photometric.right_gamma = right_gamma;
+    if (right_v_offset < 1e8) options.photometric.right_v_offset = right_v_offset;
+    if (motion_blur >= 0) options.photometric.motion_blur = motion_blur;
 
     cogmap::io::StereoCalib calib;
     if (!calib_file.empty()) calib = cogmap::io::ReadCalib(calib_file);
@@ -156,6 +202,10 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < count; ++k) {
       job.poses.push_back(poses[start + k * stride]);
       job.times.push_back(times[start + k * stride]);
+    }
+    if (static_cast<std::size_t>(start) >= static_cast<std::size_t>(stride)) {
+      job.has_pose_before = true;
+      job.pose_before = poses[start - stride];
     }
     job.first_frame_index = static_cast<std::uint64_t>(start);
     job.frame_stride = static_cast<std::uint64_t>(stride);

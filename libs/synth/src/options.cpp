@@ -16,6 +16,8 @@ void ReadOptions(config::Reader& r, WorldOptions* o) {
   r.Get("car_density", &o->car_density, 0.0, 1.0);
   r.Get("pole_spacing", &o->pole_spacing, 2.0, 1000.0);
   r.Get("ground_smoothing", &o->ground_smoothing, 0.5, 100.0);
+  r.Get("guard_rails", &o->guard_rails);
+  r.Get("far_lateral_scale", &o->far_lateral_scale, 0.5, 20.0);
   if (o->fog_start >= o->max_distance) r.Fail("fog_start", "must be less than max_distance");
 }
 
@@ -29,6 +31,13 @@ void ReadOptions(config::Reader& r, PhotometricOptions* o) {
   r.Get("gain_amplitude", &o->gain_amplitude, 0.0, 0.5);
   r.Get("bias_amplitude", &o->bias_amplitude, 0.0, 50.0);
   r.Get("exposure_period", &o->exposure_period, 1.0, 1e6);
+  r.Get("right_gain", &o->right_gain, 0.5, 2.0);
+  r.Get("left_gamma", &o->left_gamma, 0.3, 3.0);
+  r.Get("right_gamma", &o->right_gamma, 0.3, 3.0);
+  r.Get("right_noise_sigma", &o->right_noise_sigma, -1.0, 50.0);
+  r.Get("right_v_offset", &o->right_v_offset, -5.0, 5.0);
+  r.Get("motion_blur", &o->motion_blur, 0.0, 1.0);
+  r.Get("blur_samples", &o->blur_samples, 1, 32);
 }
 
 void ReadOptions(config::Reader& r, CityOptions* o) {

@@ -203,6 +203,17 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
       const float slats = FilteredPulse(u / StyleParam(s, 1, 0.12f, 0.4f), 0.0f, 0.3f, fp / 0.12f);
       return base * (1.0f + 0.3f * Fbm2(u, v, 2.0f, 5, 0.6f, fp, seed ^ s.style) - 0.25f * slats);
     }
+    case Material::kRail: {
+      // Galvanised W-beam (0.45-0.75 m) with two grooves, dark posts every 2 m below it.
+      const float u = hit.face == 0 ? lz : lx;
+      const float h = s.y_bottom - p.y();
+      const float grain = 1.0f + 0.25f * Fbm2(u, h, 0.5f, 4, 0.6f, fp, seed ^ s.style);
+      const float beam = SmoothStep(0.40f, 0.45f + fp, h) * SmoothStep(0.80f, 0.75f - fp, h);
+      const float groove = FilteredPulse(h / 0.1f, 0.0f, 0.3f, fp / 0.1f);
+      const float post = FilteredPulse((u + 53.0f) / 2.0f, 0.0f, 0.08f, fp / 2.0f);
+      const float below = 0.12f + 0.25f * post;
+      return grain * Lerp(below, 0.62f - 0.2f * groove, beam);
+    }
     case Material::kCar:
       return CarPaint(s, p, fp, seed ^ s.style, s.y_bottom - s.y_top < 0.8f);
     case Material::kPole: {
@@ -278,8 +289,29 @@ Exposure StereoRenderer::ExposureAt(std::uint64_t frame_index) const {
   return e;
 }
 
+std::vector<StereoRenderer::ShutterPose> StereoRenderer::ShutterPoses(
+    const Eigen::Isometry3d& T_w_cam, const Eigen::Isometry3d* T_w_prev) const {
+  std::vector<ShutterPose> out;
+  if (!(photo_.motion_blur > 0) || !T_w_prev || photo_.blur_samples < 2) return out;
+  // The shutter closes at the frame's pose; it opened motion_blur of the way back to the
+  // previous frame's. The frame's own pose is the last sample (rendered by the caller).
+  const Eigen::Quaterniond q1(T_w_cam.linear()), q0(T_w_prev->linear());
+  const int n = photo_.blur_samples;
+  for (int k = 0; k + 1 < n; ++k) {
+    const double back = photo_.motion_blur * (1.0 - static_cast<double>(k) / (n - 1));
+    const Eigen::Vector3d t = T_w_cam.translation() +
+                              back * (T_w_prev->translation() - T_w_cam.translation());
+    ShutterPose sp;
+    sp.R = q1.slerp(back, q0).toRotationMatrix().cast<float>();
+    sp.origin = world_->ImageOrigin(t.cast<float>());
+    out.push_back(std::move(sp));
+  }
+  return out;
+}
+
 cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
-                                   const Eigen::Isometry3d& T_w_cam, cv::Mat* depth) const {
+                                   const Eigen::Isometry3d& T_w_cam, cv::Mat* depth,
+                                   const Eigen::Isometry3d* T_w_prev) const {
   const int w = calib_.width, h = calib_.height;
   cv::Mat image(h, w, CV_8UC1);
   if (depth) depth->create(h, w, CV_32F);
@@ -291,7 +323,16 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
   const float r2_max =
       std::max(cx * cx, (w - cx) * (w - cx)) + std::max(cy * cy, (h - cy) * (h - cy));
   const float vig = photo_.vignette ? static_cast<float>(photo_.vignette_strength) / r2_max : 0.0f;
-  const float sigma = photo_.noise ? static_cast<float>(photo_.noise_sigma) : 0.0f;
+  const bool right = camera == 1;
+  float sigma = photo_.noise ? static_cast<float>(photo_.noise_sigma) : 0.0f;
+  if (photo_.noise && right && photo_.right_noise_sigma >= 0)
+    sigma = static_cast<float>(photo_.right_noise_sigma);
+  const float gain_c = right ? static_cast<float>(photo_.right_gain) : 1.0f;
+  const float gamma_c = static_cast<float>(right ? photo_.right_gamma : photo_.left_gamma);
+  const bool response = gain_c != 1.0f || gamma_c != 1.0f;
+  // A vertical rectification error shifts the right camera's rays by a fraction of a row.
+  const float v_offset = right ? static_cast<float>(photo_.right_v_offset) : 0.0f;
+  const std::vector<ShutterPose> shutter = ShutterPoses(T_w_cam, T_w_prev);
   const std::uint32_t noise_seed =
       Mix(static_cast<std::uint32_t>(photo_.seed) * 0x9E3779B1U ^
           Mix(static_cast<std::uint32_t>(frame_index) * 2U + static_cast<std::uint32_t>(camera)));
@@ -299,16 +340,27 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
     for (int v = rows.begin(); v != rows.end(); ++v) {
       auto* out = image.ptr<std::uint8_t>(v);
       float* dout = depth ? depth->ptr<float>(v) : nullptr;
-      const float yn = (static_cast<float>(v) - cy) / fy;
+      const float yn = (static_cast<float>(v) + v_offset - cy) / fy;
       for (int u = 0; u < w; ++u) {
         const float xn = (static_cast<float>(u) - cx) / fx;
         const Eigen::Vector3f d = R * Eigen::Vector3f(xn, yn, 1.0f);
         float t;
         float value = Radiance(origin, d, d.norm() / fx, &t);
         if (dout) dout[u] = t;
+        if (!shutter.empty()) {
+          // Motion blur: the mean radiance over the poses the camera passes while exposing.
+          const Eigen::Vector3f local(xn, yn, 1.0f);
+          for (const ShutterPose& sp : shutter) {
+            const Eigen::Vector3f ds = sp.R * local;
+            float ts;
+            value += Radiance(sp.origin, ds, ds.norm() / fx, &ts);
+          }
+          value /= static_cast<float>(shutter.size() + 1);
+        }
         const float du = static_cast<float>(u) - cx, dv = static_cast<float>(v) - cy;
         value *= 1.0f - vig * (du * du + dv * dv);
         value = exposure.gain * value + exposure.bias;
+        if (response) value = 255.0f * std::pow(std::max(0.0f, gain_c * value) / 255.0f, gamma_c);
         if (sigma > 0) {
           // Approximately Gaussian: sum of four uniform bytes (Irwin-Hall), unit variance.
           const std::uint32_t hsh = Hash2(u, v, noise_seed);
@@ -324,12 +376,21 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
 }
 
 StereoFrame StereoRenderer::Render(std::uint64_t frame_index, const Eigen::Isometry3d& T_w_c,
-                                   bool with_depth) const {
+                                   bool with_depth, const Eigen::Isometry3d* T_w_prev) const {
   StereoFrame f;
-  Eigen::Isometry3d T_w_r = T_w_c;
-  T_w_r.translation() += T_w_c.linear() * Eigen::Vector3d(calib_.baseline, 0, 0);
-  f.left = RenderView(frame_index, 0, T_w_c, with_depth ? &f.depth : nullptr);
-  f.right = RenderView(frame_index, 1, T_w_r, nullptr);
+  auto right_of = [&](const Eigen::Isometry3d& T) {
+    Eigen::Isometry3d T_w_r = T;
+    T_w_r.translation() += T.linear() * Eigen::Vector3d(calib_.baseline, 0, 0);
+    return T_w_r;
+  };
+  const Eigen::Isometry3d T_w_r = right_of(T_w_c);
+  f.left = RenderView(frame_index, 0, T_w_c, with_depth ? &f.depth : nullptr, T_w_prev);
+  if (T_w_prev) {
+    const Eigen::Isometry3d T_w_r_prev = right_of(*T_w_prev);
+    f.right = RenderView(frame_index, 1, T_w_r, nullptr, &T_w_r_prev);
+  } else {
+    f.right = RenderView(frame_index, 1, T_w_r, nullptr);
+  }
   return f;
 }
 

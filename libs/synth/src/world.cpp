@@ -284,7 +284,7 @@ void World::PlaceObjects() {
   struct SideState {
     Zone zone = Zone::kOpen;
     float zone_end = -1, next_building = 0, next_far = 0, next_wall = 0, next_pole = 0,
-          next_tree = 0, next_car = 0;
+          next_tree = 0, next_car = 0, next_rail = 0;
   };
   SideState sides[2];
   for (std::size_t i = 0; i < points_.size(); ++i) {
@@ -351,7 +351,9 @@ void World::PlaceObjects() {
       }
       if (st.zone == Zone::kOpen && s >= st.next_far) {
         // Sparse distant structures keep open stretches textured and give parallax.
-        const Shape b = make_box(Material::kBuilding, rng.Uniform(22, 50), rng.Uniform(15, 40),
+        const float far_scale = static_cast<float>(options_.far_lateral_scale);
+        const Shape b = make_box(Material::kBuilding, far_scale * rng.Uniform(22, 50),
+                                 rng.Uniform(15, 40),
                                  rng.Uniform(10, 25), rng.Uniform(6, 22), 1.0f);
         const bool placed = rng.Chance(0.6) && TryAdd(b, clear + 10.0f, true);
         st.next_far = s + (placed ? 2 * b.half_x : 0.0f) + rng.Uniform(10, 40);
@@ -362,6 +364,13 @@ void World::PlaceObjects() {
                                  len, 0.3f, rng.Uniform(1.0f, 2.4f), 0.3f);
         const bool placed = rng.Chance(0.5) && TryAdd(w, clear + 1.0f, true);
         st.next_wall = s + (placed ? len : 0.0f) + rng.Uniform(4, 25);
+      }
+      if (options_.guard_rails && s >= st.next_rail) {
+        // Overlapping 4.2 m segments every 4 m on the road edge, 0.8 m high (a W-beam rail
+        // on posts); they keep the clearance like any object.
+        const Shape rail = make_box(Material::kRail, road + 0.2f, 4.2f, 0.1f, 0.8f, 0.1f);
+        TryAdd(rail, clear, false);
+        st.next_rail = s + 4.0f;
       }
       if (s >= st.next_pole) {
         Shape pole;

@@ -105,6 +105,34 @@ io::Poses IntegrateOdometry(const std::vector<Odometry>& odometry) {
   return poses;
 }
 
+DepthDiagnostics DiagnoseDepths(const Keyframe& kf, double fx, double baseline) {
+  DepthDiagnostics d;
+  std::vector<double> depth, ratio;
+  double frac_sum = 0;
+  for (const KeyframePoint& p : kf.points) {
+    if (!(p.idepth > 0) || !(p.idepth_stereo > 0)) continue;
+    depth.push_back(1.0 / p.idepth);
+    if (p.idepth != p.idepth_stereo) ratio.push_back(p.idepth / p.idepth_stereo);
+    const double disparity = p.idepth_stereo * fx * baseline;
+    frac_sum += std::abs(disparity - std::round(disparity));
+  }
+  d.points = static_cast<int>(depth.size());
+  d.refined = static_cast<int>(ratio.size());
+  if (depth.empty()) return d;
+  std::sort(depth.begin(), depth.end());
+  const double q[5] = {0.1, 0.25, 0.5, 0.75, 0.9};
+  for (int k = 0; k < 5; ++k) d.depth_q[k] = depth[static_cast<std::size_t>(q[k] * (depth.size() - 1))];
+  d.far_fraction =
+      static_cast<double>(depth.end() - std::upper_bound(depth.begin(), depth.end(), 40.0)) /
+      depth.size();
+  d.disparity_frac = frac_sum / depth.size();
+  if (!ratio.empty()) {
+    std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
+    d.refine_ratio = ratio[ratio.size() / 2];
+  }
+  return d;
+}
+
 StereoVo::StereoVo(const VoOptions& options, const io::StereoCalib& calib)
     : options_(options),
       calib_(calib),
@@ -252,6 +280,8 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
     if (exposure_jump) last_a_ += exposure_step;
     const TrackResult r = TrackFrame(left);
     const Keyframe& ref = *window_.back();
+    last_reference_ = window_.back();
+    last_was_keyframe_ = false;
     Eigen::Isometry3d T_w_cur = ref.T_w_c * r.T_cur_ref.inverse();
     if (!TrackingHealthy(r, T_w_last_.inverse() * T_w_cur, dt)) {
       odo.status = OdometryStatus::kLost;
@@ -275,6 +305,7 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
         if (static_cast<int>(kf->points.size()) >= k.min_points) {
           AddKeyframe(std::move(kf));
           T_w_cur = window_.back()->T_w_c;
+          last_was_keyframe_ = true;
           last_a_ = last_b_ = 0;
         }
       }

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,52 @@ void PlotTrajectories(const std::string& path, const cogmap::io::Poses& gt,
   cv::imwrite(path, img);
 }
 
+// One CSV row per frame: the depth sources and quantiles of the points the frame was tracked
+// with, and the per-frame scale |t_vo| / |t_gt| (empty without ground truth).
+void WriteDiagRow(std::FILE* f, std::size_t i, const cogmap::vo::StereoVo& vo,
+                  const cogmap::Odometry& o, const cogmap::io::KittiDataset& data) {
+  cogmap::vo::DepthDiagnostics d;
+  if (vo.last_reference())
+    d = cogmap::vo::DiagnoseDepths(*vo.last_reference(), data.calib().fx, data.calib().baseline);
+  const cogmap::vo::TrackResult& r = vo.last_track();
+  const double t_vo = o.T_prev_cur.translation().norm();
+  double t_gt = -1;
+  if (data.has_poses() && i > 0 && i < data.poses().size())
+    t_gt = (data.poses()[i - 1].inverse() * data.poses()[i]).translation().norm();
+  const double window_share = d.points > 0 ? static_cast<double>(d.refined) / d.points : 0.0;
+  std::fprintf(f, "%zu,%d,%d,%.5f,", i, static_cast<int>(o.status), vo.last_was_keyframe() ? 1 : 0,
+               t_vo);
+  if (t_gt > 0) {
+    std::fprintf(f, "%.5f,%.5f,", t_gt, t_vo / t_gt);
+  } else {
+    std::fprintf(f, ",,");
+  }
+  std::fprintf(f, "%d,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.5f,%.4f,%.3f,%.3f,%.5f,%.3f\n",
+               d.points, 1.0 - window_share, window_share, d.depth_q[0], d.depth_q[1],
+               d.depth_q[2], d.depth_q[3], d.depth_q[4], d.far_fraction, d.refine_ratio,
+               d.disparity_frac, r.rms, r.inlier_fraction, vo.right_a(), vo.right_b());
+}
+
+// Path length ratio VO / GT over consecutive stretches of 10 frames and overall: a scale error
+// shows as a ratio away from 1, a scale drift as a trend.
+void PrintScaleTrend(const cogmap::io::Poses& gt, const cogmap::io::Poses& est) {
+  const std::size_t n = std::min(gt.size(), est.size());
+  const std::size_t step = n > 200 ? n / 10 : 10;
+  std::printf("path length ratio VO/GT per %zu frames:", step);
+  double all_vo = 0, all_gt = 0;
+  for (std::size_t a = 0; a + 1 < n; a += step) {
+    double l_vo = 0, l_gt = 0;
+    for (std::size_t i = a + 1; i <= std::min(n - 1, a + step); ++i) {
+      l_vo += (est[i].translation() - est[i - 1].translation()).norm();
+      l_gt += (gt[i].translation() - gt[i - 1].translation()).norm();
+    }
+    all_vo += l_vo;
+    all_gt += l_gt;
+    if (l_gt > 1e-6) std::printf(" %.4f", l_vo / l_gt);
+  }
+  std::printf("\npath length ratio VO/GT overall %.5f\n", all_gt > 0 ? all_vo / all_gt : 0.0);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,6 +111,10 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_path, "trajectory plot PNG (needs poses.txt)");
   bool verbose = false;
   app.add_flag("--verbose", verbose, "per-frame tracking diagnostics on stderr");
+  std::string diag_path;
+  app.add_option("--diag", diag_path,
+                 "per-frame CSV: depth sources and quantiles of the tracked points, per-frame "
+                 "scale against ground truth");
   CLI11_PARSE(app, argc, argv);
   try {
     cogmap::vo::VoOptions options;
@@ -75,6 +126,15 @@ int main(int argc, char** argv) {
     std::vector<cogmap::Odometry> odometry;
     std::vector<double> ms, cpu_ms;  // wall and process CPU time of Step()
     std::map<int, int> status_count;
+    std::FILE* diag = nullptr;
+    if (!diag_path.empty()) {
+      diag = std::fopen(diag_path.c_str(), "w");
+      if (!diag) throw std::runtime_error(diag_path + ": cannot write");
+      std::fprintf(diag,
+                   "frame,status,keyframe,t_vo,t_gt,scale,points,stereo_share,window_share,"
+                   "z10,z25,z50,z75,z90,far40_share,window_idepth_ratio,disp_subpx_frac,rms,"
+                   "inliers,right_a,right_b\n");
+    }
     for (std::size_t i = 0; i < n; ++i) {
       const cogmap::io::StereoPair pair = data.Load(i);
       const auto t0 = std::chrono::steady_clock::now();
@@ -102,8 +162,10 @@ int main(int argc, char** argv) {
             r.a, r.b, r.residuals, vo.num_keyframes_created(), ms.back(), w.points,
             w.temporal_residuals, w.iterations, w.solve_ms, w.initial_cost, w.final_cost);
       }
+      if (diag) WriteDiagRow(diag, i, vo, odometry.back(), data);
       if ((i + 1) % 500 == 0) std::fprintf(stderr, "frame %zu / %zu\n", i + 1, n);
     }
+    if (diag) std::fclose(diag);
     const cogmap::io::Poses est = cogmap::vo::IntegrateOdometry(odometry);
     cogmap::io::WriteKittiPoses(out_path, est);
     std::vector<double> sorted = ms;
@@ -128,6 +190,7 @@ int main(int argc, char** argv) {
       const double drift = (est.back().translation() - gt.back().translation()).norm();
       std::printf("gt path %.2f m  end-point drift %.3f m = %.3f %%\n", length, drift,
                   100.0 * drift / std::max(length, 1e-9));
+      PrintScaleTrend(gt, est);
       const cogmap::eval::KittiErrors k = cogmap::eval::KittiDevkitErrors(gt, est);
       std::printf("KITTI devkit: segments %d  t_err %.3f %%  r_err %.4f deg/100m\n", k.segments,
                   k.t_err_pct, k.r_err_deg_per_100m);

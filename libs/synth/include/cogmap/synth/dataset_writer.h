@@ -21,6 +21,8 @@ struct DatasetJob {
   std::uint64_t first_frame_index = 0;   ///< frame index (noise, exposure) of poses[0]
   std::uint64_t frame_stride = 1;        ///< frame index step between consecutive poses
   int png_compression = 1;               ///< zlib level 0..9 (see EncodePng)
+  bool has_pose_before = false;          ///< pose_before is the frame before poses[0]
+  Eigen::Isometry3d pose_before = Eigen::Isometry3d::Identity();  ///< for motion blur
 };
 
 // Called after each finished frame with (frames done, total), from a worker thread, serialised.

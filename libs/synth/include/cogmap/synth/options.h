@@ -21,6 +21,8 @@ struct WorldOptions {
   double car_density = 0.5;       ///< 0..1, probability of a parked car per car slot
   double pole_spacing = 28.0;     ///< m, mean distance between poles on each side
   double ground_smoothing = 4.0;  ///< m, std-dev of the ground height smoothing along the route
+  bool guard_rails = false;       ///< continuous guard rails at both road edges (highway)
+  double far_lateral_scale = 1.0; ///< scales the lateral distance of far structures in open zones
 };
 void ReadOptions(config::Reader& r, WorldOptions* o);
 
@@ -34,6 +36,15 @@ struct PhotometricOptions {
   double gain_amplitude = 0.08;     ///< relative amplitude of the gain drift
   double bias_amplitude = 6.0;      ///< grey levels, amplitude of the bias drift
   double exposure_period = 300.0;   ///< frames, period of the slowest exposure component
+  // Stereo rig imperfections (all off by default): a real rig's two cameras differ in gain and
+  // response, are rectified to a fraction of a pixel only, and blur during the exposure.
+  double right_gain = 1.0;          ///< right camera gain relative to the left
+  double left_gamma = 1.0;          ///< response I' = 255 (I / 255)^gamma of the left camera
+  double right_gamma = 1.0;         ///< ... of the right camera
+  double right_noise_sigma = -1.0;  ///< grey levels, right camera noise; < 0: noise_sigma
+  double right_v_offset = 0.0;      ///< px, vertical rectification error of the right camera
+  double motion_blur = 0.0;         ///< shutter time as a fraction of the frame interval
+  int blur_samples = 4;             ///< poses averaged over the shutter time
 };
 void ReadOptions(config::Reader& r, PhotometricOptions* o);
 

@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 namespace cogmap::synth {
 
@@ -34,11 +35,13 @@ class StereoRenderer {
                  const PhotometricOptions& photometric);
 
   // Renders frame `frame_index` (selects noise and exposure) with the left camera at T_w_c.
+  // With T_w_prev (the previous frame's pose) and photometric motion_blur > 0 the images are
+  // blurred by the motion during the shutter time.
   StereoFrame Render(std::uint64_t frame_index, const Eigen::Isometry3d& T_w_c,
-                     bool with_depth = false) const;
+                     bool with_depth = false, const Eigen::Isometry3d* T_w_prev = nullptr) const;
   // One camera (0 = left, 1 = right) at pose T_w_cam; depth (CV_32F) if non-null.
   cv::Mat RenderView(std::uint64_t frame_index, int camera, const Eigen::Isometry3d& T_w_cam,
-                     cv::Mat* depth) const;
+                     cv::Mat* depth, const Eigen::Isometry3d* T_w_prev = nullptr) const;
   // Scene radiance (0..255, before exposure, vignetting and noise) seen along one ray; t is the
   // hit's ray parameter (0 for sky).
   float Radiance(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float footprint_per_t,
@@ -54,6 +57,12 @@ class StereoRenderer {
   const World& world() const { return *world_; }
 
  private:
+  struct ShutterPose {  // one earlier camera pose during the exposure (motion blur)
+    Eigen::Matrix3f R;
+    RayOrigin origin;
+  };
+  std::vector<ShutterPose> ShutterPoses(const Eigen::Isometry3d& T_w_cam,
+                                        const Eigen::Isometry3d* T_w_prev) const;
   float ShadeGround(const Eigen::Vector3f& p, float footprint) const;
   float ShadeShape(const Shape& s, const Hit& hit, const Eigen::Vector3f& p, float footprint) const;
   float ShadeSky(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float d_norm) const;

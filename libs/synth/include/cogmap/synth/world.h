@@ -20,7 +20,7 @@
 namespace cogmap::synth {
 
 enum class ShapeKind : std::uint8_t { kBox, kCylinder, kSphere };
-enum class Material : std::uint8_t { kBuilding, kCar, kPole, kTrunk, kCrown, kWall };
+enum class Material : std::uint8_t { kBuilding, kCar, kPole, kTrunk, kCrown, kWall, kRail };
 
 // A solid in the world. Boxes have a vertical axis and a yaw; cylinders and spheres use
 // radius = half_x. Heights are world y (down): y_top < y_bottom.

@@ -60,6 +60,19 @@ struct VoOptions {
 };
 void ReadOptions(config::Reader& r, VoOptions* o);
 
+// Where the depths of the tracked points come from and how far they are (vo_run --diag):
+// the scale of a stereo VO is only as good as the inverse depths it tracks with.
+struct DepthDiagnostics {
+  int points = 0;            ///< points with depth of the reference keyframe
+  int refined = 0;           ///< of them moved by the window (temporal + stereo residuals)
+  double depth_q[5] = {};    ///< m, depth quantiles 10, 25, 50, 75, 90 %
+  double far_fraction = 0;   ///< points beyond 40 m (KITTI: disparity < ~9.5 px)
+  double refine_ratio = 1;   ///< median idepth / idepth_stereo of the refined points
+  double disparity_frac = 0; ///< mean |disparity - round(disparity)| of the stereo depths (0.25
+                             ///< when sub-pixel values are uniform; lower = pixel locking)
+};
+DepthDiagnostics DiagnoseDepths(const Keyframe& kf, double fx, double baseline);
+
 class StereoVo {
  public:
   StereoVo(const VoOptions& options, const io::StereoCalib& calib);
@@ -76,6 +89,13 @@ class StereoVo {
   const TrackResult& last_track() const { return last_track_; }
   // Statistics of the last window optimisation.
   const WindowStats& last_window_stats() const { return last_window_stats_; }
+  // The keyframe the last frame was tracked against (for DiagnoseDepths); whether the last
+  // frame became a keyframe.
+  const std::shared_ptr<const Keyframe>& last_reference() const { return last_reference_; }
+  bool last_was_keyframe() const { return last_was_keyframe_; }
+  // Affine brightness of the right camera w.r.t. the left (window estimate).
+  double right_a() const { return optimizer_.right_a(); }
+  double right_b() const { return optimizer_.right_b(); }
 
  private:
   enum class InputCheck { kOk, kBad };
@@ -106,6 +126,8 @@ class StereoVo {
   double last_mean_ = 0;              ///< mean grey of the last left image (exposure jumps)
   TrackResult last_track_;
   WindowStats last_window_stats_;
+  std::shared_ptr<const Keyframe> last_reference_;
+  bool last_was_keyframe_ = false;
   std::size_t keyframes_created_ = 0;
 };
 
