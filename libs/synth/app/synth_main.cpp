@@ -52,16 +52,17 @@ class ProgressBar {
 };
 
 // A motorway: wide road (3 lanes + shoulder), guard rails on both edges, open land with far
-// structures, hardly any facades near the road, no parked cars; rays reach 400 m.
+// structures, no facades near the road, no parked cars; rays reach 400 m.
 void SetHighway(cogmap::synth::WorldOptions* w) {
-  w->building_density = 0.05;
+  w->building_density = 0.0;  // open zones only: far structures, walls, trees
   w->car_density = 0.0;
-  w->tree_density = 0.3;
+  w->tree_density = 0.7;
   w->road_half_width = 7.5;
   w->sidewalk_width = 1.0;
   w->guard_rails = true;
+  w->lane_width = 3.75;
   w->far_lateral_scale = 2.5;
-  w->pole_spacing = 50.0;
+  w->pole_spacing = 35.0;
   w->max_distance = 400.0;
   w->fog_start = 250.0;
 }

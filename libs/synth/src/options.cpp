@@ -18,6 +18,7 @@ void ReadOptions(config::Reader& r, WorldOptions* o) {
   r.Get("ground_smoothing", &o->ground_smoothing, 0.5, 100.0);
   r.Get("guard_rails", &o->guard_rails);
   r.Get("far_lateral_scale", &o->far_lateral_scale, 0.5, 20.0);
+  r.Get("lane_width", &o->lane_width, 0.0, 10.0);
   if (o->fog_start >= o->max_distance) r.Fail("fog_start", "must be less than max_distance");
 }
 

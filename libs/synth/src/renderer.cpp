@@ -110,6 +110,20 @@ float CarPaint(const Shape& s, const Eigen::Vector3f& p, float fp, std::uint32_t
   return paint * (1.0f + 0.22f * Fbm2(p.x() - p.y(), p.z() + p.y(), 0.8f, 3, 0.6f, fp, seed));
 }
 
+// Weight of the dashed lane lines at distance d from the route (halfway between the lanes'
+// centres: the route drives in the middle of a lane) and world z.
+float LaneDashes(float d, float z, float fp, const WorldOptions& wo) {
+  const float lane = static_cast<float>(wo.lane_width);
+  const float k = noise::Floor(d / lane);
+  const float off = d - (k + 0.5f) * lane;  // distance to the nearest lane line
+  if ((k + 0.5f) * lane > static_cast<float>(wo.road_half_width) - 0.6f) return 0.0f;
+  const float hw = 0.075f + 0.5f * fp;
+  const float across = SmoothStep(hw + fp, hw - fp * 0.5f, std::abs(off));
+  if (across <= 0.0f) return 0.0f;
+  const float along = FilteredPulse(z / 12.0f, 0.0f, 0.5f, fp / 12.0f);
+  return across * along * Clamp01(1.5f - fp * 4);
+}
+
 }  // namespace
 
 StereoRenderer::StereoRenderer(std::shared_ptr<const World> world, const io::StereoCalib& calib,
@@ -154,6 +168,7 @@ float StereoRenderer::ShadeGround(const Eigen::Vector3f& p, float fp) const {
     const float line_w = line * Clamp01(1.5f - fp * 4);
     if (line_w > 0.0f)
       asphalt = Lerp(asphalt, 0.7f + 0.1f * Value2(x / 0.7f, z / 0.7f, seed + 4), line_w);
+    if (wo.lane_width > 0) asphalt = Lerp(asphalt, 0.72f, LaneDashes(d, z, fp, wo));
     a = asphalt;
   }
   if (w_kerb > 0.0f && w_walk < 1.0f) {
@@ -204,15 +219,12 @@ float StereoRenderer::ShadeShape(const Shape& s, const Hit& hit, const Eigen::Ve
       return base * (1.0f + 0.3f * Fbm2(u, v, 2.0f, 5, 0.6f, fp, seed ^ s.style) - 0.25f * slats);
     }
     case Material::kRail: {
-      // Galvanised W-beam (0.45-0.75 m) with two grooves, dark posts every 2 m below it.
+      // Galvanised W-beam (0.35 m band) with two grooves and weathering along it.
       const float u = hit.face == 0 ? lz : lx;
       const float h = s.y_bottom - p.y();
-      const float grain = 1.0f + 0.25f * Fbm2(u, h, 0.5f, 4, 0.6f, fp, seed ^ s.style);
-      const float beam = SmoothStep(0.40f, 0.45f + fp, h) * SmoothStep(0.80f, 0.75f - fp, h);
-      const float groove = FilteredPulse(h / 0.1f, 0.0f, 0.3f, fp / 0.1f);
-      const float post = FilteredPulse((u + 53.0f) / 2.0f, 0.0f, 0.08f, fp / 2.0f);
-      const float below = 0.12f + 0.25f * post;
-      return grain * Lerp(below, 0.62f - 0.2f * groove, beam);
+      const float grain = 1.0f + 0.3f * Fbm2(u, h, 1.5f, 5, 0.7f, fp, seed ^ s.style);
+      const float groove = FilteredPulse(h / 0.12f, 0.0f, 0.3f, fp / 0.12f);
+      return grain * (0.62f - 0.22f * groove);
     }
     case Material::kCar:
       return CarPaint(s, p, fp, seed ^ s.style, s.y_bottom - s.y_top < 0.8f);

@@ -366,10 +366,12 @@ void World::PlaceObjects() {
         st.next_wall = s + (placed ? len : 0.0f) + rng.Uniform(4, 25);
       }
       if (options_.guard_rails && s >= st.next_rail) {
-        // Overlapping 4.2 m segments every 4 m on the road edge, 0.8 m high (a W-beam rail
-        // on posts); they keep the clearance like any object.
-        const Shape rail = make_box(Material::kRail, road + 0.2f, 4.2f, 0.1f, 0.8f, 0.1f);
+        // A W-beam band 0.45-0.8 m above the road edge in overlapping 4.2 m segments, on a post
+        // every 4 m: the verge stays visible under the band, as on a real motorway.
+        const Shape rail = make_box(Material::kRail, road + 0.2f, 4.2f, 0.1f, 0.8f, -0.45f);
         TryAdd(rail, clear, false);
+        const Shape post = make_box(Material::kPole, road + 0.3f, 0.12f, 0.12f, 0.75f, 0.1f);
+        TryAdd(post, clear, false);
         st.next_rail = s + 4.0f;
       }
       if (s >= st.next_pole) {

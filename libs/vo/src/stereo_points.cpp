@@ -76,6 +76,68 @@ std::vector<Eigen::Vector2i> SelectWithCell(const std::vector<float>& grad,
   return out;
 }
 
+float SampleRow(const cv::Mat& img, int y, float x) {
+  const int x0 = static_cast<int>(std::floor(x));
+  const float f = x - x0;
+  const std::uint8_t* row = img.ptr<std::uint8_t>(y);
+  return (1 - f) * row[x0] + f * row[x0 + 1];
+}
+
+// Refines disparity d (within +-1 px of the integer match d_int) by Gauss-Newton on
+// sum_k (L(x_k + s/2) - alpha R(x_k - d_int - s/2) - beta)^2, s = d - d_int, with the
+// affine (alpha, beta) solved in closed form at every step: a gain difference between the
+// cameras does not move the minimum, and splitting the shift between the two images gives
+// both the same interpolation blur. Returns a negative value when it does not converge.
+float RefineAffine(const cv::Mat& left, const cv::Mat& right, int u, int v, int d_int,
+                   float d_start, const StereoOptions& o) {
+  const int r = o.patch_radius + 1;  // one more pixel: the shift moves the patch by <= 0.5 px
+  if (u - r - 3 < 0 || u + r + 3 >= left.cols || u - d_int - r - 3 < 0 ||
+      u - d_int + r + 3 >= right.cols || 2 * r + 1 > 11)
+    return d_start;
+  float s = d_start - d_int;
+  const int n = (2 * r + 1) * (2 * r + 1);
+  float L[121], R[121], G[121];
+  for (int it = 0; it < o.subpixel_iterations; ++it) {
+    int k = 0;
+    double sl = 0, sr = 0, srr = 0, slr = 0;
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx, ++k) {
+        const float xl = u + dx + 0.5f * s, xr = u + dx - d_int - 0.5f * s;
+        L[k] = SampleRow(left, v + dy, xl);
+        R[k] = SampleRow(right, v + dy, xr);
+        // d/ds of the residual L - alpha R - beta: 0.5 (L' + alpha R').
+        G[k] = 0.25f * (SampleRow(left, v + dy, xl + 1) - SampleRow(left, v + dy, xl - 1));
+        sl += L[k];
+        sr += R[k];
+        srr += R[k] * R[k];
+        slr += L[k] * R[k];
+      }
+    }
+    const double var_r = srr - sr * sr / n;
+    if (var_r < 1e-3) return -1;
+    const double alpha = std::clamp((slr - sl * sr / n) / var_r, 0.5, 2.0);
+    const double beta = (sl - alpha * sr) / n;
+    double jj = 0, jr = 0;
+    k = 0;
+    for (int dy = -r; dy <= r; ++dy) {
+      for (int dx = -r; dx <= r; ++dx, ++k) {
+        const float xr = u + dx - d_int - 0.5f * s;
+        const double gr = 0.5 * (SampleRow(right, v + dy, xr + 1) - SampleRow(right, v + dy, xr - 1));
+        const double j = G[k] + 0.5 * alpha * gr;
+        const double res = L[k] - alpha * R[k] - beta;
+        jj += j * j;
+        jr += j * res;
+      }
+    }
+    if (jj < 1e-6) return -1;
+    const double step = std::clamp(-jr / jj, -0.5, 0.5);
+    s += static_cast<float>(step);
+    if (std::abs(s) > 1.0f) return -1;  // left the bracket of the integer match
+    if (std::abs(step) < 1e-3) break;
+  }
+  return d_int + s;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector2i> SelectPoints(const ImageLevel& image, const SelectionOptions& o) {
@@ -146,7 +208,9 @@ float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
   const float c0 = cost[best_d - 1], c1 = cost[best_d], c2 = cost[best_d + 1];
   const float denom = c0 - 2 * c1 + c2;
   const float offset = denom > 1e-6f ? 0.5f * (c0 - c2) / denom : 0.0f;
-  const float disparity = best_d + std::clamp(offset, -0.5f, 0.5f);
+  float disparity = best_d + std::clamp(offset, -0.5f, 0.5f);
+  if (o.subpixel == "affine") disparity = RefineAffine(left, right, u, v, best_d, disparity, o);
+  if (disparity > 0) disparity += o.disparity_offset;
   if (disparity < o.min_disparity) return -1;
   return disparity;
 }

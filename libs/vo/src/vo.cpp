@@ -25,6 +25,9 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("max_disparity", &o->stereo.max_disparity, 8.0f, 512.0f);
     s.Get("uniqueness", &o->stereo.uniqueness, 0.1f, 1.0f);
     s.Get("max_rms_error", &o->stereo.max_rms_error, 1.0f, 255.0f);
+    s.GetChoice("subpixel", &o->stereo.subpixel, {"parabola", "affine"});
+    s.Get("subpixel_iterations", &o->stereo.subpixel_iterations, 1, 20);
+    s.Get("disparity_offset", &o->stereo.disparity_offset, -5.0f, 5.0f);
   }
   {
     config::Reader s = r.Child("tracker");

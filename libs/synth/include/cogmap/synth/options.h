@@ -23,6 +23,9 @@ struct WorldOptions {
   double ground_smoothing = 4.0;  ///< m, std-dev of the ground height smoothing along the route
   bool guard_rails = false;       ///< continuous guard rails at both road edges (highway)
   double far_lateral_scale = 1.0; ///< scales the lateral distance of far structures in open zones
+  /// Dashed lane lines (6 m dash, 6 m gap) every lane_width m from the route; the dash phase
+  /// runs along world z, so use it for routes that head roughly along z. 0 = none.
+  double lane_width = 0.0;
 };
 void ReadOptions(config::Reader& r, WorldOptions* o);
 

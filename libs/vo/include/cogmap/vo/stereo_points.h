@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include <string>
 #include <vector>
 
 namespace cogmap::vo {
@@ -27,6 +28,13 @@ struct StereoOptions {
   float max_disparity = 160.0f;  ///< px, about 2.4 m at KITTI's f*b
   float uniqueness = 0.85f;      ///< best cost must be below this fraction of the runner-up
   float max_rms_error = 14.0f;   ///< grey levels, rms of the zero-mean patch difference
+  /// Sub-pixel refinement of the integer best match: "parabola" through the three costs
+  /// (biased towards whole pixels, "pixel locking"), or "affine": Gauss-Newton on the
+  /// disparity with the patch gain and offset solved per step, both images shifted by half
+  /// the fraction (the same interpolation smoothing on both sides cancels its bias).
+  std::string subpixel = "parabola";
+  float disparity_offset = 0.0f;  ///< px added to every measured disparity (rig calibration)
+  int subpixel_iterations = 4;
 };
 
 // Disparity (subpixel, px) of left pixel (u, v) in the right image, or a negative value when
