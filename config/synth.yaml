@@ -15,6 +15,9 @@ world:
   pole_spacing: 28.0      # m, mean distance between poles per side (thin parallax cues)
   ground_smoothing: 4.0   # m, sigma of the height smoothing; 8 m biased the road by 6 cm in turns
                           # (World.GroundIsCameraHeightBelowTheRoute holds it within 5 cm)
+  guard_rails: false      # W-beam guard rails on posts at both road edges (--highway)
+  far_lateral_scale: 1.0  # x lateral distance of the far structures of open zones (--highway 2.5)
+  lane_width: 0.0         # m, dashed lane lines this far apart (dash phase along world z); 0 none
 photometric:
   seed: 1                 # sensor noise and exposure phases
   noise: true             # --no-noise
@@ -25,6 +28,14 @@ photometric:
   gain_amplitude: 0.08    # +-8 % gain drift: mild, what a photometric VO must absorb
   bias_amplitude: 6.0     # +-6 grey levels
   exposure_period: 300.0  # frames (30 s at 10 Hz) of the slowest drift component
+  # A real rig's imperfections, off by default (--camera-effects sets 1.06, 0.93, 2.0, 0.3, 0.3)
+  right_gain: 1.0         # right camera gain relative to the left
+  left_gamma: 1.0         # response 255 (I / 255)^gamma of the left camera
+  right_gamma: 1.0        # ... of the right camera
+  right_noise_sigma: -1.0 # grey levels, right camera noise; < 0: noise_sigma
+  right_v_offset: 0.0     # px, vertical rectification error of the right camera
+  motion_blur: 0.0        # shutter time / frame interval; poses interpolated towards the previous frame
+  blur_samples: 4         # poses averaged over the shutter time
 city:                     # the built-in route (cogmap-synth --route city)
   block_size: 110.0       # m between parallel streets: 29 block edges, 3.1 km, 3551 frames (355 s)
   turn_radius: 11.0       # m, rounded corners at intersections

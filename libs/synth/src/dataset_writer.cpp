@@ -122,10 +122,9 @@ void WriteDataset(const StereoRenderer& renderer, const DatasetJob& job, const s
   std::mutex progress_mutex;
   const std::size_t total = job.poses.size();
   tbb::parallel_for(std::size_t{0}, total, [&](std::size_t i) {
-    const StereoFrame f =
-        renderer.Render(job.first_frame_index + i * job.frame_stride, job.poses[i], false,
-                        i > 0 ? &job.poses[i - 1]
-                              : (job.has_pose_before ? &job.pose_before : nullptr));
+    const StereoFrame f = renderer.Render(
+        job.first_frame_index + i * job.frame_stride, job.poses[i], false,
+        i > 0 ? &job.poses[i - 1] : (job.has_pose_before ? &job.pose_before : nullptr));
     std::vector<std::uint8_t> left, right;
     tbb::parallel_invoke([&] { left = EncodePng(f.left, job.png_compression); },
                          [&] { right = EncodePng(f.right, job.png_compression); });

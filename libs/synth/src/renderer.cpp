@@ -311,8 +311,8 @@ std::vector<StereoRenderer::ShutterPose> StereoRenderer::ShutterPoses(
   const int n = photo_.blur_samples;
   for (int k = 0; k + 1 < n; ++k) {
     const double back = photo_.motion_blur * (1.0 - static_cast<double>(k) / (n - 1));
-    const Eigen::Vector3d t = T_w_cam.translation() +
-                              back * (T_w_prev->translation() - T_w_cam.translation());
+    const Eigen::Vector3d t =
+        T_w_cam.translation() + back * (T_w_prev->translation() - T_w_cam.translation());
     ShutterPose sp;
     sp.R = q1.slerp(back, q0).toRotationMatrix().cast<float>();
     sp.origin = world_->ImageOrigin(t.cast<float>());

@@ -352,9 +352,9 @@ void World::PlaceObjects() {
       if (st.zone == Zone::kOpen && s >= st.next_far) {
         // Sparse distant structures keep open stretches textured and give parallax.
         const float far_scale = static_cast<float>(options_.far_lateral_scale);
-        const Shape b = make_box(Material::kBuilding, far_scale * rng.Uniform(22, 50),
-                                 rng.Uniform(15, 40),
-                                 rng.Uniform(10, 25), rng.Uniform(6, 22), 1.0f);
+        const Shape b =
+            make_box(Material::kBuilding, far_scale * rng.Uniform(22, 50), rng.Uniform(15, 40),
+                     rng.Uniform(10, 25), rng.Uniform(6, 22), 1.0f);
         const bool placed = rng.Chance(0.6) && TryAdd(b, clear + 10.0f, true);
         st.next_far = s + (placed ? 2 * b.half_x : 0.0f) + rng.Uniform(10, 40);
       }

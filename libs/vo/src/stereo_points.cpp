@@ -76,11 +76,13 @@ std::vector<Eigen::Vector2i> SelectWithCell(const std::vector<float>& grad,
   return out;
 }
 
-float SampleRow(const cv::Mat& img, int y, float x) {
-  const int x0 = static_cast<int>(std::floor(x));
-  const float f = x - x0;
-  const std::uint8_t* row = img.ptr<std::uint8_t>(y);
-  return (1 - f) * row[x0] + f * row[x0 + 1];
+// Bilinear value and central-difference gradient (the interpolated integer gradients) of row
+// `row` at x0 + f, 0 <= f < 1; the caller keeps x0 - 1 .. x0 + 2 inside the row.
+inline void SampleWithGradient(const std::uint8_t* row, int x0, float f, float* value,
+                               float* gradient) {
+  const float a = row[x0 - 1], b = row[x0], c = row[x0 + 1], d = row[x0 + 2];
+  *value = (1 - f) * b + f * c;
+  *gradient = 0.5f * ((1 - f) * (c - a) + f * (d - b));
 }
 
 // Refines disparity d (within +-1 px of the integer match d_int) by Gauss-Newton on
@@ -96,17 +98,20 @@ float RefineAffine(const cv::Mat& left, const cv::Mat& right, int u, int v, int 
     return d_start;
   float s = d_start - d_int;
   const int n = (2 * r + 1) * (2 * r + 1);
-  float L[121], R[121], G[121];
+  float L[121], R[121], Lg[121], Rg[121];
   for (int it = 0; it < o.subpixel_iterations; ++it) {
+    // All pixels of the patch share the two fractional positions of this step.
+    const float xl = u + 0.5f * s, xr = u - d_int - 0.5f * s;
+    const int xl0 = static_cast<int>(std::floor(xl)), xr0 = static_cast<int>(std::floor(xr));
+    const float fl = xl - xl0, fr = xr - xr0;
     int k = 0;
     double sl = 0, sr = 0, srr = 0, slr = 0;
     for (int dy = -r; dy <= r; ++dy) {
+      const std::uint8_t* lrow = left.ptr<std::uint8_t>(v + dy);
+      const std::uint8_t* rrow = right.ptr<std::uint8_t>(v + dy);
       for (int dx = -r; dx <= r; ++dx, ++k) {
-        const float xl = u + dx + 0.5f * s, xr = u + dx - d_int - 0.5f * s;
-        L[k] = SampleRow(left, v + dy, xl);
-        R[k] = SampleRow(right, v + dy, xr);
-        // d/ds of the residual L - alpha R - beta: 0.5 (L' + alpha R').
-        G[k] = 0.25f * (SampleRow(left, v + dy, xl + 1) - SampleRow(left, v + dy, xl - 1));
+        SampleWithGradient(lrow, xl0 + dx, fl, &L[k], &Lg[k]);
+        SampleWithGradient(rrow, xr0 + dx, fr, &R[k], &Rg[k]);
         sl += L[k];
         sr += R[k];
         srr += R[k] * R[k];
@@ -117,17 +122,13 @@ float RefineAffine(const cv::Mat& left, const cv::Mat& right, int u, int v, int 
     if (var_r < 1e-3) return -1;
     const double alpha = std::clamp((slr - sl * sr / n) / var_r, 0.5, 2.0);
     const double beta = (sl - alpha * sr) / n;
+    // d/ds of the residual L - alpha R - beta: 0.5 (L' + alpha R').
     double jj = 0, jr = 0;
-    k = 0;
-    for (int dy = -r; dy <= r; ++dy) {
-      for (int dx = -r; dx <= r; ++dx, ++k) {
-        const float xr = u + dx - d_int - 0.5f * s;
-        const double gr = 0.5 * (SampleRow(right, v + dy, xr + 1) - SampleRow(right, v + dy, xr - 1));
-        const double j = G[k] + 0.5 * alpha * gr;
-        const double res = L[k] - alpha * R[k] - beta;
-        jj += j * j;
-        jr += j * res;
-      }
+    for (k = 0; k < n; ++k) {
+      const double j = 0.5 * (Lg[k] + alpha * Rg[k]);
+      const double res = L[k] - alpha * R[k] - beta;
+      jj += j * j;
+      jr += j * res;
     }
     if (jj < 1e-6) return -1;
     const double step = std::clamp(-jr / jj, -0.5, 0.5);
@@ -139,6 +140,22 @@ float RefineAffine(const cv::Mat& left, const cv::Mat& right, int u, int v, int 
 }
 
 }  // namespace
+
+cv::Mat ShiftRows(const cv::Mat& img, float dv) {
+  cv::Mat out(img.size(), CV_8UC1);
+  const int shift = static_cast<int>(std::floor(dv));
+  const float f = dv - shift;
+  for (int y = 0; y < img.rows; ++y) {
+    const int y0 = std::clamp(y + shift, 0, img.rows - 1);
+    const int y1 = std::clamp(y + shift + 1, 0, img.rows - 1);
+    const std::uint8_t* a = img.ptr<std::uint8_t>(y0);
+    const std::uint8_t* b = img.ptr<std::uint8_t>(y1);
+    std::uint8_t* o = out.ptr<std::uint8_t>(y);
+    for (int x = 0; x < img.cols; ++x)
+      o[x] = static_cast<std::uint8_t>((1 - f) * a[x] + f * b[x] + 0.5f);
+  }
+  return out;
+}
 
 std::vector<Eigen::Vector2i> SelectPoints(const ImageLevel& image, const SelectionOptions& o) {
   const int w = image.width, h = image.height;

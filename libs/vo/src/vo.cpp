@@ -28,6 +28,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.GetChoice("subpixel", &o->stereo.subpixel, {"parabola", "affine"});
     s.Get("subpixel_iterations", &o->stereo.subpixel_iterations, 1, 20);
     s.Get("disparity_offset", &o->stereo.disparity_offset, -5.0f, 5.0f);
+    s.Get("vertical_offset", &o->stereo.vertical_offset, -3.0f, 3.0f);
   }
   {
     config::Reader s = r.Child("tracker");
@@ -124,7 +125,8 @@ DepthDiagnostics DiagnoseDepths(const Keyframe& kf, double fx, double baseline) 
   if (depth.empty()) return d;
   std::sort(depth.begin(), depth.end());
   const double q[5] = {0.1, 0.25, 0.5, 0.75, 0.9};
-  for (int k = 0; k < 5; ++k) d.depth_q[k] = depth[static_cast<std::size_t>(q[k] * (depth.size() - 1))];
+  for (int k = 0; k < 5; ++k)
+    d.depth_q[k] = depth[static_cast<std::size_t>(q[k] * (depth.size() - 1))];
   d.far_fraction =
       static_cast<double>(depth.end() - std::upper_bound(depth.begin(), depth.end(), 40.0)) /
       depth.size();
@@ -180,9 +182,13 @@ std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyr
   kf->a = a;
   kf->b = b;
   kf->left = std::move(left);
-  kf->right = std::move(BuildPyramid(pair.right, camera_, 1)[0]);
+  // A real rig is rectified to a fraction of a pixel only; matching along the wrong row biases
+  // the disparity of every oblique edge (0.3 px: synthetic highway t_err 0.25 -> 0.71 %).
+  const float dv = options_.stereo.vertical_offset;
+  const cv::Mat right = dv != 0.0f ? ShiftRows(pair.right, dv) : pair.right;
+  kf->right = std::move(BuildPyramid(right, camera_, 1)[0]);
   for (const Eigen::Vector2i& px : SelectPoints(kf->left[0], options_.selection)) {
-    const float d = MatchDisparity(pair.left, pair.right, px.x(), px.y(), options_.stereo);
+    const float d = MatchDisparity(pair.left, right, px.x(), px.y(), options_.stereo);
     if (d <= 0) continue;
     KeyframePoint p;
     p.u = static_cast<float>(px.x());

@@ -207,6 +207,28 @@ TEST(Vo, RealKitti06ClipEndPointDriftBelowTwoPercent) {
   EXPECT_GT(vo.num_keyframes_created(), 3u);
 }
 
+// Pins the real clip's drift and scale (numbers in libs/vo/README.md): end-point drift 0.893 %
+// (its lateral and vertical part is a constant 0.25 / 0.18 deg offset of the translation
+// direction, not scale) and path length ratio 1.0023.
+TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  StereoVo vo(config::ParseFile<VoOptions>("config/vo.yaml"), clip.data->calib());
+  std::vector<Odometry> odo;
+  for (const auto& p : clip.pairs) odo.push_back(vo.Step(p));
+  const io::Poses est = IntegrateOdometry(odo);
+  const io::Poses gt = GroundTruthFromFirst(*clip.data, clip.pairs.size());
+  const double drift_pct =
+      100 * (est.back().translation() - gt.back().translation()).norm() / PathLength(gt);
+  const double ratio = PathLength(est) / PathLength(gt);
+  RecordProperty("drift_percent", std::to_string(drift_pct));
+  RecordProperty("path_length_ratio", std::to_string(ratio));
+  EXPECT_NEAR(drift_pct, 0.893, 0.1);
+  EXPECT_LT(drift_pct, 1.0);
+  EXPECT_NEAR(ratio, 1.0, 0.003);      // the scale bar
+  EXPECT_NEAR(ratio, 1.0023, 0.0005);  // pinned
+}
+
 TEST(Vo, BadInputIsFlaggedAndTrackingRecovers) {
   REQUIRE_CLIP();
   const Clip& clip = RealClip();

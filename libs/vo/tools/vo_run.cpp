@@ -73,9 +73,9 @@ void WriteDiagRow(std::FILE* f, std::size_t i, const cogmap::vo::StereoVo& vo,
     std::fprintf(f, ",,");
   }
   std::fprintf(f, "%d,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.5f,%.4f,%.3f,%.3f,%.5f,%.3f\n",
-               d.points, 1.0 - window_share, window_share, d.depth_q[0], d.depth_q[1],
-               d.depth_q[2], d.depth_q[3], d.depth_q[4], d.far_fraction, d.refine_ratio,
-               d.disparity_frac, r.rms, r.inlier_fraction, vo.right_a(), vo.right_b());
+               d.points, 1.0 - window_share, window_share, d.depth_q[0], d.depth_q[1], d.depth_q[2],
+               d.depth_q[3], d.depth_q[4], d.far_fraction, d.refine_ratio, d.disparity_frac, r.rms,
+               r.inlier_fraction, vo.right_a(), vo.right_b());
 }
 
 // Path length ratio VO / GT over consecutive stretches of 10 frames and overall: a scale error

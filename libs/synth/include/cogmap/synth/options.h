@@ -8,21 +8,21 @@
 namespace cogmap::synth {
 
 struct WorldOptions {
-  std::uint64_t seed = 1;         ///< world seed: object layout and every texture
-  double camera_height = 1.65;    ///< m, camera above the road (KITTI camera 0)
-  double clearance = 4.0;         ///< m, minimum 2D distance of any object to any route point
-  double road_half_width = 6.5;   ///< m, asphalt (lanes + parking) from the route to the kerb
-  double sidewalk_width = 3.0;    ///< m, paved strip behind the kerb
-  double cell_size = 4.0;         ///< m, uniform 2D grid cell of the ray caster
-  double max_distance = 220.0;    ///< m, rays end here (fog hides the cut)
-  double fog_start = 90.0;        ///< m, distance where fog begins
-  double building_density = 0.8;  ///< 0..1, fraction of built-up zones along the route
-  double tree_density = 0.5;      ///< 0..1, probability of a tree per tree slot
-  double car_density = 0.5;       ///< 0..1, probability of a parked car per car slot
-  double pole_spacing = 28.0;     ///< m, mean distance between poles on each side
-  double ground_smoothing = 4.0;  ///< m, std-dev of the ground height smoothing along the route
-  bool guard_rails = false;       ///< continuous guard rails at both road edges (highway)
-  double far_lateral_scale = 1.0; ///< scales the lateral distance of far structures in open zones
+  std::uint64_t seed = 1;          ///< world seed: object layout and every texture
+  double camera_height = 1.65;     ///< m, camera above the road (KITTI camera 0)
+  double clearance = 4.0;          ///< m, minimum 2D distance of any object to any route point
+  double road_half_width = 6.5;    ///< m, asphalt (lanes + parking) from the route to the kerb
+  double sidewalk_width = 3.0;     ///< m, paved strip behind the kerb
+  double cell_size = 4.0;          ///< m, uniform 2D grid cell of the ray caster
+  double max_distance = 220.0;     ///< m, rays end here (fog hides the cut)
+  double fog_start = 90.0;         ///< m, distance where fog begins
+  double building_density = 0.8;   ///< 0..1, fraction of built-up zones along the route
+  double tree_density = 0.5;       ///< 0..1, probability of a tree per tree slot
+  double car_density = 0.5;        ///< 0..1, probability of a parked car per car slot
+  double pole_spacing = 28.0;      ///< m, mean distance between poles on each side
+  double ground_smoothing = 4.0;   ///< m, std-dev of the ground height smoothing along the route
+  bool guard_rails = false;        ///< continuous guard rails at both road edges (highway)
+  double far_lateral_scale = 1.0;  ///< scales the lateral distance of far structures in open zones
   /// Dashed lane lines (6 m dash, 6 m gap) every lane_width m from the route; the dash phase
   /// runs along world z, so use it for routes that head roughly along z. 0 = none.
   double lane_width = 0.0;

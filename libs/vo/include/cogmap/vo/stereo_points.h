@@ -32,8 +32,11 @@ struct StereoOptions {
   /// (biased towards whole pixels, "pixel locking"), or "affine": Gauss-Newton on the
   /// disparity with the patch gain and offset solved per step, both images shifted by half
   /// the fraction (the same interpolation smoothing on both sides cancels its bias).
-  std::string subpixel = "parabola";
+  std::string subpixel = "affine";
   float disparity_offset = 0.0f;  ///< px added to every measured disparity (rig calibration)
+  /// px, known vertical rectification error of the right camera: the right image is resampled
+  /// by it (ShiftRows) before matching and for the window's stereo residuals. Not estimated.
+  float vertical_offset = 0.0f;
   int subpixel_iterations = 4;
 };
 
@@ -41,6 +44,10 @@ struct StereoOptions {
 // the match is ambiguous, too weak or out of range. Both images CV_8UC1, rectified.
 float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
                      const StereoOptions& o);
+
+// `img` resampled by dv rows (bilinear): row y of the result is row y + dv of `img`. Applied to
+// the right image it undoes a vertical rectification error dv of the right camera.
+cv::Mat ShiftRows(const cv::Mat& img, float dv);
 
 // Inverse depth (1/m) of a rectified left/right match with disparity d = u_left - u_right.
 inline double IdepthFromDisparity(double disparity, double fx, double baseline) {

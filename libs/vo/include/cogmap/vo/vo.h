@@ -63,13 +63,13 @@ void ReadOptions(config::Reader& r, VoOptions* o);
 // Where the depths of the tracked points come from and how far they are (vo_run --diag):
 // the scale of a stereo VO is only as good as the inverse depths it tracks with.
 struct DepthDiagnostics {
-  int points = 0;            ///< points with depth of the reference keyframe
-  int refined = 0;           ///< of them moved by the window (temporal + stereo residuals)
-  double depth_q[5] = {};    ///< m, depth quantiles 10, 25, 50, 75, 90 %
-  double far_fraction = 0;   ///< points beyond 40 m (KITTI: disparity < ~9.5 px)
-  double refine_ratio = 1;   ///< median idepth / idepth_stereo of the refined points
-  double disparity_frac = 0; ///< mean |disparity - round(disparity)| of the stereo depths (0.25
-                             ///< when sub-pixel values are uniform; lower = pixel locking)
+  int points = 0;             ///< points with depth of the reference keyframe
+  int refined = 0;            ///< of them moved by the window (temporal + stereo residuals)
+  double depth_q[5] = {};     ///< m, depth quantiles 10, 25, 50, 75, 90 %
+  double far_fraction = 0;    ///< points beyond 40 m (KITTI: disparity < ~9.5 px)
+  double refine_ratio = 1;    ///< median idepth / idepth_stereo of the refined points
+  double disparity_frac = 0;  ///< mean |disparity - round(disparity)| of the stereo depths (0.25
+                              ///< when sub-pixel values are uniform; lower = pixel locking)
 };
 DepthDiagnostics DiagnoseDepths(const Keyframe& kf, double fx, double baseline);
 
