@@ -27,6 +27,10 @@ vo:
     max_disparity: 160.0  # px; nearest depth f*b/160 = 2.4 m
     uniqueness: 0.85      # best cost < 0.85 * best cost outside +-2 px
     max_rms_error: 14.0   # grey levels
+    subpixel: affine      # parabola pixel-locks (evidence in config/vo.yaml)
+    subpixel_iterations: 4
+    disparity_offset: 0.0 # px added to every disparity
+    vertical_offset: 0.0  # px, known vertical rectification error of the right camera
 
   tracker:
     iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest
