@@ -27,10 +27,25 @@ vo:
     max_disparity: 160.0  # px; nearest depth f*b/160 = 2.4 m
     uniqueness: 0.85      # best cost < 0.85 * best cost outside +-2 px
     max_rms_error: 14.0   # grey levels
-    subpixel: affine      # parabola pixel-locks (evidence in config/vo.yaml)
+    # Sub-pixel refinement. parabola (through the three integer SSD costs) "pixel-locks": on the
+    # real 06 clip the mean |disparity - round(disparity)| of the keyframe points is 0.217 (0.25
+    # when unbiased); affine (Gauss-Newton on the disparity, patch gain/offset solved per step,
+    # half the shift on each image) gives 0.255. Measured (vo_run, end drift | path length ratio):
+    #   real 06 clip 51 frames    parabola 0.919 % | 1.00322    affine 0.893 % | 1.00228
+    #   synth 00 full res 0-499   parabola t_err 0.119 %        affine t_err 0.114 %
+    #   synth highway 620x188     parabola t_err 0.250 %        affine t_err 0.335 % (clean)
+    #     (--highway, 300 fr)              0.701 %                     0.741 % (--camera-effects)
+    # Cost: select + stereo of a keyframe 15.9 -> 20.6 ms CPU (bench_vo, mean of 3 interleaved
+    # runs); whole pipeline 63.5 vs 64.8 ms per 1241x376 pair, within the +-3 ms run spread.
+    # parabola stays the default for now: every whole-system figure in the README was measured
+    # with it, and affine is worse on the clean synthetic highway; affine is opt-in.
+    subpixel: parabola
     subpixel_iterations: 4
-    disparity_offset: 0.0 # px added to every disparity
-    vertical_offset: 0.0  # px, known vertical rectification error of the right camera
+    disparity_offset: 0.0   # px added to every disparity; +-0.1 moves the 06 path ratio by < 0.03 %
+    # px, known vertical rectification error of the right camera (the right image is resampled by
+    # it). Synthetic highway rendered with a 0.3 px offset: t_err 0.713 % with 0, 0.578 % with
+    # -0.3 (the right sign), 2.834 % with +0.3. Not estimated online (see libs/vo/README.md).
+    vertical_offset: 0.0
 
   tracker:
     iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest

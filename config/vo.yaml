@@ -32,7 +32,9 @@ stereo:
   #     (--highway, 300 fr)              0.701 %                     0.741 % (--camera-effects)
   # Cost: select + stereo of a keyframe 15.9 -> 20.6 ms CPU (bench_vo, mean of 3 interleaved
   # runs); whole pipeline 63.5 vs 64.8 ms per 1241x376 pair, within the +-3 ms run spread.
-  subpixel: affine
+  # parabola stays the default for now: every whole-system figure in the README was measured
+  # with it, and affine is worse on the clean synthetic highway; affine is opt-in.
+  subpixel: parabola
   subpixel_iterations: 4
   disparity_offset: 0.0   # px added to every disparity; +-0.1 moves the 06 path ratio by < 0.03 %
   # px, known vertical rectification error of the right camera (the right image is resampled by

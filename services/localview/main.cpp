@@ -3,6 +3,8 @@
 #include <cogmap/services/convert.h>
 #include <cogmap/services/service.h>
 
+#include <opencv2/core.hpp>
+
 using namespace cogmap;
 using cogmap::localview::Registration;
 
@@ -30,6 +32,9 @@ int main(int argc, char** argv) {
         [](const msg::StereoFrame& m, Inputs* in) {
           return services::FillStereo(m, &in->frame, &in->calib);
         });
+    // OpenCV's thread pool would spin (sched_yield) on the core another region is using: a
+    // region is one thread, and its step times are then its own.
+    cv::setNumThreads(1);
     localview::LocalViewCells cells(*options);
     services::StateHooks hooks{
         "localview", [&] { return cells.SerializeState(); },

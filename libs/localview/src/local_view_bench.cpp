@@ -24,6 +24,9 @@
 namespace cogmap::localview {
 namespace {
 
+// One core, as the region runs (services/localview sets the same).
+const bool kOneThread = (cv::setNumThreads(1), true);
+
 using testing::Perturb;
 using testing::RandomScene;
 using testing::ShiftRight;

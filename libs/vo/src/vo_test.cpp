@@ -213,7 +213,10 @@ TEST(Vo, RealKitti06ClipEndPointDriftBelowTwoPercent) {
 TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
   REQUIRE_CLIP();
   const Clip& clip = RealClip();
-  StereoVo vo(config::ParseFile<VoOptions>("config/vo.yaml"), clip.data->calib());
+  // The affine sub-pixel refinement (opt-in, config/vo.yaml) is what brings the scale in.
+  VoOptions options = config::ParseFile<VoOptions>("config/vo.yaml");
+  options.stereo.subpixel = "affine";
+  StereoVo vo(options, clip.data->calib());
   std::vector<Odometry> odo;
   for (const auto& p : clip.pairs) odo.push_back(vo.Step(p));
   const io::Poses est = IntegrateOdometry(odo);

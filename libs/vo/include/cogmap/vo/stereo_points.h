@@ -32,7 +32,7 @@ struct StereoOptions {
   /// (biased towards whole pixels, "pixel locking"), or "affine": Gauss-Newton on the
   /// disparity with the patch gain and offset solved per step, both images shifted by half
   /// the fraction (the same interpolation smoothing on both sides cancels its bias).
-  std::string subpixel = "affine";
+  std::string subpixel = "parabola";
   float disparity_offset = 0.0f;  ///< px added to every measured disparity (rig calibration)
   /// px, known vertical rectification error of the right camera: the right image is resampled
   /// by it (ShiftRows) before matching and for the window's stereo residuals. Not estimated.
