@@ -1,7 +1,7 @@
 cogmap_proto(NAME cogmap_localview_proto PROTOS proto/localview.proto)
 cogmap_library(NAME cogmap_localview
   SOURCES src/view_template.cpp src/view_geometry.cpp src/local_view_cells.cpp
-  DEPS cogmap_core cogmap_config cogmap_localview_proto opencv_core opencv_imgproc
+  DEPS cogmap_core cogmap_config cogmap_io cogmap_localview_proto opencv_core opencv_imgproc
   opencv_features2d opencv_calib3d)
 # Generated headers must exist before our sources compile.
 add_dependencies(cogmap_localview cogmap_localview_proto)

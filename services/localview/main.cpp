@@ -28,10 +28,9 @@ int main(int argc, char** argv) {
   try {
     services::RegionHost<Inputs> host(args);
     auto writer = host.node.CreateWriter<msg::ViewActivation>();
-    host.region.Input<msg::StereoFrame>(
-        [](const msg::StereoFrame& m, Inputs* in) {
-          return services::FillStereo(m, &in->frame, &in->calib);
-        });
+    host.region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) {
+      return services::FillStereo(m, &in->frame, &in->calib);
+    });
     // OpenCV's thread pool would spin (sched_yield) on the core another region is using: a
     // region is one thread, and its step times are then its own.
     cv::setNumThreads(1);
@@ -40,15 +39,15 @@ int main(int argc, char** argv) {
         "localview", [&] { return cells.SerializeState(); },
         [&](const std::string& b, bool from_map) { cells.DeserializeState(b, from_map); }};
     return host.Run(hooks, [&](std::uint64_t seq, Inputs& in) {
-      const io::StereoCalib& c = *in.calib;
       const localview::StereoView view{seq, in.frame->t_ns, in.frame->left, in.frame->right,
-                                       {c.fx, c.fy, c.cx, c.cy, c.baseline}};
+                                       *in.calib};
       const ViewActivation a = cells.Step(view);
       const Registration& reg = cells.last_registration();
       if (a.verified) {
-        spdlog::info("frame {}: view {} verified against frame {} ({} inliers from {} descriptor "
-                     "matches, {:.2f} px)",
-                     seq, a.view_id, a.view_frame_seq, reg.inliers, reg.matches, reg.rms_px);
+        spdlog::info(
+            "frame {}: view {} verified against frame {} ({} inliers from {} descriptor "
+            "matches, {:.2f} px)",
+            seq, a.view_id, a.view_frame_seq, reg.inliers, reg.matches, reg.rms_px);
       } else if (reg.reason != "not tried") {
         spdlog::info("frame {}: template match refused: {} ({} inliers, {} descriptor matches)",
                      seq, reg.reason, reg.inliers, reg.matches);

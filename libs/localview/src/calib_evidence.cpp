@@ -160,9 +160,7 @@ int Main(const Args& a) {
   for (std::size_t i = 0; i < n; ++i) {
     const std::int64_t t_ns = std::llround((i < times.size() ? times[i] : 0.1 * i) * 1e9);
     const io::StereoPair pair = ds.Load(i);
-    const io::StereoCalib& c = ds.calib();
-    views.push_back(cells.Step(localview::StereoView{i, t_ns, pair.left, pair.right,
-                                                     {c.fx, c.fy, c.cx, c.cy, c.baseline}}));
+    views.push_back(cells.Step(localview::StereoView{i, t_ns, pair.left, pair.right, ds.calib()}));
   }
   // Noisy odometry: the oracle's white noise plus a speed scale error and a yaw-rate bias (the
   // systematic errors a real VO has, which make path integration drift).

@@ -129,10 +129,9 @@ BENCHMARK(BM_StepSynthetic)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_StepRealKitti)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoPruning)->Arg(3000)->Unit(benchmark::kMillisecond);
 
-
 struct RealPairs {
   std::vector<io::StereoPair> pairs;
-  StereoCamera camera;
+  io::StereoCalib camera;
 };
 const RealPairs& Pairs() {
   static const RealPairs r = [] {
@@ -141,8 +140,7 @@ const RealPairs& Pairs() {
     if (!shared) return out;
     io::KittiDataset ds(*shared + "/kitti/images/KITTI_sequence_1");
     for (std::size_t i = 0; i < 16; ++i) out.pairs.push_back(ds.Load(i));
-    const io::StereoCalib& k = ds.calib();
-    out.camera = {k.fx, k.fy, k.cx, k.cy, k.baseline};
+    out.camera = ds.calib();
     return out;
   }();
   return r;
@@ -190,7 +188,7 @@ void BM_ExtractFeaturesHalf(benchmark::State& state) {
   cv::Mat l, r;
   cv::resize(Pairs().pairs[9].left, l, {}, 0.5, 0.5, cv::INTER_AREA);
   cv::resize(Pairs().pairs[9].right, r, {}, 0.5, 0.5, cv::INTER_AREA);
-  StereoCamera cam = Pairs().camera;
+  io::StereoCalib cam = Pairs().camera;
   cam.fx *= 0.5, cam.fy *= 0.5, cam.cx *= 0.5, cam.cy *= 0.5;
   for (auto _ : state) {
     const ViewFeatures f = ExtractFeatures(l, o);

@@ -286,7 +286,7 @@ long LocalViewCells::NearestWithKeypoints(std::uint32_t index) const {
   return best;
 }
 
-void LocalViewCells::Verify(const ViewFeatures& current, const StereoCamera& camera,
+void LocalViewCells::Verify(const ViewFeatures& current, const io::StereoCalib& camera,
                             Decision* d) {
   ViewActivation& out = d->out;
   // The template names the place; the neighbouring cell that kept keypoints is the one whose
@@ -299,7 +299,6 @@ void LocalViewCells::Verify(const ViewFeatures& current, const StereoCamera& cam
     last_registration_ = Register(cells_[j].features, current, camera, options_.geometry);
   }
   if (j >= 0 && last_registration_.ok) {
-    ++verified_count_;
     out.view_id = cells_[j].id;
     out.verified = true;
     out.view_frame_seq = cells_[j].frame_seq;
@@ -309,7 +308,6 @@ void LocalViewCells::Verify(const ViewFeatures& current, const StereoCamera& cam
     return;
   }
   // Recognised by appearance, refused by geometry: a new place as far as the circuit knows.
-  ++refused_count_;
   out.view_id = static_cast<std::uint32_t>(cells_.size());
   out.novel = true;
 }
@@ -333,11 +331,12 @@ ViewActivation LocalViewCells::Step(const StereoView& frame) {
   last_registration_.reason = "not tried";
   ViewFeatures features;
   const bool verify = d.out.valid && options_.geometry.verify;
+  const bool stores = verify && StoresKeypoints(frame.frame_seq);
   // Keypoints are the expensive part: only for a match to verify or a cell that keeps them.
-  if (verify && (!d.out.novel || StoresKeypoints(frame.frame_seq))) {
+  if (verify && (!d.out.novel || stores)) {
     const ViewFeatures all = ExtractFeatures(frame.left, options_.geometry);
     if (!d.out.novel) Verify(all, frame.camera, &d);
-    if (d.out.novel && StoresKeypoints(frame.frame_seq)) {
+    if (d.out.novel && stores) {
       features = StoredFeatures(all, frame.left, frame.right, frame.camera, options_.geometry);
     }
   }

@@ -87,15 +87,15 @@ std::vector<float> ZnccCosts(const cv::Mat& patch, const cv::Mat& strip) {
 // Disparity of left point p by ZNCC along the same (sub-pixel) row of `right`, refined by a
 // parabola through the three costs around the minimum; NaN when ambiguous or out of range.
 // Patches are sampled at p's sub-pixel position, so the disparity belongs to p.
-double StereoDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Point2f& p,
-                       double fb, const GeometryOptions& o) {
+double StereoDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Point2f& p, double fb,
+                       const GeometryOptions& o) {
   const int h = o.stereo_patch / 2;
   if (p.y - h < 1 || p.y + h >= left.rows - 1 || p.x - h < 1 || p.x + h >= left.cols - 1) {
     return NAN;
   }
   // The depth range in disparities of this camera (half resolution searches half as far).
-  const int d_max = std::min(static_cast<int>(std::ceil(fb / o.min_depth_m)),
-                             static_cast<int>(p.x) - h - 1);
+  const int d_max =
+      std::min(static_cast<int>(std::ceil(fb / o.min_depth_m)), static_cast<int>(p.x) - h - 1);
   const int d_min = static_cast<int>(std::floor(fb / o.max_depth_m));
   if (d_max - d_min < 3) return NAN;
   cv::Mat patch, strip;
@@ -163,13 +163,11 @@ ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o) {
     descriptors.row(order[i]).copyTo(f.descriptors.row(static_cast<int>(i)));
     f.pixels.push_back(kps[order[i]].pt);
   }
-  f.points.assign(f.pixels.size(), cv::Point3f(0, 0, 0));
-  f.has_depth.assign(f.pixels.size(), 0);
   return f;
 }
 
 ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv::Mat& right,
-                            const StereoCamera& cam, const GeometryOptions& o) {
+                            const io::StereoCalib& cam, const GeometryOptions& o) {
   if (right.type() != CV_8UC1 || left.size() != right.size()) {
     throw std::invalid_argument("StoredFeatures: need two CV_8UC1 images of one size");
   }
@@ -185,7 +183,6 @@ ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv
     out.points.emplace_back(static_cast<float>((px.x - cam.cx) * z / cam.fx),
                             static_cast<float>((px.y - cam.cy) * z / cam.fy),
                             static_cast<float>(z));
-    out.has_depth.push_back(1);
     out.descriptors.push_back(f.descriptors.row(static_cast<int>(i)));
   }
   return out;
@@ -193,7 +190,7 @@ ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv
 
 namespace {
 
-cv::Matx33d CameraMatrix(const StereoCamera& cam) {
+cv::Matx33d CameraMatrix(const io::StereoCalib& cam) {
   return {cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0};
 }
 
@@ -244,7 +241,7 @@ Eigen::Matrix<double, 6, 1> Tangent(const Eigen::Isometry3d& base, const Eigen::
 Eigen::Matrix<double, 6, 6> PoseCovariance(const std::vector<cv::Point3f>& obj,
                                            const std::vector<cv::Point2f>& img,
                                            const cv::Vec3d& rvec, const cv::Vec3d& tvec,
-                                           const StereoCamera& cam, double* rms) {
+                                           const io::StereoCalib& cam, double* rms) {
   std::vector<cv::Point2f> proj;
   cv::Mat J;
   cv::projectPoints(obj, rvec, tvec, CameraMatrix(cam), cv::noArray(), proj, J);
@@ -268,7 +265,10 @@ Eigen::Matrix<double, 6, 6> PoseCovariance(const std::vector<cv::Point3f>& obj,
   const double h = 1e-6;
   for (int k = 0; k < 6; ++k) {
     cv::Vec3d r = rvec, t = tvec;
-    if (k < 3) r[k] += h; else t[k - 3] += h;
+    if (k < 3)
+      r[k] += h;
+    else
+      t[k - 3] += h;
     D.col(k) = (Tangent(T0, IsometryOf(r, t).inverse()) - Tangent(T0, T0)) / h;
   }
   return D * cov_params * D.transpose();
@@ -280,7 +280,7 @@ Eigen::Matrix<double, 6, 6> PoseCovariance(const std::vector<cv::Point3f>& obj,
 // refinement averages over all of them.
 std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
                                                const ViewFeatures& current, const cv::Vec3d& rvec,
-                                               const cv::Vec3d& tvec, const StereoCamera& cam,
+                                               const cv::Vec3d& tvec, const io::StereoCalib& cam,
                                                double radius, int max_hamming) {
   std::vector<cv::Point2f> proj;
   cv::projectPoints(stored.points, rvec, tvec, CameraMatrix(cam), cv::noArray(), proj);
@@ -290,7 +290,8 @@ std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
   const double cell = std::max(1.0, radius);
   std::map<std::pair<int, int>, std::vector<int>> grid;
   for (std::size_t j = 0; j < current.size(); ++j) {
-    grid[{static_cast<int>(current.pixels[j].x / cell), static_cast<int>(current.pixels[j].y / cell)}]
+    grid[{static_cast<int>(current.pixels[j].x / cell),
+          static_cast<int>(current.pixels[j].y / cell)}]
         .push_back(static_cast<int>(j));
   }
   std::vector<int> owner(current.size(), -1), owner_dist(current.size(), 1 << 30);
@@ -306,14 +307,15 @@ std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
         if (it == grid.end()) continue;
         for (const int j : it->second) {
           if (cv::norm(current.pixels[j] - proj[i]) > radius) continue;
-          const int d = cv::hal::normHamming(stored.descriptors.ptr<uchar>(static_cast<int>(i)),
-                                             current.descriptors.ptr<uchar>(j),
-                                             stored.descriptors.cols);
+          const int d =
+              cv::hal::normHamming(stored.descriptors.ptr<uchar>(static_cast<int>(i)),
+                                   current.descriptors.ptr<uchar>(j), stored.descriptors.cols);
           if (d < best_dist) best = j, best_dist = d;
         }
       }
     }
-    if (best >= 0 && best_dist < owner_dist[best]) owner[best] = static_cast<int>(i), owner_dist[best] = best_dist;
+    if (best >= 0 && best_dist < owner_dist[best])
+      owner[best] = static_cast<int>(i), owner_dist[best] = best_dist;
   }
   std::vector<std::pair<int, int>> out;
   for (std::size_t j = 0; j < current.size(); ++j) {
@@ -326,7 +328,7 @@ std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
 // Levenberg-Marquardt on the pairs, dropping those off by more than `threshold` px and refining
 // again; fills the inlier points.
 void RefineOnInliers(const ViewFeatures& stored, const ViewFeatures& current,
-                     const std::vector<std::pair<int, int>>& pairs, const StereoCamera& cam,
+                     const std::vector<std::pair<int, int>>& pairs, const io::StereoCalib& cam,
                      double threshold, cv::Vec3d* rvec, cv::Vec3d* tvec,
                      std::vector<cv::Point3f>* obj_in, std::vector<cv::Point2f>* img_in) {
   std::vector<cv::Point3f> obj;
@@ -366,7 +368,7 @@ std::string Implausible(const Eigen::Isometry3d& T, const GeometryOptions& o) {
 }  // namespace
 
 Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
-                      const StereoCamera& cam, const GeometryOptions& o) {
+                      const io::StereoCalib& cam, const GeometryOptions& o) {
   Registration reg;
   const auto pairs = MatchDescriptors(stored, current, o);
   reg.matches = static_cast<int>(pairs.size());
@@ -384,8 +386,8 @@ Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
   std::vector<int> inl;
   cv::setRNGSeed(1);  // RANSAC's sampling, so a replay draws the same hypotheses
   const bool found = cv::solvePnPRansac(obj, img, CameraMatrix(cam), cv::noArray(), rvec, tvec,
-                                        false, o.ransac_iterations, o.ransac_reprojection_px,
-                                        0.999, inl, cv::SOLVEPNP_EPNP);
+                                        false, o.ransac_iterations, o.ransac_reprojection_px, 0.999,
+                                        inl, cv::SOLVEPNP_EPNP);
   reg.inliers = static_cast<int>(inl.size());
   if (!found || reg.inliers < o.min_inliers ||
       reg.inliers < o.min_inlier_ratio * static_cast<double>(reg.matches)) {
@@ -394,8 +396,8 @@ Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
   }
   std::vector<cv::Point3f> obj_in;
   std::vector<cv::Point2f> img_in;
-  const auto guided = GuidedMatches(stored, current, rvec, tvec, cam, o.guided_radius_px,
-                                    o.max_hamming_guided);
+  const auto guided =
+      GuidedMatches(stored, current, rvec, tvec, cam, o.guided_radius_px, o.max_hamming_guided);
   RefineOnInliers(stored, current, guided, cam, o.ransac_reprojection_px, &rvec, &tvec, &obj_in,
                   &img_in);
   reg.inliers = static_cast<int>(obj_in.size());
@@ -448,7 +450,6 @@ ViewFeatures FeaturesFromBytes(const std::string& points, const std::string& des
     }
     f.points.emplace_back(v[0], v[1], v[2]);
     f.pixels.emplace_back(0.0f, 0.0f);  // not stored: a stored view only provides 3-D points
-    f.has_depth.push_back(1);
   }
   f.descriptors = cv::Mat(static_cast<int>(n), static_cast<int>(kDesc), CV_8U);
   if (n > 0) std::memcpy(f.descriptors.data, descriptors.data(), descriptors.size());

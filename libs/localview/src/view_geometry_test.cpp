@@ -14,7 +14,7 @@ namespace {
 struct Clip {
   std::vector<io::StereoPair> pairs;
   io::Poses poses;
-  StereoCamera camera;
+  io::StereoCalib camera;
 };
 
 const Clip& Kitti06() {
@@ -25,8 +25,7 @@ const Clip& Kitti06() {
     io::KittiDataset ds(*shared + "/kitti/images/KITTI_sequence_1");
     for (std::size_t i = 0; i < ds.size(); ++i) c.pairs.push_back(ds.Load(i));
     c.poses = ds.poses();
-    const io::StereoCalib& k = ds.calib();
-    c.camera = {k.fx, k.fy, k.cx, k.cy, k.baseline};
+    c.camera = ds.calib();
     return c;
   }();
   return clip;
@@ -157,8 +156,7 @@ TEST(LocalViewCellsStereo, StateKeepsTheKeypoints) {
   LocalViewCells b(o);
   b.DeserializeState(a.SerializeState());
   ASSERT_EQ(b.size(), 1u);
-  const ViewActivation v =
-      b.Step(StereoView{21, 0, c.pairs[21].left, c.pairs[21].right, c.camera});
+  const ViewActivation v = b.Step(StereoView{21, 0, c.pairs[21].left, c.pairs[21].right, c.camera});
   EXPECT_TRUE(v.verified) << b.last_registration().reason;
 }
 

@@ -47,7 +47,7 @@ struct LocalViewOptions {
   double sequence_max_ratio = 1.0;    ///< also best < ratio * best other place's sequence (1 = off)
   std::vector<double> sequence_speeds{0.7, 0.85, 1.0, 1.2,
                                       1.4};  ///< first-visit cells per current frame to try
-  double score_cap = 0.15;  ///< scores are exact below this (early termination above it)
+  double score_cap = 0.15;   ///< scores are exact below this (early termination above it)
   GeometryOptions geometry;  ///< geometric verification of re-activations (section `geometry`)
 };
 void ReadOptions(config::Reader& r, LocalViewOptions* o);
@@ -67,7 +67,7 @@ struct StereoView {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
   cv::Mat left, right;  ///< CV_8UC1, rectified
-  StereoCamera camera;
+  io::StereoCalib camera;
 };
 
 class LocalViewCells {
@@ -106,10 +106,8 @@ class LocalViewCells {
   // (-1 when there was no candidate): for precision/recall curves in evidence tools.
   long last_best_id() const { return last_best_id_; }
   // The registration tried on the last stereo frame (ok = false, reason "not tried" when the
-  // template did not match) and running counts of verified and refused template matches.
+  // template did not match).
   const Registration& last_registration() const { return last_registration_; }
-  std::uint64_t verified_count() const { return verified_count_; }
-  std::uint64_t refused_count() const { return refused_count_; }
 
   const std::vector<ViewCell>& cells() const { return cells_; }
   std::size_t size() const { return cells_.size(); }
@@ -160,7 +158,7 @@ class LocalViewCells {
   Decision Decide(std::uint64_t frame_seq, std::int64_t t_ns, const ViewTemplate& current) const;
   void Commit(Decision&& d, ViewTemplate&& current, ViewFeatures&& features = {});
   // Registers the matched cell to `current`; on failure turns the decision into a new cell.
-  void Verify(const ViewFeatures& current, const StereoCamera& camera, Decision* d);
+  void Verify(const ViewFeatures& current, const io::StereoCalib& camera, Decision* d);
   // The cell with keypoints nearest in creation frame to cell `index` (within
   // geometry.store_every frames), or -1.
   long NearestWithKeypoints(std::uint32_t index) const;
@@ -178,7 +176,6 @@ class LocalViewCells {
   bool last_by_sequence_ = false;
   long last_best_id_ = -1;
   Registration last_registration_;
-  std::uint64_t verified_count_ = 0, refused_count_ = 0;
   // Rows of the last sequence_length - 1 valid frames, oldest first (not serialised: after a
   // restart sequence matching resumes once the history has refilled).
   std::vector<Row> history_;

@@ -2,10 +2,12 @@
 // Geometric verification of a recognised view (issue "Metric loop closure"): a view cell keeps
 // ORB keypoints of the frame that created it with their stereo depth; when a later frame's
 // template matches the cell, the stored 3-D points are registered to the current frame's
-// keypoints (PnP + RANSAC, then Levenberg-Marquardt on the inliers). The result is the pose of
-// the current camera in the stored view's camera frame with its covariance, or a refusal that
-// says why: a template match alone is a hypothesis, the registration makes it a measurement.
+// keypoints (PnP + RANSAC, then Levenberg-Marquardt on the inliers); cameras are io::StereoCalib.
+// The result is the pose of the current camera in the stored view's camera frame with its
+// covariance, or a refusal that says why: a template match alone is a hypothesis, the registration
+// makes it a measurement.
 #include <cogmap/config/reader.h>
+#include <cogmap/io/kitti.h>
 
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
@@ -16,24 +18,18 @@
 
 namespace cogmap::localview {
 
-// Rectified stereo pinhole pair (left camera is the reference).
-struct StereoCamera {
-  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
-  double baseline = 0.0;  ///< m
-};
-
 struct GeometryOptions {
-  bool verify = true;          ///< false: template matching only (re-activations unverified)
-  int max_features = 1000;     ///< ORB keypoints detected per left image
-  int max_stored = 300;        ///< keypoints with stereo depth kept per view cell (best first)
-  int fast_threshold = 12;     ///< ORB's FAST threshold
-  int orb_levels = 4;          ///< ORB pyramid levels (scale 1.2): revisits are metres apart
-  int stereo_patch = 9;        ///< stereo block size, px (odd)
-  double min_depth_m = 3.0;    ///< stereo search range: nearest depth, m
-  double max_depth_m = 80.0;   ///< ... and farthest (a farther depth is too uncertain)
-  int store_every = 3;         ///< a new cell stores keypoints only if no cell of the last
-                               ///< store_every - 1 frames did (a match of a cell without
-                               ///< keypoints is verified against the nearest cell with them)
+  bool verify = true;              ///< false: template matching only (re-activations unverified)
+  int max_features = 1000;         ///< ORB keypoints detected per left image
+  int max_stored = 300;            ///< keypoints with stereo depth kept per view cell (best first)
+  int fast_threshold = 12;         ///< ORB's FAST threshold
+  int orb_levels = 4;              ///< ORB pyramid levels (scale 1.2): revisits are metres apart
+  int stereo_patch = 9;            ///< stereo block size, px (odd)
+  double min_depth_m = 3.0;        ///< stereo search range: nearest depth, m
+  double max_depth_m = 80.0;       ///< ... and farthest (a farther depth is too uncertain)
+  int store_every = 3;             ///< a new cell stores keypoints only if no cell of the last
+                                   ///< store_every - 1 frames did (a match of a cell without
+                                   ///< keypoints is verified against the nearest cell with them)
   double stereo_max_cost = 0.2;    ///< 1 - ZNCC of the best disparity above which refused
   double stereo_uniqueness = 0.8;  ///< best cost < ratio * best cost outside +-2 px
   double match_ratio = 0.8;        ///< descriptor ratio test (best < ratio * second)
@@ -51,12 +47,12 @@ struct GeometryOptions {
 };
 void ReadOptions(config::Reader& r, GeometryOptions* o);
 
-// Keypoints of one frame, strongest first. `points` (camera frame, m) hold stereo depth where
-// `has_depth[i]`; a stored view has depth for all of its points. Descriptors are ORB rows.
+// Keypoints of one frame, strongest first, with ORB descriptor rows. A frame's own keypoints
+// (ExtractFeatures) have no `points`; a stored view's (StoredFeatures) have the stereo point
+// (camera frame, m) of every keypoint.
 struct ViewFeatures {
   std::vector<cv::Point2f> pixels;
   std::vector<cv::Point3f> points;
-  std::vector<std::uint8_t> has_depth;
   cv::Mat descriptors;
   std::size_t size() const { return pixels.size(); }
 };
@@ -67,7 +63,7 @@ ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o);
 // What a new view cell stores: the strongest max_stored keypoints of `f` that get a stereo
 // depth by ZNCC block matching along the row of `right`.
 ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv::Mat& right,
-                            const StereoCamera& cam, const GeometryOptions& o);
+                            const io::StereoCalib& cam, const GeometryOptions& o);
 
 struct Registration {
   bool ok = false;
@@ -81,7 +77,7 @@ struct Registration {
 
 // Registers the stored view's 3-D points (`stored`, all with depth) to `current`'s keypoints.
 Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
-                      const StereoCamera& cam, const GeometryOptions& o);
+                      const io::StereoCalib& cam, const GeometryOptions& o);
 
 // Compact binary form of stored features (little-endian floats and descriptor bytes) for the
 // local view state. FeaturesFromBytes throws std::runtime_error on inconsistent sizes.
