@@ -1,10 +1,15 @@
 #include "cogmap/transport/node.h"
 
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <sys/statvfs.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <thread>
 
 namespace edds = eprosima::fastdds::dds;
@@ -29,6 +34,69 @@ std::string ProfilesFile() {
   return "";
 }
 
+bool ShmFits(const ShmSpace& space, std::uint64_t segment_bytes) {
+  return space.total_bytes >= kShmSegmentsPerMachine * segment_bytes &&
+         space.free_bytes >= 2 * segment_bytes;
+}
+
+std::optional<ShmSpace> MeasureShm(const std::string& dir) {
+  struct statvfs st {};
+  if (statvfs(dir.c_str(), &st) != 0) return std::nullopt;
+  return ShmSpace{static_cast<std::uint64_t>(st.f_blocks) * st.f_frsize,
+                  static_cast<std::uint64_t>(st.f_bavail) * st.f_frsize};
+}
+
+namespace {
+
+using TransportList =
+    std::vector<std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface>>;
+
+const eprosima::fastdds::rtps::SharedMemTransportDescriptor* FindShm(const TransportList& list) {
+  for (const auto& t : list) {
+    if (auto* shm =
+            dynamic_cast<const eprosima::fastdds::rtps::SharedMemTransportDescriptor*>(t.get())) {
+      return shm;
+    }
+  }
+  return nullptr;
+}
+
+// COGMAP_SHM=off|on|auto (default auto): whether this participant may use shared memory.
+bool ShmWanted(std::uint64_t segment_bytes) {
+  const char* env = std::getenv("COGMAP_SHM");
+  const std::string mode = env ? env : "auto";
+  if (mode == "off") return false;
+  if (mode == "on") return true;
+  if (mode != "auto") throw TransportError("COGMAP_SHM=" + mode + ": expected off, on or auto");
+  const auto space = MeasureShm("/dev/shm");
+  if (space && ShmFits(*space, segment_bytes)) return true;
+  // Once per process: Fast DDS would map segments that tmpfs cannot back (SIGBUS on write).
+  static bool warned = false;
+  if (!warned) {
+    warned = true;
+    std::cerr << "warning: /dev/shm "
+              << (space ? std::to_string(space->total_bytes >> 20) + " MB, " +
+                              std::to_string(space->free_bytes >> 20) + " MB free"
+                        : std::string("missing"))
+              << " is too small for shared-memory transport (needs "
+              << ((kShmSegmentsPerMachine * segment_bytes) >> 20)
+              << " MB); using UDP on loopback instead\n";
+  }
+  return false;
+}
+
+void DropShmIfTooSmall(edds::DomainParticipantQos* qos) {
+  auto& list = qos->transport().user_transports;
+  const auto* shm = FindShm(list);
+  if (!shm || ShmWanted(shm->segment_size())) return;
+  list.erase(
+      std::remove_if(list.begin(), list.end(), [shm](const auto& t) { return t.get() == shm; }),
+      list.end());
+  if (list.empty()) qos->transport().use_builtin_transports = true;
+}
+
+}  // namespace
+
 Node::Node(int domain_id, const std::string& name) : name_(name) {
   auto* factory = edds::DomainParticipantFactory::get_instance();
   const std::string profiles = ProfilesFile();
@@ -39,6 +107,7 @@ Node::Node(int domain_id, const std::string& name) : name_(name) {
   edds::DomainParticipantQos qos;
   factory->get_participant_qos_from_profile("cogmap_participant", qos);
   qos.name(name);
+  DropShmIfTooSmall(&qos);
   participant_ = factory->create_participant(domain_id, qos);
   if (!participant_)
     throw TransportError("cannot create DDS participant on domain " + std::to_string(domain_id));

@@ -14,11 +14,13 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -36,6 +38,17 @@ class TransportError : public std::runtime_error {
 // Path of the profiles file: $FASTRTPS_DEFAULT_PROFILES_FILE, else deploy/dds/profiles.xml
 // found next to the executable's source tree, else none (Fast DDS defaults).
 std::string ProfilesFile();
+
+// Shared memory is used only where tmpfs can back every segment of two whole pipelines on one
+// machine (a default container's 64 MB /dev/shm cannot: Fast DDS would die of SIGBUS); else the
+// participant falls back to UDP on loopback, with a one-line warning. COGMAP_SHM=off|on forces.
+inline constexpr std::uint64_t kShmSegmentsPerMachine = 24;
+struct ShmSpace {
+  std::uint64_t total_bytes = 0;
+  std::uint64_t free_bytes = 0;
+};
+bool ShmFits(const ShmSpace& space, std::uint64_t segment_bytes);
+std::optional<ShmSpace> MeasureShm(const std::string& dir);
 
 template <typename T>
 class Writer {
