@@ -1,23 +1,51 @@
-// cogmap-mapfile: assembles map.pb from the region checkpoints a run leaves in OUT/state
-// (experience map, HD, three grid modules, DG weights, view templates), or prints a summary of
-// an existing map.pb (--info).
-#include <cogmap/expmap/map_file.h>
+// cogmap-mapfile: assembles map.pb from the region checkpoints a run leaves in OUT/state (every
+// region's own part, as it serialised it, plus an "info" note), or prints the parts of an
+// existing map.pb (--info; map.pb files of the format before the state container load too).
 #include <cogmap/services/checkpoint.h>
+#include <cogmap/state/container.h>
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <iostream>
 
 using namespace cogmap;
 
 namespace {
-std::string Part(const std::string& dir, const std::string& name, bool required) {
-  auto c = services::ReadCheckpoint(services::CheckpointPath(dir, name));
-  if (!c) {
-    if (required) throw services::CheckpointError(dir + ": no checkpoint of region " + name);
-    return "";
+
+constexpr char kInfoPart[] = "info";
+
+// Every region part of every checkpoint in `dir`; the experience map's is required.
+state::Container Assemble(const std::string& dir, const std::string& out) {
+  state::Container map(out);
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".ckpt") continue;
+    const state::Container ckpt = state::Load(entry.path().string());
+    for (const auto& [part, bytes] : ckpt.parts()) {
+      if (part == services::kLastFramePart) continue;
+      if (part == kInfoPart || map.Has(part)) {
+        throw state::StateError(ckpt.origin() + ": part '" + part + "' is reserved or repeated");
+      }
+      map.Put(part, bytes);
+    }
   }
-  return c->state;
+  if (!map.Has("expmap")) {
+    throw state::StateError(dir + ": no checkpoint of the experience map (expmap.ckpt)");
+  }
+  return map;
 }
+
+void PrintInfo(const std::string& path) {
+  const state::Container map = state::Load(path);
+  std::cout << path << ":";
+  const char* sep = " ";
+  for (const auto& [part, bytes] : map.parts()) {
+    if (part == kInfoPart) continue;
+    std::cout << sep << part << " " << bytes.size() << " B";
+    sep = ", ";
+  }
+  std::cout << "; info: " << (map.Has(kInfoPart) ? map.Get(kInfoPart) : "") << "\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -25,31 +53,21 @@ int main(int argc, char** argv) {
   CLI::App app{"cogmap-mapfile: assemble or inspect map.pb"};
   app.add_option("--state-dir", state_dir, "run's state folder (OUT/state)");
   app.add_option("--out", out, "map.pb to write");
-  app.add_option("--info", info_file, "print a summary of this map.pb and exit");
+  app.add_option("--info", info_file, "print the parts of this map.pb and exit");
   app.add_option("--note", note, "free text stored in the map (dataset, odometry source)");
   CLI11_PARSE(app, argc, argv);
   try {
     if (!info_file.empty()) {
-      const auto m = expmap::LoadMapFile(info_file);
-      std::cout << info_file << ": experience map " << m.map_state.size() << " B, hd "
-                << m.hd_state.size() << " B, grid " << m.grid_state.size() << " modules, dg "
-                << m.dg_state.size() << " B, localview " << m.localview_state.size()
-                << " B; info: " << m.info << "\n";
+      PrintInfo(info_file);
       return 0;
     }
     if (state_dir.empty() || out.empty()) {
       std::cerr << "cogmap-mapfile: --state-dir and --out are required (or --info FILE)\n";
       return 2;
     }
-    expmap::MapFileContents m;
-    m.map_state = Part(state_dir, "expmap", true);
-    m.hd_state = Part(state_dir, "hd", true);
-    for (int i = 0; i < 3; ++i)
-      m.grid_state.push_back(Part(state_dir, "grid" + std::to_string(i), true));
-    m.dg_state = Part(state_dir, "dg", true);
-    m.localview_state = Part(state_dir, "localview", true);
-    m.info = note;
-    expmap::SaveMapFile(out, m);
+    state::Container map = Assemble(state_dir, out);
+    map.Put(kInfoPart, note);
+    state::Save(out, map);
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "cogmap-mapfile: " << e.what() << "\n";

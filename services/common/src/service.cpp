@@ -9,7 +9,7 @@ std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHo
   if (args.resume) {
     if (args.state_dir.empty()) throw CheckpointError("--resume needs --state-dir");
     const std::string path = CheckpointPath(args.state_dir, hooks.part);
-    auto c = ReadCheckpoint(path);
+    auto c = ReadCheckpoint(args.state_dir, hooks.part);
     if (!c) throw CheckpointError(path + ": no checkpoint to resume from");
     if (args.position_only || !hooks.restore) {
       spdlog::info("{}: fresh state, continuing after frame {} of {}", hooks.part, c->last_frame,
@@ -21,7 +21,7 @@ std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHo
     return c->last_frame;
   }
   if (!args.load_map.empty()) {
-    hooks.restore(MapPart(args.load_map, hooks.part), true);
+    hooks.restore(state::Load(args.load_map).Get(hooks.part), true);
     spdlog::info("loaded {} state from {}", hooks.part, args.load_map);
   }
   return std::nullopt;
@@ -34,7 +34,7 @@ void SaveState(const ServiceArgs& args, const StateHooks& hooks,
   Checkpoint c;
   c.last_frame = last.value_or(0);
   c.state = hooks.save();
-  WriteCheckpoint(CheckpointPath(args.state_dir, hooks.part), c);
+  WriteCheckpoint(args.state_dir, hooks.part, c);
 }
 
 }  // namespace cogmap::services

@@ -1,9 +1,11 @@
 #pragma once
-// Region checkpoints (module swap, map.pb assembly): "COGMAPCK", uint64 last frame, uint64 size,
-// uint32 CRC-32, then the region's SerializeState() bytes. Written atomically.
+// Region checkpoints (--resume, `cogmap swap`, map.pb assembly): a state container
+// (cogmap/state/container.h) holding the region's part, named like the region (hd, grid0, dg,
+// ...), and the frame the state was taken after. Written atomically.
+#include <cogmap/state/container.h>
+
 #include <cstdint>
 #include <optional>
-#include <stdexcept>
 #include <string>
 
 namespace cogmap::services {
@@ -13,18 +15,15 @@ struct Checkpoint {
   std::string state;
 };
 
-class CheckpointError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using CheckpointError = state::StateError;
 
-std::string CheckpointPath(const std::string& dir, const std::string& name);
-void WriteCheckpoint(const std::string& path, const Checkpoint& c);
-// nullopt if the file does not exist; throws CheckpointError on a corrupt or truncated file.
-std::optional<Checkpoint> ReadCheckpoint(const std::string& path);
+// Part of a checkpoint that is not region state; cogmap-mapfile leaves it out of map.pb.
+inline constexpr char kLastFramePart[] = "last_frame";
 
-// The part of a map.pb that belongs to region `name` (hd, grid0..2, dg, localview, expmap).
-// Throws on a corrupt map or an unknown name.
-std::string MapPart(const std::string& map_path, const std::string& name);
+std::string CheckpointPath(const std::string& dir, const std::string& part);
+void WriteCheckpoint(const std::string& dir, const std::string& part, const Checkpoint& c);
+// nullopt if there is no checkpoint of `part` in `dir`; throws CheckpointError on a corrupt,
+// truncated or foreign file.
+std::optional<Checkpoint> ReadCheckpoint(const std::string& dir, const std::string& part);
 
 }  // namespace cogmap::services
