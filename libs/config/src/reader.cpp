@@ -52,7 +52,11 @@ Reader Reader::FromFile(const std::string& path) {
   if (!in) throw ConfigError({{path, 0, "", "cannot open config file"}});
   std::stringstream ss;
   ss << in.rdbuf();
-  return FromString(ss.str(), path);
+  // An empty file would silently give every region its in-code defaults, which are not
+  // config/default.yaml's: almost always a truncated copy or a wrong path.
+  Reader reader = FromString(ss.str(), path);
+  if (reader.state_->root.size() == 0) throw ConfigError({{path, 0, "", "config file is empty"}});
+  return reader;
 }
 
 Reader Reader::Empty(const std::string& name) { return FromString("{}", name); }

@@ -77,6 +77,29 @@ TEST(Config, OutOfRange) {
   EXPECT_NE(issues[0].message.find("out of range"), std::string::npos);
 }
 
+TEST(Config, NonFiniteNumbersAreErrors) {
+  // NaN compares false with both range ends, so a range test written as v < lo || v > hi let it in.
+  for (const char* yaml : {"tau: .nan\n", "tau: .inf\n", "gains: [1, -.inf]\n"}) {
+    auto issues = IssuesOf(yaml);
+    ASSERT_EQ(issues.size(), 1u) << yaml;
+    EXPECT_NE(issues[0].message.find("finite"), std::string::npos) << issues[0].message;
+  }
+}
+
+TEST(Config, EmptyFileIsAnError) {
+  for (const char* text : {"", "\n# only a comment\n"}) {
+    const std::string path = ::testing::TempDir() + "/empty.yaml";
+    std::ofstream(path) << text;
+    try {
+      ParseSection<Options>(path, "hd");
+      FAIL() << "accepted: '" << text << "'";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("empty.yaml"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("empty"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Config, BadChoice) {
   auto issues = IssuesOf("mode: c\n");
   ASSERT_EQ(issues.size(), 1u);

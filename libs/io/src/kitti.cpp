@@ -1,5 +1,6 @@
 #include "cogmap/io/kitti.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -36,9 +37,9 @@ std::vector<double> ParseNumbers(const std::string& line, const std::string& fil
     try {
       std::size_t used = 0;
       v.push_back(std::stod(tok, &used));
-      if (used != tok.size()) throw std::invalid_argument(tok);
+      if (used != tok.size() || !std::isfinite(v.back())) throw std::invalid_argument(tok);
     } catch (const std::exception&) {
-      throw IoError(file + ":" + std::to_string(lineno) + ": not a number: '" + tok + "'");
+      throw IoError(file + ":" + std::to_string(lineno) + ": not a finite number: '" + tok + "'");
     }
   }
   return v;
@@ -126,6 +127,10 @@ std::vector<double> ReadTimes(const std::string& path) {
     auto v = ParseNumbers(line, path, lineno);
     if (v.empty()) continue;
     if (v.size() != 1) throw IoError(path + ":" + std::to_string(lineno) + ": expected one time");
+    if (!t.empty() && v[0] <= t.back()) {
+      throw IoError(path + ":" + std::to_string(lineno) + ": time " + std::to_string(v[0]) +
+                    " s does not follow " + std::to_string(t.back()) + " s (times must increase)");
+    }
     t.push_back(v[0]);
   }
   return t;

@@ -83,6 +83,28 @@ TEST_F(TempDir, CorruptPngNamesFile) {
   }
 }
 
+TEST_F(TempDir, NonFiniteCalibIsRefusedNamingTheFile) {
+  const std::string path = (dir_ / "calib.txt").string();
+  std::ofstream(path) << "P0: 718 0 607 0 0 718 185 0 0 0 1 0\n"
+                      << "P1: 718 0 607 -inf 0 718 185 0 0 0 1 0\n";
+  try {
+    ReadCalib(path);
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("calib.txt:2"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(TempDir, TimesMustBeFiniteAndIncrease) {
+  const std::string path = (dir_ / "times.txt").string();
+  for (const char* text : {"0\n0.1\nnan\n", "0\n0.2\n0.1\n", "0\n0\n"}) {
+    std::ofstream(path) << text;
+    EXPECT_THROW(ReadTimes(path), IoError) << text;
+  }
+  std::ofstream(path) << "0\n0.1\n0.2\n";
+  EXPECT_EQ(ReadTimes(path).size(), 3u);
+}
+
 TEST_F(TempDir, MismatchedSizes) {
   WriteImages(1, {8, 4}, {6, 4});
   WriteCalib((dir_ / "calib.txt").string(), StereoCalib{});

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
@@ -172,7 +173,15 @@ bool Reader::Convert(const YAML::Node& n, const std::string& key, T* out) {
           return false;
         }
       }
-      *out = n.as<T>();
+      const T v = n.as<T>();
+      if constexpr (std::is_floating_point_v<T>) {
+        // yaml-cpp reads .nan and .inf; no option of any region means either.
+        if (!std::isfinite(v)) {
+          AddIssue(n, key, "expected a finite number, got '" + n.Scalar() + "'");
+          return false;
+        }
+      }
+      *out = v;
       return true;
     } catch (const YAML::Exception&) {
       AddIssue(n, key, "expected " + detail::TypeName<T>() + ", got '" + n.Scalar() + "'");
@@ -194,7 +203,7 @@ void Reader::Get(const std::string& key, T* out, T lo, T hi) {
   state_->used.insert(PathOf(key));
   T v = *out;
   if (!Convert(node_[key], key, &v)) return;
-  if (v < lo || v > hi) {
+  if (!(v >= lo && v <= hi)) {  // (also false for NaN)
     AddIssue(node_[key], key,
              "value " + node_[key].Scalar() + " out of range [" + YAML::Node(lo).Scalar() + ", " +
                  YAML::Node(hi).Scalar() + "]");
