@@ -1,4 +1,4 @@
-cogmap_library(NAME cogmap_eval SOURCES src/metrics.cpp src/json.cpp DEPS Eigen3::Eigen)
+cogmap_library(NAME cogmap_eval SOURCES src/metrics.cpp src/json.cpp DEPS Eigen3::Eigen nlohmann_json::nlohmann_json)
 cogmap_executable(NAME cogmap-eval SOURCES app/eval_main.cpp DEPS cogmap_eval cogmap_io CLI11::CLI11)
 cogmap_test(NAME eval_test SOURCES src/metrics_test.cpp src/eval_cli_test.cpp DEPS cogmap_eval cogmap_io)
 if(TARGET eval_test)

@@ -1,5 +1,6 @@
 #include "echo.h"
 
+#include <cogmap/eval/json.h>
 #include <cogmap/transport/node.h>
 
 #include <cmath>
@@ -23,35 +24,25 @@ class Value {
   template <typename T>
   static Value Num(T v) {
     Value x(Kind::kAtom);
-    std::ostringstream json, human;
+    std::ostringstream human;
+    human.precision(6);
     if constexpr (std::is_same_v<T, bool>) {
-      x.json_ = x.human_ = v ? "true" : "false";
-      return x;
-    } else if constexpr (std::is_floating_point_v<T>) {
-      json.precision(10);
-      human.precision(6);
-      if (!std::isfinite(v)) {
-        x.json_ = "null";  // JSON has no NaN/inf
-        human << v;
-        x.human_ = human.str();
-        return x;
-      }
-      json << v;
-      human << v;
-    } else if constexpr (sizeof(T) == 1) {
-      json << static_cast<int>(v);
+      x.json_ = v;
+      human << (v ? "true" : "false");
+    } else if constexpr (sizeof(T) == 1) {  // octets as numbers
+      x.json_ = static_cast<int>(v);
       human << static_cast<int>(v);
     } else {
-      json << v;
+      x.json_ = v;  // a non-finite float is written as null
       human << v;
     }
-    x.json_ = json.str();
     x.human_ = human.str();
     return x;
   }
   static Value Str(const std::string& s) {
     Value x(Kind::kString);
     x.human_ = s;
+    x.json_ = s;
     return x;
   }
   static Value Object() { return Value(Kind::kObject); }
@@ -69,10 +60,12 @@ class Value {
       for (const auto& x : v) data.Push(Num(x));
       a.Add("data", std::move(data));
     } else if (!v.empty()) {
-      double lo = v[0], hi = v[0], sum = 0;
+      // Integer arrays (images) keep integer statistics.
+      using Acc = std::conditional_t<std::is_integral_v<T>, long long, double>;
+      Acc lo = v[0], hi = v[0], sum = 0;
       for (const auto& x : v) {
-        lo = std::min<double>(lo, x);
-        hi = std::max<double>(hi, x);
+        lo = std::min<Acc>(lo, x);
+        hi = std::max<Acc>(hi, x);
         sum += x;
       }
       a.Add("min", Num(lo)).Add("max", Num(hi)).Add("sum", Num(sum));
@@ -99,33 +92,12 @@ class Value {
     return *this;
   }
 
-  void Json(std::ostream& os) const {
-    switch (kind_) {
-      case Kind::kAtom:
-        os << json_;
-        break;
-      case Kind::kString:
-        JsonString(os, human_);
-        break;
-      case Kind::kObject:
-        os << '{';
-        for (std::size_t i = 0; i < fields_.size(); ++i) {
-          if (i) os << ',';
-          JsonString(os, fields_[i].first);
-          os << ':';
-          fields_[i].second.Json(os);
-        }
-        os << '}';
-        break;
-      case Kind::kList:
-        os << '[';
-        for (std::size_t i = 0; i < items_.size(); ++i) {
-          if (i) os << ',';
-          items_[i].Json(os);
-        }
-        os << ']';
-        break;
-    }
+  eval::Json ToJson() const {
+    if (kind_ == Kind::kAtom || kind_ == Kind::kString) return json_;
+    eval::Json j = kind_ == Kind::kObject ? eval::Json::object() : eval::Json::array();
+    for (const auto& [key, v] : fields_) j[key] = v.ToJson();
+    for (const auto& v : items_) j.push_back(v.ToJson());
+    return j;
   }
 
   // Fields one per line ("key: value"); nested objects indented, lists of objects as "- ..."
@@ -172,23 +144,10 @@ class Value {
 
  private:
   explicit Value(Kind k) : kind_(k) {}
-  static void JsonString(std::ostream& os, const std::string& s) {
-    os << '"';
-    for (char c : s) {
-      if (c == '"' || c == '\\') {
-        os << '\\' << c;
-      } else if (static_cast<unsigned char>(c) < 0x20) {
-        static const char* hex = "0123456789abcdef";
-        os << "\\u00" << hex[(c >> 4) & 0xf] << hex[c & 0xf];
-      } else {
-        os << c;
-      }
-    }
-    os << '"';
-  }
   Kind kind_;
   bool is_array_ = false;
-  std::string json_, human_;
+  eval::Json json_;  // atoms and strings
+  std::string human_;
   std::vector<std::pair<std::string, Value>> fields_;
   std::vector<Value> items_;
 };
@@ -370,8 +329,7 @@ std::string FormatSample(const T& sample, Format format, bool full) {
     Value j = Value::Object();
     j.Add("topic", Value::Str(transport::Topic<T>::kName));
     j.Add("header", HeaderValue(sample.header())).Extend(std::move(body));
-    j.Json(os);
-    return os.str();
+    return eval::DumpJson(j.ToJson(), -1);
   }
   const auto& hd = sample.header();
   os << transport::Topic<T>::kName << "  frame " << hd.frame_seq() << "  stamp_ns " << hd.stamp_ns()

@@ -13,6 +13,7 @@
 #include <map>
 
 #include "launcher.h"
+#include "run_files.h"
 
 namespace fs = std::filesystem;
 
@@ -50,18 +51,9 @@ class RunMonitor {
   void Finish() { bar_.Finish(); }
   std::uint64_t frames_done() const { return frames_done_; }
   void WriteHealth(const std::string& path) const {
-    std::ofstream out(path);
-    out << "{\n";
-    bool first = true;
-    for (const auto& [src, h] : health_by_source_) {
-      out << (first ? "" : ",\n") << "  \"" << src
-          << "\": {\"frames_processed\": " << h.frames_processed()
-          << ", \"frames_dropped\": " << h.frames_dropped()
-          << ", \"bad_messages\": " << h.bad_messages() << ", \"step_ms_p50\": " << h.step_ms_p50()
-          << ", \"step_ms_p99\": " << h.step_ms_p99() << "}";
-      first = false;
+    if (!WriteJsonFile(path, HealthJson(health_by_source_))) {
+      std::cerr << "cogmap run: cannot write " << path << "\n";
     }
-    out << "\n}\n";
   }
 
  private:
@@ -186,13 +178,10 @@ bool CheckConfigs(const Graph& g) {
 }
 
 void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {
-  std::ofstream out(a.out + "/run_info.json");
-  out << std::setprecision(6) << "{\n  \"dataset\": \"" << a.dataset << "\",\n  \"odometry\": \""
-      << a.odometry << "\",\n  \"oracle_odometry\": " << (a.odometry == "oracle" ? "true" : "false")
-      << ",\n  \"dg_impl\": \"" << a.dg_impl << "\",\n  \"mode\": \""
-      << (a.realtime ? "realtime" : "lockstep") << "\",\n  \"frames\": " << frames
-      << ",\n  \"wall_s\": " << secs << ",\n  \"frames_per_s\": " << (secs > 0 ? frames / secs : 0)
-      << "\n}\n";
+  const std::string path = a.out + "/run_info.json";
+  if (!WriteJsonFile(path, RunInfoJson(a, frames, secs))) {
+    std::cerr << "cogmap run: cannot write " << path << "\n";
+  }
 }
 
 }  // namespace

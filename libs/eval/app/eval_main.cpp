@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
       auto j = cogmap::eval::ToJson(result);
       j["gt"] = gt_path;
       j["est"] = est_path;
-      std::cout << j.Dump(2) << "\n";
+      std::cout << cogmap::eval::DumpJson(j) << "\n";
     } else {
       std::cout << "gt  " << gt_path << "\nest " << est_path << "\n"
                 << cogmap::eval::ToText(result);

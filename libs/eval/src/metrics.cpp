@@ -214,7 +214,7 @@ EvalResult Evaluate(const Poses& gt, const Poses& est, const RpeOptions& rpe) {
 
 namespace {
 Json AteJson(const AteResult& a) {
-  Json j = Json::Object();
+  Json j = Json::object();
   j["rmse_m"] = a.rmse;
   j["mean_m"] = a.mean;
   j["median_m"] = a.median;
@@ -225,16 +225,16 @@ Json AteJson(const AteResult& a) {
 }  // namespace
 
 Json ToJson(const EvalResult& r) {
-  Json j = Json::Object();
+  Json j = Json::object();
   j["poses"] = r.poses;
   j["gt_length_m"] = r.gt_length_m;
   Json& k = j["kitti"];
   k["segments"] = r.kitti.segments;
   k["t_err_pct"] = r.kitti.t_err_pct;
   k["r_err_deg_per_100m"] = r.kitti.r_err_deg_per_100m;
-  Json table = Json::Array();
+  Json table = Json::array();
   for (const auto& le : r.kitti.per_length) {
-    Json row = Json::Object();
+    Json row = Json::object();
     row["length_m"] = le.length_m;
     row["segments"] = le.segments;
     row["t_err_pct"] = le.t_err_pct;

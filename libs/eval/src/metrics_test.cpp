@@ -99,7 +99,7 @@ TEST(Metrics, MismatchedLengthsAreReported) {
 
 TEST(Metrics, JsonHasAllMetrics) {
   const Poses gt = Circle(300, 30.0);
-  const std::string s = ToJson(Evaluate(gt, gt)).Dump();
+  const std::string s = DumpJson(ToJson(Evaluate(gt, gt)));
   for (const char* key :
        {"t_err_pct", "r_err_deg_per_100m", "ate_se3", "ate_sim3", "rpe", "per_length", "pairs"}) {
     EXPECT_NE(s.find(key), std::string::npos) << key;

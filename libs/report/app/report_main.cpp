@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
     if (app.count("--hd-preferred-deg")) o.hd_preferred_rad = hd_pref_deg * M_PI / 180.0;
     if (no_figures) o.figures = false;
     const auto j = cogmap::report::WriteRunReport(run, gt, o);
-    std::cout << j.Dump(2) << "\n";
+    std::cout << cogmap::eval::DumpJson(j) << "\n";
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

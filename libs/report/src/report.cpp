@@ -1,5 +1,6 @@
 #include "cogmap/report/report.h"
 
+#include <cogmap/core/code_overlap.h>
 #include <cogmap/core/revisits.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
@@ -236,7 +237,7 @@ std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
       const auto bin = static_cast<std::size_t>(Dist(gt[a], gt[b]));
       if (bin >= bins.size()) continue;
       ++bins[bin].pairs;
-      sum[bin] += expmap::CodeOverlap(codes[a].ids, codes[b].ids);
+      sum[bin] += MaxNormOverlap(codes[a].ids, codes[b].ids);
     }
   }
   for (std::size_t k = 0; k < bins.size(); ++k) {
@@ -249,7 +250,7 @@ std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
 eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vector<Pose2>& gt,
                      const RevisitScore& revisits, const std::vector<TuningBin>& tuning,
                      const ReportOptions& o) {
-  eval::Json j = eval::Json::Object();
+  eval::Json j = eval::Json::object();
   const std::size_t n = std::min(codes.size(), gt.size());
   if (n == 0) return j;
   std::vector<double> active;
@@ -269,14 +270,14 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
   j["max_unit_id"] = static_cast<int>(max_id);
   std::vector<double> consecutive;
   for (std::size_t i = 1; i < n; ++i)
-    consecutive.push_back(expmap::CodeOverlap(codes[i - 1].ids, codes[i].ids));
+    consecutive.push_back(MaxNormOverlap(codes[i - 1].ids, codes[i].ids));
   j["overlap_consecutive_mean"] = mean(consecutive);
   std::vector<double> far;
   const auto stride = static_cast<std::size_t>(o.code_pair_stride);
   for (std::size_t a = 0; a < n; a += stride) {
     for (std::size_t b = a + stride; b < n; b += stride) {
       if (Dist(gt[a], gt[b]) >= o.code_far_m)
-        far.push_back(expmap::CodeOverlap(codes[a].ids, codes[b].ids));
+        far.push_back(MaxNormOverlap(codes[a].ids, codes[b].ids));
     }
   }
   j["overlap_far_pairs"] = static_cast<int>(far.size());
@@ -285,15 +286,14 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
   std::vector<double> rev;
   for (std::size_t i = 0; i < n && i < revisits.revisit_of.size(); ++i) {
     const int k = revisits.revisit_of[i];
-    if (k >= 0)
-      rev.push_back(expmap::CodeOverlap(codes[i].ids, codes[static_cast<std::size_t>(k)].ids));
+    if (k >= 0) rev.push_back(MaxNormOverlap(codes[i].ids, codes[static_cast<std::size_t>(k)].ids));
   }
   j["overlap_revisit_frames"] = static_cast<int>(rev.size());
   j["overlap_revisit_mean"] = mean(rev);
   j["far_m"] = o.code_far_m;
-  eval::Json by_distance = eval::Json::Array();
+  eval::Json by_distance = eval::Json::array();
   for (const TuningBin& b : tuning) {
-    eval::Json e = eval::Json::Object();
+    eval::Json e = eval::Json::object();
     e["from_m"] = b.from_m;
     e["pairs"] = b.pairs;
     e["mean_overlap"] = b.mean_overlap;
@@ -333,7 +333,7 @@ bool HeaderHas(const fs::path& csv, const std::string& column) {
 }
 
 eval::Json LinkJson(const LinkScore& s, const ReportOptions& o) {
-  eval::Json j = eval::Json::Object();
+  eval::Json j = eval::Json::object();
   j["scored"] = static_cast<int>(s.links.size());
   j["within"] = s.within;
   j["within_definition"] = "translation error <= " + std::to_string(o.link_ok_m) +
@@ -342,9 +342,9 @@ eval::Json LinkJson(const LinkScore& s, const ReportOptions& o) {
   j["trans_max_m"] = s.trans_max_m;
   j["yaw_median_deg"] = s.yaw_median_deg;
   j["yaw_max_deg"] = s.yaw_max_deg;
-  eval::Json list = eval::Json::Array();
+  eval::Json list = eval::Json::array();
   for (const LinkError& e : s.links) {
-    eval::Json l = eval::Json::Object();
+    eval::Json l = eval::Json::object();
     l["frame"] = e.frame;
     l["vertex_frame"] = e.vertex_frame;
     l["matched_frame"] = e.matched_frame;
@@ -357,7 +357,7 @@ eval::Json LinkJson(const LinkScore& s, const ReportOptions& o) {
 }
 
 eval::Json InjectionJson(const InjectionScore& s, const ReportOptions& o) {
-  eval::Json j = eval::Json::Object();
+  eval::Json j = eval::Json::object();
   j["injections"] = s.injections;
   j["scored"] = static_cast<int>(s.distance_m.size());
   j["distance_median_m"] = s.median_m;
@@ -399,7 +399,7 @@ void FillSummary(double vo_ate, double map_ate, const LinkScore* links, const In
 }
 
 eval::Json HeadingJson(const HeadingScore& s) {
-  eval::Json j = eval::Json::Object();
+  eval::Json j = eval::Json::object();
   j["frames"] = s.frames;
   j["rms_deg"] = s.rms_deg;
   j["max_deg"] = s.max_deg;
@@ -453,8 +453,8 @@ void AddStretchDistances(const RevisitStretch& st, const std::vector<int>& revis
     min_d = std::min(min_d, d);
     sum_d += d;
     if (static_cast<std::size_t>(i) < codes.size()) {
-      sum_overlap += expmap::CodeOverlap(codes[static_cast<std::size_t>(i)].ids,
-                                         codes[static_cast<std::size_t>(j)].ids);
+      sum_overlap += MaxNormOverlap(codes[static_cast<std::size_t>(i)].ids,
+                                    codes[static_cast<std::size_t>(j)].ids);
     }
     ++n;
   }
@@ -470,7 +470,7 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
                  "Place-code overlap vs distance (frames <= " +
                      std::to_string(o.code_tuning_max_frames) + " apart)");
   f.XLabel("ground-truth distance [m]");
-  f.YLabel("mean code overlap");
+  f.YLabel("mean max-norm overlap |A n B| / max(|A|, |B|)");
   std::vector<double> x, y;
   for (const TuningBin& b : bins) {
     if (b.pairs == 0) continue;
@@ -486,7 +486,7 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
 // Where the revisits are and which were closed: the route in grey, revisit frames on a
 // first-pass vertex green, the rest of a closed stretch orange, unclosed stretches red.
 void RevisitFigure(const std::string& path, const std::vector<Pose2>& gt, const RevisitScore& rs) {
-  plot::Figure f = RouteFigure("Revisits (ground truth)", gt, plot::kGrey, 1, "route");
+  plot::Figure f = RouteFigure("Place revisits (ground truth, radius from the options)", gt, plot::kGrey, 1, "route");
   std::vector<double> on_x, on_y, off_x, off_y, open_x, open_y;
   for (const RevisitStretch& st : rs.stretch_list) {
     for (int i = st.first_frame; i <= st.last_frame; ++i) {
@@ -574,12 +574,12 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   const fs::path dir(run_dir);
   if (!fs::is_directory(dir)) throw std::runtime_error(run_dir + ": not a directory");
   io::Poses gt = io::ReadKittiPoses(gt_path);
-  eval::Json j = eval::Json::Object();
+  eval::Json j = eval::Json::object();
   // First in metrics.json and in cogmap-report's output; filled once everything is scored.
-  j["summary"] = eval::Json::Object();
+  j["summary"] = eval::Json::object();
   j["run"] = run_dir;
   j["gt"] = gt_path;
-  eval::Json missing = eval::Json::Array();
+  eval::Json missing = eval::Json::array();
   const auto has = [&](const char* name) {
     const bool ok = fs::exists(dir / name);
     if (!ok) missing.push_back(name);
@@ -619,9 +619,9 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   jl["correct"] = ls.correct;
   jl["incorrect"] = ls.total - ls.correct;
   jl["correct_within_m"] = o.loop_correct_m;
-  eval::Json wrong = eval::Json::Array();
+  eval::Json wrong = eval::Json::array();
   for (const auto& [e, d] : ls.incorrect) {
-    eval::Json w = eval::Json::Object();
+    eval::Json w = eval::Json::object();
     w["frame"] = e.frame;
     w["matched_frame"] = e.matched_frame;
     w["gt_distance_m"] = d;
@@ -673,9 +673,9 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   jr["stretches_closed"] = rs.closed_stretches();
   jr["stretches_closed_fraction"] =
       rs.stretches() ? static_cast<double>(rs.closed_stretches()) / rs.stretches() : 0.0;
-  eval::Json list = eval::Json::Array();
+  eval::Json list = eval::Json::array();
   for (const RevisitStretch& st : rs.stretch_list) {
-    eval::Json e = eval::Json::Object();
+    eval::Json e = eval::Json::object();
     e["frames"] = std::to_string(st.first_frame) + "-" + std::to_string(st.last_frame);
     e["revisits_frames"] =
         std::to_string(st.first_revisited) + "-" + std::to_string(st.last_revisited);
@@ -704,7 +704,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   if (o.figures) {
     const fs::path out = dir / "report";
     fs::create_directories(out);
-    eval::Json figs = eval::Json::Array();
+    eval::Json figs = eval::Json::array();
     const auto save = [&](const std::string& name) {
       figs.push_back(name);
       return (out / name).string();
@@ -760,7 +760,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   }
   std::ofstream mj(dir / "metrics.json");
   if (!mj) throw std::runtime_error((dir / "metrics.json").string() + ": cannot write");
-  mj << j.Dump(2) << "\n";
+  mj << eval::DumpJson(j) << "\n";
   return j;
 }
 

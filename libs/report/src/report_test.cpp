@@ -236,7 +236,8 @@ TEST_F(MetricReportTest, SummaryComesFirstWithTheMetricScores) {
   MakeMetricRun();
   ReportOptions o;
   o.figures = false;
-  const std::string s = WriteRunReport(dir_.string(), (dir_ / "gt.txt").string(), o).Dump(2);
+  const std::string s =
+      eval::DumpJson(WriteRunReport(dir_.string(), (dir_ / "gt.txt").string(), o));
   EXPECT_EQ(s.find("\"summary\""), s.find('"')) << s;  // the first key
   EXPECT_LT(s.find("\"summary\""), s.find("\"run\""));
   const io::Poses gt = io::ReadKittiPoses((dir_ / "gt.txt").string());
@@ -270,7 +271,8 @@ TEST_F(MetricReportTest, OldFilesLeaveTheMetricPartsOut) {
                                                   "8,2,5,1\n";
   ReportOptions o;
   o.figures = false;
-  const std::string s = WriteRunReport(dir_.string(), (dir_ / "gt.txt").string(), o).Dump(2);
+  const std::string s =
+      eval::DumpJson(WriteRunReport(dir_.string(), (dir_ / "gt.txt").string(), o));
   EXPECT_EQ(s.find("\"loop_links\""), std::string::npos);
   EXPECT_NE(s.find("\"hd_injections\""), std::string::npos);
 }

@@ -1,10 +1,7 @@
 #include "cogmap/viz/server.h"
 
+#include <cogmap/eval/json.h>
 #include <httplib.h>
-
-#include <cmath>
-#include <iomanip>
-#include <sstream>
 
 #include "cogmap/viz/page.h"
 #include "cogmap/viz/panels.h"
@@ -18,97 +15,68 @@ double Age(Clock::time_point t, Clock::time_point now) {
   return t == Clock::time_point{} ? -1.0 : std::chrono::duration<double>(now - t).count();
 }
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-// JSON has no NaN/Inf.
-std::string Num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(6) << v;
-  return os.str();
-}
-
+// JSON has no NaN/Inf: eval::DumpJson writes them as null.
 template <typename T>
-std::string TopicJson(const Latest<T>& l, Clock::time_point now) {
-  std::ostringstream os;
-  os << "{\"frame\": " << (l.sample ? static_cast<long long>(l.sample->header().frame_seq()) : -1)
-     << ", \"updates\": " << l.updates << ", \"gaps\": " << l.gaps
-     << ", \"age_s\": " << Num(Age(l.at, now)) << "}";
-  return os.str();
+eval::Json TopicJson(const Latest<T>& l, Clock::time_point now) {
+  return {{"frame", l.sample ? static_cast<long long>(l.sample->header().frame_seq()) : -1},
+          {"updates", l.updates},
+          {"gaps", l.gaps},
+          {"age_s", Age(l.at, now)}};
 }
 
-std::string Bool(bool b) { return b ? "true" : "false"; }
-
-void Readouts(const Snapshot& s, int top_units, std::ostringstream& os) {
-  os << ",\n \"odometry\": ";
+void Readouts(const Snapshot& s, int top_units, eval::Json* j) {
+  eval::Json& out = *j;
+  out["odometry"] = nullptr;
   if (const auto* o = s.odometry.sample.get()) {
-    os << "{\"v\": " << Num(o->v()) << ", \"omega\": " << Num(o->omega())
-       << ", \"status\": " << int(o->status()) << ", \"quality\": " << Num(o->quality())
-       << ", \"oracle\": " << Bool(o->oracle()) << "}";
-  } else {
-    os << "null";
+    out["odometry"] = {{"v", o->v()},
+                       {"omega", o->omega()},
+                       {"status", int(o->status())},
+                       {"quality", o->quality()},
+                       {"oracle", o->oracle()}};
   }
-  os << ",\n \"view\": ";
+  out["view"] = nullptr;
   if (const auto* v = s.view.sample.get()) {
-    os << "{\"view_id\": " << v->view_id() << ", \"novel\": " << Bool(v->novel())
-       << ", \"score\": " << Num(v->score()) << ", \"valid\": " << Bool(v->valid()) << "}";
-  } else {
-    os << "null";
+    out["view"] = {{"view_id", v->view_id()},
+                   {"novel", v->novel()},
+                   {"score", v->score()},
+                   {"valid", v->valid()}};
   }
-  os << ",\n \"hd\": ";
+  out["hd"] = nullptr;
   if (const auto* h = s.hd.sample.get()) {
-    os << "{\"heading\": " << Num(h->heading()) << ", \"omega\": " << Num(h->omega())
-       << ", \"calibrated\": " << Bool(h->calibrated()) << "}";
-  } else {
-    os << "null";
+    out["hd"] = {{"heading", h->heading()}, {"omega", h->omega()}, {"calibrated", h->calibrated()}};
   }
-  os << ",\n \"grid\": [";
-  for (std::size_t m = 0; m < s.grid.size(); ++m) {
-    const auto* g = s.grid[m].sample.get();
-    os << (m ? ", " : "");
+  eval::Json grid = eval::Json::array();
+  for (const auto& latest : s.grid) {
+    const auto* g = latest.sample.get();
     if (!g) {
-      os << "null";
+      grid.push_back(nullptr);
       continue;
     }
     const auto peak = PeakVelocitySlice(*g);
-    os << "{\"phase_x\": " << Num(g->phase_x()) << ", \"phase_y\": " << Num(g->phase_y())
-       << ", \"calibrated\": " << Bool(g->calibrated()) << ", \"peak_slice\": [" << peak.first
-       << ", " << peak.second << "]}";
+    grid.push_back({{"phase_x", g->phase_x()},
+                    {"phase_y", g->phase_y()},
+                    {"calibrated", g->calibrated()},
+                    {"peak_slice", {peak.first, peak.second}}});
   }
-  os << "],\n \"place\": ";
+  out["grid"] = std::move(grid);
+  out["place"] = nullptr;
   if (const auto* p = s.place.sample.get()) {
-    os << "{\"active\": " << p->ids().size() << ", \"sparsity\": " << Num(p->sparsity())
-       << ", \"impl\": \"" << Escape(p->impl()) << "\", \"top\": [";
-    const auto top = TopUnits(*p, top_units);
-    for (std::size_t i = 0; i < top.size(); ++i)
-      os << (i ? ", " : "") << "[" << top[i].first << ", " << Num(top[i].second) << "]";
-    os << "]}";
-  } else {
-    os << "null";
+    eval::Json top = eval::Json::array();
+    for (const auto& [unit, rate] : TopUnits(*p, top_units)) top.push_back({unit, rate});
+    out["place"] = {{"active", p->ids().size()},
+                    {"sparsity", p->sparsity()},
+                    {"impl", p->impl()},
+                    {"top", std::move(top)}};
   }
-  os << ",\n \"map\": ";
+  out["map"] = nullptr;
   if (const auto* m = s.map.sample.get()) {
-    os << "{\"vertices\": " << m->vertices().size() << ", \"links\": " << m->links().size()
-       << ", \"loops\": " << m->loops().size() << ", \"current_vertex\": " << m->current_vertex()
-       << ", \"x\": " << Num(m->x()) << ", \"y\": " << Num(m->y())
-       << ", \"theta\": " << Num(m->theta()) << "}";
-  } else {
-    os << "null";
+    out["map"] = {{"vertices", m->vertices().size()},
+                  {"links", m->links().size()},
+                  {"loops", m->loops().size()},
+                  {"current_vertex", m->current_vertex()},
+                  {"x", m->x()},
+                  {"y", m->y()},
+                  {"theta", m->theta()}};
   }
 }
 
@@ -164,50 +132,53 @@ std::string VizServer::StateJson() {
   polls_.Tick();
   const Snapshot s = state_->Get();
   const auto now = Clock::now();
-  std::ostringstream os;
-  os << "{\"uptime_s\": " << Num(Age(start_, now)) << ",\n \"topics\": {";
-  os << "\"stereo\": " << TopicJson(s.stereo, now)
-     << ", \"odometry\": " << TopicJson(s.odometry, now) << ", \"view\": " << TopicJson(s.view, now)
-     << ", \"hd\": " << TopicJson(s.hd, now);
-  for (std::size_t m = 0; m < s.grid.size(); ++m)
-    os << ", \"grid" << m << "\": " << TopicJson(s.grid[m], now);
-  os << ", \"place\": " << TopicJson(s.place, now) << ", \"map\": " << TopicJson(s.map, now)
-     << ", \"done\": " << TopicJson(s.done, now) << "}";
-  Readouts(s, options_.top_units, os);
-  os << ",\n \"health\": {";
-  bool first = true;
+  eval::Json j = eval::Json::object();
+  j["uptime_s"] = Age(start_, now);
+  eval::Json& topics = j["topics"];
+  topics["stereo"] = TopicJson(s.stereo, now);
+  topics["odometry"] = TopicJson(s.odometry, now);
+  topics["view"] = TopicJson(s.view, now);
+  topics["hd"] = TopicJson(s.hd, now);
+  for (std::size_t m = 0; m < s.grid.size(); ++m) {
+    topics["grid" + std::to_string(m)] = TopicJson(s.grid[m], now);
+  }
+  topics["place"] = TopicJson(s.place, now);
+  topics["map"] = TopicJson(s.map, now);
+  topics["done"] = TopicJson(s.done, now);
+  Readouts(s, options_.top_units, &j);
+  eval::Json& health = j["health"] = eval::Json::object();
   for (const auto& [source, seen] : s.health) {
     const auto& h = seen.health;
-    os << (first ? "" : ",\n  ") << "\"" << Escape(source) << "\": {\"state\": \""
-       << Escape(h.state()) << "\", \"frames_processed\": " << h.frames_processed()
-       << ", \"last_frame\": " << h.last_frame() << ", \"frames_dropped\": " << h.frames_dropped()
-       << ", \"bad_messages\": " << h.bad_messages()
-       << ", \"step_ms_p50\": " << Num(h.step_ms_p50())
-       << ", \"step_ms_p99\": " << Num(h.step_ms_p99()) << ", \"age_s\": " << Num(Age(seen.at, now))
-       << "}";
-    first = false;
+    health[source] = {{"state", h.state()},
+                      {"frames_processed", h.frames_processed()},
+                      {"last_frame", h.last_frame()},
+                      {"frames_dropped", h.frames_dropped()},
+                      {"bad_messages", h.bad_messages()},
+                      {"step_ms_p50", h.step_ms_p50()},
+                      {"step_ms_p99", h.step_ms_p99()},
+                      {"age_s", Age(seen.at, now)}};
   }
-  os << "},\n \"viewer\": {\"bad_messages\": " << s.bad_messages
-     << ", \"polls_per_s\": " << Num(polls_.PerSecond()) << "}}\n";
-  return os.str();
+  j["viewer"] = {{"bad_messages", s.bad_messages}, {"polls_per_s", polls_.PerSecond()}};
+  return eval::DumpJson(j, -1) + "\n";
 }
 
 std::string VizServer::StatsJson() const {
-  std::ostringstream os;
-  os << "{\"polls_per_s\": " << Num(polls_.PerSecond()) << ", \"polls\": " << polls_.total()
-     << ", \"images_per_s\": " << Num(images_.PerSecond()) << ", \"images\": " << images_.total()
-     << ", \"renders_per_s\": " << Num(renders_.PerSecond())
-     << ", \"renders\": " << renders_.total();
+  eval::Json j = {{"polls_per_s", polls_.PerSecond()},     {"polls", polls_.total()},
+                  {"images_per_s", images_.PerSecond()},   {"images", images_.total()},
+                  {"renders_per_s", renders_.PerSecond()}, {"renders", renders_.total()}};
   std::lock_guard<std::mutex> lock(report_mutex_);
-  os << ", \"client_age_s\": " << Num(Age(report_at_, Clock::now()))
-     << ", \"client\": " << (report_.empty() ? "null" : report_) << "}\n";
-  return os.str();
+  j["client_age_s"] = Age(report_at_, Clock::now());
+  j["client"] = report_;
+  return eval::DumpJson(j, -1) + "\n";
 }
 
-void VizServer::SetClientReport(std::string json) {
+bool VizServer::SetClientReport(const std::string& json) {
+  eval::Json report = eval::Json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!report.is_object()) return false;
   std::lock_guard<std::mutex> lock(report_mutex_);
-  report_ = std::move(json);
+  report_ = std::move(report);
   report_at_ = Clock::now();
+  return true;
 }
 
 std::optional<std::shared_ptr<const std::vector<unsigned char>>> VizServer::Panel(
@@ -272,13 +243,11 @@ void VizServer::Routes() {
     res.set_content(StatsJson(), "application/json");
   });
   h.Post("/api/report", [this](const httplib::Request& req, httplib::Response& res) {
-    // Kept verbatim for /api/stats: only something shaped like a JSON object.
-    const auto& b = req.body;
-    if (b.size() < 2 || b.front() != '{' || b.back() != '}') {
+    // Kept for /api/stats: only a JSON object.
+    if (!SetClientReport(req.body)) {
       res.status = 400;
       return;
     }
-    SetClientReport(b);
     res.set_content("{}", "application/json");
   });
   // /panel/<name>: PNG, except the camera (JPEG).

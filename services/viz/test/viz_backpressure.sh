@@ -72,8 +72,8 @@ for i in $(seq "$N"); do
     stats=$(body /api/stats)
     cpu=$(awk -v hz="$(getconf CLK_TCK)" '{ printf "%.2f", ($14 + $15) / hz }' "/proc/$VIZ/stat")
     echo "$mode$i: $(fps "$mode$i") frames/s; viewer CPU ${cpu} s, served \
-$(echo "$stats" | grep -o '"images": [0-9]*' | sed 's/.*: //') images, \
-$(echo "$stats" | grep -o '"polls": [0-9]*' | sed 's/.*: //') state polls"
+$(echo "$stats" | grep -o '"images": *[0-9]*' | sed 's/.*: *//') images, \
+$(echo "$stats" | grep -o '"polls": *[0-9]*' | sed 's/.*: *//') state polls"
     [ -n "$CHROME" ] && kill $CHROME && wait $CHROME 2>/dev/null
     exec 6<&- 7<&-
     kill $VIZ

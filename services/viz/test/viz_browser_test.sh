@@ -55,7 +55,7 @@ http_get() {
 }
 # Value of "key": NUMBER in JSON text on stdin (first occurrence).
 num() { grep -o "\"$1\": *-\?[0-9.]*" | head -1 | sed 's/.*: *//'; }
-done_frame() { http_get /api/state | grep -o '"done": {[^}]*}' | num frame; }
+done_frame() { http_get /api/state | grep -o '"done": *{[^}]*}' | num frame; }
 
 echo "== rendering $FRAMES frames of the synthetic city (620x188)"
 cat >"$DIR/calib_half.txt" <<'EOF'
@@ -128,7 +128,7 @@ echo "$STATS_A" >"$DIR/stats_a.json"
 echo "$STATS" >"$DIR/stats.json"
 echo "server stats: $STATS"
 # Rates between the page's two reports, on the page's own clock (performance.now).
-cval() { echo "$1" | grep -o '"client": .*' | grep -o "\"$2\":-\?[0-9.]*" | head -1 | sed 's/.*://'; }
+cval() { echo "$1" | grep -o '"client": *.*' | grep -o "\"$2\":-\?[0-9.]*" | head -1 | sed 's/.*://'; }
 rate() { awk -v a="$1" -v b="$2" -v ta="$3" -v tb="$4" 'BEGIN { printf "%.2f", (b - a) * 1000 / (tb - ta) }'; }
 ta=$(cval "$STATS_A" t)
 tb=$(cval "$STATS" t)
@@ -192,7 +192,7 @@ exec 6<&- 7<&-
 echo "with viewer: $(fps viz) frames/s (reference $(fps ref))"
 ticks=$(awk '{ print $14 + $15 }' "/proc/$VIZ/stat")
 echo "viewer CPU time over the run: $(awk "BEGIN { print $ticks / $(getconf CLK_TCK) }") s"
-gaps=$(http_get /api/state | grep -o '"gaps": [0-9]*' | awk '{ s += $2 } END { print s }')
+gaps=$(http_get /api/state | grep -o '"gaps": *[0-9]*' | sed 's/.*: *//' | awk '{ s += $1 } END { print s }')
 echo "samples the viewer skipped (best effort): $gaps"
 for f in vo_poses.txt map_poses.txt loops.csv trace.csv codes.csv; do
   cmp -s "$DIR/ref/$f" "$DIR/viz/$f" || fail "$f differs with the viewer attached"

@@ -123,7 +123,10 @@ TEST(LiveState, KeepsTheLatestAndCountsSkippedFrames) {
 TEST(VizServer, StateJsonAndPanelCache) {
   LiveState s;
   VizServer server(&s, {});
-  EXPECT_NE(server.StateJson().find("\"hd\": {\"frame\": -1, \"updates\": 0"), std::string::npos);
+  const eval::Json empty = eval::Json::parse(server.StateJson());
+  EXPECT_EQ(empty["topics"]["hd"]["frame"], -1);
+  EXPECT_EQ(empty["topics"]["hd"]["updates"], 0);
+  EXPECT_TRUE(empty["hd"].is_null());
   EXPECT_FALSE(server.Panel("hd").has_value()) << "no data yet";
   EXPECT_FALSE(server.Panel("nonsense").has_value());
 
@@ -134,8 +137,9 @@ TEST(VizServer, StateJsonAndPanelCache) {
   hd->activity(std::vector<float>(36 * 5, 0.0f));
   hd->activity()[7] = 1.0f;
   s.Put(std::shared_ptr<const msg::HdState>(hd));
-  const std::string json = server.StateJson();
-  EXPECT_NE(json.find("\"hd\": {\"frame\": 42, \"updates\": 1"), std::string::npos) << json;
+  const eval::Json json = eval::Json::parse(server.StateJson());
+  EXPECT_EQ(json["topics"]["hd"]["frame"], 42) << json;
+  EXPECT_EQ(json["topics"]["hd"]["updates"], 1) << json;
 
   const auto a = server.Panel("hd"), b = server.Panel("hd");
   ASSERT_TRUE(a && b);
@@ -146,7 +150,7 @@ TEST(VizServer, StateJsonAndPanelCache) {
   EXPECT_GT(png.at<cv::Vec3b>(1, 7)[2], 100) << "the active cell (nu 0, theta 7) is red";
   s.Put(std::shared_ptr<const msg::HdState>(std::make_shared<msg::HdState>(*hd)));
   EXPECT_NE(server.Panel("hd")->get(), a->get()) << "new sample: redrawn";
-  EXPECT_NE(server.StatsJson().find("\"renders\": 2"), std::string::npos) << server.StatsJson();
+  EXPECT_EQ(eval::Json::parse(server.StatsJson())["renders"], 2) << server.StatsJson();
 }
 
 TEST(VizServer, ServesPageStateAndPanelsOverHttp) {
@@ -165,7 +169,9 @@ TEST(VizServer, ServesPageStateAndPanelsOverHttp) {
   }
   const auto state = client.Get("/api/state");
   ASSERT_TRUE(state);
-  EXPECT_NE(state->body.find("\"grid1\": {\"frame\": 3, \"updates\": 1"), std::string::npos);
+  const eval::Json state_json = eval::Json::parse(state->body);
+  EXPECT_EQ(state_json["topics"]["grid1"]["frame"], 3) << state->body;
+  EXPECT_EQ(state_json["topics"]["grid1"]["updates"], 1) << state->body;
   const auto png = client.Get("/panel/grid1_conj?v=1");
   ASSERT_TRUE(png);
   EXPECT_EQ(png->status, 200);
@@ -173,9 +179,13 @@ TEST(VizServer, ServesPageStateAndPanelsOverHttp) {
   EXPECT_EQ(client.Get("/panel/grid0")->status, 404);
   const auto bad = client.Post("/api/report", "not json", "application/json");
   EXPECT_EQ(bad->status, 400);
-  ASSERT_TRUE(client.Post("/api/report", "{\"polls_per_s\": 9}", "application/json"));
-  EXPECT_NE(client.Get("/api/stats")->body.find("\"client\": {\"polls_per_s\": 9}"),
-            std::string::npos);
+  EXPECT_EQ(client.Post("/api/report", "{\"broken\": ", "application/json")->status, 400);
+  EXPECT_TRUE(eval::Json::parse(client.Get("/api/stats")->body)["client"].is_null());
+  ASSERT_TRUE(client.Post("/api/report", "{\"polls_per_s\": 9, \"name\": \"a \\\"b\\\"\"}",
+                          "application/json"));
+  const eval::Json stats = eval::Json::parse(client.Get("/api/stats")->body);
+  EXPECT_EQ(stats["client"]["polls_per_s"], 9);
+  EXPECT_EQ(stats["client"]["name"], "a \"b\"");
   server.Stop();
   serve.join();
 }

@@ -2,6 +2,8 @@
 // The viewer's HTTP side: the page, /api/state (JSON of what arrived), /panel/<name> (drawn
 // on request from the latest sample, cached per sample), /api/report (the page posts what it
 // shows and its own update rate) and /api/stats (server-side request rates + that report).
+#include <cogmap/eval/json.h>
+
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -64,7 +66,8 @@ class VizServer {
   // The panel's image (PNG; the camera JPEG) from the latest sample; nullopt for an unknown name
   // or no data yet.
   std::optional<std::shared_ptr<const std::vector<unsigned char>>> Panel(const std::string& name);
-  void SetClientReport(std::string json);
+  // The page's report for /api/stats; false (and ignored) unless it is a JSON object.
+  bool SetClientReport(const std::string& json);
 
  private:
   struct Cached {
@@ -80,7 +83,7 @@ class VizServer {
   std::map<std::string, Cached> cache_;
   RateMeter polls_, images_, renders_;
   mutable std::mutex report_mutex_;
-  std::string report_;
+  eval::Json report_;  ///< null until the page reports
   std::chrono::steady_clock::time_point report_at_{};
   const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
