@@ -57,6 +57,10 @@ foreach(dir ${COGMAP_LIB_DIRS})
     add_subdirectory(${dir})
   endif()
 endforeach()
+# The evidence tools need several regions' libraries: after all of them, in full builds only.
+if(NOT COGMAP_ONLY)
+  add_subdirectory(tools/evidence)
+endif()
 if(COGMAP_BUILD_SERVICES)
   add_subdirectory(idl)
   add_subdirectory(libs/transport)
@@ -80,6 +84,7 @@ endif()
 file(GLOB_RECURSE COGMAP_FORMAT_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_SOURCE_DIR}/libs/*.cpp ${CMAKE_SOURCE_DIR}/libs/*.h
   ${CMAKE_SOURCE_DIR}/services/*.cpp ${CMAKE_SOURCE_DIR}/services/*.h
+  ${CMAKE_SOURCE_DIR}/tools/*.cpp ${CMAKE_SOURCE_DIR}/tools/*.h
   ${CMAKE_SOURCE_DIR}/tests/*.cpp ${CMAKE_SOURCE_DIR}/tests/*.h)
 find_program(CLANG_FORMAT clang-format)
 if(CLANG_FORMAT)

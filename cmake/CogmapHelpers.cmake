@@ -11,6 +11,15 @@ function(cogmap_library)
   set_target_properties(${A_NAME} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
+# cogmap_internal_headers(NAME name LIBRARY lib): the narrow headers in libs/<x>/src (hooks for
+# evidence tools, benchmarks and tests; not the library's contract) as a target of their own.
+function(cogmap_internal_headers)
+  cmake_parse_arguments(A "" "NAME;LIBRARY" "" ${ARGN})
+  add_library(${A_NAME} INTERFACE)
+  target_include_directories(${A_NAME} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(${A_NAME} INTERFACE ${A_LIBRARY})
+endfunction()
+
 # cogmap_test(NAME name SOURCES ... DEPS ...): a gtest binary registered with ctest.
 function(cogmap_test)
   if(NOT COGMAP_BUILD_TESTS)

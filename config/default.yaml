@@ -4,7 +4,7 @@
 
 vo:
   # cogmap-vo: direct sparse stereo visual odometry (after Stereo DSO). Every option is listed.
-  # Evidence quoted below was measured with build-vo/bin/vo_run on the real KITTI 06 clip
+  # Evidence quoted below was measured with build-vo/bin/cogmap-vo-run on the real KITTI 06 clip
   # (../shared/data/kitti/images/KITTI_sequence_1, 51 frames, 59.9 m) unless stated otherwise.
 
   # Image pyramid depth: 1226x370 -> 153x46 at level 3. With 4 levels and the constant-velocity
@@ -30,7 +30,7 @@ vo:
     # Sub-pixel refinement. parabola (through the three integer SSD costs) "pixel-locks": on the
     # real 06 clip the mean |disparity - round(disparity)| of the keyframe points is 0.217 (0.25
     # when unbiased); affine (Gauss-Newton on the disparity, patch gain/offset solved per step,
-    # half the shift on each image) gives 0.255. Measured (vo_run, end drift | path length ratio):
+    # half the shift on each image) gives 0.255. Measured (cogmap-vo-run, end drift | path length ratio):
     #   real 06 clip 51 frames    parabola 0.919 % | 1.00322    affine 0.893 % | 1.00228
     #   synth 00 full res 0-499   parabola t_err 0.119 %        affine t_err 0.114 %
     #   synth highway 620x188     parabola t_err 0.250 %        affine t_err 0.335 % (clean)
@@ -85,7 +85,7 @@ vo:
   # and the oldest keyframe and its points are dropped when the window is full. No Schur
   # marginalisation prior is kept, so nothing goes inconsistent after relinearisation (DSO needs
   # first-estimate Jacobians for that). Measured (real clip 51 frames | synthetic 00, 230 frames,
-  # 160 m: end drift, devkit t_err, r_err, user CPU seconds of vo_run incl. PNG decoding):
+  # 160 m: end drift, devkit t_err, r_err, user CPU seconds of cogmap-vo-run incl. PNG decoding):
   #   window off           0.99 % | 0.139 %, 0.108 %, 0.131 deg/100m | 1.2 s, 5.0 s
   #   size 4, fixed 1      0.89 % | 0.087 %, 0.118 %, 0.108 deg/100m | 1.7 s, 6.3 s
   #   size 6, fixed 1      0.90 % | 0.040 %, 0.075 %, 0.087 deg/100m | 2.3 s, 8.5 s   <- chosen
@@ -115,7 +115,7 @@ oracle:
 localview:
   # cogmap-localview: local view cells (paper: "Calibration from Local View Cells").
   # Every key of cogmap::localview::LocalViewOptions, with its default. Evidence for the choices
-  # the paper leaves open is in libs/localview/README.md (numbers from localview_evidence and the
+  # the paper leaves open is in libs/localview/README.md (numbers from cogmap-evidence-localview and the
   # unit tests on the real KITTI 06 clip and the synthetic KITTI 00 world).
 
   # Crop of the left image, as fractions of its size. The bottom 35 % is mostly road surface just
@@ -161,7 +161,7 @@ localview:
   vshift_candidates: 32
 
   # A template re-activates when its mean absolute difference (0..1) is below this.
-  # Synthetic KITTI 00 world (data/synth00, all 4541 half-res frames, localview_evidence):
+  # Synthetic KITTI 00 world (data/synth00, all 4541 half-res frames, cogmap-evidence-localview):
   #   --pr-curve (single frame, every threshold from one run): precision >= 99.5 % up to 0.0819
   #   (recall 73.0 %) with max_vshift 1; 0.0830 / 56.0 % without the vertical search.
   #   Full runs: 0.080 -> 658/659 correct (99.85 %); 0.082 -> 666/668 (99.70 %). The one wrong
@@ -170,7 +170,7 @@ localview:
   match_threshold: 0.080
 
   # Ratio test: the best template must also score below ratio * second_score (the best other
-  # place). 1.0 = off. The built-in city has look-alike streets: localview_evidence on the
+  # place). 1.0 = off. The built-in city has look-alike streets: cogmap-evidence-localview on the
   # half-res city (3551 frames, threshold 0.080, no sequence test): ratio 1.0 -> 91.8 % correct
   # (438/477), 0.9 -> 93.9 %, 0.8 -> 99.77 % (426/427, same-direction recall 78.9 %); on
   # synthetic 00 (4541 frames) 0.8 -> 100 % (645/645), recall 70.7 %.
@@ -190,7 +190,7 @@ localview:
   # current frame: the car rarely drives a street at the same speed twice), score a mean below
   # sequence_threshold. Averaging over the sequence cuts the frame-to-frame noise of the scores,
   # so it accepts frames above match_threshold without admitting look-alike places.
-  # Synthetic 00, all 4541 frames, match_threshold 0.080 (localview_evidence --seq-thresholds):
+  # Synthetic 00, all 4541 frames, match_threshold 0.080 (cogmap-evidence-localview --seq-thresholds):
   #   off: 658/659 correct, recall 72.2 %;  0.086: 702/703 correct (99.86 %), recall 77.0 %.
   # Without the vertical search (earlier run, threshold 0.085): 0.085 -> recall 57.4 -> 60.3 %,
   # 0.090 -> 62.4 % at the same 5 wrong, 0.095 -> 90 % precision (look-alike streets match as
@@ -248,7 +248,7 @@ hd:
   # Paper: "HD-by-Velocity Cell Model" (sparse-spatial-codes.tex). The paper fixes tau, the form
   # of J, f, u(V), I_nu and the readouts; the constants it leaves open start from
   # /work/shared/notes/attractor-parameters.md and were re-measured with
-  #   build-hd/bin/hd_evidence            (sections named [..] below; synthetic unless "KITTI")
+  #   build/bin/cogmap-evidence-hd        (sections named [..] below; synthetic unless "KITTI")
   #   build-hd/tests/hd_test              (unit tests)
   # KITTI numbers: oracle odometry from poses/00.txt, frames 0-999, no noise, no calibration.
 
@@ -304,7 +304,7 @@ grid:
   # Paper-fixed: 20x20 spatial x 7x7 velocity units per module, k = 2, tau = 10 ms, gains x1.4.
   # The constants the paper leaves open start from notes/attractor-parameters.md and were
   # re-measured on this C++ implementation (float, folded-FFT operator) with the commands named.
-  # "grid_test" = build-grid/tests/grid_test; "evidence" = build-grid/bin/grid_evidence.
+  # "grid_test" = build-grid/tests/grid_test; "evidence" = build/bin/cogmap-evidence-grid.
 
   n_theta: 20          # paper: 400 grid cells per module
   n_nu: 7              # paper: 7x7 velocity units; nu = linspace(-L_t, L_t, 7)
@@ -378,7 +378,7 @@ grid:
 dg:
   # Model dentate gyrus (cogmap-dg, libs/dg): 3 grid sheets (N = 1200) -> sparse place code (M = 6400).
   # Paper: "Model from Grid Cells to Dentate Gyrus Granule Cells". Evidence numbers below come from
-  # `dg_evidence` on idealised grid sheets along the ground truth of KITTI 00 (4541 frames); see
+  # `cogmap-evidence-dg` on idealised grid sheets along the ground truth of KITTI 00 (4541 frames); see
   # docs/dg_evidence.md (and docs/dg_evidence_realgrid.md for the libs/grid modules under oracle
   # odometry). Overlap = |A n B| / sqrt(|A| |B|) of the active sets; revisit = nearest frame >= 300
   # frames earlier within 3 m; far = uniformly drawn frame pairs >= 20 m apart.

@@ -1,6 +1,6 @@
 # Model dentate gyrus (cogmap-dg, libs/dg): 3 grid sheets (N = 1200) -> sparse place code (M = 6400).
 # Paper: "Model from Grid Cells to Dentate Gyrus Granule Cells". Evidence numbers below come from
-# `dg_evidence` on idealised grid sheets along the ground truth of KITTI 00 (4541 frames); see
+# `cogmap-evidence-dg` on idealised grid sheets along the ground truth of KITTI 00 (4541 frames); see
 # docs/dg_evidence.md (and docs/dg_evidence_realgrid.md for the libs/grid modules under oracle
 # odometry). Overlap = |A n B| / sqrt(|A| |B|) of the active sets; revisit = nearest frame >= 300
 # frames earlier within 3 m; far = uniformly drawn frame pairs >= 20 m apart.

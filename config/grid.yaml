@@ -2,7 +2,7 @@
 # Paper-fixed: 20x20 spatial x 7x7 velocity units per module, k = 2, tau = 10 ms, gains x1.4.
 # The constants the paper leaves open start from notes/attractor-parameters.md and were
 # re-measured on this C++ implementation (float, folded-FFT operator) with the commands named.
-# "grid_test" = build-grid/tests/grid_test; "evidence" = build-grid/bin/grid_evidence.
+# "grid_test" = build-grid/tests/grid_test; "evidence" = build/bin/cogmap-evidence-grid.
 
 n_theta: 20          # paper: 400 grid cells per module
 n_nu: 7              # paper: 7x7 velocity units; nu = linspace(-L_t, L_t, 7)

@@ -2,7 +2,7 @@
 # Paper: "HD-by-Velocity Cell Model" (sparse-spatial-codes.tex). The paper fixes tau, the form
 # of J, f, u(V), I_nu and the readouts; the constants it leaves open start from
 # /work/shared/notes/attractor-parameters.md and were re-measured with
-#   build-hd/bin/hd_evidence            (sections named [..] below; synthetic unless "KITTI")
+#   build/bin/cogmap-evidence-hd        (sections named [..] below; synthetic unless "KITTI")
 #   build-hd/tests/hd_test              (unit tests)
 # KITTI numbers: oracle odometry from poses/00.txt, frames 0-999, no noise, no calibration.
 

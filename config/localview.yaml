@@ -1,6 +1,6 @@
 # cogmap-localview: local view cells (paper: "Calibration from Local View Cells").
 # Every key of cogmap::localview::LocalViewOptions, with its default. Evidence for the choices
-# the paper leaves open is in libs/localview/README.md (numbers from localview_evidence and the
+# the paper leaves open is in libs/localview/README.md (numbers from cogmap-evidence-localview and the
 # unit tests on the real KITTI 06 clip and the synthetic KITTI 00 world).
 
 # Crop of the left image, as fractions of its size. The bottom 35 % is mostly road surface just
@@ -46,7 +46,7 @@ max_vshift: 1
 vshift_candidates: 32
 
 # A template re-activates when its mean absolute difference (0..1) is below this.
-# Synthetic KITTI 00 world (data/synth00, all 4541 half-res frames, localview_evidence):
+# Synthetic KITTI 00 world (data/synth00, all 4541 half-res frames, cogmap-evidence-localview):
 #   --pr-curve (single frame, every threshold from one run): precision >= 99.5 % up to 0.0819
 #   (recall 73.0 %) with max_vshift 1; 0.0830 / 56.0 % without the vertical search.
 #   Full runs: 0.080 -> 658/659 correct (99.85 %); 0.082 -> 666/668 (99.70 %). The one wrong
@@ -55,7 +55,7 @@ vshift_candidates: 32
 match_threshold: 0.080
 
 # Ratio test: the best template must also score below ratio * second_score (the best other
-# place). 1.0 = off. The built-in city has look-alike streets: localview_evidence on the
+# place). 1.0 = off. The built-in city has look-alike streets: cogmap-evidence-localview on the
 # half-res city (3551 frames, threshold 0.080, no sequence test): ratio 1.0 -> 91.8 % correct
 # (438/477), 0.9 -> 93.9 %, 0.8 -> 99.77 % (426/427, same-direction recall 78.9 %); on
 # synthetic 00 (4541 frames) 0.8 -> 100 % (645/645), recall 70.7 %.
@@ -75,7 +75,7 @@ competitor_exclusion_frames: 50
 # current frame: the car rarely drives a street at the same speed twice), score a mean below
 # sequence_threshold. Averaging over the sequence cuts the frame-to-frame noise of the scores,
 # so it accepts frames above match_threshold without admitting look-alike places.
-# Synthetic 00, all 4541 frames, match_threshold 0.080 (localview_evidence --seq-thresholds):
+# Synthetic 00, all 4541 frames, match_threshold 0.080 (cogmap-evidence-localview --seq-thresholds):
 #   off: 658/659 correct, recall 72.2 %;  0.086: 702/703 correct (99.86 %), recall 77.0 %.
 # Without the vertical search (earlier run, threshold 0.085): 0.085 -> recall 57.4 -> 60.3 %,
 # 0.090 -> 62.4 % at the same 5 wrong, 0.095 -> 90 % precision (look-alike streets match as

@@ -1,5 +1,5 @@
 # cogmap-vo: direct sparse stereo visual odometry (after Stereo DSO). Every option is listed.
-# Evidence quoted below was measured with build-vo/bin/vo_run on the real KITTI 06 clip
+# Evidence quoted below was measured with build-vo/bin/cogmap-vo-run on the real KITTI 06 clip
 # (../shared/data/kitti/images/KITTI_sequence_1, 51 frames, 59.9 m) unless stated otherwise.
 
 # Image pyramid depth: 1226x370 -> 153x46 at level 3. With 4 levels and the constant-velocity
@@ -25,7 +25,7 @@ stereo:
   # Sub-pixel refinement. parabola (through the three integer SSD costs) "pixel-locks": on the
   # real 06 clip the mean |disparity - round(disparity)| of the keyframe points is 0.217 (0.25
   # when unbiased); affine (Gauss-Newton on the disparity, patch gain/offset solved per step,
-  # half the shift on each image) gives 0.255. Measured (vo_run, end drift | path length ratio):
+  # half the shift on each image) gives 0.255. Measured (cogmap-vo-run, end drift | path length ratio):
   #   real 06 clip 51 frames    parabola 0.919 % | 1.00322    affine 0.893 % | 1.00228
   #   synth 00 full res 0-499   parabola t_err 0.119 %        affine t_err 0.114 %
   #   synth highway 620x188     parabola t_err 0.250 %        affine t_err 0.335 % (clean)
@@ -80,7 +80,7 @@ input:
 # and the oldest keyframe and its points are dropped when the window is full. No Schur
 # marginalisation prior is kept, so nothing goes inconsistent after relinearisation (DSO needs
 # first-estimate Jacobians for that). Measured (real clip 51 frames | synthetic 00, 230 frames,
-# 160 m: end drift, devkit t_err, r_err, user CPU seconds of vo_run incl. PNG decoding):
+# 160 m: end drift, devkit t_err, r_err, user CPU seconds of cogmap-vo-run incl. PNG decoding):
 #   window off           0.99 % | 0.139 %, 0.108 %, 0.131 deg/100m | 1.2 s, 5.0 s
 #   size 4, fixed 1      0.89 % | 0.087 %, 0.118 %, 0.108 deg/100m | 1.7 s, 6.3 s
 #   size 6, fixed 1      0.90 % | 0.040 %, 0.075 %, 0.087 deg/100m | 2.3 s, 8.5 s   <- chosen

@@ -5,17 +5,10 @@ cogmap_library(NAME cogmap_localview
   opencv_features2d opencv_calib3d)
 # Generated headers must exist before our sources compile.
 add_dependencies(cogmap_localview cogmap_localview_proto)
+cogmap_internal_headers(NAME cogmap_localview_internal LIBRARY cogmap_localview)
 cogmap_test(NAME localview_test
   SOURCES src/local_view_cells_test.cpp src/view_template_test.cpp src/local_view_kitti_test.cpp
     src/view_geometry_test.cpp
   DEPS cogmap_localview cogmap_io)
-cogmap_benchmark(NAME bench_localview SOURCES src/local_view_bench.cpp DEPS cogmap_localview cogmap_io)
-cogmap_executable(NAME localview_evidence SOURCES src/localview_evidence.cpp
-  DEPS cogmap_localview cogmap_io CLI11::CLI11 opencv_imgcodecs)
-# End-to-end calibration evidence: needs the HD, grid, oracle and plot libraries.
-if(NOT COGMAP_ONLY OR ("hd" IN_LIST COGMAP_ONLY AND "grid" IN_LIST COGMAP_ONLY
-                       AND "oracle" IN_LIST COGMAP_ONLY AND "plot" IN_LIST COGMAP_ONLY))
-  cogmap_executable(NAME calib_evidence SOURCES src/calib_evidence.cpp
-    DEPS cogmap_localview cogmap_hd cogmap_grid cogmap_oracle cogmap_plot cogmap_io CLI11::CLI11
-    opencv_imgproc opencv_imgcodecs)
-endif()
+cogmap_benchmark(NAME bench_localview SOURCES src/local_view_bench.cpp
+  DEPS cogmap_localview_internal cogmap_io)

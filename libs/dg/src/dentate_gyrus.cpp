@@ -289,21 +289,6 @@ void DentateGyrus::DeserializeState(const std::string& bytes) {
   frames_ = s.frames();
 }
 
-double CodeOverlap(const PlaceCode& a, const PlaceCode& b) {
-  if (a.ids.empty() || b.ids.empty()) return 0.0;
-  std::size_t i = 0, j = 0, common = 0;
-  while (i < a.ids.size() && j < b.ids.size()) {
-    if (a.ids[i] < b.ids[j]) {
-      ++i;
-    } else if (b.ids[j] < a.ids[i]) {
-      ++j;
-    } else {
-      ++common, ++i, ++j;
-    }
-  }
-  return common / std::sqrt(static_cast<double>(a.ids.size()) * b.ids.size());
-}
-
 double RateCosine(const PlaceCode& a, const PlaceCode& b) {
   double dot = 0.0, na = 0.0, nb = 0.0;
   for (float r : a.rates) na += double(r) * r;

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "cogmap/config/reader.h"
+#include "cogmap/core/code_overlap.h"
 #include "cogmap/dg/ideal_grid.h"
 
 namespace cogmap::dg {
@@ -208,9 +209,9 @@ TEST(DentateGyrus, NearbyPlacesOverlapFarPlacesDoNot) {
     const PlaceCode here = StepAt(&dg, 50.0, 20.0);
     const PlaceCode near = StepAt(&dg, 50.7, 20.3);
     const PlaceCode far = StepAt(&dg, 187.0, -230.0);
-    EXPECT_GT(CodeOverlap(here, near), 0.5) << impl;
-    EXPECT_LT(CodeOverlap(here, far), 0.1) << impl;
-    EXPECT_DOUBLE_EQ(CodeOverlap(here, here), 1.0);
+    EXPECT_GT(CosineOverlap(here.ids, near.ids), 0.5) << impl;
+    EXPECT_LT(CosineOverlap(here.ids, far.ids), 0.1) << impl;
+    EXPECT_DOUBLE_EQ(CosineOverlap(here.ids, here.ids), 1.0);
     EXPECT_NEAR(RateCosine(here, here), 1.0, 1e-9);
   }
 }

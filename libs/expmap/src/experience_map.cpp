@@ -60,20 +60,6 @@ Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c) {
   return Eigen::Quaterniond(heading.transpose() * T_w_c.linear()).normalized();
 }
 
-double CodeOverlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
-  if (a.empty() || b.empty()) return 0.0;
-  std::size_t i = 0, j = 0, common = 0;
-  while (i < a.size() && j < b.size()) {
-    if (a[i] < b[j]) {
-      ++i;
-    } else if (b[j] < a[i]) {
-      ++j;
-    } else {
-      ++common, ++i, ++j;
-    }
-  }
-  return static_cast<double>(common) / static_cast<double>(std::max(a.size(), b.size()));
-}
 
 namespace {
 
@@ -177,7 +163,7 @@ std::uint32_t ExperienceMap::FollowKnownPath(const Pose2& pose, const PlaceCode&
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
     if (dist > best_dist ||
         std::fabs(WrapAngle(vx.pose.yaw - pose.yaw)) > options_.vertex_turn_rad ||
-        CodeOverlap(code.ids, vx.code) < options_.follow_overlap) {
+        MaxNormOverlap(code.ids, vx.code) < options_.follow_overlap) {
       continue;
     }
     best = *it;
@@ -332,7 +318,7 @@ void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
   const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||
                    std::fabs(offset_.yaw) > options_.vertex_turn_rad;
   const bool code_changed = static_cast<int>(code.ids.size()) >= options_.loop_min_active &&
-                            CodeOverlap(code.ids, cur.code) < options_.vertex_code_overlap;
+                            MaxNormOverlap(code.ids, cur.code) < options_.vertex_code_overlap;
   if (!far && !code_changed) return;
   if (const std::uint32_t next = FollowKnownPath(pose, code); next != kNoVertex) {
     current_ = next;

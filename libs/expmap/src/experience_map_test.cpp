@@ -68,10 +68,11 @@ TEST(PlanarAlgebra, VelocityAndTransformMotionAgreeOnAnArc) {
   EXPECT_NEAR(b.yaw, 0.1, 1e-9);
 }
 
-TEST(CodeOverlap, SharedShareOfTheLargerCode) {
-  EXPECT_DOUBLE_EQ(CodeOverlap({1, 2, 3, 4}, {3, 4, 5}), 0.5);
-  EXPECT_DOUBLE_EQ(CodeOverlap({1, 2}, {}), 0.0);
-  EXPECT_DOUBLE_EQ(CodeOverlap({7, 9}, {7, 9}), 1.0);
+TEST(MaxNormOverlap, SharedShareOfTheLargerCode) {
+  EXPECT_DOUBLE_EQ(MaxNormOverlap({1, 2, 3, 4}, {3, 4, 5}), 0.5);
+  EXPECT_DOUBLE_EQ(MaxNormOverlap({1, 2}, {}), 0.0);
+  EXPECT_DOUBLE_EQ(MaxNormOverlap({7, 9}, {7, 9}), 1.0);
+  EXPECT_DOUBLE_EQ(CosineOverlap({1, 2, 3, 4}, {3, 4, 5}), 2.0 / std::sqrt(12.0));
 }
 
 TEST(ExperienceMap, NewVertexByDistanceAndByCodeChange) {

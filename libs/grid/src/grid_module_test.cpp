@@ -1,6 +1,7 @@
 #include "cogmap/grid/grid_module.h"
 
 #include "grid_dynamics.h"
+#include "grid_module_internal.h"
 
 #include <cogmap/core/planar.h>
 #include <gtest/gtest.h>
@@ -144,7 +145,7 @@ TEST(GridModule, SquareLatticeFormsFromRandomStarts) {
     o.warmup = 0.0;
     o.seed = seed;
     GridModule g(o, 0);
-    g.Integrate(1.0, 0.0, 0.0);
+    GridModuleAccess::Integrate(&g, 1.0, 0.0, 0.0);
     const auto peaks = Peaks(g.Sheet(), o.n_theta);
     ASSERT_EQ(peaks.size(), 4u) << "seed " << seed;
     for (const auto& p : peaks) {  // the four sit on one square lattice of period n_theta / k
@@ -160,9 +161,9 @@ TEST(GridModule, SquareLatticeFormsFromRandomStarts) {
 
 TEST(GridModule, StableWithoutInput) {
   GridModule g(FastOptions(), 2);
-  g.Integrate(2.0, 0.0, 0.0);  // settle onto the samples
+  GridModuleAccess::Integrate(&g, 2.0, 0.0, 0.0);  // settle onto the samples
   const double px = g.phase_x(), py = g.phase_y();
-  g.Integrate(30.0, 0.0, 0.0);
+  GridModuleAccess::Integrate(&g, 30.0, 0.0, 0.0);
   // One spatial unit is 2 pi k / n_theta = 0.63 rad of lattice phase; allow 1/20 of it.
   EXPECT_LT(std::abs(Wrap(g.phase_x() - px)), 0.03);
   EXPECT_LT(std::abs(Wrap(g.phase_y() - py)), 0.03);
@@ -220,7 +221,7 @@ TEST(GridModule, SubstepConverges) {
     o.max_substep = h;
     o.warmup = 0.0;
     GridModule g(o, 0);
-    g.SetActivity(start);
+    GridModuleAccess::SetActivity(&g, start);
     const auto [dx, dy] = Displacement(&g, 10.0, 0.7, 20);
     advance.push_back(std::hypot(dx, dy));
   }
@@ -261,7 +262,7 @@ TEST_P(CalibrationTest, ReturnsDisplacedLatticeToStoredPattern) {
     ASSERT_NE(g.table().Find(7), nullptr);
     const double px = g.phase_x(), py = g.phase_y();
     const auto [dx, dy] = GetParam();
-    g.SetActivity(Roll(g.Activity(), o.n_theta, dx, dy));
+    GridModuleAccess::SetActivity(&g, Roll(g.Activity(), o.n_theta, dx, dy));
     ASSERT_GT(std::abs(Wrap(g.phase_x() - px)), 3.0);
     view.novel = false;
     view.verified = true;                     // measured at the stored pose

@@ -1,5 +1,7 @@
 #include "cogmap/hd/hd_network.h"
 
+#include "hd_network_internal.h"
+
 #include <cogmap/core/planar.h>
 #include <gtest/gtest.h>
 
@@ -54,7 +56,7 @@ double Rotation(HdNetwork& net, double V, double seconds, double frame = 0.1) {
   double psi = net.Heading();
   const int frames = static_cast<int>(std::lround(seconds / frame));
   for (int i = 0; i < frames; ++i) {
-    net.Integrate(frame, V, nullptr);
+    HdNetworkAccess::Integrate(&net, frame, V);
     const double now = net.Heading();
     total += WrapAngle(now - psi);
     psi = now;
@@ -78,7 +80,7 @@ TEST(HdNetwork, BumpFormsFromRandomStartsAtRandomPlaces) {
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     HdNetwork net(RandomStart(seed));
     EXPECT_LT(BumpContrast(net.ThetaProfile()), 0.1) << "a random start is not a bump";
-    net.Integrate(0.5, 0.0, nullptr);
+    HdNetworkAccess::Integrate(&net, 0.5, 0.0);
     const std::vector<float> p = net.ThetaProfile();
     EXPECT_EQ(CountBumps(p), 1) << "seed " << seed;
     std::cout << "seed " << seed << ": contrast " << BumpContrast(p) << " at " << net.Heading()
@@ -102,7 +104,7 @@ TEST(HdNetwork, DefaultStartIsABumpAtZero) {
 TEST(HdNetwork, DriftWithoutInputOver60Seconds) {
   for (std::uint64_t seed : {3u, 4u}) {
     HdNetwork net(RandomStart(seed));
-    net.Integrate(1.0, 0.0, nullptr);  // form the bump
+    HdNetworkAccess::Integrate(&net, 1.0, 0.0);  // form the bump
     const double drift = Rotation(net, 0.0, 60.0, 1.0);
     std::cout << "seed " << seed << ": drift over 60 s at V = 0: " << drift << " rad\n";
     EXPECT_LT(std::abs(drift), 0.01) << "seed " << seed;
@@ -113,7 +115,7 @@ TEST(HdNetwork, DriftWithoutInputOver60Seconds) {
 TEST(HdNetwork, SpeedLawWithinOnePercent) {
   HdNetwork net(HdOptions{});
   for (double V : {0.02, -0.05, 0.1, -0.2, 0.4, 0.7, -1.0, 1.0}) {
-    net.Integrate(0.5, V, nullptr);  // let the bump settle on its nu row
+    HdNetworkAccess::Integrate(&net, 0.5, V);  // let the bump settle on its nu row
     const double seconds = std::max(2.0, 0.5 / std::abs(V));
     const double speed = Rotation(net, V, seconds) / seconds;
     std::cout << "V " << V << " rad/s: measured " << speed << " (ratio " << speed / V
@@ -132,7 +134,7 @@ std::vector<double> Trajectory(double max_substep) {
   double unwrapped = 0.0, prev = net.Heading();
   for (int i = 0; i < 80; ++i) {
     const double omega = 0.8 * std::sin(0.5 * i * 0.1) + 0.3 * std::sin(1.7 * i * 0.1);
-    net.Integrate(0.1, omega, nullptr);
+    HdNetworkAccess::Integrate(&net, 0.1, omega);
     unwrapped += WrapAngle(net.Heading() - prev);
     prev = net.Heading();
     psi.push_back(unwrapped);
@@ -239,7 +241,8 @@ TEST(HdNetwork, CalibrationReturnsDisplacedBumpLikeFig6) {
   const double stored = net.Heading();
 
   // Path-integration error: the bump displaced by 90 degrees.
-  net.SetActivity(Rotated(net.activity(), net.options().n_theta, net.options().n_theta / 4));
+  HdNetworkAccess::SetActivity(
+      &net, Rotated(net.activity(), net.options().n_theta, net.options().n_theta / 4));
   ASSERT_NEAR(std::abs(WrapAngle(net.Heading() - stored)), 90 * kDeg, 1 * kDeg);
   HdNetwork control = net;
 

@@ -19,6 +19,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "local_view_cells_internal.h"
 #include "test_images.h"
 
 namespace cogmap::localview {
@@ -57,12 +58,12 @@ void BM_StepSynthetic(benchmark::State& state) {
   LocalViewCells cells(o);
   const int n = static_cast<int>(state.range(0));
   for (int i = 0; i < n; ++i)
-    cells.AddCellForTesting(i, MakeTemplate(RandomScene(i, {320, 96}), o));
+    LocalViewCellsAccess::AddCell(&cells, i, MakeTemplate(RandomScene(i, {320, 96}), o));
   const cv::Mat query = RandomScene(123456, {1241, 376});
   std::uint64_t seq = n;
   for (auto _ : state) {
     // Peek = Step without storing the novel query, so the set stays at n cells.
-    benchmark::DoNotOptimize(cells.Peek(seq, 0, query));
+    benchmark::DoNotOptimize(LocalViewCellsAccess::Peek(cells, seq, 0, query));
   }
   state.SetLabel("synthetic random textures");
 }
@@ -99,7 +100,7 @@ void RunReal(benchmark::State& state, bool pruning) {
   LocalViewOptions o = BenchOptions();
   o.match_threshold = pruning ? o.match_threshold : 1.0;
   LocalViewCells cells(o);
-  for (int i = 0; i < n; ++i) cells.AddCellForTesting(i, (*templates)[i]);
+  for (int i = 0; i < n; ++i) LocalViewCellsAccess::AddCell(&cells, i, (*templates)[i]);
   // A sequence history (the frames before the query), so the sequence test runs too.
   for (int k = 0; k < o.sequence_length - 1; ++k)
     cells.Step(n + k, 0, Perturb(frames[16 + k], 500 + k, 3.0));
@@ -108,7 +109,7 @@ void RunReal(benchmark::State& state, bool pruning) {
   const ViewTemplate q = MakeTemplate(query, o);
   for (auto _ : state) {
     if (pruning) {
-      benchmark::DoNotOptimize(cells.Peek(seq, 0, query));
+      benchmark::DoNotOptimize(LocalViewCellsAccess::Peek(cells, seq, 0, query));
     } else {
       double best = 2.0;
       for (const ViewCell& c : cells.cells()) {

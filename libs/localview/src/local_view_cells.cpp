@@ -364,15 +364,6 @@ void LocalViewCells::Commit(Decision&& d, ViewTemplate&& current, ViewFeatures&&
   if (history_.size() > keep) history_.erase(history_.begin());
 }
 
-ViewActivation LocalViewCells::Peek(std::uint64_t frame_seq, std::int64_t t_ns,
-                                    const cv::Mat& left) const {
-  ViewTemplate current;
-  ImageQuality quality;
-  Decision d;
-  Evaluate(frame_seq, t_ns, left, &current, &quality, &d);
-  return d.out;
-}
-
 ViewActivation LocalViewCells::Step(std::uint64_t frame_seq, std::int64_t t_ns,
                                     const cv::Mat& left) {
   ViewTemplate current;
@@ -381,22 +372,6 @@ ViewActivation LocalViewCells::Step(std::uint64_t frame_seq, std::int64_t t_ns,
   const ViewActivation out = d.out;
   Commit(std::move(d), std::move(current));
   return out;
-}
-
-ViewActivation LocalViewCells::StepTemplate(std::uint64_t frame_seq, std::int64_t t_ns,
-                                            ViewTemplate current) {
-  if (current.width != options_.template_width || current.height != options_.template_height)
-    throw std::invalid_argument("LocalViewCells::StepTemplate: template size differs from options");
-  last_quality_ = ImageQuality::kOk;
-  Decision d = Decide(frame_seq, t_ns, current);
-  const ViewActivation out = d.out;
-  Commit(std::move(d), std::move(current));
-  return out;
-}
-
-void LocalViewCells::AddCellForTesting(std::uint64_t frame_seq, ViewTemplate view) {
-  const auto id = static_cast<std::uint32_t>(cells_.size());
-  cells_.push_back({id, frame_seq, 0, false, std::move(view), {}});
 }
 
 std::string LocalViewCells::SerializeState() const {

@@ -1,5 +1,6 @@
 #include "cogmap/report/report.h"
 
+#include <cogmap/core/code_overlap.h>
 #include <cogmap/core/revisits.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
@@ -236,7 +237,7 @@ std::vector<TuningBin> CodeTuning(const std::vector<expmap::CodeRow>& codes,
       const auto bin = static_cast<std::size_t>(Dist(gt[a], gt[b]));
       if (bin >= bins.size()) continue;
       ++bins[bin].pairs;
-      sum[bin] += expmap::CodeOverlap(codes[a].ids, codes[b].ids);
+      sum[bin] += MaxNormOverlap(codes[a].ids, codes[b].ids);
     }
   }
   for (std::size_t k = 0; k < bins.size(); ++k) {
@@ -269,14 +270,14 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
   j["max_unit_id"] = static_cast<int>(max_id);
   std::vector<double> consecutive;
   for (std::size_t i = 1; i < n; ++i)
-    consecutive.push_back(expmap::CodeOverlap(codes[i - 1].ids, codes[i].ids));
+    consecutive.push_back(MaxNormOverlap(codes[i - 1].ids, codes[i].ids));
   j["overlap_consecutive_mean"] = mean(consecutive);
   std::vector<double> far;
   const auto stride = static_cast<std::size_t>(o.code_pair_stride);
   for (std::size_t a = 0; a < n; a += stride) {
     for (std::size_t b = a + stride; b < n; b += stride) {
       if (Dist(gt[a], gt[b]) >= o.code_far_m)
-        far.push_back(expmap::CodeOverlap(codes[a].ids, codes[b].ids));
+        far.push_back(MaxNormOverlap(codes[a].ids, codes[b].ids));
     }
   }
   j["overlap_far_pairs"] = static_cast<int>(far.size());
@@ -285,8 +286,7 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
   std::vector<double> rev;
   for (std::size_t i = 0; i < n && i < revisits.revisit_of.size(); ++i) {
     const int k = revisits.revisit_of[i];
-    if (k >= 0)
-      rev.push_back(expmap::CodeOverlap(codes[i].ids, codes[static_cast<std::size_t>(k)].ids));
+    if (k >= 0) rev.push_back(MaxNormOverlap(codes[i].ids, codes[static_cast<std::size_t>(k)].ids));
   }
   j["overlap_revisit_frames"] = static_cast<int>(rev.size());
   j["overlap_revisit_mean"] = mean(rev);
@@ -453,8 +453,8 @@ void AddStretchDistances(const RevisitStretch& st, const std::vector<int>& revis
     min_d = std::min(min_d, d);
     sum_d += d;
     if (static_cast<std::size_t>(i) < codes.size()) {
-      sum_overlap += expmap::CodeOverlap(codes[static_cast<std::size_t>(i)].ids,
-                                         codes[static_cast<std::size_t>(j)].ids);
+      sum_overlap += MaxNormOverlap(codes[static_cast<std::size_t>(i)].ids,
+                                    codes[static_cast<std::size_t>(j)].ids);
     }
     ++n;
   }
@@ -470,7 +470,7 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
                  "Place-code overlap vs distance (frames <= " +
                      std::to_string(o.code_tuning_max_frames) + " apart)");
   f.XLabel("ground-truth distance [m]");
-  f.YLabel("mean code overlap");
+  f.YLabel("mean max-norm overlap |A n B| / max(|A|, |B|)");
   std::vector<double> x, y;
   for (const TuningBin& b : bins) {
     if (b.pairs == 0) continue;
@@ -486,7 +486,8 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
 // Where the revisits are and which were closed: the route in grey, revisit frames on a
 // first-pass vertex green, the rest of a closed stretch orange, unclosed stretches red.
 void RevisitFigure(const std::string& path, const std::vector<Pose2>& gt, const RevisitScore& rs) {
-  plot::Figure f = RouteFigure("Revisits (ground truth)", gt, plot::kGrey, 1, "route");
+  plot::Figure f = RouteFigure("Place revisits (ground truth, radius from the options)", gt,
+                               plot::kGrey, 1, "route");
   std::vector<double> on_x, on_y, off_x, off_y, open_x, open_y;
   for (const RevisitStretch& st : rs.stretch_list) {
     for (int i = st.first_frame; i <= st.last_frame; ++i) {

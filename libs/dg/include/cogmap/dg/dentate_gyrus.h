@@ -69,9 +69,7 @@ class DentateGyrus {
   Eigen::RowVectorXf delta_row_;
 };
 
-// Overlap of two codes: |A n B| / sqrt(|A| |B|) of the active sets (the cosine of the binary
-// codes; equals |A n B|/|A| when both have the same size). 0 if either is empty.
-double CodeOverlap(const PlaceCode& a, const PlaceCode& b);
+// The overlap of the active sets is cogmap::CosineOverlap(a.ids, b.ids) (core/code_overlap.h).
 // Rate-weighted cosine sum_i p_i q_i / (|p| |q|).
 double RateCosine(const PlaceCode& a, const PlaceCode& b);
 

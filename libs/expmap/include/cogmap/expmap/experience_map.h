@@ -12,6 +12,7 @@
 // vertex, it steps onto a nearby vertex a few links away whose code still matches.
 // Every frame keeps its height offset and VO tilt, so with no closure the map reproduces VO.
 #include <cogmap/config/reader.h>
+#include <cogmap/core/code_overlap.h>
 #include <cogmap/core/planar.h>
 #include <cogmap/core/types.h>
 
@@ -74,8 +75,6 @@ Pose2 PlanarMotion(const Odometry& odo, bool from_velocity);
 // The tilt of a camera pose: CameraFromPlanar(PlanarFromCamera(T)).linear()^T * T.linear(), the
 // rotation that is left once the heading is taken out (pitch and roll).
 Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c);
-// |A ∩ B| / max(|A|, |B|) of two ascending id lists (0 when either is empty).
-double CodeOverlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b);
 
 struct Vertex {
   std::uint32_t id = 0;

@@ -101,9 +101,8 @@ class GridModule {
   // Current readouts and arrays (same definitions as in GridState).
   double phase_x() const;
   double phase_y() const;
-  std::vector<float> Sheet() const;               ///< [ty][tx], sum over nu
-  const std::vector<float>& Activity() const;     ///< [nuy][nux][ty][tx]
-  void SetActivity(const std::vector<float>& m);  ///< for tests and tools; size checked
+  std::vector<float> Sheet() const;            ///< [ty][tx], sum over nu
+  const std::vector<float>& Activity() const;  ///< [nuy][nux][ty][tx]
   const calib::SnapshotTable& table() const { return table_; }
   /// The recurrence accepted by the last Step (for the service's log), or nullopt.
   const std::optional<calib::Calibration>& last_calibration() const { return last_calibration_; }
@@ -113,13 +112,16 @@ class GridModule {
   const GridOptions& options() const { return options_; }
   double spacing() const { return module_.S; }  ///< design spacing, m
 
-  // Runs the network for `seconds` of network time with neural velocity input u (rad, not
-  // compressed) and optional per-theta injection (size n_theta^2, or empty). For tests/tools.
-  void Integrate(double seconds, double ux, double uy, const std::vector<float>& i_view = {});
   // u(V) for this module, including the time compression: (1/k) atan(2 pi tau beta V / S).
   double NeuralVelocity(double V) const;
 
  private:
+  friend struct GridModuleAccess;  // src/grid_module_internal.h: hooks for tools and tests
+
+  // Runs the network for `seconds` of network time with neural velocity input u (rad, not
+  // compressed) and optional per-theta injection (size n_theta^2, or empty).
+  void Integrate(double seconds, double ux, double uy, const std::vector<float>& i_view = {});
+  void SetActivity(const std::vector<float>& m);  // size checked
   GridState MakeState(const Odometry& odo, bool calibrated) const;
   // Starts an injection (or stores a moved-back sheet) for a gated recurrence.
   void OnRecurrence(const ViewActivation& view);

@@ -58,18 +58,11 @@ class HdNetwork {
   // now is the heading when stored plus the measured yaw.
   HdState Step(const Odometry& odo, const ViewActivation* view);
 
-  // Lower level (tools, tests): integrates `duration` s at angular velocity V, adding
-  // `injection` (n_theta values, or null) to the input of every nu row, in equal substeps of at
-  // most max_substep, or in exactly `substeps` steps when > 0 (for step-size studies only:
-  // this bypasses the max_substep limit).
-  void Integrate(double duration, double V, const std::vector<float>* injection, int substeps = 0);
-
   double Heading() const;                   ///< psi in [0, 2 pi)
   double Phi() const;                       ///< phi, bump position on the nu axis
   double VelocityReadout() const;           ///< tan(phi) / tau, rad/s
   std::vector<float> ThetaProfile() const;  ///< m(theta) = sum over nu (the stored snapshot)
   const std::vector<float>& activity() const { return m_; }  ///< [nu][theta]
-  void SetActivity(const std::vector<float>& activity);      ///< [nu][theta]; throws on size
   const calib::SnapshotTable& snapshots() const { return snapshots_; }
   int injection_frames_left() const { return injection_frames_left_; }
   /// The recurrence accepted by the last Step (for the service's log), or nullopt.
@@ -85,6 +78,13 @@ class HdNetwork {
   static double NuOfVelocity(double V, double tau);
 
  private:
+  friend struct HdNetworkAccess;  // src/hd_network_internal.h: hooks for tools and tests
+
+  // Integrates `duration` s at angular velocity V, adding `injection` (n_theta values, or null)
+  // to the input of every nu row, in `substeps` equal substeps (0: as few as keep each one
+  // within max_substep).
+  void Integrate(double duration, double V, const std::vector<float>* injection, int substeps = 0);
+  void SetActivity(const std::vector<float>& activity);  // [nu][theta]; throws on size
   void InitialiseActivity();
   void Substep(float rate, const std::vector<float>& input_nu, const std::vector<float>* inject);
   void VelocityInput(double V, std::vector<float>* input_nu) const;

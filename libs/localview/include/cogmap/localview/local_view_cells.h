@@ -84,14 +84,9 @@ class LocalViewCells {
   // carries the measured T_view_cur, inliers and covariance: verified = true); a match that
   // does not verify makes a new cell, like an unmatched frame. Every new cell stores this
   // frame's keypoints with depth. The left-only Step matches templates only (verified is
-  // false on every re-activation): for evidence tools that study the templates themselves.
+  // false on every re-activation).
   ViewActivation Step(const StereoView& frame);
   ViewActivation Step(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left);
-  // Step on a template made earlier by MakeTemplate with these options from an image that
-  // passed CheckImage (evidence sweeps over thresholds reuse the templates of a whole dataset).
-  ViewActivation StepTemplate(std::uint64_t frame_seq, std::int64_t t_ns, ViewTemplate current);
-  // What Step would return, without storing anything (for tools and benchmarks).
-  ViewActivation Peek(std::uint64_t frame_seq, std::int64_t t_ns, const cv::Mat& left) const;
 
   // Quality of the last image given to Step (why it was refused).
   ImageQuality last_quality() const { return last_quality_; }
@@ -102,9 +97,6 @@ class LocalViewCells {
   // only (the frame alone scored above match_threshold).
   double last_sequence_score() const { return last_sequence_score_; }
   bool last_by_sequence() const { return last_by_sequence_; }
-  // Cell with the best single-frame score for the last frame given to Step, matched or not
-  // (-1 when there was no candidate): for precision/recall curves in evidence tools.
-  long last_best_id() const { return last_best_id_; }
   // The registration tried on the last stereo frame (ok = false, reason "not tried" when the
   // template did not match).
   const Registration& last_registration() const { return last_registration_; }
@@ -121,10 +113,9 @@ class LocalViewCells {
   std::string SerializeState() const;
   void DeserializeState(const std::string& bytes, bool new_session = false);
 
-  // For benchmarks and tests: append a cell directly (id = size()).
-  void AddCellForTesting(std::uint64_t frame_seq, ViewTemplate view);
-
  private:
+  friend struct LocalViewCellsAccess;  // src/local_view_cells_internal.h: tools, benchmarks
+
   struct Candidate {
     std::uint32_t index = 0;
     double score = 1.0;
@@ -174,7 +165,7 @@ class LocalViewCells {
   int last_shift_ = 0;
   double last_sequence_score_ = 1.0;
   bool last_by_sequence_ = false;
-  long last_best_id_ = -1;
+  long last_best_id_ = -1;  // cell with the best single-frame score, matched or not (or -1)
   Registration last_registration_;
   // Rows of the last sequence_length - 1 valid frames, oldest first (not serialised: after a
   // restart sequence matching resumes once the history has refilled).

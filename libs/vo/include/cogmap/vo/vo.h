@@ -60,7 +60,7 @@ struct VoOptions {
 };
 void ReadOptions(config::Reader& r, VoOptions* o);
 
-// Where the depths of the tracked points come from and how far they are (vo_run --diag):
+// Where the depths of the tracked points come from and how far they are (cogmap-vo-run --diag):
 // the scale of a stereo VO is only as good as the inverse depths it tracks with.
 struct DepthDiagnostics {
   int points = 0;             ///< points with depth of the reference keyframe

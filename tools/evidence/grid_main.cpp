@@ -1,11 +1,12 @@
 // Evidence for the grid-by-velocity modules (run by hand; numbers go into config/grid.yaml):
-//   grid_evidence sweep   speed gain vs V (several headings) per module and time compression
-//   grid_evidence drift   lattice drift with no input
-//   grid_evidence kitti   oracle odometry along a KITTI pose file: phase advance vs distance,
-//                         decoded displacement error, measured spacings; PNG figures.
-#include "cogmap/grid/grid_module.h"
-
+//   cogmap-evidence-grid sweep   speed gain vs V (several headings) per module and time
+//                                compression
+//   cogmap-evidence-grid drift   lattice drift with no input
+//   cogmap-evidence-grid kitti   oracle odometry along a KITTI pose file: phase advance vs
+//                                distance, decoded displacement error, measured spacings; PNGs.
 #include <cogmap/core/planar.h>
+#include <cogmap/evidence/evidence.h>
+#include <cogmap/grid/grid_module.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/oracle/oracle_odometry.h>
 #include <cogmap/plot/figure.h>
@@ -285,8 +286,8 @@ int main(int argc, char** argv) {
   double seconds = 600;
   drift->add_option("--seconds", seconds, "simulated seconds");
   auto* kitti = app.add_subcommand("kitti", "oracle odometry along KITTI poses");
-  std::string poses = "/work/shared/data/kitti/poses/00.txt";
-  std::string times = "/work/shared/data/kitti/sequences/00/times.txt";
+  const cogmap::evidence::KittiPaths shared = cogmap::evidence::SharedKitti00();
+  std::string poses = shared.poses, times = shared.times;
   std::string png_dir = "docs", csv = "/tmp/grid_kitti.csv";
   int frames = 1000;
   kitti->add_option("--poses", poses);
@@ -295,14 +296,11 @@ int main(int argc, char** argv) {
   kitti->add_option("--png-dir", png_dir);
   kitti->add_option("--csv", csv);
   CLI11_PARSE(app, argc, argv);
-  try {
+  return cogmap::evidence::ReportErrors("cogmap-evidence-grid", [&] {
     const GridOptions o = LoadOptions(config);
     if (*sweep) return Sweep(o, betas);
     if (*drift) return Drift(o, seconds);
     if (*kitti) return Kitti(o, poses, times, frames, png_dir, csv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "grid_evidence: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -1,4 +1,4 @@
-// vo_run: runs StereoVo over a KITTI-layout dataset, writes the integrated poses (KITTI format),
+// cogmap-vo-run: runs StereoVo over a KITTI-layout dataset, writes the integrated poses (KITTI format),
 // prints ms per frame and, with ground truth, the devkit errors and the end-point drift.
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "vo_run: %s\n", e.what());
+    std::fprintf(stderr, "cogmap-vo-run: %s\n", e.what());
     return 1;
   }
   return 0;

@@ -3,9 +3,9 @@
 // maps of one place unit and one grid unit (paper Fig. 8 B, C), learned vs fly hash.
 //
 // Input (--grid): `ideal` = idealised grid sheets (IdealGridStates) at the true planar position of
-// every frame; `real` (only in the dg_evidence_grid build, COGMAP_DG_WITH_GRID) = the three
-// libs/grid attractor modules driven by cogmap::oracle odometry and the true heading, no views.
-// Overlap everywhere = CodeOverlap = |A n B| / sqrt(|A| |B|) of the active sets.
+// every frame; `real` = the three libs/grid attractor modules driven by cogmap::oracle odometry
+// and the true heading, no views.
+// Overlap everywhere = CosineOverlap = |A n B| / sqrt(|A| |B|) of the active sets.
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -17,7 +17,6 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -26,21 +25,24 @@
 #include <vector>
 
 #include "cogmap/config/reader.h"
+#include "cogmap/core/code_overlap.h"
 #include "cogmap/core/planar.h"
+#include "cogmap/core/revisits.h"
 #include "cogmap/dg/dentate_gyrus.h"
 #include "cogmap/dg/ideal_grid.h"
-#include "cogmap/io/kitti.h"
-#include "cogmap/plot/figure.h"
-#ifdef COGMAP_DG_WITH_GRID
+#include "cogmap/evidence/evidence.h"
 #include "cogmap/grid/grid_module.h"
+#include "cogmap/io/kitti.h"
 #include "cogmap/oracle/oracle_odometry.h"
-#endif
+#include "cogmap/plot/figure.h"
 
 namespace cogmap::dg {
 namespace {
 
-constexpr int kRevisitLag = 300;         // frames: a revisit is >= this many frames later
-constexpr double kRevisitRadius = 3.0;   // m
+// A revisit here is a code revisit: within kCodeRevisitRadiusM (3 m) of a frame at least
+// kRevisitMinGapFrames earlier (core/revisits.h). A best earlier match is correct within the
+// place revisit radius (kPlaceRevisitRadiusM, 10 m).
+constexpr int kRevisitLag = kRevisitMinGapFrames;
 constexpr double kFarDistance = 20.0;    // m
 constexpr double kNearPairRange = 30.0;  // m: all pairs closer than this are measured
 
@@ -119,7 +121,6 @@ std::vector<FrameInput> IdealInputs(const IdealGridOptions& grid, const std::vec
   return in;
 }
 
-#ifdef COGMAP_DG_WITH_GRID
 std::vector<FrameInput> RealGridInputs(const io::Poses& poses, const std::vector<double>& times,
                                        const std::string& grid_config) {
   const grid::GridOptions go =
@@ -145,7 +146,6 @@ std::vector<FrameInput> RealGridInputs(const io::Poses& poses, const std::vector
             << " s\n";
   return in;
 }
-#endif
 
 Run RunDg(const std::string& name, const DgOptions& options, const std::vector<FrameInput>& in) {
   Run run;
@@ -242,13 +242,13 @@ Metrics Measure(const Run& run, const std::vector<Xy>& xy, const std::vector<Pai
       if (p.d >= bins[b].lo && p.d < bins[b].hi) per_bin[b].push_back(o);
   };
   for (const auto& p : near_pairs) {
-    const double o = CodeOverlap(codes[p.i], codes[p.j]);
+    const double o = CosineOverlap(codes[p.i].ids, codes[p.j].ids);
     bin(p, o);
     if (p.d < 1.0 && p.j - p.i < kRevisitLag) near1.push_back(o);
     if (p.d >= kFarDistance) band.push_back(o);
   }
   for (const auto& p : random_pairs) {
-    const double o = CodeOverlap(codes[p.i], codes[p.j]);
+    const double o = CosineOverlap(codes[p.i].ids, codes[p.j].ids);
     if (p.d >= kNearPairRange) bin(p, o);
     if (p.d >= kFarDistance) far.push_back(o);
   }
@@ -266,21 +266,20 @@ Metrics Measure(const Run& run, const std::vector<Xy>& xy, const std::vector<Pai
   m.far = Summarise(far);
   m.far_frac50 = FractionAtLeast(far, 0.5);
 
-  // Revisits: frame j and the nearest frame i <= j - lag within kRevisitRadius.
+  // Code revisits: frame j and the nearest frame i <= j - lag within kCodeRevisitRadiusM.
   std::vector<double> rev;
   double dist_sum = 0.0;
   int correct = 0;
   const std::vector<int> best = BestEarlierMatch(codes);
-  std::map<int, Pair> nearest;  // j -> closest earlier frame
-  for (const auto& p : near_pairs) {
-    if (p.d > kRevisitRadius || p.j - p.i < kRevisitLag) continue;
-    auto it = nearest.find(p.j);
-    if (it == nearest.end() || p.d < it->second.d) nearest[p.j] = p;
-  }
-  for (const auto& [j, p] : nearest) {
-    rev.push_back(CodeOverlap(codes[p.i], codes[p.j]));
-    dist_sum += p.d;
-    if (best[j] >= 0 && Dist(xy[best[j]], xy[j]) <= 10.0) ++correct;
+  std::vector<Pose2> planar;
+  for (const Xy& p : xy) planar.push_back({p.x, p.y, 0.0});
+  const std::vector<int> nearest = NearestEarlierWithin(planar, kRevisitLag, kCodeRevisitRadiusM);
+  for (std::size_t j = 0; j < nearest.size(); ++j) {
+    if (nearest[j] < 0) continue;
+    const int i = nearest[j];
+    rev.push_back(CosineOverlap(codes[i].ids, codes[j].ids));
+    dist_sum += Dist(xy[i], xy[j]);
+    if (best[j] >= 0 && Dist(xy[best[j]], xy[j]) <= kPlaceRevisitRadiusM) ++correct;
   }
   m.revisit = Summarise(rev);
   m.revisit_frac50 = FractionAtLeast(rev, 0.5);
@@ -435,20 +434,15 @@ int main(int argc, char** argv) {
   app.add_option("--connections", connections, "override flyhash.connections");
   app.add_option("--sigma", grid.sigma_cells, "idealised bump std-dev, fraction of lattice cell");
   app.add_option("--amplitude", grid.amplitude, "idealised bump peak");
-#ifdef COGMAP_DG_WITH_GRID
   app.add_option("--grid", grid_source, "ideal | real (libs/grid modules, oracle odometry)")
       ->check(CLI::IsMember({"ideal", "real"}));
   app.add_option("--grid-config", grid_config, "grid options YAML for --grid real");
-#endif
   CLI11_PARSE(app, argc, argv);
 
+  if (poses_path.empty()) poses_path = evidence::SharedKitti00().poses;
   if (poses_path.empty()) {
-    const auto shared = io::SharedDataDir();
-    if (!shared) {
-      std::cerr << "no --poses and no shared data dir\n";
-      return 2;
-    }
-    poses_path = *shared + "/kitti/poses/00.txt";
+    std::cerr << "no --poses and no shared data dir\n";
+    return 2;
   }
   DgOptions learned_opts;
   if (!config_path.empty()) learned_opts = config::ParseFile<DgOptions>(config_path);
@@ -474,14 +468,12 @@ int main(int argc, char** argv) {
     inputs = IdealInputs(grid, xy);
     source_label = "idealised grid sheets (sigma " + Fmt(grid.sigma_cells, 2) + " cell)";
   } else {
-#ifdef COGMAP_DG_WITH_GRID
     const std::string times_path =
         poses_path.substr(0, poses_path.rfind("/poses/")) + "/sequences/00/times.txt";
     std::vector<double> times;
     if (poses_path.find("/poses/00.txt") != std::string::npos) times = io::ReadTimes(times_path);
     inputs = RealGridInputs(poses, times, grid_config);
     source_label = "libs/grid modules, oracle odometry + true heading, no views";
-#endif
   }
 
   const auto near_pairs = PairsWithin(xy, kNearPairRange);
@@ -538,11 +530,14 @@ int main(int argc, char** argv) {
   // Table.
   std::ostringstream t;
   t << "# Dentate gyrus evidence\n\n"
-    << "Generated by `" << (grid_source == "real" ? "dg_evidence_grid --grid real" : "dg_evidence")
-    << "` (libs/dg/src/dg_evidence.cpp). Input: " << subtitle << ", along " << poses_path
+    << "Generated by `"
+    << (grid_source == "real" ? "cogmap-evidence-dg --grid real" : "cogmap-evidence-dg")
+    << "` (tools/evidence/dg_main.cpp). Input: " << subtitle << ", along " << poses_path
     << " (ground truth, planar x/y).\n"
-    << "Overlap = |A n B| / sqrt(|A| |B|) of the active sets. Revisit = a frame and the nearest "
-       "frame >= 300 frames earlier within 3 m. Far = uniformly drawn frame pairs >= 20 m apart "
+    << "Overlap = cosine overlap |A n B| / sqrt(|A| |B|) of the active sets (not the experience "
+       "map's max-norm overlap). Revisit = code revisit: a frame and the nearest frame >= "
+    << kRevisitLag << " frames earlier within " << Fmt(kCodeRevisitRadiusM, 0)
+    << " m. Far = uniformly drawn frame pairs >= 20 m apart "
        "(from "
     << random_pairs.size()
     << " random pairs); the overlap curve uses every pair below 30 m and "
@@ -579,7 +574,7 @@ int main(int argc, char** argv) {
              return Fmt(100 * m.revisit_frac50, 1) + " % of " + std::to_string(m.revisit.n) +
                     " (mean dist " + Fmt(m.revisit_distance_mean, 2) + " m)";
            }));
-  t << Row("revisits whose best earlier match is <= 10 m away",
+  t << Row("revisits whose best earlier match is <= " + Fmt(kPlaceRevisitRadiusM, 0) + " m away",
            cells([](const Run&, const Metrics& m) {
              return Fmt(100 * m.revisit_best_match_correct, 1) + " %";
            }));

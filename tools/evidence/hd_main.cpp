@@ -7,12 +7,13 @@
 //   kitti      oracle odometry along poses/00.txt: heading RMS error vs integrated yaw
 //   calib      displacement / injection strength / frames sweep (the paper's Fig. 6)
 //   figures    docs/hd_activity.png (like Fig. 4 A1/A2), docs/hd_formation.png
-#include "cogmap/hd/hd_network.h"
-
 #include <cogmap/core/planar.h>
+#include <cogmap/evidence/evidence.h>
+#include <cogmap/hd/hd_network.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/oracle/oracle_odometry.h>
 #include <cogmap/plot/figure.h>
+#include <hd_network_internal.h>
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -30,6 +31,7 @@ namespace {
 
 using cogmap::WrapAngle;
 using cogmap::hd::HdNetwork;
+using cogmap::hd::HdNetworkAccess;
 using cogmap::hd::HdOptions;
 constexpr double kDeg = M_PI / 180.0;
 
@@ -82,7 +84,7 @@ void Formation(const HdOptions& base, int seeds) {
     HdNetwork net(RandomStart(base, seed));
     double t = 0.0;
     while (!Formed(net) && t < 2.0) {
-      net.Integrate(0.01, 0.0, nullptr);
+      HdNetworkAccess::Integrate(&net, 0.01, 0.0);
       t += 0.01;
     }
     if (Formed(net)) {
@@ -105,11 +107,11 @@ void Drift(const HdOptions& base, double seconds) {
   for (int seed = 0; seed <= 4; ++seed) {
     // seed 0: the default start (bump at 0); others: random starts, bump formed in 1 s.
     HdNetwork net(seed == 0 ? base : RandomStart(base, seed));
-    net.Integrate(1.0, 0.0, nullptr);
+    HdNetworkAccess::Integrate(&net, 1.0, 0.0);
     const double start = net.Heading();
     double prev = start, total = 0.0, at10 = 0, at100 = 0, max_abs = 0;
     for (int s = 1; s <= static_cast<int>(seconds); ++s) {
-      net.Integrate(1.0, 0.0, nullptr);
+      HdNetworkAccess::Integrate(&net, 1.0, 0.0);
       total += WrapAngle(net.Heading() - prev);
       prev = net.Heading();
       max_abs = std::max(max_abs, std::abs(total));
@@ -130,11 +132,11 @@ void SpeedLaw(const HdOptions& base) {
   double worst = 0;
   for (double V : {0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 1.5, -0.01, -0.1, -1.0}) {
     HdNetwork net(base);
-    net.Integrate(0.5, V, nullptr);
+    HdNetworkAccess::Integrate(&net, 0.5, V);
     const double seconds = std::max(2.0, 1.0 / std::abs(V));
     double total = 0, prev = net.Heading();
     for (int i = 0; i < static_cast<int>(seconds * 10); ++i) {
-      net.Integrate(0.1, V, nullptr);
+      HdNetworkAccess::Integrate(&net, 0.1, V);
       total += WrapAngle(net.Heading() - prev);
       prev = net.Heading();
     }
@@ -154,7 +156,8 @@ void Sensitivity(const HdOptions& base) {
     for (int seed = 1; seed <= 20; ++seed) {
       HdNetwork net(RandomStart(base, seed));
       const double h = ratio * base.tau;
-      net.Integrate(std::round(1.0 / h) * h, 0.0, nullptr, static_cast<int>(std::round(1.0 / h)));
+      HdNetworkAccess::IntegrateFixedSteps(&net, std::round(1.0 / h) * h, 0.0,
+                                           static_cast<int>(std::round(1.0 / h)));
       const auto m = net.activity();
       const bool finite = std::all_of(m.begin(), m.end(), [](float x) { return std::isfinite(x); });
       formed += finite && Formed(net);
@@ -168,10 +171,10 @@ void Sensitivity(const HdOptions& base) {
     std::printf("  n_theta %3d: speed/V", nt);
     for (double V : {0.005, 0.01, 0.02}) {
       HdNetwork net(o);
-      net.Integrate(0.5, V, nullptr);
+      HdNetworkAccess::Integrate(&net, 0.5, V);
       double total = 0, prev = net.Heading();
       for (int i = 0; i < 100; ++i) {
-        net.Integrate(0.1, V, nullptr);
+        HdNetworkAccess::Integrate(&net, 0.1, V);
         total += WrapAngle(net.Heading() - prev);
         prev = net.Heading();
       }
@@ -184,7 +187,7 @@ void Sensitivity(const HdOptions& base) {
     HdOptions o = RandomStart(base, 1);
     o.lambda = lL / o.L_r;
     HdNetwork net(o);
-    net.Integrate(2.0, 0.0, nullptr);
+    HdNetworkAccess::Integrate(&net, 2.0, 0.0);
     // Count runs above half max along nu of the row sums.
     std::vector<float> rows(o.n_nu, 0.f);
     for (int k = 0; k < o.n_nu; ++k) {
@@ -324,7 +327,8 @@ void Calibration(const HdOptions& base) {
       view.novel = true;
       net.Step(odo, &view);
       const double stored = net.Heading();
-      net.SetActivity(Rotated(net.activity(), o.n_theta, static_cast<int>(d / 360 * o.n_theta)));
+      HdNetworkAccess::SetActivity(
+          &net, Rotated(net.activity(), o.n_theta, static_cast<int>(d / 360 * o.n_theta)));
       view.novel = false;
       view.verified = true;  // seen again from the stored pose: identity measurement
       std::printf("  d %5.1f deg, c %.2f: errors", d, c);
@@ -376,7 +380,7 @@ void Figures(const HdOptions& o, const Kitti* k, const Args& a) {
     panels.push_back(Panel(tr.moving_activity, o.n_theta, o.n_nu, buf));
   } else {
     HdNetwork turning(o);
-    turning.Integrate(1.0, 1.0, nullptr);
+    HdNetworkAccess::Integrate(&turning, 1.0, 1.0);
     std::snprintf(buf, sizeof buf, "A2: turning at 1 rad/s, psi %.3f rad, V %.3f rad/s",
                   turning.Heading(), turning.VelocityReadout());
     panels.push_back(Panel(turning.activity(), o.n_theta, o.n_nu, buf));
@@ -391,7 +395,7 @@ void Figures(const HdOptions& o, const Kitti* k, const Args& a) {
   std::vector<cv::Mat> steps;
   double t = 0;
   for (double until : {0.0, 0.05, 0.1, 0.2, 0.4}) {
-    net.Integrate(until - t, 0.0, nullptr);
+    HdNetworkAccess::Integrate(&net, until - t, 0.0);
     t = until;
     std::snprintf(buf, sizeof buf, "random start (seed 6), t = %.2f s", t);
     steps.push_back(Panel(net.activity(), o.n_theta, o.n_nu, buf));
@@ -407,11 +411,9 @@ void Figures(const HdOptions& o, const Kitti* k, const Args& a) {
 int main(int argc, char** argv) {
   Args a;
   CLI::App app{"Evidence for the HD-by-velocity network"};
-  const auto shared = cogmap::io::SharedDataDir();
-  if (shared) {
-    a.poses = *shared + "/kitti/poses/00.txt";
-    a.times = *shared + "/kitti/sequences/00/times.txt";
-  }
+  const cogmap::evidence::KittiPaths shared = cogmap::evidence::SharedKitti00();
+  a.poses = shared.poses;
+  a.times = shared.times;
   std::vector<std::string> sections;
   app.add_option("--config", a.config, "HD options YAML (default: built-in defaults)");
   app.add_option("--poses", a.poses, "KITTI poses file");

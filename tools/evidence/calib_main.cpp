@@ -8,11 +8,14 @@
 //   <png-dir>/calib_hd_error.png        HD heading error vs frame, with / without calibration
 //   <png-dir>/calib_grid_revisit.png    grid sheets at a first visit and at its revisit
 //
-//   calib_evidence --dataset data/synth00 [--frames N] [--localview-config FILE]
-//                  [--hd-config FILE] [--grid-config FILE] [--v-noise 0.2] [--omega-noise 0.02]
-//                  [--v-scale 1.03] [--omega-bias 0.002] [--seed 1] [--png-dir docs] [--csv F]
+// Revisits are place revisits (core/revisits.h): --radius defaults to kPlaceRevisitRadiusM.
+//
+//   cogmap-evidence-calib --dataset data/synth00 [--frames N] [--localview-config FILE]
+//     [--hd-config FILE] [--grid-config FILE] [--v-noise 0.2] [--omega-noise 0.02]
+//     [--v-scale 1.03] [--omega-bias 0.002] [--seed 1] [--png-dir docs] [--csv F]
 #include <cogmap/core/planar.h>
 #include <cogmap/core/revisits.h>
+#include <cogmap/evidence/evidence.h>
 #include <cogmap/grid/grid_module.h>
 #include <cogmap/hd/hd_network.h>
 #include <cogmap/io/kitti.h>
@@ -42,8 +45,8 @@ struct Args {
   std::size_t frames = 0;
   double v_noise = 0.2, omega_noise = 0.02, v_scale = 1.03, omega_bias = 0.002;
   std::uint64_t seed = 1;
-  int gap = 300;
-  double radius = 10.0;
+  int gap = kRevisitMinGapFrames;
+  double radius = kPlaceRevisitRadiusM;
 };
 
 // What one run of the networks leaves behind, per frame.
@@ -86,17 +89,12 @@ double Correlation(const std::vector<float>& a, const std::vector<float>& b) {
   return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
 }
 
-struct Stretch {
-  std::size_t first = 0, last = 0;
-};
+using evidence::Stretch;
 std::vector<Stretch> Stretches(const std::vector<int>& nearest) {
-  std::vector<Stretch> out;
-  for (std::size_t i = 0; i < nearest.size(); ++i) {
-    if (nearest[i] < 0) continue;
-    if (out.empty() || i > out.back().last + 30) out.push_back({i, i});
-    out.back().last = i;
-  }
-  return out;
+  std::vector<std::size_t> revisits;
+  for (std::size_t i = 0; i < nearest.size(); ++i)
+    if (nearest[i] >= 0) revisits.push_back(i);
+  return evidence::RevisitStretches(revisits, evidence::kStretchGap);
 }
 
 cv::Mat SheetImage(const std::vector<float>& sheet, int n, int scale, const std::string& label) {
@@ -333,10 +331,5 @@ int main(int argc, char** argv) {
   app.add_option("--gap", a.gap, "frames between a revisit and the earlier visit");
   app.add_option("--radius", a.radius, "metres: revisit radius");
   CLI11_PARSE(app, argc, argv);
-  try {
-    return cogmap::Main(a);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "calib_evidence: %s\n", e.what());
-    return 1;
-  }
+  return cogmap::evidence::ReportErrors("cogmap-evidence-calib", [&] { return cogmap::Main(a); });
 }

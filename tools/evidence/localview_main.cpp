@@ -4,10 +4,16 @@
 // metres of the current frame; recall counts the frames within --radius of a frame at least
 // --gap frames earlier (revisits), split into same-direction (heading within 90 degrees) ones.
 //
-//   localview_evidence --dataset DIR [--frames N] [--config FILE] [--thresholds 0.06,0.08]
-//                      [--csv FILE]
+// The default --radius is the place revisit radius (kPlaceRevisitRadiusM, core/revisits.h).
+//
+//   cogmap-evidence-localview --dataset DIR [--frames N] [--config FILE]
+//                             [--thresholds 0.06,0.08] [--csv FILE]
+#include <cogmap/core/planar.h>
+#include <cogmap/core/revisits.h>
+#include <cogmap/evidence/evidence.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/localview/local_view_cells.h>
+#include <local_view_cells_internal.h>
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -24,6 +30,7 @@
 namespace {
 
 using cogmap::localview::LocalViewCells;
+using cogmap::localview::LocalViewCellsAccess;
 using cogmap::localview::LocalViewOptions;
 using cogmap::localview::ViewTemplate;
 
@@ -37,23 +44,26 @@ struct Frame {
   int stretch = -1;           // index of the revisit stretch it belongs to
 };
 
-// A run of revisit frames (gaps of at most kStretchGap frames inside).
+// A run of revisit frames (evidence::RevisitStretches) with its counts.
 struct Stretch {
   std::size_t first = 0, last = 0;  // frame numbers
   std::size_t frames = 0, same = 0;
 };
-constexpr std::size_t kStretchGap = 30;
 
 std::vector<Stretch> MarkStretches(std::vector<Frame>* frames) {
+  std::vector<std::size_t> revisits;
+  for (const Frame& f : *frames)
+    if (f.revisit) revisits.push_back(f.index);
   std::vector<Stretch> out;
+  for (const auto& s : cogmap::evidence::RevisitStretches(revisits, cogmap::evidence::kStretchGap))
+    out.push_back({s.first, s.last});
+  std::size_t k = 0;
   for (Frame& f : *frames) {
     if (!f.revisit) continue;
-    if (out.empty() || f.index > out.back().last + kStretchGap) out.push_back({f.index, f.index});
-    Stretch& s = out.back();
-    s.last = f.index;
-    ++s.frames;
-    s.same += f.revisit_same;
-    f.stretch = static_cast<int>(out.size()) - 1;
+    while (f.index > out[k].last) ++k;
+    ++out[k].frames;
+    out[k].same += f.revisit_same;
+    f.stretch = static_cast<int>(k);
   }
   return out;
 }
@@ -65,17 +75,20 @@ double AngleDiff(double a, double b) {
   return d > M_PI ? 2 * M_PI - d : d;
 }
 
+// The shared revisit definition (core/revisits.h) on the planar (z, -x) camera positions, by
+// frame number (the frames may have gaps); same direction: heading within 90 degrees.
 void MarkRevisits(std::vector<Frame>* frames, int gap, double radius) {
-  for (std::size_t i = 0; i < frames->size(); ++i) {
-    Frame& f = (*frames)[i];
-    for (std::size_t j = 0; j < i; ++j) {
-      const Frame& g = (*frames)[j];
-      if (g.index + gap > f.index) break;
-      if (Distance(f, g) > radius) continue;
-      f.revisit = true;
-      if (AngleDiff(f.heading, g.heading) < M_PI / 2) f.revisit_same = true;
-    }
+  std::vector<cogmap::Pose2> planar;
+  std::vector<std::size_t> number;
+  for (const Frame& f : *frames) {
+    planar.push_back({f.z, -f.x, 0.0});
+    number.push_back(f.index);
   }
+  cogmap::ForEachRevisit(planar, number, gap, radius, [&](std::size_t i, std::size_t j, double) {
+    Frame& f = (*frames)[i];
+    f.revisit = true;
+    if (AngleDiff(f.heading, (*frames)[j].heading) < M_PI / 2) f.revisit_same = true;
+  });
 }
 
 struct Result {
@@ -109,7 +122,7 @@ Result Run(const std::vector<Frame>& frames, std::size_t n_stretches, LocalViewO
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const cogmap::ViewActivation a = cells.StepTemplate(f.index, 0, f.view);
+    const cogmap::ViewActivation a = LocalViewCellsAccess::StepTemplate(&cells, f.index, 0, f.view);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ms_total += ms;
@@ -163,9 +176,10 @@ void PrintPrCurve(const std::vector<Frame>& frames, LocalViewOptions o, double r
   std::vector<Best> best;
   for (std::size_t i = 0; i < frames.size(); ++i) {
     if (!frames[i].valid) continue;
-    const cogmap::ViewActivation a = cells.StepTemplate(frames[i].index, 0, frames[i].view);
-    if (cells.last_best_id() >= 0) {
-      const Frame& m = frames[cell_frame.at(cells.last_best_id())];
+    const cogmap::ViewActivation a =
+        LocalViewCellsAccess::StepTemplate(&cells, frames[i].index, 0, frames[i].view);
+    if (LocalViewCellsAccess::LastBestId(cells) >= 0) {
+      const Frame& m = frames[cell_frame.at(LocalViewCellsAccess::LastBestId(cells))];
       best.push_back({a.score, Distance(frames[i], m) <= radius, frames[i].revisit});
     }
     if (a.novel) cell_frame.push_back(i);
@@ -243,9 +257,9 @@ int main(int argc, char** argv) {
   std::string dataset, config_file, csv_file, thresholds_arg, ratios_arg, seq_arg;
   bool stretches = false, pr_curve = false;
   std::size_t max_frames = 0;
-  int gap = 300;
+  int gap = cogmap::kRevisitMinGapFrames;
   int offset_curve = 0;
-  double radius = 10.0;
+  double radius = cogmap::kPlaceRevisitRadiusM;
   bool allow_gaps = false;
   app.add_option("--dataset", dataset, "KITTI-layout folder with poses.txt")->required();
   app.add_option("--frames", max_frames, "use the first N frames (0 = all)");
@@ -269,7 +283,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   // A dataset still being rendered loses files between listing and reading: skip them quietly.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
-  try {
+  return cogmap::evidence::ReportErrors("cogmap-evidence-localview", [&] {
     const LocalViewOptions o = config_file.empty()
                                    ? LocalViewOptions{}
                                    : cogmap::config::ParseFile<LocalViewOptions>(config_file);
@@ -367,9 +381,6 @@ int main(int argc, char** argv) {
         std::printf(" %s", r.wrong[w].c_str());
       std::printf("\n");
     }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "localview_evidence: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }
