@@ -3,6 +3,7 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <sys/statvfs.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include <algorithm>
@@ -10,6 +11,8 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <mutex>
+#include <set>
 #include <thread>
 
 namespace edds = eprosima::fastdds::dds;
@@ -97,7 +100,8 @@ void DropShmIfTooSmall(edds::DomainParticipantQos* qos) {
 
 }  // namespace
 
-Node::Node(int domain_id, const std::string& name) : name_(name) {
+Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListener* listener)
+    : name_(name) {
   auto* factory = edds::DomainParticipantFactory::get_instance();
   const std::string profiles = ProfilesFile();
   if (profiles.empty()) throw TransportError("no DDS profiles file (deploy/dds/profiles.xml)");
@@ -108,7 +112,7 @@ Node::Node(int domain_id, const std::string& name) : name_(name) {
   factory->get_participant_qos_from_profile("cogmap_participant", qos);
   qos.name(name);
   DropShmIfTooSmall(&qos);
-  participant_ = factory->create_participant(domain_id, qos);
+  participant_ = factory->create_participant(domain_id, qos, listener);
   if (!participant_)
     throw TransportError("cannot create DDS participant on domain " + std::to_string(domain_id));
   publisher_ = participant_->create_publisher(edds::PUBLISHER_QOS_DEFAULT);
@@ -121,6 +125,41 @@ Node::~Node() {
     participant_->delete_contained_entities();
     edds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
+}
+
+namespace {
+
+// Collects the names of the participants that announce themselves on the domain.
+class PeerNames : public edds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(
+      edds::DomainParticipant*,
+      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    names_.insert(info.info.m_participantName.to_string());
+  }
+  std::vector<std::string> Names() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {names_.begin(), names_.end()};
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::set<std::string> names_;
+};
+
+}  // namespace
+
+std::vector<std::string> PeersOnDomain(int domain_id, std::chrono::milliseconds wait) {
+  PeerNames peers;
+  {
+    Node probe(domain_id, "cogmap-probe", &peers);
+    std::this_thread::sleep_for(wait);
+  }
+  return peers.Names();
 }
 
 edds::Topic* Node::GetTopic(const std::string& name, edds::TopicDataType* type) {

@@ -3,6 +3,7 @@
 // named profiles in deploy/dds/profiles.xml. The only place (with idl/ and services/) that
 // knows Fast DDS.
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -115,7 +116,9 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 class Node {
  public:
   // Loads the XML profiles first (or the default QoS would silently ignore them).
-  Node(int domain_id, const std::string& name);
+  // `listener` (may be null) must outlive the node.
+  Node(int domain_id, const std::string& name,
+       eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr);
   ~Node();
   Node(const Node&) = delete;
   Node& operator=(const Node&) = delete;
@@ -138,6 +141,10 @@ class Node {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::vector<std::shared_ptr<eprosima::fastdds::dds::DataReaderListener>> listeners_;
 };
+
+// Names of the other participants that announce themselves on the domain within `wait` (a
+// launcher uses it to refuse a domain that another run is using).
+std::vector<std::string> PeersOnDomain(int domain_id, std::chrono::milliseconds wait);
 
 // ---- templates ----
 template <typename T>
