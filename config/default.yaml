@@ -247,7 +247,7 @@ hd:
   # HD-by-velocity network (cogmap::hd::HdOptions, libs/hd). Every option is listed.
   # Paper: "HD-by-Velocity Cell Model" (sparse-spatial-codes.tex). The paper fixes tau, the form
   # of J, f, u(V), I_nu and the readouts; the constants it leaves open start from
-  # /work/shared/notes/attractor-parameters.md and were re-measured with
+  # a numerical study of the paper's equations (docs/architecture.md §9) and were re-measured with
   #   build/bin/cogmap-evidence-hd        (sections named [..] below; synthetic unless "KITTI")
   #   build-hd/tests/hd_test              (unit tests)
   # KITTI numbers: oracle odometry from poses/00.txt, frames 0-999, no noise, no calibration.
@@ -261,7 +261,7 @@ hd:
   lambda: 39.27       # pi / (2 L_r): lambda*nu spans [-pi/2, pi/2], so the phi readout
                       # arg(sum m e^{i lambda nu}) / lambda is unambiguous over the whole nu axis.
                       # [sensitivity] one bump along nu for lambda L_r = 0.5 .. 1.25 pi (the
-                      # velocity input confines it); the notes' second bump at pi was not reproduced
+                      # velocity input confines it); the study's second bump at pi was not reproduced
   J0: -8.0            # uniform inhibition; with J1 one bump forms from 100/100 random starts,
                       # median 0.27 s, max 0.36 s [formation]
   J1: 12.0            # interaction strength; bump contrast |m_1|/m_0 = 0.75 (hd_test)
@@ -288,7 +288,7 @@ hd:
                       # not bring back 179 deg within 5 frames. Weaker is safer against a false view
                       # match, so the smallest strength that corrects any displacement in one frame
     frames: 1         # frames per recurrence; a view that keeps matching re-injects every frame
-    # Gate (DESIGN.md 1: a recognised place is a measurement): only a verified re-activation
+    # Gate (docs/architecture.md §1: a recognised place is a measurement): only a verified re-activation
     # (localview PnP on the stored stereo keypoints) measured this near calibrates, and the stored
     # m(theta) is rotated by the measured yaw first (linear interpolation between theta samples;
     # hd_test CalibrationRotatesSnapshotByMeasuredYaw: a 0.4 rad turn, rotated injection moves the
@@ -302,7 +302,7 @@ hd:
 grid:
   # Grid-by-velocity networks (libs/grid, cogmap::grid::GridOptions), the three modules.
   # Paper-fixed: 20x20 spatial x 7x7 velocity units per module, k = 2, tau = 10 ms, gains x1.4.
-  # The constants the paper leaves open start from notes/attractor-parameters.md and were
+  # The constants the paper leaves open start from docs/architecture.md §9 and were
   # re-measured on this C++ implementation (float, folded-FFT operator) with the commands named.
   # "grid_test" = build-grid/tests/grid_test; "evidence" = build/bin/cogmap-evidence-grid.
 
@@ -440,7 +440,7 @@ expmap:
   vertex_code_overlap: 0.5
 
   # Loop closure when a stored vertex's code overlaps the frame's code at least this much
-  # (overlap = |A ∩ B| / max(|A|, |B|)). DESIGN.md §5 asks codes >= 20 m apart to overlap <= 5 %
+  # (overlap = |A ∩ B| / max(|A|, |B|)). docs/architecture.md §11 asks codes >= 20 m apart to overlap <= 5 %
   # and the same place on revisit >= 50 %; 0.35 sits between with margin on both sides. On the
   # synthetic route (20-unit codes, 20 % dropout) 136/136 closures were correct at 0.35.
   loop_overlap: 0.35

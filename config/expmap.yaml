@@ -17,7 +17,7 @@ vertex_turn_rad: 0.5
 vertex_code_overlap: 0.5
 
 # Loop closure when a stored vertex's code overlaps the frame's code at least this much
-# (overlap = |A ∩ B| / max(|A|, |B|)). DESIGN.md §5 asks codes >= 20 m apart to overlap <= 5 %
+# (overlap = |A ∩ B| / max(|A|, |B|)). docs/architecture.md §11 asks codes >= 20 m apart to overlap <= 5 %
 # and the same place on revisit >= 50 %; 0.35 sits between with margin on both sides. On the
 # synthetic route (20-unit codes, 20 % dropout) 136/136 closures were correct at 0.35.
 loop_overlap: 0.35

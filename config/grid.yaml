@@ -1,6 +1,6 @@
 # Grid-by-velocity networks (libs/grid, cogmap::grid::GridOptions), the three modules.
 # Paper-fixed: 20x20 spatial x 7x7 velocity units per module, k = 2, tau = 10 ms, gains x1.4.
-# The constants the paper leaves open start from notes/attractor-parameters.md and were
+# The constants the paper leaves open start from docs/architecture.md §9 and were
 # re-measured on this C++ implementation (float, folded-FFT operator) with the commands named.
 # "grid_test" = build-grid/tests/grid_test; "evidence" = build/bin/cogmap-evidence-grid.
 

@@ -1,7 +1,7 @@
 # HD-by-velocity network (cogmap::hd::HdOptions, libs/hd). Every option is listed.
 # Paper: "HD-by-Velocity Cell Model" (sparse-spatial-codes.tex). The paper fixes tau, the form
 # of J, f, u(V), I_nu and the readouts; the constants it leaves open start from
-# /work/shared/notes/attractor-parameters.md and were re-measured with
+# a numerical study of the paper's equations (docs/architecture.md §9) and were re-measured with
 #   build/bin/cogmap-evidence-hd        (sections named [..] below; synthetic unless "KITTI")
 #   build-hd/tests/hd_test              (unit tests)
 # KITTI numbers: oracle odometry from poses/00.txt, frames 0-999, no noise, no calibration.
@@ -15,7 +15,7 @@ L_r: 0.04           # nu range: |V| <= tan(L_r)/tau = 4.0 rad/s, 2.7 x arctan(ta
 lambda: 39.27       # pi / (2 L_r): lambda*nu spans [-pi/2, pi/2], so the phi readout
                     # arg(sum m e^{i lambda nu}) / lambda is unambiguous over the whole nu axis.
                     # [sensitivity] one bump along nu for lambda L_r = 0.5 .. 1.25 pi (the
-                    # velocity input confines it); the notes' second bump at pi was not reproduced
+                    # velocity input confines it); the study's second bump at pi was not reproduced
 J0: -8.0            # uniform inhibition; with J1 one bump forms from 100/100 random starts,
                     # median 0.27 s, max 0.36 s [formation]
 J1: 12.0            # interaction strength; bump contrast |m_1|/m_0 = 0.75 (hd_test)
@@ -42,7 +42,7 @@ injection:          # calibration: I_view = strength * m_stored(theta) on every 
                     # not bring back 179 deg within 5 frames. Weaker is safer against a false view
                     # match, so the smallest strength that corrects any displacement in one frame
   frames: 1         # frames per recurrence; a view that keeps matching re-injects every frame
-  # Gate (DESIGN.md 1: a recognised place is a measurement): only a verified re-activation
+  # Gate (docs/architecture.md §1: a recognised place is a measurement): only a verified re-activation
   # (localview PnP on the stored stereo keypoints) measured this near calibrates, and the stored
   # m(theta) is rotated by the measured yaw first (linear interpolation between theta samples;
   # hd_test CalibrationRotatesSnapshotByMeasuredYaw: a 0.4 rad turn, rotated injection moves the

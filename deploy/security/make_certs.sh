@@ -23,7 +23,7 @@ set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 DEFAULT_REGIONS="player vo oracle localview hd grid0 grid1 grid2 dg expmap viz echo monitor"
 
-# Topics (DESIGN.md §1 and libs/transport/include/cogmap/transport/topics.h).
+# Topics (docs/architecture.md §2 and libs/transport/include/cogmap/transport/topics.h).
 T_FRAMES=cogmap/frames/stereo
 T_ODOM=cogmap/vo/odometry
 T_VIEW=cogmap/localview/activation

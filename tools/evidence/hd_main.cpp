@@ -148,7 +148,7 @@ void SpeedLaw(const HdOptions& base) {
   std::printf("  worst |speed/V - 1| = %.3f %%\n", 100 * worst);
 }
 
-// Checks of the constants taken from notes/attractor-parameters.md.
+// Checks of the constants taken from the study in docs/architecture.md §9.
 void Sensitivity(const HdOptions& base) {
   std::printf("[sensitivity] bump formation (20 random starts, 1 s at V = 0) vs step h/tau\n");
   for (double ratio : {0.5, 0.6, 0.7, 0.72, 0.75, 0.83, 1.0}) {

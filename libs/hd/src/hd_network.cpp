@@ -15,7 +15,7 @@ namespace {
 
 constexpr std::uint32_t kFormatVersion = 1;
 // Above about 0.71 tau forward Euler no longer forms a bump from a random start
-// (notes/attractor-parameters.md; re-measured by hd_test SubstepLimit).
+// (docs/architecture.md §9; re-measured by hd_test SubstepLimit).
 constexpr double kMaxSubstepOverTau = 0.71;
 
 bool VelocityUsable(const Odometry& odo) {

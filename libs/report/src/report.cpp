@@ -692,7 +692,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   const std::vector<TuningBin> tuning =
       codes.empty() ? std::vector<TuningBin>{} : CodeTuning(codes, gt2, o);
   if (!codes.empty()) j["place_codes"] = CodeStats(codes, gt2, rs, tuning, o);
-  // The bars of DESIGN.md section 5 for the experience map.
+  // The bars of docs/architecture.md §11 for the experience map.
   eval::Json& bars = j["design_bars"];
   if (!map.empty() && map.size() == gt.size()) {
     bars["map_ate_se3_le_5m"] =

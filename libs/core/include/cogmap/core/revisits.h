@@ -1,5 +1,5 @@
 #pragma once
-// The ground-truth revisit of DESIGN.md section 5, shared by the run report and the evidence
+// The ground-truth revisit of docs/architecture.md §11, shared by the run report and the evidence
 // tools: a frame within radius_m (planar distance) of a frame at least min_gap frames earlier.
 // The radius is always an explicit argument; the two in use are named here.
 #include <algorithm>

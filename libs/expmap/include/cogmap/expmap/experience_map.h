@@ -5,7 +5,7 @@
 // deviations. A frame creates a vertex when it has moved far enough from the current vertex or
 // its place code has changed. It closes a loop when its place code matches an older vertex's
 // code for a few frames and a geometrically verified view, first seen near that vertex, measures
-// where the frame stands: the loop link holds that measurement (DESIGN.md section 1, "a
+// where the frame stands: the loop link holds that measurement (docs/architecture.md §1, "a
 // recognised place is a measurement, not an identity"). Closures are absorbed by pose-graph
 // optimisation (Ceres) or graph relaxation (OpenRatSLAM / Duckett 2002), both weighted by the
 // links' standard deviations. After a closure the frame follows the old path: leaving its

@@ -1,5 +1,5 @@
 #pragma once
-// The run-folder files of the map (DESIGN.md §3): map_poses.txt, loops.csv, trace.csv and
+// The run-folder files of the map (docs/architecture.md §10): map_poses.txt, loops.csv, trace.csv and
 // codes.csv, with writers for the service and readers for the report.
 #include <cogmap/core/types.h>
 

@@ -4,7 +4,7 @@
 // bumps per axis (a 2x2 lattice on the neural torus), threshold-linear rate dynamics
 //   tau dm/dt = -m + [ int J m + I_nu + I_view ]_+ ,
 //   J = J0 + Jk cos(k |theta - theta' - nu'|) cos(lambda |nu - nu'|),
-// with one documented change (notes/attractor-parameters.md): the spatial distance is measured
+// with one documented change (docs/architecture.md §9): the spatial distance is measured
 // on the lattice cell, ||d|| = mod(d + pi/k, 2pi/k) - pi/k per axis, instead of the 2pi torus;
 // with the paper's distance a 20x20 torus forms a staggered four-bump pattern, not the 2x2
 // lattice. The kernel's Nyquist bins are zeroed (they cannot be shifted by a fraction of a

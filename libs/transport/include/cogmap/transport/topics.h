@@ -1,5 +1,5 @@
 #pragma once
-// Topic names, types and QoS profiles of DESIGN.md §1: the same for every deployment.
+// Topic names, types and QoS profiles (docs/architecture.md §2): the same for every deployment.
 #include <cogmap.h>
 #include <cogmapPubSubTypes.h>
 
