@@ -3,6 +3,10 @@
 # end-to-end test with ctest.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+# Cheap checks first: formatting (2 s, after setup has installed clang-format), then the build
+# and every test.
+"$ROOT/scripts/setup.sh"
+"$ROOT/scripts/format_check.sh"
 "$ROOT/scripts/build.sh"
 cd "$ROOT/build"
 # Stale shared-memory segments of killed runs would confuse Fast DDS.

@@ -269,6 +269,13 @@ std::optional<std::string> SharedDataDir() {
   for (const auto& c : candidates) {
     if (fs::is_directory(fs::path(c) / "kitti")) return fs::absolute(c).lexically_normal().string();
   }
+  // CI sets this (scripts/test.sh): there, tests that need the data must fail, not skip.
+  const char* require = std::getenv("COGMAP_REQUIRE_DATA");
+  if (require && std::string(require) == "1") {
+    std::string tried;
+    for (const auto& c : candidates) tried += (tried.empty() ? "" : ", ") + c;
+    throw IoError("COGMAP_REQUIRE_DATA=1 but no shared data (a folder with kitti/) at " + tried);
+  }
   return std::nullopt;
 }
 

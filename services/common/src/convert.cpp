@@ -167,7 +167,8 @@ std::string FromMsg(const msg::ViewActivation& m, ViewActivation* v) {
   v->view_frame_seq = m.view_frame_seq();
   v->T_view_cur = PoseFromArray(m.T_view_cur());
   v->inliers = m.inliers();
-  v->covariance = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.covariance().data());
+  v->covariance =
+      Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.covariance().data());
   return "";
 }
 

@@ -73,6 +73,7 @@ Poses ReadTumPoses(const std::string& path, std::vector<double>* times);
 void WriteTumPoses(const std::string& path, const Poses& poses, const std::vector<double>& times);
 
 // Where the shared KITTI data lives ($COGMAP_SHARED_DATA or ../shared/data), if present.
+// Absent with COGMAP_REQUIRE_DATA=1 (CI): throws IoError, so a test that needs it fails.
 std::optional<std::string> SharedDataDir();
 
 }  // namespace cogmap::io
