@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages cogmap needs; skips what is present (idempotent).
 set -euo pipefail
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config git clang-format
+  build-essential cmake ninja-build pkg-config git clang-format clang-tidy
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev
   libprotobuf-dev protobuf-compiler libspdlog-dev libcli11-dev nlohmann-json3-dev

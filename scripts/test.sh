@@ -4,10 +4,11 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 # Cheap checks first: formatting (2 s, after setup has installed clang-format), then the build
-# and every test.
+# and clang-tidy on the libraries (it needs the generated headers), then every test.
 "$ROOT/scripts/setup.sh"
 "$ROOT/scripts/format_check.sh"
 "$ROOT/scripts/build.sh"
+"$ROOT/scripts/tidy_check.sh"
 cd "$ROOT/build"
 # Stale shared-memory segments of killed runs would confuse Fast DDS.
 fastdds shm clean >/dev/null 2>&1 || true

@@ -32,6 +32,8 @@ struct RelativePoseResidual {
     r[3] = (b[3] - a[3] - T(dz_)) * T(w_xy_);
     return true;
   }
+
+ private:
   Pose2 m_;
   double dz_, w_xy_, w_yaw_;
 };
