@@ -1,6 +1,7 @@
 #pragma once
 // Joins a region's inputs by frame_seq (never by arrival time) and releases complete sets
 // strictly in frame order. No middleware: tested on its own.
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -34,13 +35,20 @@ class FrameJoiner {
       ++counters_.late;
       return nullptr;
     }
-    Set* s = &pending_[seq];
-    while (pending_.size() > capacity_) {  // evict the oldest incomplete frame
-      pending_.erase(pending_.begin());
+    if (auto it = pending_.find(seq); it != pending_.end()) return &it->second;
+    if (pending_.size() >= capacity_ && seq < pending_.begin()->first) {
+      // Older than every pending frame of a full buffer: it would be the one evicted (handing
+      // it the slot just erased was a use-after-free).
       ++counters_.dropped;
       next_ = pending_.begin()->first;
+      return nullptr;
     }
-    return s;
+    while (pending_.size() >= capacity_) {  // evict the oldest incomplete frame
+      pending_.erase(pending_.begin());
+      ++counters_.dropped;
+      next_ = pending_.empty() ? seq : std::min(seq, pending_.begin()->first);
+    }
+    return &pending_[seq];
   }
   void CountDuplicate() { ++counters_.duplicates; }
 
