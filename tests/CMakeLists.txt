@@ -27,6 +27,10 @@ if(TARGET cogmap AND TARGET cogmap-vo AND TARGET cogmap-localview AND TARGET cog
   cogmap_deploy_test(deploy_docker_test deploy_docker.sh 5400 "deploy;docker")
 endif()
 cogmap_test(NAME e2e_test SOURCES e2e_test.cpp DEPS yaml-cpp LABELS e2e TIMEOUT 3600)
+# Every region's config/<region>.yaml sets every option (not multi-process: it reads config/).
+cogmap_test(NAME config_files_test SOURCES config_files_test.cpp
+  DEPS cogmap_vo cogmap_oracle cogmap_localview cogmap_hd cogmap_grid cogmap_dg cogmap_expmap
+  cogmap_synth yaml-cpp)
 cogmap_benchmark(NAME bench_neural_core SOURCES bench_neural_core.cpp
   DEPS cogmap_hd cogmap_grid cogmap_dg cogmap_oracle cogmap_io)
 cogmap_executable(NAME bench_transport SOURCES bench_transport.cpp DEPS cogmap_services_common CLI11::CLI11)

@@ -83,6 +83,7 @@ void Reader::Fail(const std::string& key, const std::string& message) {
 
 void Reader::GetChoice(const std::string& key, std::string* out,
                        const std::vector<std::string>& choices) {
+  state_->asked.insert(PathOf(key));
   std::string v = *out;
   if (!Has(key)) return;
   Get(key, &v);
@@ -98,6 +99,7 @@ void Reader::GetChoice(const std::string& key, std::string* out,
 }
 
 Reader Reader::Child(const std::string& key) {
+  state_->asked.insert(PathOf(key));
   if (!Has(key)) return Reader(state_, YAML::Node(YAML::NodeType::Map), PathOf(key));
   state_->used.insert(PathOf(key));
   YAML::Node n = node_[key];
@@ -110,6 +112,7 @@ Reader Reader::Child(const std::string& key) {
 
 std::vector<Reader> Reader::Sequence(const std::string& key) {
   std::vector<Reader> out;
+  state_->asked.insert(PathOf(key));
   if (!Has(key)) return out;
   state_->used.insert(PathOf(key));
   YAML::Node n = node_[key];
@@ -131,6 +134,14 @@ std::vector<Reader> Reader::Sequence(const std::string& key) {
 
 void Reader::Skip(const std::string& key) {
   if (Has(key)) state_->used.insert(PathOf(key) + "/*");
+}
+
+std::vector<std::string> Reader::Unset() const {
+  std::vector<std::string> unset;
+  for (const auto& p : state_->asked) {
+    if (!state_->used.count(p)) unset.push_back(p);
+  }
+  return unset;
 }
 
 std::vector<std::string> Reader::Keys() const {

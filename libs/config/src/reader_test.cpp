@@ -56,6 +56,18 @@ std::vector<Issue> IssuesOf(const std::string& yaml) {
   return {};
 }
 
+TEST(Config, UnsetListsTheOptionsAFileLeavesToDefaults) {
+  Reader r = Reader::FromString("n: 5\ninner: {S: 28}\nmodules: [{S: 1.5}, {}]\ngains: [1, 2]\n");
+  Options o;
+  ReadOptions(r, &o);
+  r.Check();
+  EXPECT_EQ(r.Unset(), (std::vector<std::string>{"enabled", "mode", "modules[1].S", "tau"}));
+  Reader full = Reader::FromString(
+      "n: 5\ntau: 0.1\nenabled: false\nmode: b\ngains: [1]\ninner: {S: 2}\nmodules: []\n");
+  ReadOptions(full, &o);
+  EXPECT_TRUE(full.Unset().empty());
+}
+
 TEST(Config, UnknownKeyNamesLineAndKey) {
   auto issues = IssuesOf("n: 5\ninner:\n  S: 3\n  typo: 1\n");
   ASSERT_EQ(issues.size(), 1u);

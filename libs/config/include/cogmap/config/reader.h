@@ -59,6 +59,9 @@ class Reader {
   void Skip(const std::string& key);
   // Top-level keys present in this map.
   std::vector<std::string> Keys() const;
+  // Keys an options parser asked for (Get, GetChoice, Child, Sequence) that the file does not
+  // set, as dotted paths, sorted: empty when a config file spells out every option.
+  std::vector<std::string> Unset() const;
 
   // Adds an error at this map's key `key` (for cross-field checks in options parsers).
   void Fail(const std::string& key, const std::string& message);
@@ -72,6 +75,7 @@ class Reader {
     std::string file;
     YAML::Node root;
     std::set<std::string> used;
+    std::set<std::string> asked;  ///< every key a parser asked for, present or not
     std::vector<Issue> issues;
   };
   Reader(std::shared_ptr<State> state, YAML::Node node, std::string path);
@@ -192,6 +196,7 @@ bool Reader::Convert(const YAML::Node& n, const std::string& key, T* out) {
 
 template <typename T>
 void Reader::Get(const std::string& key, T* out) {
+  state_->asked.insert(PathOf(key));
   if (!node_.IsMap() || !node_[key]) return;
   state_->used.insert(PathOf(key));
   Convert(node_[key], key, out);
@@ -199,6 +204,7 @@ void Reader::Get(const std::string& key, T* out) {
 
 template <typename T>
 void Reader::Get(const std::string& key, T* out, T lo, T hi) {
+  state_->asked.insert(PathOf(key));
   if (!node_.IsMap() || !node_[key]) return;
   state_->used.insert(PathOf(key));
   T v = *out;
