@@ -97,7 +97,8 @@ TEST(Joiner, PropertyRandomArrivalsReleaseCompleteFramesInOrder) {
     for (std::uint64_t f = 0; f < 60; ++f) {
       arrivals.push_back({f, 0});
       if (!gaps.count(f)) arrivals.push_back({f, 1});
-      if (rng() % 5 == 0) arrivals.push_back({f, static_cast<int>(rng() % 2)});  // duplicate
+      if (rng() % 5 == 0)
+        arrivals.push_back({f, gaps.count(f) ? 0 : static_cast<int>(rng() % 2)});  // duplicate
     }
     for (std::size_t i = 0; i + 1 < arrivals.size(); ++i) {  // local reordering
       if (rng() % 3 == 0)
