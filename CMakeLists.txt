@@ -80,16 +80,6 @@ if(COGMAP_BUILD_SERVICES)
   endif()
 endif()
 
-# clang-format targets over our own sources.
-file(GLOB_RECURSE COGMAP_FORMAT_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/libs/*.cpp ${CMAKE_SOURCE_DIR}/libs/*.h
-  ${CMAKE_SOURCE_DIR}/services/*.cpp ${CMAKE_SOURCE_DIR}/services/*.h
-  ${CMAKE_SOURCE_DIR}/tools/*.cpp ${CMAKE_SOURCE_DIR}/tools/*.h
-  ${CMAKE_SOURCE_DIR}/tests/*.cpp ${CMAKE_SOURCE_DIR}/tests/*.h)
-find_program(CLANG_FORMAT clang-format)
-if(CLANG_FORMAT)
-  add_custom_target(format COMMAND ${CLANG_FORMAT} -i ${COGMAP_FORMAT_SOURCES}
-    COMMENT "clang-format -i")
-  add_custom_target(format-check COMMAND ${CLANG_FORMAT} --dry-run --Werror ${COGMAP_FORMAT_SOURCES}
-    COMMENT "clang-format check")
-endif()
+# clang-format over every tracked C++ file, the same list CI checks (scripts/format_check.sh).
+add_custom_target(format COMMAND ${CMAKE_SOURCE_DIR}/scripts/format_check.sh --fix USES_TERMINAL)
+add_custom_target(format-check COMMAND ${CMAKE_SOURCE_DIR}/scripts/format_check.sh USES_TERMINAL)
