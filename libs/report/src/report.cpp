@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -485,9 +486,11 @@ void TuningFigure(const std::string& path, const std::vector<TuningBin>& bins,
 
 // Where the revisits are and which were closed: the route in grey, revisit frames on a
 // first-pass vertex green, the rest of a closed stretch orange, unclosed stretches red.
-void RevisitFigure(const std::string& path, const std::vector<Pose2>& gt, const RevisitScore& rs) {
-  plot::Figure f = RouteFigure("Place revisits (ground truth, radius from the options)", gt,
-                               plot::kGrey, 1, "route");
+void RevisitFigure(const std::string& path, const std::vector<Pose2>& gt, const RevisitScore& rs,
+                   double radius_m) {
+  char title[96];
+  std::snprintf(title, sizeof title, "Place revisits (ground truth, within %.0f m)", radius_m);
+  plot::Figure f = RouteFigure(title, gt, plot::kGrey, 1, "route");
   std::vector<double> on_x, on_y, off_x, off_y, open_x, open_y;
   for (const RevisitStretch& st : rs.stretch_list) {
     for (int i = st.first_frame; i <= st.last_frame; ++i) {
@@ -711,7 +714,7 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
       return (out / name).string();
     };
     TrajectoryFigure(save("map_vs_gt.png"), gt2, Planar(vo), Planar(map));
-    if (!rs.stretch_list.empty()) RevisitFigure(save("revisits.png"), gt2, rs);
+    if (!rs.stretch_list.empty()) RevisitFigure(save("revisits.png"), gt2, rs, o.revisit_radius_m);
     if (!map.empty() && map.size() == gt.size() && !trace.empty()) {
       GraphFigure(save("experience_graph.png"), Planar(map), vertex_of_frame, loops, gt2,
                   o.loop_correct_m);

@@ -5,6 +5,7 @@
 // over the trajectory, after the paper's Fig. 8).
 #include <cogmap/config/reader.h>
 #include <cogmap/core/planar.h>
+#include <cogmap/core/revisits.h>
 #include <cogmap/eval/json.h>
 #include <cogmap/expmap/experience_map.h>
 #include <cogmap/expmap/outputs.h>
@@ -17,9 +18,10 @@
 namespace cogmap::report {
 
 struct ReportOptions {
-  double loop_correct_m = 10.0;       ///< a loop closure is correct within this GT distance
-  int revisit_min_gap_frames = 300;   ///< a revisit: near a frame at least this much earlier
-  double revisit_radius_m = 10.0;     ///< ... within this GT distance
+  double loop_correct_m = 10.0;  ///< a loop closure is correct within this GT distance
+  /// A (place) revisit: within revisit_radius_m GT distance of a frame at least this much earlier
+  int revisit_min_gap_frames = kRevisitMinGapFrames;
+  double revisit_radius_m = kPlaceRevisitRadiusM;
   int stretch_merge_gap_frames = 10;  ///< revisit frames this close form one stretch
   double code_far_m = 20.0;           ///< code pairs at least this far apart are "distant"
   int code_pair_stride = 7;           ///< frame stride when sampling distant code pairs
