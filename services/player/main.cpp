@@ -1,5 +1,5 @@
-// cogmap-player: publishes a KITTI-layout folder as StereoFrames. Lockstep (default): frame k+1
-// only after FrameDone(k), with a timeout that names the late region. Free-running
+// cogmap-player: publishes a KITTI-layout folder as StereoFrames. Lockstep (default): frame k
+// only after FrameDone(k - window), with a timeout that names the late region. Free-running
 // (--realtime): at the dataset's rate times --rate.
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/convert.h>
@@ -20,6 +20,13 @@ using namespace std::chrono_literals;
 using transport::Reader;
 using transport::Writer;
 
+// Lockstep frames in flight: frame k is sent once FrameDone(k - window) came back. Regions
+// still step in frame_seq order, so outputs do not depend on it; at most the frame writer's
+// history depth (4 in deploy/dds/profiles.xml), or RELIABLE KEEP_LAST could overwrite a frame
+// a slow reader has not taken yet.
+constexpr int kDefaultWindow = 2;
+constexpr int kMaxWindow = 4;
+
 struct PlayerArgs {
   transport::CommonArgs common;
   std::string dataset;
@@ -29,6 +36,7 @@ struct PlayerArgs {
   double timeout_s = 30.0;
   double startup_timeout_s = 120.0;
   int wait_subscribers = 1;
+  int window = kDefaultWindow;
   std::vector<std::string> wait_regions;
   bool progress = false;
 };
@@ -80,16 +88,21 @@ class Player {
       }
       if (args_.common.realtime) PaceTo(k, first, t0);
       frames_.Write(services::ToMsg(pair, dataset_.calib(), args_.common.name));
-      if (!args_.common.realtime) {
-        const double timeout = k == first ? args_.startup_timeout_s : args_.timeout_s;
-        if (!WaitDone(k, timeout)) {
-          spdlog::error("lockstep timeout at frame {} after {} s: {}", k, timeout, LateRegions(k));
-          return Stop(k, "timeout", 2);
-        }
+      if (!args_.common.realtime && k + 1 >= first + args_.window) {
+        const std::uint64_t oldest = k + 1 - args_.window;
+        if (!WaitLockstep(oldest, first)) return Stop(oldest, "timeout", 2);
+        bar.Update(oldest + 1 - first);
       }
-      bar.Update(k + 1 - first);
     }
-    if (args_.common.realtime) WaitDone(last - 1, 5.0);
+    if (args_.common.realtime) {
+      WaitDone(last - 1, 5.0);
+    } else {
+      const std::uint64_t in_flight = std::min<std::uint64_t>(last - first, args_.window - 1);
+      for (std::uint64_t j = last - in_flight; j < last; ++j) {
+        if (!WaitLockstep(j, first)) return Stop(j, "timeout", 2);
+        bar.Update(j + 1 - first);
+      }
+    }
     bar.Finish();
     const double secs = transport::MillisecondsSince(t0) / 1000.0;
     spdlog::info("played {} frames in {:.2f} s ({:.2f} frames/s)", last - first, secs,
@@ -105,6 +118,13 @@ class Player {
   void PaceTo(std::uint64_t k, std::uint64_t first, std::chrono::steady_clock::time_point t0) {
     const double dt = (dataset_.times()[k] - dataset_.times()[first]) / args_.rate;
     std::this_thread::sleep_until(t0 + std::chrono::microseconds(static_cast<long>(dt * 1e6)));
+  }
+
+  bool WaitLockstep(std::uint64_t k, std::uint64_t first) {
+    const double timeout = k == first ? args_.startup_timeout_s : args_.timeout_s;
+    if (WaitDone(k, timeout)) return true;
+    spdlog::error("lockstep timeout at frame {} after {} s: {}", k, timeout, LateRegions(k));
+    return false;
   }
 
   // Waits for FrameDone(k); keeps health up to date meanwhile.
@@ -210,6 +230,9 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", args.timeout_s, "lockstep timeout per frame, s");
   app.add_option("--startup-timeout", args.startup_timeout_s, "timeout for the first frame, s");
   app.add_option("--wait-subscribers", args.wait_subscribers, "frame subscribers to wait for");
+  app.add_option("--window", args.window,
+                 "lockstep: frames in flight (1 = one frame at a time; outputs are the same)")
+      ->check(CLI::Range(1, kMaxWindow));
   app.add_option("--wait-regions", args.wait_regions,
                  "regions (Health source names) that must report running before frame 0")
       ->delimiter(',');
