@@ -1,6 +1,7 @@
 // The neural core per 100 ms frame at paper sizes on one core: HD (256 x 41), three grid
 // modules (20x20 x 7x7 each), DG (6400 x 1200) with learning, fed by oracle odometry of
-// KITTI 00 (or a constant 10 m/s, 0.2 rad/s drive without the shared data). docs/architecture.md §11: <= 3 ms.
+// KITTI 00 (or a constant 10 m/s, 0.2 rad/s drive without the shared data). docs/architecture.md
+// §11: <= 3 ms.
 #include <benchmark/benchmark.h>
 #include <cogmap/config/reader.h>
 #include <cogmap/dg/dentate_gyrus.h>

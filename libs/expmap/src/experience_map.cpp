@@ -60,7 +60,6 @@ Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c) {
   return Eigen::Quaterniond(heading.transpose() * T_w_c.linear()).normalized();
 }
 
-
 namespace {
 
 Pose2 Inverse(const Pose2& p) { return Between(p, Pose2{}); }

@@ -1,5 +1,5 @@
-// cogmap-vo-run: runs StereoVo over a KITTI-layout dataset, writes the integrated poses (KITTI format),
-// prints ms per frame and, with ground truth, the devkit errors and the end-point drift.
+// cogmap-vo-run: runs StereoVo over a KITTI-layout dataset, writes the integrated poses (KITTI
+// format), prints ms per frame and, with ground truth, the devkit errors and the end-point drift.
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/vo/vo.h>

@@ -1,9 +1,9 @@
 #pragma once
-// How a recognised place calibrates an attractor network (docs/architecture.md §1: a recognised place is
-// a measurement, not an identity). A re-activated view carries the measured pose of the current
-// frame in the frame that stored the snapshot; only a verified, near measurement calibrates, and
-// the snapshot is moved by it before injection. The gate and the fractional shifts live here,
-// shared by the HD and grid networks.
+// How a recognised place calibrates an attractor network (docs/architecture.md §1: a recognised
+// place is a measurement, not an identity). A re-activated view carries the measured pose of the
+// current frame in the frame that stored the snapshot; only a verified, near measurement
+// calibrates, and the snapshot is moved by it before injection. The gate and the fractional shifts
+// live here, shared by the HD and grid networks.
 #include <cogmap/config/reader.h>
 #include <cogmap/core/planar.h>
 #include <cogmap/core/types.h>

@@ -1,6 +1,6 @@
 #pragma once
-// The run-folder files of the map (docs/architecture.md §10): map_poses.txt, loops.csv, trace.csv and
-// codes.csv, with writers for the service and readers for the report.
+// The run-folder files of the map (docs/architecture.md §10): map_poses.txt, loops.csv, trace.csv
+// and codes.csv, with writers for the service and readers for the report.
 #include <cogmap/core/types.h>
 
 #include <Eigen/Geometry>

@@ -81,8 +81,8 @@ class LiveState {
   Snapshot state_;
 };
 
-// Subscribes `state` to every topic of docs/architecture.md §2 except Control, with reader QoS set here in
-// code (not from profiles.xml): BEST_EFFORT, VOLATILE, KEEP_LAST with a small depth. A
+// Subscribes `state` to every topic of docs/architecture.md §2 except Control, with reader QoS set
+// here in code (not from profiles.xml): BEST_EFFORT, VOLATILE, KEEP_LAST with a small depth. A
 // best-effort reader never acknowledges, so a RELIABLE writer never keeps a sample or waits for
 // it: the viewer cannot back-pressure the lockstep pipeline. Deletes its readers before their
 // listeners go away; destroy it before the node.
