@@ -4,6 +4,17 @@ set_target_properties(frame_sink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BIN
 cogmap_test(NAME transport_multiprocess_test SOURCES transport_test.cpp
   DEPS cogmap_services_common LABELS multiprocess TIMEOUT 400)
 
+# The example region: one library and one short adapter through the service recipe.
+add_library(cogmap_example_region STATIC example_region/heading.cpp)
+target_include_directories(cogmap_example_region PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/example_region)
+target_compile_options(cogmap_example_region PRIVATE ${COGMAP_WARNINGS})
+target_link_libraries(cogmap_example_region PUBLIC cogmap_core cogmap_config)
+cogmap_executable(NAME cogmap-example SOURCES example_region/main.cpp
+  DEPS cogmap_services_common cogmap_example_region)
+set_target_properties(cogmap-example PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+cogmap_test(NAME example_region_test SOURCES example_region_test.cpp
+  DEPS cogmap_services_common LABELS multiprocess TIMEOUT 180)
+
 # Deployment tests (deploy/, docker/): shell scripts using tests/deploy_lib.sh; exit 77 = skipped.
 function(cogmap_deploy_test name script timeout labels)
   add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}
@@ -26,7 +37,7 @@ if(TARGET cogmap AND TARGET cogmap-vo AND TARGET cogmap-localview AND TARGET cog
   # Opt-in (COGMAP_DOCKER_TEST=1, after scripts/deploy_docker_setup.sh): builds an image.
   cogmap_deploy_test(deploy_docker_test deploy_docker.sh 5400 "deploy;docker")
 endif()
-cogmap_test(NAME e2e_test SOURCES e2e_test.cpp DEPS yaml-cpp LABELS e2e TIMEOUT 3600)
+cogmap_test(NAME e2e_test SOURCES e2e_test.cpp DEPS cogmap_services_common yaml-cpp LABELS e2e TIMEOUT 3600)
 # Every region's config/<region>.yaml sets every option (not multi-process: it reads config/).
 cogmap_test(NAME config_files_test SOURCES config_files_test.cpp
   DEPS cogmap_vo cogmap_oracle cogmap_localview cogmap_hd cogmap_grid cogmap_dg cogmap_expmap

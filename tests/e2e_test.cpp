@@ -50,7 +50,7 @@ class EndToEnd : public ::testing::Test {
                           const std::string& impl) {
     Process run(RunArgs(out, domain), *dir_ + "/" + out + ".log");
     const std::string trace = *dir_ + "/" + out + "/trace.csv";
-    while (run.running() && LineCount(trace) < kFrames / 3) {
+    while (run.Running() && LineCount(trace) < kFrames / 3) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     std::vector<std::string> swap{BinDir() + "/cogmap", "swap", region, "--run", *dir_ + "/" + out};

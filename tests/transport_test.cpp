@@ -156,7 +156,7 @@ TEST(Transport, MalformedSampleIsDroppedAndCountedInHealth) {
     }
   }
   EXPECT_EQ(bad_count, 1u) << ReadFile(dir + "/sink.log");
-  EXPECT_TRUE(sink.running()) << "a malformed sample must not stop the region";
+  EXPECT_TRUE(sink.Running()) << "a malformed sample must not stop the region";
   EXPECT_EQ(ReadFile(dir + "/frames.txt"), "") << "the malformed frame was processed";
   EXPECT_NE(ReadFile(dir + "/sink.log").find("checksum mismatch"), std::string::npos);
   sink.Signal(SIGTERM);

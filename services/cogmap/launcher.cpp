@@ -1,10 +1,9 @@
 #include "launcher.h"
 
-#include <fcntl.h>
+#include <cogmap/services/spawn.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,21 +23,6 @@ volatile sig_atomic_t g_swap = 0;
 void OnSignal(int) { g_interrupted = 1; }
 void OnSwap(int) { g_swap = 1; }
 
-std::string Substitute(std::string s, const std::map<std::string, std::string>& vars,
-                       const std::string& file) {
-  std::size_t pos;
-  while ((pos = s.find("${")) != std::string::npos) {
-    const std::size_t end = s.find('}', pos);
-    if (end == std::string::npos)
-      throw std::runtime_error(file + ": unterminated ${ in '" + s + "'");
-    const std::string key = s.substr(pos + 2, end - pos - 2);
-    auto it = vars.find(key);
-    if (it == vars.end()) throw std::runtime_error(file + ": unknown variable ${" + key + "}");
-    s.replace(pos, end - pos + 1, it->second);
-  }
-  return s;
-}
-
 struct Child {
   ProcessSpec spec;
   pid_t pid = -1;
@@ -47,34 +31,12 @@ struct Child {
   int generation = 0;  ///< how often it was swapped
 };
 
+// argv[0] without a folder is resolved against the bin folder; one log per generation.
 pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o, int generation = 0) {
   std::vector<std::string> argv = spec.argv;
   if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
-  const std::string log =
-      o.log_dir + "/" + spec.name + (generation ? "." + std::to_string(generation) : "") + ".log";
-  const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error("fork failed");
-  if (pid == 0) {
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, STDOUT_FILENO);
-      dup2(fd, STDERR_FILENO);
-      close(fd);
-    }
-    std::vector<char*> args;
-    for (auto& a : argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    std::fprintf(stderr, "cannot execute %s\n", args[0]);
-    _exit(127);
-  }
-  return pid;
-}
-
-std::string Describe(int status) {
-  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
-  return "stopped";
+  return services::Spawn(argv, o.log_dir + "/" + spec.name +
+                                   (generation ? "." + std::to_string(generation) : "") + ".log");
 }
 
 bool Failed(int status) { return !WIFEXITED(status) || WEXITSTATUS(status) != 0; }
@@ -145,7 +107,8 @@ std::string Swap(std::vector<Child>& children, const SwapRequest& r, const Launc
     if (c.spec.name != r.name || c.exited) continue;
     kill(c.pid, SIGTERM);
     waitpid(c.pid, &c.status, 0);
-    if (Failed(c.status)) return r.name + " " + Describe(c.status) + " while stopping for a swap";
+    if (Failed(c.status))
+      return r.name + " " + services::DescribeStatus(c.status) + " while stopping for a swap";
     SetArgs(&c.spec.argv, {"--resume"});
     SetArgs(&c.spec.argv, r.extra_args);
     c.generation++;
@@ -173,38 +136,6 @@ std::string SelfDir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   return ec ? "." : exe.parent_path().string();
-}
-
-Graph ReadGraph(const std::string& path, const std::map<std::string, std::string>& vars) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": " + e.what());
-  }
-  if (!root["processes"] || !root["processes"].IsSequence()) {
-    throw std::runtime_error(path + ": needs a 'processes' list");
-  }
-  Graph g;
-  for (const auto& p : root["processes"]) {
-    ProcessSpec spec;
-    if (!p["name"] || !p["cmd"] || !p["cmd"].IsSequence() || p["cmd"].size() == 0) {
-      throw std::runtime_error(path + ":" + std::to_string(p.Mark().line + 1) +
-                               ": each process needs 'name' and a non-empty 'cmd' list");
-    }
-    for (const auto& kv : p) {
-      const std::string key = kv.first.as<std::string>();
-      if (key != "name" && key != "cmd" && key != "ends_run") {
-        throw std::runtime_error(path + ":" + std::to_string(kv.first.Mark().line + 1) +
-                                 ": unknown key '" + key + "'");
-      }
-    }
-    spec.name = p["name"].as<std::string>();
-    for (const auto& a : p["cmd"]) spec.argv.push_back(Substitute(a.as<std::string>(), vars, path));
-    spec.ends_run = p["ends_run"] && p["ends_run"].as<bool>();
-    g.processes.push_back(spec);
-  }
-  return g;
 }
 
 LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
@@ -246,8 +177,8 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
       if (!c.exited || !Failed(c.status)) continue;
       StopAll(children);
       return {1, c.spec.name,
-              "process '" + c.spec.name + "' " + Describe(c.status) + " (log: " + o.log_dir + "/" +
-                  c.spec.name + ".log); stopped all others"};
+              "process '" + c.spec.name + "' " + services::DescribeStatus(c.status) +
+                  " (log: " + o.log_dir + "/" + c.spec.name + ".log); stopped all others"};
     }
     for (const auto& c : children)
       if (c.exited && c.spec.ends_run && !ending) ending = std::chrono::steady_clock::now();

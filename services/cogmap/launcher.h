@@ -4,7 +4,6 @@
 #include <sys/types.h>
 
 #include <functional>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -16,13 +15,10 @@ struct ProcessSpec {
   bool ends_run = false;          ///< when it exits 0, the others finish by themselves
 };
 
+// Built by BuildGraph (graph.h), the one description of the process graph.
 struct Graph {
   std::vector<ProcessSpec> processes;
 };
-
-// Reads deploy/local/*.yaml: `processes: [{name, cmd: [...], ends_run: bool}]`; ${var} in cmd
-// is replaced from `vars`. Throws std::runtime_error naming the file and the problem.
-Graph ReadGraph(const std::string& path, const std::map<std::string, std::string>& vars);
 
 struct LaunchOptions {
   std::string bin_dir;

@@ -1,4 +1,4 @@
-// cogmap: the umbrella command. `cogmap run|launch|topics|echo|swap` are built in; any other
+// cogmap: the umbrella command. `cogmap run|topics|echo|swap` are built in; any other
 // subcommand X runs the program cogmap-X next to this one (synth, eval, report, ...).
 #include <signal.h>
 #include <unistd.h>
@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <set>
 
 #include "echo.h"
@@ -33,31 +32,6 @@ int Passthrough(const std::string& sub, int argc, char** argv) {
   return 127;
 }
 
-int LaunchCommand(const std::string& graph_file, const std::vector<std::string>& sets,
-                  const std::string& out) {
-  std::map<std::string, std::string> vars{{"bin", SelfDir()}, {"out", out}};
-  for (const auto& s : sets) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos) {
-      std::cerr << "cogmap launch: --set expects NAME=VALUE, got '" << s << "'\n";
-      return 2;
-    }
-    vars[s.substr(0, eq)] = s.substr(eq + 1);
-  }
-  try {
-    const Graph graph = ReadGraph(graph_file, vars);
-    LaunchOptions o;
-    o.bin_dir = SelfDir();
-    o.log_dir = out + "/logs";
-    const LaunchResult r = Launch(graph, o);
-    if (r.exit_code != 0) std::cerr << "cogmap launch: " << r.message << "\n";
-    return r.exit_code;
-  } catch (const std::exception& e) {
-    std::cerr << "cogmap launch: " << e.what() << "\n";
-    return 2;
-  }
-}
-
 int SwapCommand(const std::string& run, const std::string& region, const std::string& impl) {
   const std::string control = run + "/control";
   std::ifstream pid_file(control + "/launcher.pid");
@@ -77,8 +51,7 @@ int SwapCommand(const std::string& run, const std::string& region, const std::st
 }  // namespace
 
 int main(int argc, char** argv) {
-  static const std::set<std::string> builtin{"run",  "launch", "topics", "echo",
-                                             "swap", "-h",     "--help"};
+  static const std::set<std::string> builtin{"run", "topics", "echo", "swap", "-h", "--help"};
   if (argc >= 2 && argv[1][0] != '-' && !builtin.count(argv[1])) {
     return Passthrough(argv[1], argc, argv);
   }
@@ -107,14 +80,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"learned", "flyhash"}));
   run_cmd->add_option("--domain", run.domain, "DDS domain id")->check(CLI::Range(0, 232));
   run_cmd->add_option("--timeout", run.timeout_s, "lockstep timeout per frame, s");
+  run_cmd->add_option("--window", run.window,
+                      "lockstep frames in flight (default 2; outputs do not depend on it)")
+      ->check(CLI::Range(1, 4));
   run_cmd->add_flag("--no-report", run.no_report, "skip metrics.json and report/");
-
-  std::string graph_file, launch_out = "out";
-  std::vector<std::string> sets;
-  auto* launch_cmd = app.add_subcommand("launch", "start and supervise a process graph");
-  launch_cmd->add_option("graph", graph_file, "deploy/local/<graph>.yaml")->required();
-  launch_cmd->add_option("--set", sets, "NAME=VALUE for ${NAME} in the graph");
-  launch_cmd->add_option("--out", launch_out, "output folder (logs go to OUT/logs)");
 
   int domain = 0, count = -1;
   double wait_s = 2.0, timeout_s = 0;
@@ -149,7 +118,6 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (*swap_cmd) return SwapCommand(swap_run, swap_region, swap_impl);
   if (*run_cmd) return Run(run);
-  if (*launch_cmd) return LaunchCommand(graph_file, sets, launch_out);
   if (*topics_cmd) return Topics(domain, wait_s, all_topics);
   if (*echo_cmd) {
     return Echo(domain, echo_topics, count, json ? Format::kJson : Format::kHuman, full, timeout_s);

@@ -2,8 +2,8 @@
 
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/progress.h>
+#include <cogmap/services/spawn.h>
 #include <cogmap/transport/node.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 
+#include "graph.h"
 #include "launcher.h"
 #include "run_files.h"
 
@@ -74,75 +75,6 @@ std::uint64_t FramesDone(const RunMonitor& monitor, const std::string& out) {
   return std::max(monitor.frames_done(), lines);
 }
 
-std::vector<std::string> Common(const RunArgs& a, const std::string& config,
-                                const std::string& name) {
-  std::vector<std::string> v{"--config", config, "--domain",    std::to_string(a.domain),
-                             "--name",   name,   "--state-dir", a.out + "/state"};
-  if (a.realtime) v.push_back("--realtime");
-  if (!a.load_map.empty()) {
-    v.push_back("--load-map");
-    v.push_back(a.load_map);
-  }
-  if (a.localise) v.push_back("--localise");
-  return v;
-}
-
-ProcessSpec Spec(const std::string& name, const std::string& exe, std::vector<std::string> common,
-                 std::vector<std::string> extra = {}) {
-  ProcessSpec s{name, {exe}, false};
-  s.argv.insert(s.argv.end(), common.begin(), common.end());
-  s.argv.insert(s.argv.end(), extra.begin(), extra.end());
-  return s;
-}
-
-std::string RegionNames(const Graph& g) {
-  std::string names;
-  for (const auto& p : g.processes) names += (names.empty() ? "" : ",") + p.name;
-  return names;
-}
-
-Graph BuildGraph(const RunArgs& a, const std::string& config) {
-  Graph g;
-  auto common = [&](const std::string& name) { return Common(a, config, name); };
-  const std::vector<std::string> frames{"--dataset", a.dataset, "--start", std::to_string(a.start)};
-  if (a.odometry == "oracle") {
-    auto extra = frames;
-    extra.insert(extra.end(), {"--v-noise", std::to_string(a.oracle_v_noise), "--omega-noise",
-                               std::to_string(a.oracle_omega_noise)});
-    g.processes.push_back(Spec("oracle", "cogmap-oracle", common("oracle"), extra));
-  } else {
-    g.processes.push_back(Spec("vo", "cogmap-vo", common("vo")));
-  }
-  g.processes.push_back(Spec("localview", "cogmap-localview", common("localview")));
-  g.processes.push_back(Spec("hd", "cogmap-hd", common("hd")));
-  for (int m = 0; m < 3; ++m) {
-    const std::string name = "grid" + std::to_string(m);
-    g.processes.push_back(Spec(name, "cogmap-grid", common(name), {"--module", std::to_string(m)}));
-  }
-  g.processes.push_back(Spec("dg", "cogmap-dg", common("dg"), {"--impl", a.dg_impl}));
-  g.processes.push_back(Spec("expmap", "cogmap-expmap", common("expmap"),
-                             {"--out", a.out, "--odometry-source", a.odometry}));
-  std::vector<std::string> player{"cogmap-player",
-                                  "--dataset",
-                                  a.dataset,
-                                  "--start",
-                                  std::to_string(a.start),
-                                  "--domain",
-                                  std::to_string(a.domain),
-                                  "--name",
-                                  "player",
-                                  "--wait-subscribers",
-                                  "2",
-                                  "--wait-regions",
-                                  RegionNames(g),
-                                  "--timeout",
-                                  std::to_string(a.timeout_s)};
-  if (a.frames >= 0) player.insert(player.end(), {"--frames", std::to_string(a.frames)});
-  if (a.realtime) player.insert(player.end(), {"--realtime", "--rate", std::to_string(a.rate)});
-  g.processes.push_back({"player", player, true});
-  return g;
-}
-
 bool MissingExecutables(const Graph& g) {
   bool missing = false;
   for (const auto& p : g.processes) {
@@ -155,12 +87,9 @@ bool MissingExecutables(const Graph& g) {
   return missing;
 }
 
-int RunTool(const std::vector<std::string>& argv, const std::string& log = "") {
-  std::string cmd = SelfDir() + "/" + argv[0];
-  for (std::size_t i = 1; i < argv.size(); ++i) cmd += " '" + argv[i] + "'";
-  if (!log.empty()) cmd += " > '" + log + "' 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+int RunTool(std::vector<std::string> argv, const std::string& log = "") {
+  argv[0] = SelfDir() + "/" + argv[0];
+  return services::RunProgram(argv, log);
 }
 
 // Every service validates its own section first: all configuration errors before anything runs.
@@ -208,7 +137,13 @@ int Run(const RunArgs& a) {
   }
   fs::create_directories(a.out + "/logs");
   fs::create_directories(a.out + "/state");
-  const Graph graph = BuildGraph(a, config);
+  Graph graph;
+  try {
+    graph = BuildGraph(a, config);
+  } catch (const std::exception& e) {
+    std::cerr << "cogmap run: invalid configuration:\n" << e.what() << "\n";
+    return 2;
+  }
   if (MissingExecutables(graph) || !CheckConfigs(graph)) return 2;
 
   const auto t0 = std::chrono::steady_clock::now();

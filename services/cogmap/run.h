@@ -19,6 +19,7 @@ struct RunArgs {
   std::string dg_impl = "learned";
   int domain = 0;
   double timeout_s = 60.0;
+  int window = 0;  ///< lockstep frames in flight; 0: the player's default
   bool no_report = false;
 };
 

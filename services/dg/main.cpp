@@ -1,50 +1,51 @@
-// cogmap-dg: dentate gyrus granule cells. Joins the three GridStates of a frame and publishes
-// the sparse PlaceCode. --impl learned (paper: threshold + competitive Hebbian) or flyhash.
+// cogmap-dg: dentate gyrus granule cells. Joins the GridStates of every grid module of a frame
+// and publishes the sparse PlaceCode. --impl learned (paper: threshold + competitive Hebbian)
+// or flyhash.
 #include <cogmap/dg/dentate_gyrus.h>
-#include <cogmap/services/convert.h>
-#include <cogmap/services/service.h>
-
-#include <array>
+#include <cogmap/services/grid_modules.h>
+#include <cogmap/services/recipe.h>
 
 using namespace cogmap;
 
 namespace {
 struct Inputs {
-  std::array<std::optional<GridState>, 3> grid;
-  bool Complete() const { return grid[0] && grid[1] && grid[2]; }
+  services::ModuleSlots<GridState> grid;
+  bool Complete() const { return grid.Complete(); }
 };
 }  // namespace
 
 int main(int argc, char** argv) {
-  services::ServiceArgs args;
-  args.name = "dg";
   std::string impl;
-  CLI::App app{"cogmap-dg: dentate gyrus place code (learned or fly hash)"};
-  services::AddServiceOptions(app, &args);
-  app.add_option("--impl", impl, "learned or flyhash (overrides dg.impl)")
-      ->check(CLI::IsMember({"learned", "flyhash"}));
-  CLI11_PARSE(app, argc, argv);
-  auto options = services::LoadOptions<dg::DgOptions>(args.config, "dg");
-  if (!options) return 2;
-  if (!impl.empty()) options->impl = impl;
-  if (args.localise) options->learning = false;
-  try {
-    dg::DentateGyrus dentate(*options);
-    if (args.check_config) return 0;
-    services::RegionHost<Inputs> host(args);
+  std::optional<dg::DentateGyrus> dentate;
+  services::RegionRecipe<dg::DgOptions, Inputs> r{
+      "dg", "cogmap-dg: dentate gyrus place code (learned or fly hash)"};
+  r.add_options = [&](CLI::App& app) {
+    app.add_option("--impl", impl, "learned or flyhash (overrides dg.impl)")
+        ->check(CLI::IsMember({"learned", "flyhash"}));
+  };
+  r.build = [&](services::ServiceArgs& args, dg::DgOptions& o) {
+    if (!impl.empty()) o.impl = impl;
+    if (args.localise) o.learning = false;
+    const std::size_t grids = services::GridModuleCount(args.config);
+    if (static_cast<std::size_t>(o.n_modules) != grids) {
+      throw std::invalid_argument("dg.n_modules is " + std::to_string(o.n_modules) +
+                                  " but grid.modules sets up " + std::to_string(grids));
+    }
+    dentate.emplace(o);
+  };
+  r.wire = [&](services::RegionHost<Inputs>& host) {
+    const std::size_t modules = dentate->options().n_modules;
+    host.region.Input<msg::GridState>([modules](const msg::GridState& m, Inputs* in) {
+      return services::FillModule(m, modules, &in->grid);
+    });
     auto writer = host.node.CreateWriter<msg::PlaceCode>();
-    host.region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
-      if (m.grid_module() > 2) return "GridState: module index " + std::to_string(m.grid_module());
-      return services::FillSlot(m, &in->grid[m.grid_module()]);
-    });
-    services::StateHooks hooks{"dg", [&] { return dentate.SerializeState(); },
-                               [&](const std::string& b, bool) { dentate.DeserializeState(b); }};
-    return host.Run(hooks, [&](std::uint64_t, Inputs& in) {
-      const PlaceCode code = dentate.Step({&*in.grid[0], &*in.grid[1], &*in.grid[2]});
-      writer.Write(services::ToMsg(code, options->impl, args.name));
-    });
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+    const std::string name = host.args.name;
+    return services::RegionLoop<Inputs>{
+        [&dentate, writer, name](std::uint64_t, Inputs& in) mutable {
+          const PlaceCode code = dentate->Step(in.grid.Pointers());
+          writer.Write(services::ToMsg(code, dentate->options().impl, name));
+        },
+        services::ModelState("dg", &*dentate)};
+  };
+  return services::RunRegionService(argc, argv, r);
 }

@@ -1,16 +1,15 @@
 // cogmap-expmap: the experience map. Joins Odometry, PlaceCode, ViewActivation, HdState and the
-// three GridStates of a frame, steps the map, streams trace.csv / codes.csv, publishes MapUpdate
-// (transient-local) and FrameDone (lockstep); at the end writes vo_poses.txt, map_poses.txt and
-// loops.csv.
+// GridStates (one per grid module) of a frame, steps the map, streams trace.csv / codes.csv,
+// publishes MapUpdate (transient-local) and FrameDone (lockstep); at the end writes vo_poses.txt,
+// map_poses.txt and loops.csv.
 #include <cogmap/expmap/experience_map.h>
 #include <cogmap/expmap/outputs.h>
 #include <cogmap/io/kitti.h>
-#include <cogmap/services/convert.h>
-#include <cogmap/services/service.h>
-
-#include <array>
+#include <cogmap/services/grid_modules.h>
+#include <cogmap/services/recipe.h>
 
 #include <filesystem>
+
 #include "snapshot.h"
 
 using namespace cogmap;
@@ -22,8 +21,8 @@ struct Inputs {
   std::optional<PlaceCode> code;
   std::optional<ViewActivation> view;
   std::optional<HdState> hd;
-  std::array<std::optional<GridState>, 3> grid;
-  bool Complete() const { return odo && code && view && hd && grid[0] && grid[1] && grid[2]; }
+  services::ModuleSlots<GridState> grid;
+  bool Complete() const { return odo && code && view && hd && grid.Complete(); }
 };
 
 msg::MapUpdate ToMapUpdate(const expmap::ExperienceMap& map, const expmap::FrameResult& r,
@@ -75,9 +74,8 @@ class MapService {
 
   expmap::FrameResult Step(std::uint64_t seq, Inputs& in) {
     const auto r = map_.Step(*in.odo, *in.code, *in.view, *in.hd);
-    const std::vector<GridState> grids{*in.grid[0], *in.grid[1], *in.grid[2]};
-    trace_.WriteLine(
-        expmap::FormatTraceRow(expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, grids)));
+    trace_.WriteLine(expmap::FormatTraceRow(
+        expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, in.grid.Values())));
     codes_.WriteLine(expmap::FormatCodeRow({seq, in.code->ids}));
     T_w_c_ = T_w_c_ * in.odo->T_prev_cur;
     vo_poses_.push_back(T_w_c_);
@@ -105,75 +103,73 @@ class MapService {
 }  // namespace
 
 int main(int argc, char** argv) {
-  services::ServiceArgs args;
-  args.name = "expmap";
   std::string out, odometry_source = "vo";
   int map_every = 10;
   int snapshot_every = 500;
-  CLI::App app{"cogmap-expmap: experience map, run outputs and lockstep FrameDone"};
-  services::AddServiceOptions(app, &args);
-  app.add_option("--out", out, "run output folder")->required();
-  app.add_option("--odometry-source", odometry_source, "recorded in the outputs (vo or oracle)");
-  app.add_option("--map-every", map_every, "publish MapUpdate every N frames")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--snapshot-every", snapshot_every,
-                 "write OUT/report/neural_FRAME.png every N frames (0: never)")
-      ->check(CLI::NonNegativeNumber);
-  CLI11_PARSE(app, argc, argv);
-  auto options = services::LoadOptions<expmap::ExpMapOptions>(args.config, "expmap");
-  if (!options) return 2;
-  if (args.check_config) return 0;
-  try {
+  std::size_t grid_modules = 0;
+  std::optional<MapService> service;
+  expmap::FrameResult last;
+  std::int64_t last_t = 0;
+  services::RegionRecipe<expmap::ExpMapOptions, Inputs> r{
+      "expmap", "cogmap-expmap: experience map, run outputs and lockstep FrameDone"};
+  r.add_options = [&](CLI::App& app) {
+    app.add_option("--out", out, "run output folder")->required();
+    app.add_option("--odometry-source", odometry_source, "recorded in the outputs (vo or oracle)");
+    app.add_option("--map-every", map_every, "publish MapUpdate every N frames")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--snapshot-every", snapshot_every,
+                   "write OUT/report/neural_FRAME.png every N frames (0: never)")
+        ->check(CLI::NonNegativeNumber);
+  };
+  r.build = [&](services::ServiceArgs& args, expmap::ExpMapOptions& o) {
+    grid_modules = services::GridModuleCount(args.config);
+    if (args.check_config) {
+      const expmap::ExperienceMap validate(o);
+      return;
+    }
     std::filesystem::create_directories(out);
-    services::RegionHost<Inputs> host(args);
+    service.emplace(o, out);
+  };
+  r.wire = [&](services::RegionHost<Inputs>& host) {
+    services::AddSlot<msg::Odometry>(host.region, &Inputs::odo);
+    services::AddSlot<msg::PlaceCode>(host.region, &Inputs::code);
+    services::AddSlot<msg::ViewActivation>(host.region, &Inputs::view);
+    services::AddSlot<msg::HdState>(host.region, &Inputs::hd);
+    host.region.Input<msg::GridState>([&](const msg::GridState& m, Inputs* in) {
+      return services::FillModule(m, grid_modules, &in->grid);
+    });
     auto done = host.node.CreateWriter<msg::FrameDone>();
     auto updates = host.node.CreateWriter<msg::MapUpdate>();
-    host.region.Input<msg::Odometry>(
-        [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
-    host.region.Input<msg::PlaceCode>(
-        [](const msg::PlaceCode& m, Inputs* in) { return services::FillSlot(m, &in->code); });
-    host.region.Input<msg::ViewActivation>(
-        [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
-    host.region.Input<msg::HdState>(
-        [](const msg::HdState& m, Inputs* in) { return services::FillSlot(m, &in->hd); });
-    host.region.Input<msg::GridState>([](const msg::GridState& m, Inputs* in) -> std::string {
-      if (m.grid_module() > 2) return "GridState: module index " + std::to_string(m.grid_module());
-      return services::FillSlot(m, &in->grid[m.grid_module()]);
-    });
-    MapService service(*options, out);
-    services::StateHooks hooks{"expmap", [&] { return service.map().SerializeState(); },
+    const std::string name = host.args.name;
+    services::StateHooks state{"expmap", [&] { return service->map().SerializeState(); },
                                [&](const std::string& b, bool from_map) {
-                                 service.map().DeserializeState(b);
-                                 if (from_map) service.map().BeginSession();
+                                 service->map().DeserializeState(b);
+                                 if (from_map) service->map().BeginSession();
                                }};
-    expmap::FrameResult last;
-    std::int64_t last_t = 0;
-    const auto step = [&](std::uint64_t seq, Inputs& in) {
-      last = service.Step(seq, in);
+    const auto step = [&, done, updates, name](std::uint64_t seq, Inputs& in) mutable {
+      last = service->Step(seq, in);
       if (snapshot_every > 0 && seq % snapshot_every == 0) {
         std::filesystem::create_directories(out + "/report");
         services::WriteNeuralSnapshot(out + "/report/neural_" + std::to_string(seq) + ".png",
-                                      *in.hd, {*in.grid[0], *in.grid[1], *in.grid[2]}, *in.code);
+                                      *in.hd, in.grid.Values(), *in.code);
       }
       last_t = in.odo->t_ns;
       if (seq % map_every == 0 || last.loop) {
-        updates.Write(ToMapUpdate(service.map(), last, seq, last_t, args.name));
+        updates.Write(ToMapUpdate(service->map(), last, seq, last_t, name));
       }
       msg::FrameDone d;
-      d.header(services::MakeHeader(seq, last_t, args.name));
+      d.header(services::MakeHeader(seq, last_t, name));
       done.Write(d);
     };
     // The final relaxation comes before the checkpoint, so map.pb holds the relaxed map.
-    const auto finish = [&] {
-      service.Finish();
-      updates.Write(ToMapUpdate(service.map(), last, last.frame_seq, last_t, args.name));
+    const auto finish = [&, updates, name]() mutable {
+      service->Finish();
+      updates.Write(ToMapUpdate(service->map(), last, last.frame_seq, last_t, name));
       spdlog::info("map: {} vertices, {} links, {} loop closures ({} odometry)",
-                   service.map().vertices().size(), service.map().links().size(),
-                   service.map().loops().size(), odometry_source);
+                   service->map().vertices().size(), service->map().links().size(),
+                   service->map().loops().size(), odometry_source);
     };
-    return host.Run(hooks, step, finish);
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+    return services::RegionLoop<Inputs>{step, state, finish};
+  };
+  return services::RunRegionService(argc, argv, r);
 }

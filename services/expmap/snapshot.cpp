@@ -34,11 +34,15 @@ void WriteNeuralSnapshot(const std::string& path, const HdState& hd,
     panels.push_back(Panel(g.sheet, g.n_theta, g.n_theta,
                            "grid " + std::to_string(g.module) + " sheet", kPanel));
   }
-  std::vector<float> place(80 * 80, 0.0f);
+  const SheetShape sheet = PlaceSheet(code.n_cells);
+  std::vector<float> place(static_cast<std::size_t>(sheet.rows) * sheet.cols, 0.0f);
   for (std::size_t i = 0; i < code.ids.size(); ++i) {
     if (code.ids[i] < place.size()) place[code.ids[i]] = code.rates[i];
   }
-  panels.push_back(Panel(place, 80, 80, "DG place code (80 x 80)", kPanel));
+  panels.push_back(Panel(
+      place, sheet.rows, sheet.cols,
+      "DG place code (" + std::to_string(sheet.rows) + " x " + std::to_string(sheet.cols) + ")",
+      kPanel));
   cv::Mat row;
   cv::hconcat(panels, row);
   cv::Mat out(row.rows + 24, row.cols, CV_8UC3, cv::Scalar(255, 255, 255));

@@ -1,6 +1,6 @@
 #pragma once
 // Neural snapshots like the paper's Fig. 4, drawn from the topics' arrays: HD activity
-// (nu x theta), the three grid sheets and the 80 x 80 place code of one frame.
+// (nu x theta), the grid sheets and the place code (a sheet of dg.n_cells) of one frame.
 #include <cogmap/core/types.h>
 
 #include <string>

@@ -1,8 +1,7 @@
 // cogmap-hd: the HD-by-velocity attractor network. Joins Odometry and ViewActivation of each
 // frame, publishes HdState with the full (theta x nu) activity.
 #include <cogmap/hd/hd_network.h>
-#include <cogmap/services/convert.h>
-#include <cogmap/services/service.h>
+#include <cogmap/services/recipe.h>
 
 using namespace cogmap;
 
@@ -12,37 +11,27 @@ struct Inputs {
   std::optional<ViewActivation> view;
   bool Complete() const { return odo && view; }
 };
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  services::ServiceArgs args;
-  args.name = "hd";
-  CLI::App app{"cogmap-hd: head-direction-by-velocity attractor network"};
-  services::AddServiceOptions(app, &args);
-  CLI11_PARSE(app, argc, argv);
-  auto options = services::LoadOptions<hd::HdOptions>(args.config, "hd");
-  if (!options) return 2;
-  if (args.check_config) return 0;
-  try {
-    services::RegionHost<Inputs> host(args);
+  std::optional<hd::HdNetwork> network;
+  services::RegionRecipe<hd::HdOptions, Inputs> r{
+      "hd", "cogmap-hd: head-direction-by-velocity attractor network"};
+  r.build = [&](services::ServiceArgs&, hd::HdOptions& o) { network.emplace(o); };
+  r.wire = [&](services::RegionHost<Inputs>& host) {
+    services::AddSlot<msg::Odometry>(host.region, &Inputs::odo);
+    services::AddSlot<msg::ViewActivation>(host.region, &Inputs::view);
     auto writer = host.node.CreateWriter<msg::HdState>();
-    host.region.Input<msg::Odometry>(
-        [](const msg::Odometry& m, Inputs* in) { return services::FillSlot(m, &in->odo); });
-    host.region.Input<msg::ViewActivation>(
-        [](const msg::ViewActivation& m, Inputs* in) { return services::FillSlot(m, &in->view); });
-    hd::HdNetwork network(*options);
-    services::StateHooks hooks{"hd", [&] { return network.SerializeState(); },
-                               [&](const std::string& b, bool) { network.DeserializeState(b); }};
-    return host.Run(hooks, [&](std::uint64_t frame, Inputs& in) {
-      writer.Write(services::ToMsg(network.Step(*in.odo, &*in.view), args.name));
-      if (const auto& c = network.last_calibration()) {
-        spdlog::info("calibration: frame {} view {} (stored at frame {}), yaw shift {:.2f} deg",
-                     frame, c->view_id, c->view_frame, c->measurement.yaw * 180.0 / M_PI);
-      }
-    });
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+    const std::string name = host.args.name;
+    return services::RegionLoop<Inputs>{
+        [&network, writer, name](std::uint64_t frame, Inputs& in) mutable {
+          writer.Write(services::ToMsg(network->Step(*in.odo, &*in.view), name));
+          if (const auto& c = network->last_calibration()) {
+            spdlog::info("calibration: frame {} view {} (stored at frame {}), yaw shift {:.2f} deg",
+                         frame, c->view_id, c->view_frame, c->measurement.yaw * 180.0 / M_PI);
+          }
+        },
+        services::ModelState("hd", &*network)};
+  };
+  return services::RunRegionService(argc, argv, r);
 }

@@ -2,7 +2,7 @@
 # its pkg-config flags carry the defines the shared library was built with.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 cogmap_library(NAME cogmap_viz SOURCES src/live_state.cpp src/panels.cpp src/server.cpp
-  DEPS cogmap_transport cogmap_plot cogmap_eval PkgConfig::HTTPLIB opencv_imgproc opencv_imgcodecs)
+  DEPS cogmap_transport cogmap_core cogmap_plot cogmap_eval PkgConfig::HTTPLIB opencv_imgproc opencv_imgcodecs)
 # The page is one raw string literal longer than C++98's minimum (4095).
 target_compile_options(cogmap_viz PRIVATE -Wno-overlength-strings)
 cogmap_executable(NAME cogmap-viz SOURCES main.cpp DEPS cogmap_viz spdlog::spdlog CLI11::CLI11)

@@ -1,6 +1,6 @@
 // cogmap-viz: a live view of the neural state. Subscribes (best effort, never back-pressuring
 // the pipeline) to every region's topic and serves one web page on 127.0.0.1 by default:
-// camera, HD activity, grid sheets and conjunctive slices, the 80 x 80 place code, the experience
+// camera, HD activity, grid sheets and conjunctive slices, the place code on its sheet, the experience
 // map and every region's health.
 #include <cogmap/transport/process.h>
 #include <spdlog/spdlog.h>

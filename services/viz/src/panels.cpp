@@ -1,5 +1,6 @@
 #include "cogmap/viz/panels.h"
 
+#include <cogmap/core/types.h>
 #include <cogmap/plot/figure.h>
 
 #include <algorithm>
@@ -105,17 +106,19 @@ std::vector<std::pair<std::uint32_t, float>> TopUnits(const msg::PlaceCode& c, i
 }
 
 cv::Mat PlacePanel(const msg::PlaceCode& c, int top_k) {
-  constexpr int kSide = 320, kCell = kSide / kPlaceSide;
+  constexpr int kSide = 320;
   if (c.ids().size() != c.rates().size()) return Placeholder(kSide, kSide, "malformed PlaceCode");
-  std::vector<float> sheet(kPlaceSide * kPlaceSide, 0.0f);
+  const SheetShape shape = PlaceSheet(c.n_cells());
+  const int cell = std::max(1, kSide / std::max(shape.rows, shape.cols));
+  std::vector<float> sheet(static_cast<std::size_t>(shape.rows) * shape.cols, 0.0f);
   for (std::size_t i = 0; i < c.ids().size(); ++i) {
     if (c.ids()[i] < sheet.size()) sheet[c.ids()[i]] = c.rates()[i];
   }
-  cv::Mat img = plot::HeatMap(sheet.data(), kPlaceSide, kPlaceSide, kCell);
+  cv::Mat img = plot::HeatMap(sheet.data(), shape.rows, shape.cols, cell);
   for (const auto& [id, rate] : TopUnits(c, top_k)) {
     if (id >= sheet.size()) continue;
-    const cv::Point centre(static_cast<int>(id % kPlaceSide) * kCell + kCell / 2,
-                           static_cast<int>(id / kPlaceSide) * kCell + kCell / 2);
+    const cv::Point centre(static_cast<int>(id % shape.cols) * cell + cell / 2,
+                           static_cast<int>(id / shape.cols) * cell + cell / 2);
     cv::circle(img, centre, 7, kWhite, 2, cv::LINE_AA);
   }
   return img;

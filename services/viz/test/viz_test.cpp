@@ -18,7 +18,7 @@ msg::PlaceCode Code(std::vector<std::uint32_t> ids, std::vector<float> rates) {
   msg::PlaceCode c;
   c.ids(std::move(ids));
   c.rates(std::move(rates));
-  c.n_cells(kPlaceSide * kPlaceSide);
+  c.n_cells(6400);  // an 80 x 80 sheet
   c.impl("learned");
   return c;
 }

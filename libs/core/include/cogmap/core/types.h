@@ -3,6 +3,8 @@
 // to and from the IDL types in idl/. Every struct carries frame_seq and t_ns (dataset time).
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -89,5 +91,16 @@ struct PlaceCode {
   double mean = 0.0;               ///< achieved mean activity
   std::uint32_t n_cells = 0;       ///< M
 };
+
+// The sheet a place code of n cells is drawn on: the most nearly square rows x cols that holds
+// every cell (80 x 80 for the paper's 6400 granule cells; the size comes from dg.n_cells).
+struct SheetShape {
+  int rows = 0, cols = 0;
+};
+inline SheetShape PlaceSheet(std::uint32_t n_cells) {
+  const int cols =
+      std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n_cells)))));
+  return {static_cast<int>((n_cells + cols - 1) / cols), cols};
+}
 
 }  // namespace cogmap

@@ -42,12 +42,14 @@ std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHo
 void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last);
 
 // Runs a region: restore, loop, `on_stop` (final work that the checkpoint must include), save.
+// Hooks with an empty part: a stateless region (no checkpoint read or written).
 // Returns the process exit code.
 template <typename Set>
 int RunRegion(const ServiceArgs& args, transport::HealthReporter* health, Region<Set>* region,
               const StateHooks& hooks, const typename Region<Set>::StepFn& step,
               const std::function<void()>& on_stop = nullptr) {
-  const auto resumed = RestoreState(args, hooks);
+  const bool stateful = !hooks.part.empty();
+  const auto resumed = stateful ? RestoreState(args, hooks) : std::nullopt;
   if (resumed && args.resume) region->joiner().SetNext(*resumed + 1);
   std::optional<std::uint64_t> last = resumed;
   const StopReason why = region->Run([&](std::uint64_t seq, Set& in) {
@@ -56,7 +58,7 @@ int RunRegion(const ServiceArgs& args, transport::HealthReporter* health, Region
   });
   health->SetState("stopping");
   if (on_stop) on_stop();
-  SaveState(args, hooks, last);
+  if (stateful) SaveState(args, hooks, last);
   spdlog::info("{} stopped ({}), last frame {}", args.name,
                why == StopReason::kSignal ? "signal" : "end of stream",
                last ? std::to_string(*last) : "none");

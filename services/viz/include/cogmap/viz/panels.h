@@ -12,7 +12,6 @@
 
 namespace cogmap::viz {
 
-constexpr int kPlaceSide = 80;  ///< the DG sheet is 80 x 80 granule cells
 
 // Heat maps (plot::HeatMap) are sent at native resolution (a few hundred bytes of PNG, next to
 // nothing to encode) and scaled up by the page with image-rendering: pixelated.
@@ -32,7 +31,8 @@ std::pair<int, int> PeakVelocitySlice(const msg::GridState& s);
 
 // The k most active granule cells (id, rate), highest rate first; ties by id.
 std::vector<std::pair<std::uint32_t, float>> TopUnits(const msg::PlaceCode& c, int k);
-// The 80 x 80 code with the top units circled.
+// The place code on its sheet (PlaceSheet of n_cells: 80 x 80 for 6400) with the top units
+// circled.
 cv::Mat PlacePanel(const msg::PlaceCode& c, int top_k);
 // Vertices, links (loop closures in red), loop events and the current pose; drawn with
 // libs/plot.

@@ -1,0 +1,17 @@
+#pragma once
+// How many grid modules (cogmap-grid processes, GridState inputs of dg and expmap) a system
+// config sets up: the length of grid.modules, the one place the count is configured.
+// Users link cogmap_grid.
+#include <cogmap/config/reader.h>
+#include <cogmap/grid/grid_module.h>
+
+#include <cstddef>
+#include <string>
+
+namespace cogmap::services {
+
+inline std::size_t GridModuleCount(const std::string& config_path) {
+  return config::ParseSection<grid::GridOptions>(config_path, "grid").modules.size();
+}
+
+}  // namespace cogmap::services
