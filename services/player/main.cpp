@@ -237,7 +237,7 @@ int main(int argc, char** argv) {
                  "regions (Health source names) that must report running before frame 0")
       ->delimiter(',');
   app.add_flag("--progress", args.progress, "force the progress bar even when not a terminal");
-  CLI11_PARSE(app, argc, argv);
+  if (auto rc = transport::ParseCommandLine(app, argc, argv)) return *rc;
   transport::InstallSignalHandlers();
   try {
     transport::Node node(args.common.domain, args.common.name);

@@ -1,7 +1,7 @@
 // cogmap-viz: a live view of the neural state. Subscribes (best effort, never back-pressuring
 // the pipeline) to every region's topic and serves one web page on 127.0.0.1 by default:
-// camera, HD activity, grid sheets and conjunctive slices, the place code on its sheet, the experience
-// map and every region's health.
+// camera, HD activity, grid sheets and conjunctive slices, the place code on its sheet, the
+// experience map and every region's health.
 #include <cogmap/transport/process.h>
 #include <spdlog/spdlog.h>
 
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   int nice = 10;
   app.add_option("--nice", nice, "lower the viewer's CPU priority by this much (0: unchanged)")
       ->check(CLI::Range(0, 19));
-  CLI11_PARSE(app, argc, argv);
+  if (auto rc = transport::ParseCommandLine(app, argc, argv)) return *rc;
   if (args.check_config) return 0;  // nothing to validate: the viewer has no config section
   // Drawing competes with the regions for CPU on a small machine: the viewer yields to them.
   if (nice > 0 && setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) + nice) != 0)

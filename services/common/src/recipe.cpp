@@ -2,16 +2,6 @@
 
 namespace cogmap::services {
 
-std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // app.exit prints the help or the usage error; any error is a usage error.
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
-  }
-  return std::nullopt;
-}
-
 std::string FillModule(const msg::GridState& m, std::size_t count, ModuleSlots<GridState>* s) {
   if (m.grid_module() >= count) {
     return "GridState: module index " + std::to_string(m.grid_module()) + " of " +

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -73,6 +74,12 @@ struct CommonArgs {
   bool realtime = false;      ///< free-running: skip frames instead of waiting
 };
 void AddCommonOptions(CLI::App& app, CommonArgs* args);
+
+// Exit codes of every cogmap process: 0 ok, 1 runtime error (after the configuration was
+// accepted), 2 bad usage or configuration (including --check-config rejecting it).
+enum ExitCode : int { kExitOk = 0, kExitRuntime = 1, kExitUsage = 2 };
+// Parses the command line. nullopt: go on; otherwise the exit code (--help: 0, usage: 2).
+std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv);
 
 double MillisecondsSince(std::chrono::steady_clock::time_point t0);
 

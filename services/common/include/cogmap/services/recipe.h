@@ -3,7 +3,7 @@
 // of its library:
 //   command line -> options section -> build the model (validation) -> [--check-config: exit]
 //   -> DDS node, inputs, writers -> step in frame order -> on_stop -> state (checkpoint).
-// Exit codes are the same for every cogmap process (see ExitCode).
+// Exit codes are the same for every cogmap process (transport::ExitCode).
 #include <cogmap/services/convert.h>
 #include <cogmap/services/service.h>
 
@@ -15,12 +15,10 @@
 
 namespace cogmap::services {
 
-// 0 ok, 1 runtime error (after the configuration was accepted), 2 bad usage or configuration
-// (including --check-config when the model rejects its options).
-enum ExitCode : int { kExitOk = 0, kExitRuntime = 1, kExitUsage = 2 };
-
-// Parses the command line. nullopt: go on; otherwise the exit code (--help: 0, usage: 2).
-std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv);
+using transport::kExitOk;
+using transport::kExitRuntime;
+using transport::kExitUsage;
+using transport::ParseCommandLine;
 
 // How a region steps, stops and keeps its state, once its node exists.
 template <typename Set>
