@@ -106,6 +106,24 @@ bool CheckConfigs(const Graph& g) {
   return ok;
 }
 
+// Two runs on one domain would each take the other's frames: refuse a domain on which this
+// run's launcher or any of its processes already announce themselves (outside tools such as
+// `cogmap echo` or the viewer do not count).
+bool DomainInUse(int domain, const Graph& g) {
+  std::vector<std::string> ours{"cogmap-run"};
+  for (const auto& p : g.processes) ours.push_back(p.name);
+  std::vector<std::string> busy;
+  for (const auto& peer : transport::PeersOnDomain(domain, 1000ms)) {
+    if (std::find(ours.begin(), ours.end(), peer) != ours.end()) busy.push_back(peer);
+  }
+  if (busy.empty()) return false;
+  std::string names;
+  for (const auto& b : busy) names += (names.empty() ? "" : ", ") + b;
+  std::cerr << "cogmap run: DDS domain " << domain << " is in use by another run (" << names
+            << "); wait for it or choose another with --domain\n";
+  return true;
+}
+
 void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {
   const std::string path = a.out + "/run_info.json";
   if (!WriteJsonFile(path, RunInfoJson(a, frames, secs))) {
@@ -144,7 +162,7 @@ int Run(const RunArgs& a) {
     std::cerr << "cogmap run: invalid configuration:\n" << e.what() << "\n";
     return 2;
   }
-  if (MissingExecutables(graph) || !CheckConfigs(graph)) return 2;
+  if (MissingExecutables(graph) || !CheckConfigs(graph) || DomainInUse(a.domain, graph)) return 2;
 
   const auto t0 = std::chrono::steady_clock::now();
   RunMonitor monitor(a.domain, total);
