@@ -1,6 +1,7 @@
 #include "launcher.h"
 
 #include <cogmap/services/spawn.h>
+#include <cogmap/transport/process.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -40,6 +41,22 @@ pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o, int generation = 0)
 }
 
 bool Failed(int status) { return !WIFEXITED(status) || WEXITSTATUS(status) != 0; }
+
+bool EndedOnBadInput(const Child& c) {
+  return c.spec.ends_run && WIFEXITED(c.status) &&
+         WEXITSTATUS(c.status) == transport::kExitEndedOnBadInput;
+}
+
+// The first error a process logged (spdlog's "[error] ..."), for the console.
+std::string LastError(const std::string& log) {
+  std::ifstream in(log);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto at = line.find("[error] ");
+    if (at != std::string::npos) return line.substr(at + 8);
+  }
+  return "see " + log;
+}
 
 void Reap(std::vector<Child>& children) {
   for (auto& c : children) {
@@ -175,6 +192,11 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     }
     for (const auto& c : children) {
       if (!c.exited || !Failed(c.status)) continue;
+      if (EndedOnBadInput(c) && result.failed.empty()) {
+        result = {1, c.spec.name, LastError(o.log_dir + "/" + c.spec.name + ".log"), true};
+        continue;
+      }
+      if (EndedOnBadInput(c)) continue;
       StopAll(children);
       return {1, c.spec.name,
               "process '" + c.spec.name + "' " + services::DescribeStatus(c.status) +
@@ -182,6 +204,7 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     }
     for (const auto& c : children)
       if (c.exited && c.spec.ends_run && !ending) ending = std::chrono::steady_clock::now();
+    // (A process that ended the run on bad input leaves `result` failed; the rest finish.)
     if (ending && std::chrono::steady_clock::now() - *ending >
                       std::chrono::milliseconds(static_cast<long>(o.finish_timeout_s * 1000))) {
       std::string late;

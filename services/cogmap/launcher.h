@@ -40,6 +40,7 @@ struct LaunchResult {
   int exit_code = 0;
   std::string failed;  ///< name of the process that failed, if any
   std::string message;
+  bool outputs_written = false;  ///< the stream ended early but every region finished
 };
 
 LaunchResult Launch(const Graph& graph, const LaunchOptions& options);

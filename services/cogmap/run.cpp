@@ -124,6 +124,15 @@ bool DomainInUse(int domain, const Graph& g) {
   return true;
 }
 
+bool AssembleMap(const RunArgs& a) {
+  if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb",
+               "--note", "dataset " + a.dataset + ", odometry " + a.odometry}) == 0) {
+    return true;
+  }
+  std::cerr << "cogmap run: could not assemble " << a.out << "/map.pb\n";
+  return false;
+}
+
 void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {
   const std::string path = a.out + "/run_info.json";
   if (!WriteJsonFile(path, RunInfoJson(a, frames, secs))) {
@@ -178,17 +187,18 @@ int Run(const RunArgs& a) {
   monitor.WriteHealth(a.out + "/health.json");
   const std::uint64_t frames = FramesDone(monitor, a.out);
   WriteRunInfo(a, frames, secs);
-  if (r.exit_code != 0) {
+  if (r.exit_code != 0 && !r.outputs_written) {
     std::cerr << "cogmap run: " << r.message << "\n";
     return r.exit_code;
   }
+  if (r.exit_code != 0) {
+    // Bad input at some frame: the map and the files of every frame before it are kept.
+    std::cerr << "cogmap run: " << r.failed << " stopped: " << r.message << "\n";
+    return AssembleMap(a) ? r.exit_code : 1;
+  }
   std::cerr << "cogmap run: " << frames << " frames in " << std::fixed << std::setprecision(1)
             << secs << " s (" << frames / secs << " frames/s), outputs in " << a.out << "\n";
-  if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb",
-               "--note", "dataset " + a.dataset + ", odometry " + a.odometry}) != 0) {
-    std::cerr << "cogmap run: could not assemble " << a.out << "/map.pb\n";
-    return 1;
-  }
+  if (!AssembleMap(a)) return 1;
   const std::string gt = a.dataset + "/poses.txt";
   if (!a.no_report && fs::exists(gt)) {
     if (RunTool({"cogmap-report", "--run", a.out, "--gt", gt}, a.out + "/logs/report.log") != 0) {

@@ -84,7 +84,7 @@ class Player {
         pair = dataset_.Load(k);
       } catch (const io::IoError& e) {
         spdlog::error("{}", e.what());
-        return Stop(k, "bad input", 1);
+        return Stop(k, "bad input", transport::kExitEndedOnBadInput);
       }
       if (args_.common.realtime) PaceTo(k, first, t0);
       frames_.Write(services::ToMsg(pair, dataset_.calib(), args_.common.name));

@@ -64,6 +64,11 @@ class HealthReporter {
   std::thread thread_;
 };
 
+// Exit code of the process that ends a run (the player) when its input went bad at some frame:
+// it has announced the end of the stream before that frame, so the regions finish and write
+// their outputs for what came before, and the launcher then fails the run naming the reason.
+inline constexpr int kExitEndedOnBadInput = 3;
+
 struct CommonArgs {
   std::string config;         ///< whole-system YAML; the service reads its own section
   int domain = 0;             ///< DDS domain id
