@@ -99,8 +99,8 @@ TEST(ExampleRegion, StepsInLockstepPublishesAndResumes) {
   const std::vector<std::string> argv{
       Exe(),         "--config",    config, "--domain", std::to_string(kDomain),
       "--state-dir", dir + "/state"};
-  Driver driver;
   {
+    Driver driver;
     test::Process region(argv, dir + "/first.log");
     ASSERT_TRUE(driver.WaitRunning()) << test::ReadFile(dir + "/first.log");
     for (std::uint64_t k = 0; k < 4; ++k) {
@@ -112,7 +112,9 @@ TEST(ExampleRegion, StepsInLockstepPublishesAndResumes) {
     ASSERT_EQ(region.Wait(30), 0) << test::ReadFile(dir + "/first.log");
   }
   ASSERT_FALSE(std::filesystem::is_empty(dir + "/state"));
-  // Resumed: continues after frame 3 with the checkpointed heading.
+  // Resumed: continues after frame 3 with the checkpointed heading. A new driver: the first
+  // one's Control "end" (kept for late joiners) must not reach the second instance.
+  Driver driver;
   std::vector<std::string> resume = argv;
   resume.push_back("--resume");
   test::Process region(resume, dir + "/second.log");

@@ -35,8 +35,10 @@ int main(int argc, char** argv) {
     oracle.emplace(o);
   };
   r.wire = [&](services::RegionHost<Inputs>& host) {
-    host.region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) -> std::string {
-      return transport::PutOnce(in->t_ns, m.header().stamp_ns()) ? "" : "duplicate";
+    host.region.Input<msg::StereoFrame>([](const msg::StereoFrame& m, Inputs* in) {
+      return transport::PutOnce(in->t_ns, m.header().stamp_ns())
+                 ? services::FillResult::Stored()
+                 : services::FillResult::Duplicate();
     });
     auto writer = host.node.CreateWriter<msg::Odometry>();
     return services::RegionLoop<Inputs>{

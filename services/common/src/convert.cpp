@@ -97,16 +97,16 @@ std::string FromMsg(const msg::StereoFrame& m, io::StereoPair* pair, io::StereoC
   return "";
 }
 
-std::string FillStereo(const msg::StereoFrame& m, std::optional<io::StereoPair>* slot,
-                       std::optional<io::StereoCalib>* calib) {
+FillResult FillStereo(const msg::StereoFrame& m, std::optional<io::StereoPair>* slot,
+                      std::optional<io::StereoCalib>* calib) {
   io::StereoPair pair;
   io::StereoCalib c;
-  const std::string err = FromMsg(m, &pair, &c);
-  if (!err.empty()) return err;
-  if (slot->has_value()) return "duplicate";
+  std::string err = FromMsg(m, &pair, &c);
+  if (!err.empty()) return FillResult::Malformed(std::move(err));
+  if (slot->has_value()) return FillResult::Duplicate();
   *slot = std::move(pair);
   if (calib) *calib = c;
-  return "";
+  return FillResult::Stored();
 }
 
 msg::Odometry ToMsg(const Odometry& o, const std::string& source) {

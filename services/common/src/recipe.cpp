@@ -2,10 +2,10 @@
 
 namespace cogmap::services {
 
-std::string FillModule(const msg::GridState& m, std::size_t count, ModuleSlots<GridState>* s) {
+FillResult FillModule(const msg::GridState& m, std::size_t count, ModuleSlots<GridState>* s) {
   if (m.grid_module() >= count) {
-    return "GridState: module index " + std::to_string(m.grid_module()) + " of " +
-           std::to_string(count) + " modules";
+    return FillResult::Malformed("GridState: module index " + std::to_string(m.grid_module()) +
+                                 " of " + std::to_string(count) + " modules");
   }
   if (s->slot.empty()) s->slot.resize(count);
   return FillSlot(m, &s->slot[m.grid_module()]);

@@ -5,6 +5,7 @@
 #include <cogmap.h>
 #include <cogmap/core/types.h>
 #include <cogmap/io/kitti.h>
+#include <cogmap/services/fill.h>
 
 #include <optional>
 #include <string>
@@ -32,20 +33,20 @@ std::string FromMsg(const msg::GridState& m, GridState* s);
 msg::PlaceCode ToMsg(const PlaceCode& c, const std::string& impl, const std::string& source);
 std::string FromMsg(const msg::PlaceCode& m, PlaceCode* c);
 
-// Converts m and stores it in a joiner slot: "" on success, "duplicate", or why m is malformed.
+// Converts m and stores it in a joiner slot.
 template <typename Msg, typename T>
-std::string FillSlot(const Msg& m, std::optional<T>* slot) {
+FillResult FillSlot(const Msg& m, std::optional<T>* slot) {
   T value;
-  const std::string err = FromMsg(m, &value);
-  if (!err.empty()) return err;
-  if (slot->has_value()) return "duplicate";
+  std::string err = FromMsg(m, &value);
+  if (!err.empty()) return FillResult::Malformed(std::move(err));
+  if (slot->has_value()) return FillResult::Duplicate();
   *slot = std::move(value);
-  return "";
+  return FillResult::Stored();
 }
 
 // A StereoFrame into a joiner slot (and its calibration, if asked for).
-std::string FillStereo(const msg::StereoFrame& m, std::optional<io::StereoPair>* slot,
-                       std::optional<io::StereoCalib>* calib = nullptr);
+FillResult FillStereo(const msg::StereoFrame& m, std::optional<io::StereoPair>* slot,
+                      std::optional<io::StereoCalib>* calib = nullptr);
 
 msg::Header MakeHeader(std::uint64_t frame_seq, std::int64_t t_ns, const std::string& source);
 

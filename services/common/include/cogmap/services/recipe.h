@@ -108,6 +108,6 @@ struct ModuleSlots {
 };
 
 // A GridState into the slot of its module, one of `count`.
-std::string FillModule(const msg::GridState& m, std::size_t count, ModuleSlots<GridState>* s);
+FillResult FillModule(const msg::GridState& m, std::size_t count, ModuleSlots<GridState>* s);
 
 }  // namespace cogmap::services

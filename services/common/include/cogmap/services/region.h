@@ -2,6 +2,7 @@
 // The loop every region service runs: drain its readers into a FrameJoiner, step on each
 // complete frame in frame_seq order, publish, report Health; stop on the player's "end"
 // (after the last frame) or on SIGINT/SIGTERM, then write outputs/checkpoint.
+#include <cogmap/services/fill.h>
 #include <cogmap/transport/joiner.h>
 #include <cogmap/transport/process.h>
 #include <spdlog/spdlog.h>
@@ -26,10 +27,10 @@ class Region {
     control_->SetNotify([this] { Wake(); });
   }
 
-  // Adds an input topic. fill(msg, set) stores the sample in the frame's set and returns "" ,
-  // "duplicate" or why the sample is malformed (dropped and counted as bad).
+  // Adds an input topic. fill(msg, set) stores the sample in the frame's set and says whether
+  // it was stored, a duplicate, or malformed (dropped and counted as bad).
   template <typename Msg>
-  void Input(std::function<std::string(const Msg&, Set*)> fill) {
+  void Input(std::function<FillResult(const Msg&, Set*)> fill) {
     auto* reader = node_->CreateReader<Msg>();
     reader->SetNotify([this] { Wake(); });
     pollers_.push_back([this, reader, fill] {
@@ -39,13 +40,13 @@ class Region {
         any = true;
         Set* slot = joiner_.Slot(m.header().frame_seq());
         if (!slot) continue;
-        const std::string err = fill(m, slot);
-        if (err == "duplicate") {
+        const FillResult r = fill(m, slot);
+        if (r.kind == FillResult::Kind::kDuplicate) {
           joiner_.CountDuplicate();
-        } else if (!err.empty()) {
+        } else if (r.kind == FillResult::Kind::kMalformed) {
           health_->AddBad();
           spdlog::warn("dropped malformed sample from {} (frame {}): {}", m.header().source(),
-                       m.header().frame_seq(), err);
+                       m.header().frame_seq(), r.why);
         }
       }
       return any;
