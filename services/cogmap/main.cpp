@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--timeout", run.timeout_s, "lockstep timeout per frame, s");
   run_cmd
       ->add_option("--window", run.window,
-                   "lockstep frames in flight (default 2; outputs do not depend on it)")
+                   "lockstep frames in flight (default 3; outputs do not depend on it)")
       ->check(CLI::Range(1, 4));
   run_cmd->add_flag("--no-report", run.no_report, "skip metrics.json and report/");
 

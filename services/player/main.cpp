@@ -24,7 +24,7 @@ using transport::Writer;
 // still step in frame_seq order, so outputs do not depend on it; at most the frame writer's
 // history depth (4 in deploy/dds/profiles.xml), or RELIABLE KEEP_LAST could overwrite a frame
 // a slow reader has not taken yet.
-constexpr int kDefaultWindow = 2;
+constexpr int kDefaultWindow = 3;
 constexpr int kMaxWindow = 4;
 
 struct PlayerArgs {
