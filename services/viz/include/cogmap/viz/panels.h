@@ -12,7 +12,6 @@
 
 namespace cogmap::viz {
 
-
 // Heat maps (plot::HeatMap) are sent at native resolution (a few hundred bytes of PNG, next to
 // nothing to encode) and scaled up by the page with image-rendering: pixelated.
 // A grey panel with a message (no data yet, malformed sample).
