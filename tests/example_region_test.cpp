@@ -5,6 +5,7 @@
 #include <cogmap/services/convert.h>
 #include <cogmap/services/spawn.h>
 #include <cogmap/transport/node.h>
+#include <cogmap/transport/process.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -54,7 +55,8 @@ class Driver {
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     msg::Health h;
     while (std::chrono::steady_clock::now() < deadline) {
-      if (health_->Take(&h, 50ms) && h.header().source() == "example" && h.state() == "running")
+      if (health_->Take(&h, 50ms) && h.header().source() == "example" &&
+          transport::IsReady(h.state()))
         return odo_.WaitForMatched(1, 30s);
     }
     return false;
@@ -80,7 +82,7 @@ class Driver {
   void End(std::uint64_t last) {
     msg::Control c;
     c.header(services::MakeHeader(last + 1, 0, "driver"));
-    c.command("end");
+    c.command(msg::END_OF_STREAM);
     c.last_frame(last);
     control_.Write(c);
   }
@@ -113,7 +115,7 @@ TEST(ExampleRegion, StepsInLockstepPublishesAndResumes) {
   }
   ASSERT_FALSE(std::filesystem::is_empty(dir + "/state"));
   // Resumed: continues after frame 3 with the checkpointed heading. A new driver: the first
-  // one's Control "end" (kept for late joiners) must not reach the second instance.
+  // one's Control END_OF_STREAM (kept for late joiners) must not reach the second instance.
   Driver driver;
   std::vector<std::string> resume = argv;
   resume.push_back("--resume");

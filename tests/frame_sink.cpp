@@ -58,6 +58,6 @@ int Sink(const transport::CommonArgs& args, const std::string& out_file, int die
     done.Write(d);
     ++count;
   });
-  health.SetState("stopping");
+  health.SetState(msg::STOPPING);
   return 0;
 }

@@ -95,7 +95,8 @@ TEST(Transport, PlayerStartsOnlyWhenTheNamedRegionsRun) {
   if (clip.empty()) GTEST_SKIP() << "../shared/data absent";
   const std::string dir = TempDir("waitregions");
   // A matched frame reader (here: a region that is running) is not enough when another named
-  // region has not reported "running": an outside viewer must not start the pipeline early.
+  // region has not reported ready ("waiting" or "running"): an outside viewer must not start the
+  // pipeline early.
   Process sink({TestBinDir() + "/frame_sink", "--domain", "26", "--out", dir + "/frames.txt",
                 "--name", "sinkok"},
                dir + "/sink.log");

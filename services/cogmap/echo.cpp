@@ -2,6 +2,7 @@
 
 #include <cogmap/eval/json.h>
 #include <cogmap/transport/node.h>
+#include <cogmap/transport/process.h>
 
 #include <cmath>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
@@ -231,10 +232,12 @@ void Body(V& j, const msg::MapUpdate& m, bool full) {
 }
 void Body(V&, const msg::FrameDone&, bool) {}
 void Body(V& j, const msg::Control& m, bool) {
-  j.Add("command", V::Str(m.command())).Add("last_frame", V::Num(m.last_frame()));
+  j.Add("command", V::Str(transport::IdlName(m.command())))
+      .Add("last_frame", V::Num(m.last_frame()));
 }
 void Body(V& j, const msg::Health& m, bool) {
-  j.Add("state", V::Str(m.state())).Add("frames_processed", V::Num(m.frames_processed()));
+  j.Add("state", V::Str(transport::IdlName(m.state())))
+      .Add("frames_processed", V::Num(m.frames_processed()));
   j.Add("last_frame", V::Num(m.last_frame())).Add("frames_dropped", V::Num(m.frames_dropped()));
   j.Add("bad_messages", V::Num(m.bad_messages())).Add("step_ms_p50", V::Num(m.step_ms_p50()));
   j.Add("step_ms_p99", V::Num(m.step_ms_p99()));

@@ -210,19 +210,19 @@ TEST(Echo, FrameDoneControlHealth) {
 
   msg::Control c;
   c.header(MakeHeader(11));
-  c.command("end");
+  c.command(msg::END_OF_STREAM);
   c.last_frame(10);
   YAML::Node n = RoundTrip(c, "cogmap/control/command", &human);
-  EXPECT_EQ(n["command"].as<std::string>(), "end");
+  EXPECT_EQ(n["command"].as<std::string>(), "END_OF_STREAM");
   EXPECT_TRUE(Has(human, "last_frame: 10")) << human;
 
   msg::Health h;
   h.header(MakeHeader(12));
-  h.state("running");
+  h.state(msg::RUNNING);
   h.frames_processed(12);
   h.step_ms_p99(3.5);
   n = RoundTrip(h, "cogmap/health", &human);
-  EXPECT_EQ(n["state"].as<std::string>(), "running");
+  EXPECT_EQ(n["state"].as<std::string>(), "RUNNING");
   EXPECT_DOUBLE_EQ(n["step_ms_p99"].as<double>(), 3.5);
   EXPECT_TRUE(Has(human, "frames_processed: 12")) << human;
 }

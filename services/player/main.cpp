@@ -73,7 +73,7 @@ class Player {
       return 2;
     }
     // A viewer or another outside reader counts as a frame subscriber too: only the regions'
-    // own "running" reports say that every region's readers exist.
+    // own "waiting"/"running" reports say that every region's readers exist.
     if (!WaitForRegions(args_.startup_timeout_s)) return 2;
     services::ProgressBar bar("cogmap", last - first, args_.progress);
     const auto t0 = std::chrono::steady_clock::now();
@@ -148,7 +148,7 @@ class Player {
                                    [this](const std::string& name) {
                                      const auto it = health_by_source_.find(name);
                                      return it != health_by_source_.end() &&
-                                            it->second.last.state() == "running";
+                                            transport::IsReady(it->second.last.state());
                                    }),
                     missing.end());
       if (missing.empty()) break;
@@ -184,7 +184,7 @@ class Player {
       } else if (rh.last.frames_processed() == 0 || rh.last.last_frame() < k) {
         os << source << " (last frame "
            << (rh.last.frames_processed() ? std::to_string(rh.last.last_frame()) : "none") << ", "
-           << rh.last.state() << ") ";
+           << transport::HealthStateName(rh.last.state()) << ") ";
       }
     }
     const std::string s = os.str();
@@ -196,7 +196,7 @@ class Player {
   int Stop(std::uint64_t next, const std::string& why, int code) {
     msg::Control c;
     c.header(services::MakeHeader(next, 0, args_.common.name));
-    c.command("end");
+    c.command(msg::END_OF_STREAM);
     c.last_frame(next == 0 ? 0 : next - 1);
     control_.Write(c);
     spdlog::info("end of stream ({}), last frame {}", why, c.last_frame());
@@ -233,8 +233,9 @@ int main(int argc, char** argv) {
   app.add_option("--window", args.window,
                  "lockstep: frames in flight (1 = one frame at a time; outputs are the same)")
       ->check(CLI::Range(1, kMaxWindow));
-  app.add_option("--wait-regions", args.wait_regions,
-                 "regions (Health source names) that must report running before frame 0")
+  app.add_option(
+         "--wait-regions", args.wait_regions,
+         "regions (Health source names) that must report ready (waiting or running) before frame 0")
       ->delimiter(',');
   app.add_flag("--progress", args.progress, "force the progress bar even when not a terminal");
   if (auto rc = transport::ParseCommandLine(app, argc, argv)) return *rc;
@@ -244,9 +245,9 @@ int main(int argc, char** argv) {
     transport::HealthReporter health(&node, args.common.name);
     Player player(args, &node);
     if (args.common.check_config) return 0;
-    health.SetState("running");
+    health.SetState(msg::RUNNING);
     const int rc = player.Run();
-    health.SetState("stopping");
+    health.SetState(msg::STOPPING);
     return rc;
   } catch (const std::exception& e) {
     spdlog::error("{}", e.what());

@@ -222,7 +222,7 @@ static const char* check_done(const void* s, const Expect* e, double* detail) {
 static const char* check_control(const void* s, const Expect* e, double* detail) {
   const cogmap_msg_Control* m = s;
   (void)e;
-  if (!m->command || !*m->command) return "Control: empty command";
+  if (m->command != cogmap_msg_END_OF_STREAM) return "Control: unknown command";
   *detail = (double)m->last_frame;
   return NULL;
 }
@@ -230,7 +230,7 @@ static const char* check_control(const void* s, const Expect* e, double* detail)
 static const char* check_health(const void* s, const Expect* e, double* detail) {
   const cogmap_msg_Health* m = s;
   (void)e;
-  if (!m->state || !*m->state) return "Health: empty state";
+  if (m->state > cogmap_msg_STOPPING) return "Health: unknown state";
   *detail = (double)m->frames_processed;
   return NULL;
 }

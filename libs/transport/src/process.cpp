@@ -41,6 +41,42 @@ double StepStats::Percentile(double p) const {
   return v[k];
 }
 
+const char* HealthStateName(msg::HealthState state) {
+  switch (state) {
+    case msg::STARTING:
+      return "starting";
+    case msg::WAITING:
+      return "waiting";
+    case msg::RUNNING:
+      return "running";
+    case msg::STOPPING:
+      return "stopping";
+  }
+  return "unknown";  // a newer peer's state
+}
+
+const char* IdlName(msg::HealthState state) {
+  switch (state) {
+    case msg::STARTING:
+      return "STARTING";
+    case msg::WAITING:
+      return "WAITING";
+    case msg::RUNNING:
+      return "RUNNING";
+    case msg::STOPPING:
+      return "STOPPING";
+  }
+  return "UNKNOWN";
+}
+
+const char* IdlName(msg::ControlCommand command) {
+  switch (command) {
+    case msg::END_OF_STREAM:
+      return "END_OF_STREAM";
+  }
+  return "UNKNOWN";
+}
+
 HealthReporter::HealthReporter(Node* node, std::string source)
     : writer_(node->CreateWriter<msg::Health>()), source_(std::move(source)) {
   thread_ = std::thread([this] { Loop(); });
@@ -51,7 +87,7 @@ HealthReporter::~HealthReporter() {
   if (thread_.joinable()) thread_.join();
 }
 
-void HealthReporter::SetState(const std::string& state) {
+void HealthReporter::SetState(msg::HealthState state) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     state_ = state;

@@ -1,6 +1,7 @@
 #include "cogmap/viz/server.h"
 
 #include <cogmap/eval/json.h>
+#include <cogmap/transport/process.h>
 #include <httplib.h>
 
 #include "cogmap/viz/page.h"
@@ -149,7 +150,7 @@ std::string VizServer::StateJson() {
   eval::Json& health = j["health"] = eval::Json::object();
   for (const auto& [source, seen] : s.health) {
     const auto& h = seen.health;
-    health[source] = {{"state", h.state()},
+    health[source] = {{"state", transport::HealthStateName(h.state())},
                       {"frames_processed", h.frames_processed()},
                       {"last_frame", h.last_frame()},
                       {"frames_dropped", h.frames_dropped()},

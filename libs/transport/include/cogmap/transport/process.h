@@ -37,12 +37,22 @@ class StepStats {
   std::uint64_t count_ = 0;
 };
 
+// Lower-case state names, as health.json, the viewer and the logs show them.
+const char* HealthStateName(msg::HealthState state);
+// The IDL enumerator names, as `cogmap echo` prints them (an outside tool sees these).
+const char* IdlName(msg::HealthState state);
+const char* IdlName(msg::ControlCommand command);
+// Past start-up: its readers exist, so frames sent now are not lost.
+inline bool IsReady(msg::HealthState state) {
+  return state == msg::WAITING || state == msg::RUNNING;
+}
+
 // Publishes Health once per second from its own thread.
 class HealthReporter {
  public:
   HealthReporter(Node* node, std::string source);
   ~HealthReporter();
-  void SetState(const std::string& state);
+  void SetState(msg::HealthState state);
   void StepDone(std::uint64_t frame_seq, double ms);
   void AddDropped(std::uint64_t n) { dropped_ += n; }
   void AddBad(std::uint64_t n = 1) { bad_ += n; }
@@ -55,7 +65,7 @@ class HealthReporter {
   Writer<msg::Health> writer_;
   std::string source_;
   std::mutex mutex_;
-  std::string state_ = "starting";
+  msg::HealthState state_ = msg::STARTING;
   std::atomic<std::uint64_t> processed_{0}, last_frame_{0}, dropped_{0}, bad_{0};
   StepStats stats_;
   std::atomic<bool> stop_{false};

@@ -1,7 +1,7 @@
 #pragma once
 // The loop every region service runs: drain its readers into a FrameJoiner, step on each
-// complete frame in frame_seq order, publish, report Health; stop on the player's "end"
-// (after the last frame) or on SIGINT/SIGTERM, then write outputs/checkpoint.
+// complete frame in frame_seq order, publish, report Health; stop on the player's
+// END_OF_STREAM (after the last frame) or on SIGINT/SIGTERM, then write outputs/checkpoint.
 #include <cogmap/services/fill.h>
 #include <cogmap/transport/joiner.h>
 #include <cogmap/transport/process.h>
@@ -9,6 +9,7 @@
 
 #include <condition_variable>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,8 +58,10 @@ class Region {
 
   // Runs until the end of the stream or a signal; returns why it stopped.
   StopReason Run(const StepFn& step) {
-    health_->SetState("running");
+    // Ready from here on: the readers exist, so the player may start (see ReportActivity).
+    health_->SetState(msg::WAITING);
     auto idle_since = std::chrono::steady_clock::now();
+    std::optional<std::chrono::steady_clock::time_point> last_step;
     while (true) {
       if (transport::ShutdownRequested()) return StopReason::kSignal;
       bool progressed = false;
@@ -69,8 +72,10 @@ class Region {
         step(ready->first, ready->second);
         health_->StepDone(ready->first, transport::MillisecondsSince(t0));
         progressed = true;
+        last_step = std::chrono::steady_clock::now();
         if (transport::ShutdownRequested()) return StopReason::kSignal;
       }
+      ReportActivity(last_step);
       ReportDrops();
       if (progressed) idle_since = std::chrono::steady_clock::now();
       if (end_frame_ && Finished(idle_since)) return StopReason::kEndOfStream;
@@ -94,7 +99,7 @@ class Region {
   void PollControl() {
     msg::Control c;
     while (control_->Take(&c, std::chrono::milliseconds(0))) {
-      if (c.command() == "end") end_frame_ = c.last_frame();
+      if (c.command() == msg::END_OF_STREAM) end_frame_ = c.last_frame();
     }
   }
   // Done when every frame up to the announced last one was stepped, or (free-running, or the
@@ -102,6 +107,15 @@ class Region {
   bool Finished(std::chrono::steady_clock::time_point idle_since) const {
     if (joiner_.next() && *joiner_.next() > *end_frame_) return true;
     return std::chrono::steady_clock::now() - idle_since > std::chrono::seconds(3);
+  }
+  // RUNNING while frames complete; WAITING before the first one and after a second without
+  // one (an input missing or slow), so that a stalled pipeline shows where it waits.
+  void ReportActivity(std::optional<std::chrono::steady_clock::time_point> last_step) {
+    const bool stepping =
+        last_step && std::chrono::steady_clock::now() - *last_step < std::chrono::seconds(1);
+    if (stepping == stepping_) return;
+    stepping_ = stepping;
+    health_->SetState(stepping ? msg::RUNNING : msg::WAITING);
   }
   void ReportDrops() {
     const auto& c = joiner_.counters();
@@ -119,6 +133,7 @@ class Region {
   std::vector<std::function<bool()>> pollers_;
   std::optional<std::uint64_t> end_frame_;
   std::uint64_t reported_drops_ = 0;
+  bool stepping_ = false;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::uint64_t wakeups_ = 0, seen_ = 0;

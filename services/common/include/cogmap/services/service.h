@@ -56,7 +56,7 @@ int RunRegion(const ServiceArgs& args, transport::HealthReporter* health, Region
     step(seq, in);
     last = seq;
   });
-  health->SetState("stopping");
+  health->SetState(msg::STOPPING);
   if (on_stop) on_stop();
   if (stateful) SaveState(args, hooks, last);
   spdlog::info("{} stopped ({}), last frame {}", args.name,
