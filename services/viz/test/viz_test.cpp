@@ -153,6 +153,19 @@ TEST(VizServer, StateJsonAndPanelCache) {
   EXPECT_EQ(eval::Json::parse(server.StatsJson())["renders"], 2) << server.StatsJson();
 }
 
+TEST(VizServer, HealthStatesAreLowerCaseNames) {
+  LiveState s;
+  VizServer server(&s, {});
+  for (const auto state : {msg::WAITING, msg::STOPPING}) {
+    auto h = std::make_shared<msg::Health>();
+    h->header().source("hd");
+    h->state(state);
+    s.Put(std::shared_ptr<const msg::Health>(h));
+    const eval::Json json = eval::Json::parse(server.StateJson());
+    EXPECT_EQ(json["health"]["hd"]["state"], state == msg::WAITING ? "waiting" : "stopping");
+  }
+}
+
 TEST(VizServer, ServesPageStateAndPanelsOverHttp) {
   LiveState s;
   s.Put(std::make_shared<const msg::GridState>(Grid(1, 3, 1, 1)));
