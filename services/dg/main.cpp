@@ -21,10 +21,10 @@ int main(int argc, char** argv) {
       "dg", "cogmap-dg: dentate gyrus place code (learned or fly hash)"};
   r.add_options = [&](CLI::App& app) {
     app.add_option("--impl", impl, "learned or flyhash (overrides dg.impl)")
-        ->check(CLI::IsMember({"learned", "flyhash"}));
+        ->check(CLI::IsMember(config::Spellings(dg::DgImplNames())));
   };
   r.build = [&](services::ServiceArgs& args, dg::DgOptions& o) {
-    if (!impl.empty()) o.impl = impl;
+    if (!impl.empty()) o.impl = *config::ValueOf(impl, dg::DgImplNames());
     if (args.localise) o.learning = false;
     const std::size_t grids = services::GridModuleCount(args.config);
     if (static_cast<std::size_t>(o.n_modules) != grids) {
@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
     return services::RegionLoop<Inputs>{
         [&dentate, writer, name](std::uint64_t, Inputs& in) mutable {
           const PlaceCode code = dentate->Step(in.grid.Pointers());
-          writer.Write(services::ToMsg(code, dentate->options().impl, name));
+          writer.Write(services::ToMsg(code, dg::ImplName(dentate->options().impl), name));
         },
         services::ModelState("dg", &*dentate)};
   };

@@ -446,12 +446,12 @@ int main(int argc, char** argv) {
   }
   DgOptions learned_opts;
   if (!config_path.empty()) learned_opts = config::ParseFile<DgOptions>(config_path);
-  learned_opts.impl = "learned";
+  learned_opts.impl = dg::DgImpl::kLearned;
   if (learning_rate >= 0.0) learned_opts.learning_rate = learning_rate;
   if (sparsity > 0.0) learned_opts.sparsity = sparsity;
   if (connections > 0) learned_opts.flyhash.connections = connections;
   DgOptions fly_opts = learned_opts;
-  fly_opts.impl = "flyhash";
+  fly_opts.impl = dg::DgImpl::kFlyhash;
 
   io::Poses poses = io::ReadKittiPoses(poses_path);
   if (frames > 0 && static_cast<std::size_t>(frames) < poses.size()) poses.resize(frames);

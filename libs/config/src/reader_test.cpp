@@ -154,3 +154,42 @@ TEST(Config, SectionOfSystemFile) {
 }
 }  // namespace
 }  // namespace cogmap::config
+
+namespace cogmap::config {
+namespace {
+enum class Colour { kRed, kDeepBlue };
+const EnumNames<Colour> kColours = {{"red", Colour::kRed}, {"deep_blue", Colour::kDeepBlue}};
+
+TEST(Config, GetEnumMapsSpellingsOnce) {
+  Reader r = Reader::FromString("colour: deep_blue\n");
+  Colour c = Colour::kRed;
+  r.GetEnum("colour", &c, kColours);
+  r.Check();
+  EXPECT_EQ(c, Colour::kDeepBlue);
+  EXPECT_EQ(NameOf(c, kColours), "deep_blue");
+  EXPECT_EQ(ValueOf("red", kColours), Colour::kRed);
+  EXPECT_FALSE(ValueOf("green", kColours));
+
+  Reader absent = Reader::Empty();
+  Colour d = Colour::kDeepBlue;
+  absent.GetEnum("colour", &d, kColours);
+  EXPECT_EQ(d, Colour::kDeepBlue);  // the default stays
+  EXPECT_EQ(absent.Unset(), std::vector<std::string>{"colour"});
+}
+
+TEST(Config, GetEnumNamesTheKeyAndTheSpellings) {
+  Reader r = Reader::FromString("colour: green\n");
+  Colour c = Colour::kRed;
+  r.GetEnum("colour", &c, kColours);
+  EXPECT_EQ(c, Colour::kRed);
+  try {
+    r.Check();
+    FAIL();
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("colour"), std::string::npos) << what;
+    EXPECT_NE(what.find("red, deep_blue"), std::string::npos) << what;
+  }
+}
+}  // namespace
+}  // namespace cogmap::config

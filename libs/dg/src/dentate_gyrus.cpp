@@ -53,9 +53,6 @@ PlaceCode CodeFromSelection(const float* h, const std::vector<std::uint32_t>& or
 }  // namespace
 
 DentateGyrus::DentateGyrus(const DgOptions& options) : options_(options) {
-  if (options_.impl != "learned" && options_.impl != "flyhash") {
-    throw std::invalid_argument("dg: impl must be learned or flyhash, got " + options_.impl);
-  }
   if (options_.n_cells <= 0 || options_.n_inputs <= 0 || options_.n_modules <= 0) {
     throw std::invalid_argument("dg: n_cells, n_inputs and n_modules must be positive");
   }
@@ -215,7 +212,7 @@ PlaceCode DentateGyrus::FlyHash(const Eigen::VectorXf& m) {
 }
 
 std::string DentateGyrus::Fingerprint() const {
-  std::string f = "impl=" + options_.impl + ";M=" + std::to_string(options_.n_cells) +
+  std::string f = "impl=" + ImplName(options_.impl) + ";M=" + std::to_string(options_.n_cells) +
                   ";N=" + std::to_string(options_.n_inputs) +
                   ";seed=" + std::to_string(options_.seed);
   if (!learned()) {

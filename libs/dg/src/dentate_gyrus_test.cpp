@@ -25,7 +25,7 @@ PlaceCode StepAt(DentateGyrus* dg, double x, double y, std::uint64_t seq = 0) {
 
 DgOptions Small(const std::string& impl) {
   DgOptions o;
-  o.impl = impl;
+  o.impl = *config::ValueOf(impl, DgImplNames());
   o.n_cells = 1600;
   return o;
 }
@@ -33,7 +33,7 @@ DgOptions Small(const std::string& impl) {
 TEST(DgOptions, ParsesYamlStrictly) {
   const auto o = config::ParseString<DgOptions>(
       "impl: flyhash\nsparsity: 0.02\nlearning: false\nflyhash: {connections: 60, winners: 150}\n");
-  EXPECT_EQ(o.impl, "flyhash");
+  EXPECT_EQ(o.impl, DgImpl::kFlyhash);
   EXPECT_DOUBLE_EQ(o.sparsity, 0.02);
   EXPECT_FALSE(o.learning);
   EXPECT_EQ(o.flyhash.connections, 60);
@@ -203,7 +203,7 @@ TEST(DentateGyrus, FlyHashHasExactlyKWinners) {
 TEST(DentateGyrus, NearbyPlacesOverlapFarPlacesDoNot) {
   for (const std::string impl : {"learned", "flyhash"}) {
     DgOptions o;
-    o.impl = impl;
+    o.impl = *config::ValueOf(impl, DgImplNames());
     o.learning = false;
     DentateGyrus dg(o);
     const PlaceCode here = StepAt(&dg, 50.0, 20.0);

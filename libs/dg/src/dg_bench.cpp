@@ -58,7 +58,7 @@ BENCHMARK(BM_Learning)->Unit(benchmark::kMicrosecond);
 
 void StepAlongLine(benchmark::State& state, const std::string& impl) {
   DgOptions o;
-  o.impl = impl;
+  o.impl = *config::ValueOf(impl, DgImplNames());
   DentateGyrus dg(o);
   std::vector<Eigen::VectorXf> inputs;
   for (int f = 0; f < 64; ++f) inputs.push_back(InputAt(0.8 * f, 0.3 * f));

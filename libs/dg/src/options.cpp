@@ -11,7 +11,7 @@ void ReadOptions(config::Reader& r, FlyHashOptions* o) {
 }
 
 void ReadOptions(config::Reader& r, DgOptions* o) {
-  r.GetChoice("impl", &o->impl, {"learned", "flyhash"});
+  r.GetEnum("impl", &o->impl, DgImplNames());
   r.Get("n_cells", &o->n_cells, 1, 1000000);
   r.Get("n_modules", &o->n_modules, 1, 16);
   r.Get("n_inputs", &o->n_inputs, 1, 100000);

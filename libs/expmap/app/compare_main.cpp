@@ -106,13 +106,18 @@ int main(int argc, char** argv) {
   app.add_option("--loop-sigma-xy-min", o.loop_sigma_xy_min)->capture_default_str();
   app.add_option("--odom-sigma-xy-per-m", o.odom_sigma_xy_per_m)->capture_default_str();
   app.add_option("--odom-sigma-yaw-per-m", o.odom_sigma_yaw_per_m)->capture_default_str();
-  app.add_option("--loop-loss", o.loop_loss)->capture_default_str();
+  const auto& losses = cogmap::expmap::LoopLossNames();
+  std::string loop_loss = cogmap::config::NameOf(o.loop_loss, losses);
+  app.add_option("--loop-loss", loop_loss)
+      ->capture_default_str()
+      ->check(CLI::IsMember(cogmap::config::Spellings(losses)));
   app.add_option("--loop-loss-scale", o.loop_loss_scale)->capture_default_str();
   app.add_option("--view-sigma-xy", ro.view_sigma_xy, "stated std-dev of the view measurements")
       ->capture_default_str();
   std::string out_dir;
   app.add_option("--write-runs", out_dir, "write run folders DIR/relaxation and DIR/ceres");
   CLI11_PARSE(app, argc, argv);
+  o.loop_loss = *cogmap::config::ValueOf(loop_loss, losses);
 
   const auto route = cogmap::expmap::MakeSyntheticRoute(ro);
   const auto gt = ToCamera(route.gt);
@@ -120,9 +125,9 @@ int main(int argc, char** argv) {
                                                          cogmap::eval::AlignMode::kSe3);
   std::printf("synthetic route: %zu frames, %.0f m; odometry ATE %.3f m (max %.3f m)\n",
               route.gt.size(), cogmap::eval::PathLength(gt), odo.rmse, odo.max);
-  o.optimizer = "relaxation";
+  o.optimizer = cogmap::expmap::Optimizer::kRelaxation;
   RunOne("relaxation", o, route, out_dir);
-  o.optimizer = "ceres";
+  o.optimizer = cogmap::expmap::Optimizer::kCeres;
   RunOne("ceres", o, route, out_dir);
   return 0;
 }

@@ -8,7 +8,7 @@
 namespace cogmap::expmap {
 
 void ReadOptions(config::Reader& r, ExpMapOptions* o) {
-  r.GetChoice("odometry_source", &o->odometry_source, {"transform", "velocity"});
+  r.GetEnum("odometry_source", &o->odometry_source, OdometrySourceNames());
   r.Get("vertex_distance_m", &o->vertex_distance_m, 0.01, 1000.0);
   r.Get("vertex_turn_rad", &o->vertex_turn_rad, 0.01, 2.0 * M_PI);
   r.Get("vertex_code_overlap", &o->vertex_code_overlap, 0.0, 1.0);
@@ -20,7 +20,7 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
   r.Get("follow_hops", &o->follow_hops, 0, 1000);
   r.Get("follow_overlap", &o->follow_overlap, 0.0, 1.0);
-  r.GetChoice("optimizer", &o->optimizer, {"relaxation", "ceres"});
+  r.GetEnum("optimizer", &o->optimizer, OptimizerNames());
   r.Get("relax_correction", &o->relax_correction, 0.0, 0.5);
   r.Get("relax_iterations_per_frame", &o->relax_iterations_per_frame, 0, 100000);
   r.Get("relax_iterations_final", &o->relax_iterations_final, 0, 10000000);
@@ -31,7 +31,7 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("odom_sigma_yaw_per_m", &o->odom_sigma_yaw_per_m, 0.0, 10.0);
   r.Get("loop_sigma_xy_min", &o->loop_sigma_xy_min, 1e-6, 1000.0);
   r.Get("loop_sigma_yaw_min", &o->loop_sigma_yaw_min, 1e-6, 10.0);
-  r.GetChoice("loop_loss", &o->loop_loss, {"none", "huber", "cauchy"});
+  r.GetEnum("loop_loss", &o->loop_loss, LoopLossNames());
   r.Get("loop_loss_scale", &o->loop_loss_scale, 1e-6, 1000.0);
 }
 
@@ -292,7 +292,7 @@ Pose2 ExperienceMap::Integrate(const Odometry& odo, double* dz, Eigen::Quaternio
   T_w_c_ = T_w_c_ * odo.T_prev_cur;
   *dz = before.translation().y() - T_w_c_.translation().y();  // camera y points down
   *tilt = TiltOf(T_w_c_);
-  if (options_.odometry_source == "velocity") return PlanarMotion(odo, true);
+  if (options_.odometry_source == OdometrySource::kVelocity) return PlanarMotion(odo, true);
   // Between the planar poses of the integrated VO, not the planar projection of the relative
   // motion: on a slope the camera's own x-z plane is tilted, and projecting the motion in it
   // shortens and turns it, so the map would leave VO.
@@ -368,7 +368,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
   if (view.valid && view.novel) {
     view_home_[view.view_id] = {current_, offset_, offset_dz_, tilt};
   }
-  if (options_.optimizer == "ceres") {
+  if (options_.optimizer == Optimizer::kCeres) {
     if (r.loop) Optimize(options_.ceres_max_iterations);
   } else {
     Relax(options_.relax_iterations_per_frame);
@@ -382,7 +382,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
 }
 
 void ExperienceMap::Finish() {
-  if (options_.optimizer == "ceres") {
+  if (options_.optimizer == Optimizer::kCeres) {
     if (!loops_.empty()) Optimize(options_.ceres_max_iterations);
   } else {
     Relax(options_.relax_iterations_final);

@@ -133,7 +133,7 @@ TEST(ExperienceMap, OnlyVerifiedViewsOfTheCandidateClose) {
 TEST(ExperienceMap, WithoutClosureMapPosesAreVoPosesInSixAxes) {
   for (const std::string optimizer : {"relaxation", "ceres"}) {
     ExpMapOptions o;
-    o.optimizer = optimizer;
+    o.optimizer = *config::ValueOf(optimizer, OptimizerNames());
     o.follow_hops = 2;
     ExperienceMap map(o);
     std::vector<Eigen::Isometry3d> vo;
@@ -237,7 +237,7 @@ TwoPasses MakeTwoPasses(double yaw_bias_per_m, double scale_error) {
 
 ExperienceMap DriveTwoPasses(const TwoPasses& t, const std::string& optimizer) {
   ExpMapOptions o;
-  o.optimizer = optimizer;
+  o.optimizer = *config::ValueOf(optimizer, OptimizerNames());
   o.loop_confirm_frames = 3;
   o.loop_exclude_recent = 10;
   ExperienceMap map(o);
@@ -313,7 +313,7 @@ TEST_P(SyntheticRouteTest, EveryClosureCorrectAndMapBeatsOdometry) {
   const SyntheticRoute route = MakeSyntheticRoute({});
   ASSERT_GT(route.gt.size(), 1500u);
   ExpMapOptions o;
-  o.optimizer = GetParam();
+  o.optimizer = *config::ValueOf(std::string(GetParam()), OptimizerNames());
   const ExperienceMap map = RunRoute(o, route);
   ASSERT_GE(map.loops().size(), 20u);
   for (const LoopEvent& e : map.loops()) {
@@ -339,7 +339,7 @@ TEST(ExperienceMap, VelocityOdometryStillMaps) {
   const SyntheticRoute route = MakeSyntheticRoute({});
   ExpMapOptions o;
   const ExperienceMap transform = RunRoute(o, route);
-  o.odometry_source = "velocity";
+  o.odometry_source = OdometrySource::kVelocity;
   const ExperienceMap velocity = RunRoute(o, route);
   const auto gt = ToCamera(route.gt);
   const double a =
@@ -485,9 +485,9 @@ TEST(ExperienceMap, CorruptStateThrowsAndLeavesMapUnchanged) {
 TEST(ExperienceMap, OptionsFromYaml) {
   const auto o = config::ParseString<ExpMapOptions>(
       "optimizer: relaxation\nloop_overlap: 0.6\nloop_loss: cauchy\n");
-  EXPECT_EQ(o.optimizer, "relaxation");
+  EXPECT_EQ(o.optimizer, Optimizer::kRelaxation);
   EXPECT_DOUBLE_EQ(o.loop_overlap, 0.6);
-  EXPECT_EQ(o.loop_loss, "cauchy");
+  EXPECT_EQ(o.loop_loss, LoopLoss::kCauchy);
   EXPECT_THROW(config::ParseString<ExpMapOptions>("loop_heading: keep\n"), config::ConfigError);
   EXPECT_THROW(config::ParseString<ExpMapOptions>("optimiser: ceres\n"), config::ConfigError);
   EXPECT_THROW(config::ParseString<ExpMapOptions>("loop_overlap: 2\n"), config::ConfigError);

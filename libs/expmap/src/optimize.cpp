@@ -39,9 +39,9 @@ struct RelativePoseResidual {
 };
 
 // The loss on a loop link's whitened residual (scale in standard deviations).
-ceres::LossFunction* LoopLoss(const ExpMapOptions& o) {
-  if (o.loop_loss == "huber") return new ceres::HuberLoss(o.loop_loss_scale);
-  if (o.loop_loss == "cauchy") return new ceres::CauchyLoss(o.loop_loss_scale);
+ceres::LossFunction* LoopLossFunction(const ExpMapOptions& o) {
+  if (o.loop_loss == LoopLoss::kHuber) return new ceres::HuberLoss(o.loop_loss_scale);
+  if (o.loop_loss == LoopLoss::kCauchy) return new ceres::CauchyLoss(o.loop_loss_scale);
   return nullptr;
 }
 
@@ -63,7 +63,7 @@ double ExperienceMap::Optimize(int max_iterations) {
   for (const Link& l : links_) {
     auto* cost =
         new ceres::AutoDiffCostFunction<RelativePoseResidual, 4, 4, 4>(new RelativePoseResidual(l));
-    problem.AddResidualBlock(cost, l.loop ? LoopLoss(options_) : nullptr, x[l.from].data(),
+    problem.AddResidualBlock(cost, l.loop ? LoopLossFunction(options_) : nullptr, x[l.from].data(),
                              x[l.to].data());
   }
   // Gauge: hold the first vertex of every connected component where it is.

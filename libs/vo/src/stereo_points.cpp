@@ -226,7 +226,8 @@ float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
   const float denom = c0 - 2 * c1 + c2;
   const float offset = denom > 1e-6f ? 0.5f * (c0 - c2) / denom : 0.0f;
   float disparity = best_d + std::clamp(offset, -0.5f, 0.5f);
-  if (o.subpixel == "affine") disparity = RefineAffine(left, right, u, v, best_d, disparity, o);
+  if (o.subpixel == Subpixel::kAffine)
+    disparity = RefineAffine(left, right, u, v, best_d, disparity, o);
   if (disparity > 0) disparity += o.disparity_offset;
   if (disparity < o.min_disparity) return -1;
   return disparity;

@@ -6,6 +6,15 @@
 #include <cmath>
 
 namespace cogmap::vo {
+namespace {
+// The config spellings of the enum options.
+const config::EnumNames<Subpixel> kSubpixelNames = {{"parabola", Subpixel::kParabola},
+                                                    {"affine", Subpixel::kAffine}};
+const config::EnumNames<LinearSolver> kLinearSolverNames = {
+    {"dense_schur", LinearSolver::kDenseSchur},
+    {"sparse_schur", LinearSolver::kSparseSchur},
+    {"sparse_normal_cholesky", LinearSolver::kSparseNormalCholesky}};
+}  // namespace
 
 void ReadOptions(config::Reader& r, VoOptions* o) {
   r.Get("pyramid_levels", &o->pyramid_levels, 1, 6);
@@ -25,7 +34,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("max_disparity", &o->stereo.max_disparity, 8.0f, 512.0f);
     s.Get("uniqueness", &o->stereo.uniqueness, 0.1f, 1.0f);
     s.Get("max_rms_error", &o->stereo.max_rms_error, 1.0f, 255.0f);
-    s.GetChoice("subpixel", &o->stereo.subpixel, {"parabola", "affine"});
+    s.GetEnum("subpixel", &o->stereo.subpixel, kSubpixelNames);
     s.Get("subpixel_iterations", &o->stereo.subpixel_iterations, 1, 20);
     s.Get("disparity_offset", &o->stereo.disparity_offset, -5.0f, 5.0f);
     s.Get("vertical_offset", &o->stereo.vertical_offset, -3.0f, 3.0f);
@@ -80,8 +89,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("huber", &o->window.huber, 0.5, 100.0);
     s.Get("gradient_c", &o->window.gradient_c, 1.0, 1000.0);
     s.Get("max_idepth_change", &o->window.max_idepth_change, 0.01, 10.0);
-    s.GetChoice("linear_solver", &o->window.linear_solver,
-                {"dense_schur", "sparse_schur", "sparse_normal_cholesky"});
+    s.GetEnum("linear_solver", &o->window.linear_solver, kLinearSolverNames);
     if (o->window.fixed >= o->window.size) s.Fail("fixed", "must be below window.size");
   }
 }

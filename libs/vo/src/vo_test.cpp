@@ -215,7 +215,7 @@ TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
   const Clip& clip = RealClip();
   // The affine sub-pixel refinement (opt-in, config/vo.yaml) is what brings the scale in.
   VoOptions options = config::ParseFile<VoOptions>("config/vo.yaml");
-  options.stereo.subpixel = "affine";
+  options.stereo.subpixel = Subpixel::kAffine;
   StereoVo vo(options, clip.data->calib());
   std::vector<Odometry> odo;
   for (const auto& p : clip.pairs) odo.push_back(vo.Step(p));

@@ -272,12 +272,13 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   }
   if (problem.HasParameterBlock(ab_lr)) ordering->AddElementToGroup(ab_lr, 1);
   ceres::Solver::Options so;
-  if (options_.linear_solver == "sparse_normal_cholesky") {
+  if (options_.linear_solver == LinearSolver::kSparseNormalCholesky) {
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     delete ordering;
   } else {
-    so.linear_solver_type =
-        options_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
+    so.linear_solver_type = options_.linear_solver == LinearSolver::kSparseSchur
+                                ? ceres::SPARSE_SCHUR
+                                : ceres::DENSE_SCHUR;
     so.linear_solver_ordering.reset(ordering);
   }
   so.max_num_iterations = options_.iterations;

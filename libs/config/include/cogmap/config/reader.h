@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -16,6 +17,35 @@
 #include <vector>
 
 namespace cogmap::config {
+
+// The spellings of an enum's values in config files and on command lines: one table per enum,
+// so that a value is named in one place and compared as a value everywhere else.
+template <typename E>
+using EnumNames = std::vector<std::pair<std::string, E>>;
+
+// The spelling of `value` ("" when the table lacks it).
+template <typename E>
+std::string NameOf(E value, const EnumNames<E>& names) {
+  for (const auto& [name, v] : names) {
+    if (v == value) return name;
+  }
+  return "";
+}
+// The value spelled `name`, if any.
+template <typename E>
+std::optional<E> ValueOf(const std::string& name, const EnumNames<E>& names) {
+  for (const auto& [n, v] : names) {
+    if (n == name) return v;
+  }
+  return std::nullopt;
+}
+// The spellings in table order (for GetChoice and command-line checks).
+template <typename E>
+std::vector<std::string> Spellings(const EnumNames<E>& names) {
+  std::vector<std::string> out;
+  for (const auto& entry : names) out.push_back(entry.first);
+  return out;
+}
 
 struct Issue {
   std::string file;
@@ -51,6 +81,14 @@ class Reader {
   void Get(const std::string& key, T* out, T lo, T hi);
   // Reads a string that must be one of `choices`.
   void GetChoice(const std::string& key, std::string* out, const std::vector<std::string>& choices);
+  // Reads a string that must spell one of `names` and stores its value; anything else is an
+  // error naming the key and the allowed spellings (the value keeps its default).
+  template <typename E>
+  void GetEnum(const std::string& key, E* out, const EnumNames<E>& names) {
+    std::string spelled = NameOf(*out, names);
+    GetChoice(key, &spelled, Spellings(names));
+    if (auto v = ValueOf(spelled, names)) *out = *v;
+  }
   // A nested map; an absent key gives an empty child (all defaults).
   Reader Child(const std::string& key);
   // Elements of a sequence of maps.

@@ -51,7 +51,7 @@ class DentateGyrus {
   std::uint64_t frames() const { return frames_; }
 
  private:
-  bool learned() const { return options_.impl == "learned"; }
+  bool learned() const { return options_.impl == DgImpl::kLearned; }
   void InitWeights();
   void InitConnections();
   void Concatenate(const std::vector<const GridState*>& modules, Eigen::VectorXf* m) const;

@@ -15,16 +15,25 @@ struct FlyHashOptions {
 };
 void ReadOptions(config::Reader& r, FlyHashOptions* o);
 
+enum class DgImpl { kLearned, kFlyhash };
+// Spellings of dg.impl, of --impl and of PlaceCode.impl.
+inline const config::EnumNames<DgImpl>& DgImplNames() {
+  static const config::EnumNames<DgImpl> names = {{"learned", DgImpl::kLearned},
+                                                  {"flyhash", DgImpl::kFlyhash}};
+  return names;
+}
+inline std::string ImplName(DgImpl impl) { return config::NameOf(impl, DgImplNames()); }
+
 struct DgOptions {
-  std::string impl = "learned";  ///< learned (paper: threshold-linear + Hebbian) | flyhash
-  int n_cells = 6400;            ///< M, granule cells
-  int n_modules = 3;             ///< grid modules joined per frame
-  int n_inputs = 1200;           ///< N, total grid units (n_modules sheets of 20x20)
-  double sparsity = 0.005;       ///< a: target mean activity and target <p>^2/<p^2>
-  double learning_rate = 1e-6;   ///< epsilon of the competitive Hebbian rule (paper: 1e-6)
-  bool learning = true;          ///< false: frozen weights (localisation in a saved map)
-  std::uint64_t seed = 1;        ///< initial weights U[0,1] / fly-hash connections
-  FlyHashOptions flyhash;        ///< used when impl = flyhash
+  DgImpl impl = DgImpl::kLearned;  ///< learned (paper: threshold-linear + Hebbian) | flyhash
+  int n_cells = 6400;              ///< M, granule cells
+  int n_modules = 3;               ///< grid modules joined per frame
+  int n_inputs = 1200;             ///< N, total grid units (n_modules sheets of 20x20)
+  double sparsity = 0.005;         ///< a: target mean activity and target <p>^2/<p^2>
+  double learning_rate = 1e-6;     ///< epsilon of the competitive Hebbian rule (paper: 1e-6)
+  bool learning = true;            ///< false: frozen weights (localisation in a saved map)
+  std::uint64_t seed = 1;          ///< initial weights U[0,1] / fly-hash connections
+  FlyHashOptions flyhash;          ///< used when impl = flyhash
 };
 void ReadOptions(config::Reader& r, DgOptions* o);
 

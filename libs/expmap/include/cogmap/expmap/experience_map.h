@@ -32,37 +32,58 @@ class ExperienceMap;  // proto/expmap.proto
 
 inline constexpr std::uint32_t kNoVertex = 0xffffffffu;
 
+enum class OdometrySource { kTransform, kVelocity };
+enum class Optimizer { kRelaxation, kCeres };
+enum class LoopLoss { kNone, kHuber, kCauchy };
+// Their spellings in config files and on command lines.
+inline const config::EnumNames<OdometrySource>& OdometrySourceNames() {
+  static const config::EnumNames<OdometrySource> names = {{"transform", OdometrySource::kTransform},
+                                                          {"velocity", OdometrySource::kVelocity}};
+  return names;
+}
+inline const config::EnumNames<Optimizer>& OptimizerNames() {
+  static const config::EnumNames<Optimizer> names = {{"relaxation", Optimizer::kRelaxation},
+                                                     {"ceres", Optimizer::kCeres}};
+  return names;
+}
+inline const config::EnumNames<LoopLoss>& LoopLossNames() {
+  static const config::EnumNames<LoopLoss> names = {
+      {"none", LoopLoss::kNone}, {"huber", LoopLoss::kHuber}, {"cauchy", LoopLoss::kCauchy}};
+  return names;
+}
+
 struct ExpMapOptions {
-  std::string odometry_source = "transform";  ///< transform (T_prev_cur) | velocity (v, omega, dt)
-  double vertex_distance_m = 3.0;             ///< new vertex when this far from the current one
-  double vertex_turn_rad = 0.5;               ///< ... or turned this much relative to it
-  double vertex_code_overlap = 0.5;     ///< ... or code overlap with the current vertex below this
-  double loop_overlap = 0.35;           ///< loop closure when code overlap with a vertex >= this
-  int loop_min_active = 4;              ///< codes with fewer active units never match
-  int loop_view_window = 5;             ///< a closure needs a verified view first seen within
-                                        ///< this many vertices (about 3 m each) of the candidate
-  int loop_confirm_frames = 1;          ///< consecutive frames whose matches agree (within
-                                        ///< loop_confirm_window vertices) before a closure
-  int loop_confirm_window = 4;          ///< vertices between consecutive frames' matches
-  int loop_exclude_recent = 30;         ///< the newest N vertices are never loop candidates
-  int follow_hops = 0;                  ///< follow a known path: a frame leaving its vertex
-                                        ///< moves onto a vertex up to this many links away
-                                        ///< (0 = off) instead of making a new one, when
-  double follow_overlap = 0.35;         ///< its code overlaps at least this much and it lies
-                                        ///< within vertex_distance_m / vertex_turn_rad
-  std::string optimizer = "ceres";      ///< relaxation | ceres
-  double relax_correction = 0.5;        ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
-  int relax_iterations_per_frame = 20;  ///< relaxation sweeps after every frame
-  int relax_iterations_final = 2000;    ///< sweeps in Finish()
-  int ceres_max_iterations = 100;       ///< LM iterations per optimisation
-  double odom_sigma_xy_min = 0.01;      ///< m, std-dev of an odometric link's translation ...
-  double odom_sigma_xy_per_m = 0.01;    ///< ... plus this per metre of link length
-  double odom_sigma_yaw_min = 0.001;    ///< rad, std-dev of an odometric link's rotation ...
-  double odom_sigma_yaw_per_m = 0.001;  ///< ... plus this per metre of link length
-  double loop_sigma_xy_min = 0.05;      ///< m, floor of a loop link's (measured) std-dev
-  double loop_sigma_yaw_min = 0.01;     ///< rad, floor of a loop link's (measured) std-dev
-  std::string loop_loss = "huber";      ///< none | huber | cauchy: Ceres loss on loop links
-  double loop_loss_scale = 3.0;         ///< loss scale in standard deviations
+  OdometrySource odometry_source = OdometrySource::kTransform;  ///< transform (T_prev_cur) |
+                                                                ///< velocity (v, omega, dt)
+  double vertex_distance_m = 3.0;    ///< new vertex when this far from the current one
+  double vertex_turn_rad = 0.5;      ///< ... or turned this much relative to it
+  double vertex_code_overlap = 0.5;  ///< ... or code overlap with the current vertex below this
+  double loop_overlap = 0.35;        ///< loop closure when code overlap with a vertex >= this
+  int loop_min_active = 4;           ///< codes with fewer active units never match
+  int loop_view_window = 5;          ///< a closure needs a verified view first seen within
+                                     ///< this many vertices (about 3 m each) of the candidate
+  int loop_confirm_frames = 1;       ///< consecutive frames whose matches agree (within
+                                     ///< loop_confirm_window vertices) before a closure
+  int loop_confirm_window = 4;       ///< vertices between consecutive frames' matches
+  int loop_exclude_recent = 30;      ///< the newest N vertices are never loop candidates
+  int follow_hops = 0;               ///< follow a known path: a frame leaving its vertex
+                                     ///< moves onto a vertex up to this many links away
+                                     ///< (0 = off) instead of making a new one, when
+  double follow_overlap = 0.35;      ///< its code overlaps at least this much and it lies
+                                     ///< within vertex_distance_m / vertex_turn_rad
+  Optimizer optimizer = Optimizer::kCeres;  ///< relaxation | ceres
+  double relax_correction = 0.5;            ///< OpenRatSLAM EXP_CORRECTION: share of a link's error
+  int relax_iterations_per_frame = 20;      ///< relaxation sweeps after every frame
+  int relax_iterations_final = 2000;        ///< sweeps in Finish()
+  int ceres_max_iterations = 100;           ///< LM iterations per optimisation
+  double odom_sigma_xy_min = 0.01;          ///< m, std-dev of an odometric link's translation ...
+  double odom_sigma_xy_per_m = 0.01;        ///< ... plus this per metre of link length
+  double odom_sigma_yaw_min = 0.001;        ///< rad, std-dev of an odometric link's rotation ...
+  double odom_sigma_yaw_per_m = 0.001;      ///< ... plus this per metre of link length
+  double loop_sigma_xy_min = 0.05;          ///< m, floor of a loop link's (measured) std-dev
+  double loop_sigma_yaw_min = 0.01;         ///< rad, floor of a loop link's (measured) std-dev
+  LoopLoss loop_loss = LoopLoss::kHuber;    ///< none | huber | cauchy: Ceres loss on loop links
+  double loop_loss_scale = 3.0;             ///< loss scale in standard deviations
 };
 void ReadOptions(config::Reader& r, ExpMapOptions* o);
 

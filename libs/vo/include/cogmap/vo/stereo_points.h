@@ -22,17 +22,19 @@ struct SelectionOptions {
 // the cell size adapts (two passes) so that about target_points are returned.
 std::vector<Eigen::Vector2i> SelectPoints(const ImageLevel& image, const SelectionOptions& o);
 
+enum class Subpixel { kParabola, kAffine };  ///< config: parabola | affine
+
 struct StereoOptions {
   int patch_radius = 2;          ///< matching window (2r+1)^2, zero-mean SSD
   float min_disparity = 0.5f;    ///< px, farther points are dropped (depth not observable)
   float max_disparity = 160.0f;  ///< px, about 2.4 m at KITTI's f*b
   float uniqueness = 0.85f;      ///< best cost must be below this fraction of the runner-up
   float max_rms_error = 14.0f;   ///< grey levels, rms of the zero-mean patch difference
-  /// Sub-pixel refinement of the integer best match: "parabola" through the three costs
-  /// (biased towards whole pixels, "pixel locking"), or "affine": Gauss-Newton on the
+  /// Sub-pixel refinement of the integer best match: parabola through the three costs
+  /// (biased towards whole pixels, "pixel locking"), or affine: Gauss-Newton on the
   /// disparity with the patch gain and offset solved per step, both images shifted by half
   /// the fraction (the same interpolation smoothing on both sides cancels its bias).
-  std::string subpixel = "parabola";
+  Subpixel subpixel = Subpixel::kParabola;
   float disparity_offset = 0.0f;  ///< px added to every measured disparity (rig calibration)
   /// px, known vertical rectification error of the right camera: the right image is resampled
   /// by it (ShiftRows) before matching and for the window's stereo residuals. Not estimated.

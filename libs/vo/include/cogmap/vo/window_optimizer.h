@@ -16,6 +16,9 @@
 
 namespace cogmap::vo {
 
+// config: dense_schur | sparse_schur | sparse_normal_cholesky
+enum class LinearSolver { kDenseSchur, kSparseSchur, kSparseNormalCholesky };
+
 struct WindowOptions {
   bool enabled = true;            ///< run the joint optimisation at every new keyframe
   int size = 6;                   ///< keyframes in the active window
@@ -25,8 +28,7 @@ struct WindowOptions {
   double stereo_weight = 1.0;     ///< lambda: static stereo vs temporal residuals
   double huber = 9.0;             ///< grey levels per pixel (applied to each 8-pixel pattern)
   double gradient_c = 50.0;       ///< c of the weight c^2 / (c^2 + |grad I|^2)
-  std::string linear_solver =
-      "dense_schur";               ///< dense_schur | sparse_schur | sparse_normal_cholesky
+  LinearSolver linear_solver = LinearSolver::kDenseSchur;  ///< Ceres' solver for the window
   double max_idepth_change = 0.5;  ///< relative; larger changes are taken as outliers and undone
 };
 
