@@ -192,11 +192,12 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     }
     for (const auto& c : children) {
       if (!c.exited || !Failed(c.status)) continue;
-      if (EndedOnBadInput(c) && result.failed.empty()) {
-        result = {1, c.spec.name, LastError(o.log_dir + "/" + c.spec.name + ".log"), true};
+      if (EndedOnBadInput(c)) {  // checked on every tick: read its log once
+        if (result.failed.empty()) {
+          result = {1, c.spec.name, LastError(o.log_dir + "/" + c.spec.name + ".log"), true};
+        }
         continue;
       }
-      if (EndedOnBadInput(c)) continue;
       StopAll(children);
       return {1, c.spec.name,
               "process '" + c.spec.name + "' " + services::DescribeStatus(c.status) +
