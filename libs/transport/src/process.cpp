@@ -41,32 +41,38 @@ double StepStats::Percentile(double p) const {
   return v[k];
 }
 
-const char* HealthStateName(msg::HealthState state) {
-  switch (state) {
-    case msg::STARTING:
-      return "starting";
-    case msg::WAITING:
-      return "waiting";
-    case msg::RUNNING:
-      return "running";
-    case msg::STOPPING:
-      return "stopping";
+namespace {
+
+// One table for both spellings, so a new state is named once.
+struct HealthStateNames {
+  msg::HealthState state;
+  const char* idl;
+  const char* lower;
+};
+constexpr HealthStateNames kHealthStateNames[] = {
+    {msg::STARTING, "STARTING", "starting"},
+    {msg::WAITING, "WAITING", "waiting"},
+    {msg::RUNNING, "RUNNING", "running"},
+    {msg::STOPPING, "STOPPING", "stopping"},
+};
+
+const HealthStateNames* FindHealthState(msg::HealthState state) {
+  for (const auto& names : kHealthStateNames) {
+    if (names.state == state) return &names;
   }
-  return "unknown";  // a newer peer's state
+  return nullptr;  // a newer peer's state
+}
+
+}  // namespace
+
+const char* HealthStateName(msg::HealthState state) {
+  const HealthStateNames* names = FindHealthState(state);
+  return names != nullptr ? names->lower : "unknown";
 }
 
 const char* IdlName(msg::HealthState state) {
-  switch (state) {
-    case msg::STARTING:
-      return "STARTING";
-    case msg::WAITING:
-      return "WAITING";
-    case msg::RUNNING:
-      return "RUNNING";
-    case msg::STOPPING:
-      return "STOPPING";
-  }
-  return "UNKNOWN";
+  const HealthStateNames* names = FindHealthState(state);
+  return names != nullptr ? names->idl : "UNKNOWN";
 }
 
 const char* IdlName(msg::ControlCommand command) {
