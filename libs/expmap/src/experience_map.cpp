@@ -78,6 +78,23 @@ LevelMeasurement Level(const PlanarViewMeasurement& m, const Eigen::Quaterniond&
 
 double Length(const Pose2& d, double dz) { return std::hypot(std::hypot(d.x, d.y), dz); }
 
+// A map pose in camera axes: level heading and height, then the frame's pitch and roll.
+Eigen::Isometry3d CameraPose(const Pose2& p, double z, const Eigen::Quaterniond& tilt) {
+  Eigen::Isometry3d T = CameraFromPlanar(p);
+  T.linear() = T.linear() * tilt.toRotationMatrix();
+  T.translation().y() = -z;  // camera y points down
+  return T;
+}
+double HeightOf(const Eigen::Isometry3d& T) { return -T.translation().y(); }
+
+// The pitch and roll of a frame that stands on the same ground as one with `tilt`, turned by
+// `yaw` against it: the turn is about the first camera's own (leaning) up axis.
+Eigen::Quaterniond TiltAfterTurn(const Eigen::Quaterniond& tilt, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = tilt.toRotationMatrix() * Eigen::AngleAxisd(yaw, -Eigen::Vector3d::UnitY());
+  return TiltOf(T);
+}
+
 }  // namespace
 
 ExperienceMap::ExperienceMap(const ExpMapOptions& options) : options_(options) {}
@@ -230,21 +247,61 @@ bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex)
   return std::labs(d) <= options_.loop_view_window;
 }
 
-void ExperienceMap::MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur) {
+void ExperienceMap::MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur,
+                                   const Eigen::Quaterniond& tilt_there) {
   const std::vector<std::uint32_t> component = Reachable(current_, -1);
   if (std::find(component.begin(), component.end(), home) != component.end()) {
     return;  // already one graph
   }
-  // A component from a new session (--load-map) has an arbitrary origin and heading: move it
-  // rigidly so that this frame lands where the view measurement puts it.
-  const Pose2 frame_now = Compose(vertices_[current_].pose, offset_);
-  const Pose2 frame_there = Compose(vertices_[home].pose, T_home_cur);
-  const Pose2 move = Compose(frame_there, Inverse(frame_now));
-  const double lift = vertices_[home].z + z_home_cur - (vertices_[current_].z + offset_dz_);
+  // A component from a new session (--load-map) has its own origin: that session's first camera
+  // frame, which is turned and tilted against the stored map's. Move it rigidly in SE(3), so
+  // that this frame lands where the view measurement puts it, level with the stored map (its
+  // pitch and roll there are the view's, turned by the measured yaw: the same road).
+  const Eigen::Isometry3d frame_now =
+      CameraPose(Compose(vertices_[current_].pose, offset_), vertices_[current_].z + offset_dz_,
+                 TiltOf(T_w_c_));
+  const Eigen::Isometry3d frame_there = CameraPose(Compose(vertices_[home].pose, T_home_cur),
+                                                   vertices_[home].z + z_home_cur, tilt_there);
+  MoveComponent(component, frame_there * frame_now.inverse());
+}
+
+void ExperienceMap::MoveComponent(const std::vector<std::uint32_t>& component,
+                                  const Eigen::Isometry3d& T_there_now) {
+  std::vector<bool> moved(vertices_.size(), false);
+  for (const std::uint32_t v : component) moved[v] = true;
+  const std::vector<Vertex> before = vertices_;
+  const auto move_level = [&](const Pose2& pose, double z, Pose2* out_pose, double* out_z) {
+    const Eigen::Isometry3d T = T_there_now * CameraPose(pose, z, Eigen::Quaterniond::Identity());
+    *out_pose = PlanarFromCamera(T);
+    *out_z = HeightOf(T);
+  };
   for (const std::uint32_t v : component) {
-    vertices_[v].pose = Compose(move, vertices_[v].pose);
-    vertices_[v].z += lift;
+    move_level(before[v].pose, before[v].z, &vertices_[v].pose, &vertices_[v].z);
   }
+  // What is stored relative to a vertex (a frame, a view's frame, a link's far end) is moved in
+  // 3-D with it and expressed again in the moved, level vertex frame.
+  const auto rebase = [&](std::uint32_t v, Pose2* offset, double* dz, Eigen::Quaterniond* tilt) {
+    const Eigen::Isometry3d T =
+        T_there_now * CameraPose(Compose(before[v].pose, *offset), before[v].z + *dz, *tilt);
+    *offset = Between(vertices_[v].pose, PlanarFromCamera(T));
+    *dz = HeightOf(T) - vertices_[v].z;
+    *tilt = TiltOf(T);
+  };
+  for (FrameRecord& f : frames_) {
+    if (moved[f.vertex]) rebase(f.vertex, &f.offset, &f.dz, &f.tilt);
+  }
+  for (auto& [id, home] : view_home_) {
+    if (moved[home.vertex]) rebase(home.vertex, &home.offset, &home.dz, &home.tilt);
+  }
+  for (Link& l : links_) {
+    if (!moved[l.from]) continue;
+    Pose2 to_pose;
+    double to_z = 0.0;
+    move_level(Compose(before[l.from].pose, l.delta), before[l.from].z + l.dz, &to_pose, &to_z);
+    l.delta = Between(vertices_[l.from].pose, to_pose);
+    l.dz = to_z - vertices_[l.from].z;
+  }
+  T_w_c_ = T_there_now * T_w_c_;  // this session's odometry continues in the stored map's frame
 }
 
 bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
@@ -258,7 +315,7 @@ bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
   const LevelMeasurement level = Level(measured, home.tilt);
   const Pose2 T_H_cur = Compose(home.offset, level.pose);
   const double z_H_cur = home.dz + level.dz;
-  MergeComponent(home.vertex, T_H_cur, z_H_cur);
+  MergeComponent(home.vertex, T_H_cur, z_H_cur, TiltAfterTurn(home.tilt, measured.yaw));
   if (!Linked(current_, home.vertex)) {
     const Pose2 delta = Compose(offset_, Inverse(T_H_cur));  // H in the current vertex's frame
     const double dz = offset_dz_ - z_H_cur;
@@ -363,6 +420,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
     offset_ = Compose(offset_, motion);
     offset_dz_ += dz;
     Advance(sorted, view, measured, &r);
+    tilt = TiltOf(T_w_c_);  // moved if this frame joined its session to the stored map
   }
   frames_.push_back({odo.frame_seq, current_, offset_, offset_dz_, tilt});
   if (view.valid && view.novel) {

@@ -417,6 +417,82 @@ TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
   EXPECT_LT(worst, 0.5);
 }
 
+// The route of NewSessionInAStoredMapJoinsItsFrame on a hillside: flat along its first side
+// (y < 2 m), then rising 5 % towards +y; camera poses with the pitch and roll of the ground,
+// odometry and view measurements from them.
+std::vector<Eigen::Isometry3d> OnHillside(SyntheticRoute* route) {
+  constexpr double kGrade = 0.05;
+  const auto sigmoid = [](double y) { return 1.0 / (1.0 + std::exp(-(y - 2.0))); };
+  std::vector<Eigen::Isometry3d> T_w_c;
+  for (const Pose2& p : route->gt) {
+    const double slope = kGrade * sigmoid(p.y);                      // dh/dy
+    const double height = kGrade * std::log1p(std::exp(p.y - 2.0));  // its integral
+    Eigen::Isometry3d T = CameraFromPlanar(p);
+    const double pitch = std::atan(slope * std::sin(p.yaw));  // uphill ahead: nose up
+    const double roll = std::atan(slope * std::cos(p.yaw));   // uphill on the left
+    T.linear() = T.linear() * (Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
+    T.translation().y() = -height;  // camera y points down
+    T_w_c.push_back(T);
+  }
+  for (std::size_t i = 1; i < T_w_c.size(); ++i) {
+    route->odometry[i].T_prev_cur = T_w_c[i - 1].inverse() * T_w_c[i];
+    ViewActivation& v = route->views[i];
+    if (v.verified) v.T_view_cur = T_w_c[v.view_frame_seq].inverse() * T_w_c[i];
+  }
+  return T_w_c;
+}
+
+TEST(ExperienceMap, NewSessionOnAHillsideIsLevelledIntoTheStoredMap) {
+  // The stored session starts on the flat, the new one on the slope facing uphill: their camera
+  // frames differ by ~3 degrees in pitch, which over the new session's 300 m would put its
+  // frames metres off in height if the merge moved it in the plane only.
+  SyntheticRouteOptions ro;
+  ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}};
+  ro.scale_error = 0.0;
+  ro.yaw_bias_per_m = 0.0;
+  SyntheticRoute route = MakeSyntheticRoute(ro);
+  const std::vector<Eigen::Isometry3d> T_w_c = OnHillside(&route);
+  std::size_t lap = 0;
+  for (std::size_t i = 300; i < route.gt.size() && lap == 0; ++i) {
+    if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
+  }
+  ASSERT_GT(lap, 0u);
+  ExperienceMap stored;
+  for (std::size_t i = 0; i + 5 < lap; ++i) {
+    stored.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
+  }
+  stored.Finish();
+  ExperienceMap map;
+  map.DeserializeState(stored.SerializeState());
+  map.BeginSession();
+  route.odometry[lap].T_prev_cur = Eigen::Isometry3d::Identity();  // a session's first frame
+  bool closed = false;
+  for (std::size_t i = lap; i < route.gt.size(); ++i) {
+    closed |=
+        map.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]).loop.has_value();
+  }
+  ASSERT_TRUE(closed) << "the second session never closed into the stored map";
+  // Ground truth in the stored map's frame: the first session's first camera frame.
+  const std::vector<Eigen::Isometry3d> poses = MapPosesCamera(map);
+  double worst_height = 0.0, worst_horizontal = 0.0, worst_tilt_deg = 0.0;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Eigen::Isometry3d gt = T_w_c[0].inverse() * T_w_c[lap + k];
+    const Eigen::Vector3d d = poses[k].translation() - gt.translation();
+    worst_height = std::max(worst_height, std::fabs(d.y()));
+    worst_horizontal = std::max(worst_horizontal, std::hypot(d.x(), d.z()));
+    const Eigen::AngleAxisd r(gt.linear().transpose() * poses[k].linear());
+    worst_tilt_deg = std::max(worst_tilt_deg, r.angle() * 180.0 / M_PI);
+  }
+  // Measured: 0.04 m, 0.001 m, 0.27 degrees (the pitch changes along the view's few metres);
+  // moved in the plane only it was 0.28 m and 2.5 degrees, the later closures bending the
+  // heights back.
+  EXPECT_LT(worst_height, 0.15);
+  EXPECT_LT(worst_horizontal, 0.1);
+  EXPECT_LT(worst_tilt_deg, 0.5);
+}
+
 // Second lap of a block whose views are recognised only along the first 20 m of its second
 // side (the camera sees something else later): returns, for each second-lap frame, whether it
 // stands on a first-lap vertex within 6 m of its true position, and counts the wrong ones.

@@ -233,8 +233,14 @@ class ExperienceMap {
   void Advance(const PlaceCode& code, const ViewActivation& view,
                const PlanarViewMeasurement& measured, FrameResult* r);
   // Joins the current vertex's component to the home's one when they are not yet connected,
-  // moving it rigidly so that the frame lands where the measurement puts it.
-  void MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur);
+  // moving it rigidly (SE(3)) so that the frame lands where the measurement puts it, with the
+  // pitch and roll `tilt_there`.
+  void MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur,
+                      const Eigen::Quaterniond& tilt_there);
+  // Moves every vertex of `component`, and what hangs on it (frames, view homes, links leaving
+  // it), by T_there_now; this session's odometry follows.
+  void MoveComponent(const std::vector<std::uint32_t>& component,
+                     const Eigen::Isometry3d& T_there_now);
   void RebuildIndex();
   // Parts of DeserializeState (into a fresh map; throw on corrupt input).
   void ReadGraph(const pb::ExperienceMap& m);
