@@ -21,19 +21,34 @@ double LatticeDistance(double d, int k) {
   return r - 0.5 * period;
 }
 
-// Forward Euler on one row of units: m += alpha (f(h + c + i) - m), f = [.]_+ .
-void UpdateRow(const float* __restrict h, const float* __restrict inj, float c, float alpha,
-               int len, float* __restrict m) {
-  for (int i = 0; i < len; ++i) {
-    const float x = h[i] + c + inj[i];
-    const float rate = x > 0.f ? x : 0.f;
-    m[i] += alpha * (rate - m[i]);
+inline float Relu(float x) { return x > 0.f ? x : 0.f; }
+
+// Forward Euler on one row of units: m += alpha (f(hc + i) - m), f = [.]_+ , hc = h + c.
+void UpdateRow(const float* __restrict hc, const float* __restrict inj, float alpha, int len,
+               float* __restrict m) {
+  if (inj == nullptr) {  // two loops: each vectorises
+    for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(hc[i]) - m[i]);
+    return;
+  }
+  for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(hc[i] + inj[i]) - m[i]);
+}
+
+// The same as UpdateRow(h + c, inj), the loop of GridOperator::kPerNuInverse.
+void UpdateRowPlusC(const float* __restrict h, const float* __restrict inj, float c, float alpha,
+                    int len, float* __restrict m) {
+  for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(h[i] + c + inj[i]) - m[i]);
+}
+
+// frow[j] += sum of the row's tiles of length n, in the order of the units.
+void FoldRow(const float* __restrict mrow, int len, int n, float* __restrict frow) {
+  for (int a = 0; a < len; a += n) {
+    for (int j = 0; j < n; ++j) frow[j] += mrow[a + j];
   }
 }
 
 }  // namespace
 
-GridDynamics::GridDynamics(const GridOptions& o) : o_(o) {
+GridDynamics::GridDynamics(const GridOptions& o, GridOperator op) : o_(o), op_(op) {
   if (o.k < 1 || o.n_theta % o.k != 0 || o.n_theta / o.k < 2) {
     throw std::invalid_argument(
         "grid: n_theta must be a multiple of k with at least 2 units per "
@@ -57,57 +72,88 @@ GridDynamics::GridDynamics(const GridOptions& o) : o_(o) {
   i_nu_.assign(V_, 0.f);
   BuildTransforms();
   BuildMixing();
+  const int w2 = 2 * hx_;
   f_.setZero(n_ * V_, n_);
-  g_.resize(n_ * V_, 2 * hx_);
-  y_.resize(2 * ny_, V_ * 2 * hx_);
-  m_re_.assign(static_cast<std::size_t>(V_) * nbs_, 0.f);
-  m_im_.assign(static_cast<std::size_t>(V_) * nbs_, 0.f);
   p_.setZero(rank_, 2 * nbs_);
-  hc_.resize(V_, 2 * nbs_);
-  hy_.resize(ny_, V_ * 2 * hx_);
-  z_.resize(2 * n_, V_ * 2 * hx_);
-  g2_.resize(n_ * V_, 2 * hx_);
-  hfold_.resize(n_ * V_, N_);
+  if (op_ == GridOperator::kLowRank) {
+    const int wx = hx_ + qmax;  // cos bins 0..qmax, sin bins 1..qmax
+    g_.resize(n_ * V_, wx);
+    y_.resize(wx, V_ * wx);
+    a_.setZero(V_, 2 * nbs_);
+    hy_.resize(ny_, rank_ * w2);
+    z_.resize(2 * n_, rank_ * w2);
+    g2_.resize(rank_ * n_, w2);
+    r_.resize(rank_ * n_, n_);
+    hfold_.resize(V_, n_ * n_);
+  } else {
+    g_.resize(n_ * V_, w2);
+    y_.resize(2 * ny_, V_ * w2);
+    m_re_.assign(static_cast<std::size_t>(V_) * nbs_, 0.f);
+    m_im_.assign(static_cast<std::size_t>(V_) * nbs_, 0.f);
+    hc_.resize(V_, 2 * nbs_);
+    hy_.resize(ny_, V_ * w2);
+    z_.resize(2 * n_, V_ * w2);
+    g2_.resize(n_ * V_, w2);
+    hfold_.resize(n_ * V_, N_);
+  }
+  hsheet_.assign(static_cast<std::size_t>(N_) * N_, 0.f);
+  tile_.assign(static_cast<std::size_t>(n_) * N_, 0.f);
   zero_view_.assign(static_cast<std::size_t>(N_) * N_, 0.f);
   SetVelocity(0.0, 0.0);
 }
 
-// Forward DFT along x (half spectrum, qx = 0..hx-1): g = f * ex_, ex_ = [cos | -sin] (n x 2hx).
-// Forward DFT along y (qy = -qmax..qmax): ey_ = [cos; -sin] (2ny x n).
-// Inverse along y: einv_ = [cos; sin] (2n x ny). Inverse along x (Hermitian weights c_qx):
+// Inverse along y (both operators): einv_ = [cos; sin] (2n x ny), qy = -qmax..qmax.
+// kLowRank: forward along x (real input, half spectrum qx = 0..qmax) ex_ = [cos | sin(qx >= 1)]
+// (n x (2 hx - 1)); along y ey_ = [cos(qy = 0..qmax); sin(qy = 1..qmax)] ((2 hx - 1) x n), the
+// bins -qy follow from the symmetry of cos and sin; inverse along x (Hermitian weights c_qx)
 // rx_ = [c cos; -c sin] (2hx x n).
+// kPerNuInverse: ex_ = [cos | -sin] (n x 2hx), ey_ = [cos; -sin] (2ny x n) over qy = -qmax..qmax,
+// rx_ as above tiled k times (2hx x N): the last GEMM writes whole rows.
 void GridDynamics::BuildTransforms() {
   const int qmax = hx_ - 1;
-  ex_.resize(n_, 2 * hx_);
-  rx_.resize(2 * hx_, N_);  // tiled k times: the last GEMM writes whole rows
+  const bool low_rank = op_ == GridOperator::kLowRank;
+  const int wx = low_rank ? hx_ + qmax : 2 * hx_;
+  ex_.setZero(n_, wx);
+  rx_.resize(2 * hx_, low_rank ? n_ : N_);
   for (int j = 0; j < n_; ++j) {
     for (int q = 0; q < hx_; ++q) {
       const double a = kTwoPi * q * j / n_;
       const double c = q == 0 ? 1.0 : 2.0;
       ex_(j, q) = static_cast<float>(std::cos(a));
-      ex_(j, hx_ + q) = static_cast<float>(-std::sin(a));
-      for (int t = j; t < N_; t += n_) {
+      if (!low_rank) {
+        ex_(j, hx_ + q) = static_cast<float>(-std::sin(a));
+      } else if (q > 0) {
+        ex_(j, hx_ + q - 1) = static_cast<float>(std::sin(a));
+      }
+      for (int t = j; t < rx_.cols(); t += n_) {
         rx_(q, t) = static_cast<float>(c * std::cos(a));
         rx_(hx_ + q, t) = static_cast<float>(-c * std::sin(a));
       }
     }
   }
-  ey_.resize(2 * ny_, n_);
+  ey_.resize(low_rank ? wx : 2 * ny_, n_);
   einv_.resize(2 * n_, ny_);
   for (int iy = 0; iy < ny_; ++iy) {
     const int q = iy - qmax;
     for (int j = 0; j < n_; ++j) {
       const double a = kTwoPi * q * j / n_;
-      ey_(iy, j) = static_cast<float>(std::cos(a));
-      ey_(ny_ + iy, j) = static_cast<float>(-std::sin(a));
+      if (!low_rank) {
+        ey_(iy, j) = static_cast<float>(std::cos(a));
+        ey_(ny_ + iy, j) = static_cast<float>(-std::sin(a));
+      } else if (q >= 0) {
+        ey_(q, j) = static_cast<float>(std::cos(a));
+        if (q > 0) ey_(hx_ + q - 1, j) = static_cast<float>(std::sin(a));
+      }
       einv_(j, iy) = static_cast<float>(std::cos(a));
       einv_(n_ + j, iy) = static_cast<float>(std::sin(a));
     }
   }
 }
 
-// W[r][v][b] = s_b * lambda_r * u_r(v) * exp(-i w_b . nu_v), s_b = K^(b) / (n^2 N^2 V), and
-// U[v][r] = u_r(v), where C = cos(lambda |nu - nu'|) ~ sum_r lambda_r u_r u_r^T.
+// U[v][r] = u_r(v), where C = cos(lambda |nu - nu'|) ~ sum_r lambda_r u_r u_r^T, and with
+// s_b = K^(b) / (n^2 N^2 V): kLowRank keeps the factors apart, ut_ = lambda_r u_r(v) and
+// ph_ = s_b exp(-i w_b . nu_v); kPerNuInverse joins them, W[r][v][b] = s_b lambda_r u_r(v)
+// exp(-i w_b . nu_v).
 void GridDynamics::BuildMixing() {
   const int k = o_.k;
   const int qmax = hx_ - 1;
@@ -156,19 +202,31 @@ void GridDynamics::BuildMixing() {
     if (total - kept <= o_.mixing_tolerance * o_.mixing_tolerance * total) break;
   }
   u_.resize(V_, rank_);
-  w_re_.assign(static_cast<std::size_t>(rank_) * V_ * nbs_, 0.f);
-  w_im_.assign(w_re_.size(), 0.f);
+  const bool low_rank = op_ == GridOperator::kLowRank;
+  if (low_rank) {
+    ut_.resize(rank_, V_);
+    ph_.setZero(V_, 2 * nbs_);
+  } else {
+    w_re_.assign(static_cast<std::size_t>(rank_) * V_ * nbs_, 0.f);
+    w_im_.assign(w_re_.size(), 0.f);
+  }
   for (int r = 0; r < rank_; ++r) {
     const double lam = ev(order[r]);
     for (int v = 0; v < V_; ++v) {
       const double uv = eig.eigenvectors()(v, order[r]);
       u_(v, r) = static_cast<float>(uv);
+      if (low_rank) ut_(r, v) = static_cast<float>(lam * uv);
       const double nux = nu_[v % nn_];
       const double nuy = nu_[v / nn_];
       for (int iy = 0; iy < ny_; ++iy) {
         for (int qx = 0; qx < hx_; ++qx) {
           const int b = iy * hx_ + qx;
           const double phase = -(k * qx * nux + k * (iy - qmax) * nuy);
+          if (low_rank) {
+            ph_(v, b) = static_cast<float>(khat[b] * std::cos(phase));
+            ph_(v, nbs_ + b) = static_cast<float>(khat[b] * std::sin(phase));
+            continue;
+          }
           const double amp = khat[b] * lam * uv;
           const std::size_t idx = (static_cast<std::size_t>(r) * V_ + v) * nbs_ + b;
           w_re_[idx] = static_cast<float>(amp * std::cos(phase));
@@ -193,16 +251,82 @@ void GridDynamics::Fold() {
   f_.setZero();
   for (int v = 0; v < V_; ++v) {
     const float* mv = &m_[static_cast<std::size_t>(v) * N_ * N_];
-    for (int ty = 0; ty < N_; ++ty) {
-      float* frow = &f_((ty % n_) * V_ + v, 0);
-      const float* mrow = mv + ty * N_;
-      for (int tx = 0; tx < N_; ++tx) frow[tx % n_] += mrow[tx];
-    }
+    for (int ty = 0; ty < N_; ++ty) FoldRow(mv + ty * N_, N_, n_, &f_((ty % n_) * V_ + v, 0));
   }
   bias_ = static_cast<float>(o_.J0 * f_.cast<double>().sum() / (double(N_) * N_ * V_));
 }
 
 void GridDynamics::ApplyOperator() {
+  if (op_ == GridOperator::kLowRank) {
+    ApplyLowRank();
+  } else {
+    ApplyPerNuInverse();
+  }
+}
+
+void GridDynamics::ApplyLowRank() {
+  const int qmax = hx_ - 1, wx = hx_ + qmax, w2 = 2 * hx_;
+  // DFT of the folded sheets: x, then y (one GEMM each over all nu).
+  g_.noalias() = f_ * ex_;
+  y_.noalias() = ey_ * Eigen::Map<const MatF>(g_.data(), n_, V_ * wx);
+  // Spectrum M = sum_jy G e^{-i qy jy} with G = Gc - i Gs: from the cos (a, b) and sin (c, d)
+  // sums over jy of Gc and Gs, M(+qy) = (a - d) - i (b + c), M(-qy) = (a + d) + i (c - b);
+  // then the shift by nu_v and the kernel: A_v = ph_v M_v.
+  for (int v = 0; v < V_; ++v) {
+    const float* __restrict ph_re = &ph_(v, 0);
+    const float* __restrict ph_im = ph_re + nbs_;
+    float* __restrict a_re = &a_(v, 0);
+    float* __restrict a_im = a_re + nbs_;
+    const int o = v * wx;
+    for (int qy = 0; qy <= qmax; ++qy) {
+      const float* cy = &y_(qy, o);
+      const float* sy = qy > 0 ? &y_(hx_ + qy - 1, o) : nullptr;
+      for (int qx = 0; qx < hx_; ++qx) {
+        const float a = cy[qx];
+        const float b = qx > 0 ? cy[hx_ + qx - 1] : 0.f;
+        const float c = sy ? sy[qx] : 0.f;
+        const float d = sy && qx > 0 ? sy[hx_ + qx - 1] : 0.f;
+        for (int sign = 1; sign >= (qy > 0 ? -1 : 1); sign -= 2) {
+          const int bin = (qmax + sign * qy) * hx_ + qx;
+          const float mr = sign > 0 ? a - d : a + d;
+          const float mi = sign > 0 ? -(b + c) : c - b;
+          a_re[bin] = ph_re[bin] * mr - ph_im[bin] * mi;
+          a_im[bin] = ph_re[bin] * mi + ph_im[bin] * mr;
+        }
+      }
+    }
+  }
+  // Projections P_r = lambda_r sum_v u_r(v) A_v, through the inverse DFT (y, then x with the
+  // Hermitian weights), and back onto the nu units in space.
+  p_.noalias() = ut_ * a_;
+  for (int iy = 0; iy < ny_; ++iy) {
+    float* dst = &hy_(iy, 0);
+    for (int r = 0; r < rank_; ++r) {
+      const float* src = &p_(r, 0);
+      for (int qx = 0; qx < hx_; ++qx) {
+        dst[r * w2 + qx] = src[iy * hx_ + qx];
+        dst[r * w2 + hx_ + qx] = src[nbs_ + iy * hx_ + qx];
+      }
+    }
+  }
+  z_.noalias() = einv_ * hy_;
+  for (int r = 0; r < rank_; ++r) {
+    const int o = r * w2;
+    for (int j = 0; j < n_; ++j) {
+      const float* c = &z_(j, o);
+      const float* s = &z_(n_ + j, o);
+      float* g = &g2_(r * n_ + j, 0);
+      for (int qx = 0; qx < hx_; ++qx) {
+        g[qx] = c[qx] - s[hx_ + qx];
+        g[hx_ + qx] = c[hx_ + qx] + s[qx];
+      }
+    }
+  }
+  r_.noalias() = g2_ * rx_;
+  hfold_.noalias() = u_ * Eigen::Map<const MatF>(r_.data(), rank_, n_ * n_);
+}
+
+void GridDynamics::ApplyPerNuInverse() {
   const int w2 = 2 * hx_;
   // DFT of the folded sheets: x, then y (one GEMM each over all nu).
   g_.noalias() = f_ * ex_;
@@ -265,28 +389,80 @@ void GridDynamics::ApplyOperator() {
   hfold_.noalias() = g2_ * rx_;
 }
 
+void GridDynamics::TiledSheet(int v, float c) {
+  const std::size_t cells = static_cast<std::size_t>(N_) * N_;
+  if (op_ == GridOperator::kPerNuInverse) {
+    for (int ty = 0; ty < N_; ++ty) {
+      const float* h = &hfold_((ty % n_) * V_ + v, 0);
+      for (int tx = 0; tx < N_; ++tx) hsheet_[ty * N_ + tx] = h[tx] + c;
+    }
+    return;
+  }
+  // The first lattice row of tiles, then its copies.
+  for (int jy = 0; jy < n_; ++jy) {
+    const float* h = &hfold_(v, jy * n_);
+    for (int a = 0; a < N_; a += n_) {
+      for (int j = 0; j < n_; ++j) hsheet_[jy * N_ + a + j] = h[j] + c;
+    }
+  }
+  const std::size_t block = static_cast<std::size_t>(n_) * N_;
+  for (std::size_t b = block; b < cells; b += block) {
+    std::copy(hsheet_.begin(), hsheet_.begin() + block, hsheet_.begin() + b);
+  }
+}
+
+void GridDynamics::StepLowRank(float alpha, const float* i_view) {
+  const std::size_t cells = static_cast<std::size_t>(N_) * N_;
+  const std::size_t block = static_cast<std::size_t>(n_) * N_;
+  double total = 0.0;  // of the new activity, per nu sheet in float (vectorised)
+  for (int v = 0; v < V_; ++v) {
+    float* mv = &m_[v * cells];
+    TiledSheet(v, bias_ + i_nu_[v]);
+    UpdateRow(hsheet_.data(), i_view, alpha, static_cast<int>(cells), mv);
+    // Fold: the k blocks of n rows, then the k tiles of each row.
+    std::copy(mv, mv + block, tile_.begin());
+    for (std::size_t b = block; b < cells; b += block) {
+      for (std::size_t i = 0; i < block; ++i) tile_[i] += mv[b + i];
+    }
+    total += Eigen::Map<const Eigen::VectorXf>(tile_.data(), block).sum();
+    for (int jy = 0; jy < n_; ++jy) {
+      float* frow = &f_(jy * V_ + v, 0);
+      const float* t = &tile_[jy * N_];
+      std::copy(t, t + n_, frow);
+      for (int a = n_; a < N_; a += n_) {
+        for (int j = 0; j < n_; ++j) frow[j] += t[a + j];
+      }
+    }
+  }
+  bias_ = static_cast<float>(o_.J0 * total / (double(N_) * N_ * V_));
+}
+
+void GridDynamics::StepPerNuInverse(float alpha, const float* i_view) {
+  const float* inj = i_view ? i_view : zero_view_.data();
+  f_.setZero();
+  for (int v = 0; v < V_; ++v) {
+    const float cv = bias_ + i_nu_[v];
+    float* mv = &m_[static_cast<std::size_t>(v) * N_ * N_];
+    for (int ty = 0; ty < N_; ++ty) {
+      const int row = (ty % n_) * V_ + v;
+      UpdateRowPlusC(&hfold_(row, 0), inj + ty * N_, cv, alpha, N_, mv + ty * N_);
+      FoldRow(mv + ty * N_, N_, n_, &f_(row, 0));
+    }
+  }
+  bias_ = static_cast<float>(o_.J0 * f_.cast<double>().sum() / (double(N_) * N_ * V_));
+}
+
 void GridDynamics::Run(int n, double h, const float* i_view) {
   if (n <= 0) return;
   const float alpha = static_cast<float>(h / o_.tau);
-  const float* inj = i_view ? i_view : zero_view_.data();
   Fold();
   for (int step = 0; step < n; ++step) {
     ApplyOperator();
-    f_.setZero();
-    for (int v = 0; v < V_; ++v) {
-      const float cv = bias_ + i_nu_[v];
-      float* mv = &m_[static_cast<std::size_t>(v) * N_ * N_];
-      for (int ty = 0; ty < N_; ++ty) {
-        const int row = (ty % n_) * V_ + v;
-        UpdateRow(&hfold_(row, 0), inj + ty * N_, cv, alpha, N_, mv + ty * N_);
-        float* __restrict frow = &f_(row, 0);
-        const float* __restrict mrow = mv + ty * N_;
-        for (int a = 0; a < N_; a += n_) {
-          for (int j = 0; j < n_; ++j) frow[j] += mrow[a + j];
-        }
-      }
+    if (op_ == GridOperator::kLowRank) {
+      StepLowRank(alpha, i_view);
+    } else {
+      StepPerNuInverse(alpha, i_view);
     }
-    bias_ = static_cast<float>(o_.J0 * f_.cast<double>().sum() / (double(N_) * N_ * V_));
   }
 }
 
@@ -295,12 +471,8 @@ std::vector<float> GridDynamics::RecurrentInput() {
   ApplyOperator();
   std::vector<float> h(m_.size());
   for (int v = 0; v < V_; ++v) {
-    for (int ty = 0; ty < N_; ++ty) {
-      for (int tx = 0; tx < N_; ++tx) {
-        h[(static_cast<std::size_t>(v) * N_ + ty) * N_ + tx] =
-            hfold_((ty % n_) * V_ + v, tx) + bias_;
-      }
-    }
+    TiledSheet(v, bias_);
+    std::copy(hsheet_.begin(), hsheet_.end(), h.begin() + static_cast<std::size_t>(v) * N_ * N_);
   }
   return h;
 }

@@ -11,9 +11,20 @@ namespace cogmap::grid {
 
 using MatF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// How the recurrent input is evaluated; both compute the same operator (to float rounding).
+enum class GridOperator {
+  // Per bin the fixed operator K C diag(exp(-i w.nu')), C = sum_r lambda_r u_r u_r^T: the
+  // shifted spectra are projected onto the r eigenvectors, only the r projections go through
+  // the inverse DFT, and U maps them back onto the nu units in space.
+  kLowRank,
+  // The previous evaluation, kept as the benchmarks' baseline: the projections are mapped back
+  // onto all V nu units in the spectrum, then V inverse DFTs.
+  kPerNuInverse,
+};
+
 class GridDynamics {
  public:
-  explicit GridDynamics(const GridOptions& o);
+  explicit GridDynamics(const GridOptions& o, GridOperator op = GridOperator::kLowRank);
 
   // Sets the velocity input I_nu for the neural velocity (ux, uy) (rad).
   void SetVelocity(double ux, double uy);
@@ -27,28 +38,48 @@ class GridDynamics {
   const std::vector<float>& m() const { return m_; }
   int rank() const { return rank_; }
   const std::vector<float>& nu() const { return nu_; }
+  GridOperator op() const { return op_; }
 
  private:
   void BuildTransforms();
   void BuildMixing();
-  void Fold();
-  void ApplyOperator();  // F_ -> hfold_
+  void Fold();               // m_ -> f_, bias_
+  void ApplyOperator();      // f_ -> hfold_ (either operator)
+  void ApplyLowRank();       // GridOperator::kLowRank
+  void ApplyPerNuInverse();  // GridOperator::kPerNuInverse
+  // Recurrent input of the nu sheet v plus c, tiled to n_theta x n_theta, into hsheet_.
+  void TiledSheet(int v, float c);
+  // One Euler substep of every unit from hfold_, then the fold of the new activity into f_.
+  void StepLowRank(float alpha, const float* i_view);
+  void StepPerNuInverse(float alpha, const float* i_view);  // the previous loops
 
   GridOptions o_;
+  GridOperator op_;
   int N_, n_, nn_, V_;      // n_theta, folded side, n_nu, n_nu^2
   int hx_, ny_, nb_, nbs_;  // half-spectrum x bins, y bins, bins, padded bin stride
   int rank_ = 0;
   std::vector<float> nu_;  // velocity coordinates of one axis
   std::vector<float> m_, i_nu_;
   float bias_ = 0.f;  // J0 * mean(m), refreshed by Fold()
-  // Transforms (row-major): rows/cols documented in BuildTransforms().
-  MatF ex_, ey_, u_, einv_, rx_;
-  std::vector<float> w_re_, w_im_;  // [r][v][b]
-  // Work buffers.
-  MatF f_, g_, y_, p_, hc_, hy_, z_, g2_;
-  MatF hfold_;                      // recurrent input, rows (ty mod n, v), all n_theta columns
-  std::vector<float> m_re_, m_im_;  // [v][b]
-  std::vector<float> zero_view_;    // I_view when nothing is injected
+  // Transforms (row-major), shapes per operator: see BuildTransforms().
+  MatF ex_, ey_, einv_, rx_;
+  MatF u_;                          // u_r(v), V x r
+  MatF ut_;                         // kLowRank: lambda_r u_r(v), r x V
+  MatF ph_;                         // kLowRank: s_b exp(-i w_b . nu_v), V x 2 nbs ([re | im])
+  std::vector<float> w_re_, w_im_;  // kPerNuInverse: W[r][v][b] = s_b lambda_r u_r(v) exp(..)
+  // Work buffers (shapes per operator).
+  MatF f_;            // folded sheets, rows (jy, v), n columns
+  MatF g_, y_;        // forward DFT along x, then y
+  MatF a_;            // kLowRank: shifted weighted spectra, V x 2 nbs
+  MatF p_;            // projections P_r, r x 2 nbs
+  MatF hc_;           // kPerNuInverse: spectra back on the nu units, V x 2 nbs
+  MatF hy_, z_, g2_;  // inverse DFT along y, then x
+  MatF r_;            // kLowRank: the r projections in space, (r, jy) x n
+  MatF hfold_;        // recurrent input: kLowRank V x n^2 ([v][jy][jx]); kPerNuInverse (jy, v) x N
+  std::vector<float> m_re_, m_im_;  // kPerNuInverse: spectra [v][b]
+  std::vector<float> hsheet_;       // TiledSheet's output
+  std::vector<float> tile_;         // StepLowRank: a sheet folded along y
+  std::vector<float> zero_view_;    // kPerNuInverse: I_view when nothing is injected
 };
 
 }  // namespace cogmap::grid

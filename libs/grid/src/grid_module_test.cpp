@@ -65,6 +65,33 @@ std::vector<std::pair<int, int>> Peaks(const std::vector<float>& sheet, int n) {
   return peaks;
 }
 
+// The baseline operator (kept for the benchmarks) and the one in use evaluate the same input:
+// they differ only in float rounding, also after many substeps of the dynamics.
+TEST(GridDynamics, OperatorsAgree) {
+  GridOptions o;
+  GridDynamics low_rank(o, GridOperator::kLowRank);
+  GridDynamics per_nu(o, GridOperator::kPerNuInverse);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u01(0.f, 1.f);
+  for (float& x : low_rank.m()) x = u01(rng);
+  per_nu.m() = low_rank.m();
+  ASSERT_EQ(low_rank.rank(), per_nu.rank());
+  auto max_abs_diff = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double d = 0.0, top = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      d = std::max(d, static_cast<double>(std::abs(a[i] - b[i])));
+      top = std::max(top, static_cast<double>(std::abs(b[i])));
+    }
+    return d / top;
+  };
+  EXPECT_LT(max_abs_diff(low_rank.RecurrentInput(), per_nu.RecurrentInput()), 1e-5);
+  for (GridDynamics* d : {&low_rank, &per_nu}) {
+    d->SetVelocity(0.1, -0.05);
+    d->Run(250, 0.004, nullptr);  // a lattice forms and moves
+  }
+  EXPECT_LT(max_abs_diff(low_rank.m(), per_nu.m()), 1e-4);
+}
+
 TEST(GridDynamics, FastOperatorMatchesDirectSum) {
   GridOptions o;
   GridDynamics d(o);
