@@ -9,6 +9,7 @@
 #include <cogmap/hd/hd_network.h>
 #include <cogmap/localview/local_view_cells.h>
 #include <cogmap/oracle/oracle_odometry.h>
+#include <cogmap/services/run_options.h>
 #include <cogmap/synth/options.h>
 #include <cogmap/vo/vo.h>
 #include <gtest/gtest.h>
@@ -54,6 +55,7 @@ TEST(ConfigFiles, Hd) { ExpectEveryOptionSet<hd::HdOptions>("hd"); }
 TEST(ConfigFiles, Grid) { ExpectEveryOptionSet<grid::GridOptions>("grid"); }
 TEST(ConfigFiles, Dg) { ExpectEveryOptionSet<dg::DgOptions>("dg"); }
 TEST(ConfigFiles, ExpMap) { ExpectEveryOptionSet<expmap::ExpMapOptions>("expmap"); }
+TEST(ConfigFiles, Run) { ExpectEveryOptionSet<services::RunOptions>("run"); }
 // synth is the dataset renderer's, not a region of the running system: not in default.yaml.
 TEST(ConfigFiles, Synth) { ExpectEveryOptionSet<synth::SynthOptions>("synth", false); }
 

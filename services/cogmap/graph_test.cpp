@@ -142,8 +142,8 @@ TEST(Spawn, ExitCodesAndTimeouts) {
 
 TEST(Launch, NamesTheFailedProcessAndStopsTheOthers) {
   Graph g;
-  g.processes.push_back({"sleeper", {"/bin/sleep", "30"}, false});
-  g.processes.push_back({"failing", {"/bin/sh", "-c", "echo failing; exit 3"}, false});
+  g.processes.push_back({"sleeper", {"/bin/sleep", "30"}, false, ""});
+  g.processes.push_back({"failing", {"/bin/sh", "-c", "echo failing; exit 3"}, false, ""});
   LaunchOptions o;
   o.log_dir = Dir("launch");
   const auto t0 = std::chrono::steady_clock::now();
@@ -153,6 +153,39 @@ TEST(Launch, NamesTheFailedProcessAndStopsTheOthers) {
   EXPECT_EQ(r.failed, "failing");
   EXPECT_NE(r.message.find("exited with code 3"), std::string::npos) << r.message;
   EXPECT_EQ(Slurp(o.log_dir + "/failing.log"), "failing\n");
+}
+
+// A process killed by a signal is started again with every other (here from the first frame:
+// there are no checkpoints); one that keeps dying ends the run with its reason.
+TEST(Launch, RestartsEveryProcessAfterADeath) {
+  const std::string dir = Dir("recover");
+  Graph g;
+  g.processes.push_back(
+      {"steady", {"/bin/sh", "-c", "echo started >> " + dir + "/steady"}, false, "steady"});
+  g.processes.push_back(
+      {"flaky",
+       {"/bin/sh", "-c",
+        "test -e " + dir + "/marker && exit 0; touch " + dir + "/marker; kill -9 $$"},
+       false,
+       "flaky"});
+  LaunchOptions o;
+  o.log_dir = dir + "/logs";
+  o.state_dir = dir + "/state";
+  const LaunchResult r = Launch(g, o);
+  EXPECT_EQ(r.exit_code, 0) << r.message;
+  EXPECT_EQ(Slurp(dir + "/steady"), "started\nstarted\n");
+  EXPECT_TRUE(std::filesystem::exists(o.log_dir + "/flaky.1.log"));
+
+  Graph dying;
+  dying.processes.push_back(
+      {"dying", {"/bin/sh", "-c", "echo '[error] out of luck'; kill -9 $$"}, false, "dying"});
+  const LaunchResult d = Launch(dying, o);
+  EXPECT_EQ(d.exit_code, 1);
+  EXPECT_EQ(d.failed, "dying");
+  EXPECT_NE(d.message.find("killed by signal 9"), std::string::npos) << d.message;
+  EXPECT_NE(d.message.find("out of luck"), std::string::npos) << d.message;
+  EXPECT_NE(d.message.find("it died 3 times"), std::string::npos) << d.message;
+  EXPECT_TRUE(std::filesystem::exists(o.log_dir + "/dying.2.log"));
 }
 
 }  // namespace

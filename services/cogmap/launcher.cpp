@@ -1,5 +1,6 @@
 #include "launcher.h"
 
+#include <cogmap/services/checkpoint.h>
 #include <cogmap/services/spawn.h>
 #include <cogmap/transport/process.h>
 #include <signal.h>
@@ -10,7 +11,9 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <thread>
 
@@ -25,26 +28,45 @@ void OnSignal(int) { g_interrupted = 1; }
 void OnSwap(int) { g_swap = 1; }
 
 struct Child {
-  ProcessSpec spec;
+  ProcessSpec spec;  ///< as it runs now (a swap adds --resume and its own options)
   pid_t pid = -1;
   bool exited = false;
   int status = 0;
-  int generation = 0;  ///< how often it was swapped
+  int generation = 0;  ///< how often it was started again (swap, recovery): one log each
+  int deaths = 0;
+  std::vector<std::string> base_argv;   ///< as the graph built it
+  std::vector<std::string> swap_extra;  ///< options of the last swap (kept by a recovery)
 };
 
-// argv[0] without a folder is resolved against the bin folder; one log per generation.
-pid_t Spawn(const ProcessSpec& spec, const LaunchOptions& o, int generation = 0) {
-  std::vector<std::string> argv = spec.argv;
-  if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
-  return services::Spawn(argv, o.log_dir + "/" + spec.name +
-                                   (generation ? "." + std::to_string(generation) : "") + ".log");
+std::string LogPath(const Child& c, const LaunchOptions& o) {
+  return o.log_dir + "/" + c.spec.name + (c.generation ? "." + std::to_string(c.generation) : "") +
+         ".log";
 }
+
+// argv[0] without a folder is resolved against the bin folder; one log per generation.
+void Start(Child* c, const LaunchOptions& o) {
+  std::vector<std::string> argv = c->spec.argv;
+  if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
+  c->pid = services::Spawn(argv, LogPath(*c, o));
+  c->exited = false;
+  c->status = 0;
+}
+
+int Code(const Child& c) { return WIFEXITED(c.status) ? WEXITSTATUS(c.status) : -1; }
 
 bool Failed(int status) { return !WIFEXITED(status) || WEXITSTATUS(status) != 0; }
 
 bool EndedOnBadInput(const Child& c) {
-  return c.spec.ends_run && WIFEXITED(c.status) &&
-         WEXITSTATUS(c.status) == transport::kExitEndedOnBadInput;
+  return c.spec.ends_run && Code(c) == transport::kExitEndedOnBadInput;
+}
+
+// Deaths a restart may cure: a signal (crash, kill -9), a runtime error, a stop from outside
+// (SIGTERM: regions exit kExitStopped, the player 130). Usage and configuration errors (2) and
+// lockstep timeouts would only repeat.
+bool Recoverable(const Child& c) {
+  const int code = Code(c);
+  return WIFSIGNALED(c.status) || code == transport::kExitRuntime ||
+         code == transport::kExitStopped || code == 128 + SIGTERM;
 }
 
 // The first error a process logged (spdlog's "[error] ..."), for the console.
@@ -118,35 +140,103 @@ void SetArgs(std::vector<std::string>* argv, const std::vector<std::string>& ext
   }
 }
 
+// The newest frame every stateful process has a recovery checkpoint of.
+std::optional<std::uint64_t> CommonRecoveryFrame(const std::vector<Child>& children,
+                                                 const std::string& state_dir) {
+  std::optional<std::set<std::uint64_t>> common;
+  for (const auto& c : children) {
+    if (c.spec.state_part.empty()) continue;
+    const auto frames = services::RecoveryFrames(state_dir, c.spec.state_part);
+    std::set<std::uint64_t> mine(frames.begin(), frames.end());
+    if (common) {
+      std::set<std::uint64_t> both;
+      std::set_intersection(common->begin(), common->end(), mine.begin(), mine.end(),
+                            std::inserter(both, both.begin()));
+      common = both;
+    } else {
+      common = mine;
+    }
+  }
+  if (!common || common->empty()) return std::nullopt;
+  return *common->rbegin();
+}
+
+// Every process again from the checkpoint after `frame` (none: from the start): the regions'
+// inputs after it come again only if every region goes back to it, so all do. The others are
+// killed, not stopped: a stop would write checkpoints and outputs of frames that come again.
+void RestartAll(std::vector<Child>& children, std::optional<std::uint64_t> frame,
+                const LaunchOptions& o) {
+  for (auto& c : children) {
+    if (!c.exited) {
+      kill(c.pid, SIGKILL);
+      waitpid(c.pid, &c.status, 0);
+      c.exited = true;
+    }
+  }
+  for (auto& c : children) {
+    c.spec.argv = c.base_argv;
+    std::vector<std::string> extra;  // a swapped-in implementation stays; its state is its own
+    for (const auto& a : c.swap_extra)
+      if (a != "--position-only") extra.push_back(a);
+    SetArgs(&c.spec.argv, extra);
+    if (frame) {
+      SetArgs(&c.spec.argv,
+              {c.spec.ends_run ? "--resume-after" : "--resume-frame", std::to_string(*frame)});
+    }
+    c.generation++;
+    Start(&c, o);
+  }
+}
+
 // Stops the child (SIGTERM: it finishes its step and checkpoints), then starts the replacement.
+// The player holds no state: it is replaced by a restart of all from the newest recovery
+// checkpoint (the frames in flight come again).
 std::string Swap(std::vector<Child>& children, const SwapRequest& r, const LaunchOptions& o) {
   for (auto& c : children) {
     if (c.spec.name != r.name || c.exited) continue;
+    if (c.spec.ends_run) {
+      RestartAll(children, CommonRecoveryFrame(children, o.state_dir), o);
+      return "";
+    }
     kill(c.pid, SIGTERM);
     waitpid(c.pid, &c.status, 0);
-    if (Failed(c.status))
+    c.exited = true;
+    if (Code(c) != 0 && Code(c) != transport::kExitStopped) {
       return r.name + " " + services::DescribeStatus(c.status) + " while stopping for a swap";
+    }
+    c.swap_extra = r.extra_args;
     SetArgs(&c.spec.argv, {"--resume"});
     SetArgs(&c.spec.argv, r.extra_args);
     c.generation++;
-    c.pid = Spawn(c.spec, o, c.generation);
-    c.exited = false;
+    Start(&c, o);
     return "";
   }
   return "no running process named '" + r.name + "'";
 }
 
+void WriteControlFile(const std::string& dir, const std::string& name, const std::string& text) {
+  fs::create_directories(dir);
+  const std::string tmp = dir + "/" + name + ".tmp";
+  std::ofstream(tmp) << text;
+  fs::rename(tmp, dir + "/" + name);
+}
+
 }  // namespace
 
 void WriteSwapRequest(const std::string& control_dir, const SwapRequest& r) {
-  fs::create_directories(control_dir);
-  const std::string tmp = control_dir + "/swap.tmp";
-  {
-    std::ofstream out(tmp);
-    out << r.name << "\n";
-    for (const auto& a : r.extra_args) out << a << "\n";
-  }
-  fs::rename(tmp, control_dir + "/swap");
+  std::string text = r.name + "\n";
+  for (const auto& a : r.extra_args) text += a + "\n";
+  fs::remove(control_dir + "/swap.result");
+  WriteControlFile(control_dir, "swap", text);
+}
+
+std::optional<std::string> TakeSwapResult(const std::string& control_dir) {
+  const std::string path = control_dir + "/swap.result";
+  std::ifstream in(path);
+  if (!in) return std::nullopt;
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  fs::remove(path);
+  return text;
 }
 
 std::string SelfDir() {
@@ -154,6 +244,69 @@ std::string SelfDir() {
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   return ec ? "." : exe.parent_path().string();
 }
+
+namespace {
+
+// A recovery under way: reported once the run is past the frame it had reached.
+struct Recovery {
+  std::chrono::steady_clock::time_point t0;
+  std::uint64_t reached = 0;  ///< last frame done when the process died
+  std::optional<std::uint64_t> from;
+};
+
+// A process died: restarts all from the newest common checkpoint, or ends the run (a death
+// that would only repeat, or the max_deaths-th of one process). Returns the failed result or
+// nullopt when restarted.
+std::optional<LaunchResult> OnDeath(std::vector<Child>& children, Child& dead,
+                                    const LaunchOptions& o, std::optional<Recovery>* recovery) {
+  const std::string error = LastError(LogPath(dead, o));
+  const std::string what =
+      "process '" + dead.spec.name + "' " + services::DescribeStatus(dead.status) + " (" +
+      (error.rfind("see ", 0) == 0 ? error : error + "; log: " + LogPath(dead, o)) + ")";
+  ++dead.deaths;
+  if (!Recoverable(dead) || o.state_dir.empty() || dead.deaths >= o.max_deaths) {
+    StopAll(children);
+    const std::string times =
+        dead.deaths > 1 ? "; it died " + std::to_string(dead.deaths) + " times" : "";
+    return LaunchResult{1, dead.spec.name, what + times + "; stopped all others"};
+  }
+  const auto from = CommonRecoveryFrame(children, o.state_dir);
+  const std::uint64_t reached = o.last_frame_done ? o.last_frame_done() : 0;
+  std::fprintf(
+      stderr, "\ncogmap: %s; restarting every process from %s (death %d of %d)\n", what.c_str(),
+      from ? ("the checkpoint after frame " + std::to_string(*from)).c_str() : "the first frame",
+      dead.deaths, o.max_deaths);
+  *recovery = Recovery{std::chrono::steady_clock::now(), reached, from};
+  RestartAll(children, from, o);
+  return std::nullopt;
+}
+
+void ReportRecovery(const LaunchOptions& o, std::optional<Recovery>* recovery) {
+  if (!*recovery || !o.last_frame_done || o.last_frame_done() <= (*recovery)->reached) return;
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - (*recovery)->t0).count();
+  const std::uint64_t from = (*recovery)->from ? *(*recovery)->from + 1 : 0;
+  std::fprintf(stderr,
+               "\ncogmap: recovered: past frame %llu again %.1f s after the restart (%llu frames "
+               "stepped again)\n",
+               static_cast<unsigned long long>((*recovery)->reached), secs,
+               static_cast<unsigned long long>((*recovery)->reached + 1 - from));
+  recovery->reset();
+}
+
+void HandleSwap(std::vector<Child>& children, const LaunchOptions& o) {
+  const auto req = ReadSwapRequest(o.control_dir);
+  if (!req) return;
+  const std::string err = Swap(children, *req, o);
+  if (!err.empty()) {
+    std::fprintf(stderr, "\ncogmap: swap failed: %s\n", err.c_str());
+  } else {
+    std::fprintf(stderr, "\ncogmap: swapped %s\n", req->name.c_str());
+  }
+  WriteControlFile(o.control_dir, "swap.result", err);
+}
+
+}  // namespace
 
 LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
   fs::create_directories(o.log_dir);
@@ -169,12 +322,21 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     std::ofstream(o.control_dir + "/launcher.pid") << getpid() << "\n";
   }
   std::vector<Child> children;
-  for (const auto& spec : graph.processes) children.push_back({spec, Spawn(spec, o)});
+  for (const auto& spec : graph.processes) {
+    Child c;
+    c.spec = spec;
+    c.base_argv = spec.argv;
+    Start(&c, o);
+    children.push_back(std::move(c));
+  }
   LaunchResult result;
-  std::optional<std::chrono::steady_clock::time_point> ending;
+  bool ended = false;  // the run-ending process exited at `ending`
+  std::chrono::steady_clock::time_point ending;
+  std::optional<Recovery> recovery;
   while (!AllExited(children)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     if (o.on_tick) o.on_tick();
+    ReportRecovery(o, &recovery);
     Reap(children);
     if (g_interrupted) {
       StopAll(children);
@@ -182,32 +344,26 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     }
     if (g_swap) {
       g_swap = 0;
-      if (auto req = ReadSwapRequest(o.control_dir)) {
-        const std::string err = Swap(children, *req, o);
-        if (!err.empty())
-          std::fprintf(stderr, "\ncogmap: swap failed: %s\n", err.c_str());
-        else
-          std::fprintf(stderr, "\ncogmap: swapped %s\n", req->name.c_str());
-      }
+      HandleSwap(children, o);
     }
-    for (const auto& c : children) {
+    for (auto& c : children) {
       if (!c.exited || !Failed(c.status)) continue;
       if (EndedOnBadInput(c)) {  // checked on every tick: read its log once
-        if (result.failed.empty()) {
-          result = {1, c.spec.name, LastError(o.log_dir + "/" + c.spec.name + ".log"), true};
-        }
+        if (result.failed.empty()) result = {1, c.spec.name, LastError(LogPath(c, o)), true};
         continue;
       }
-      StopAll(children);
-      return {1, c.spec.name,
-              "process '" + c.spec.name + "' " + services::DescribeStatus(c.status) +
-                  " (log: " + o.log_dir + "/" + c.spec.name + ".log); stopped all others"};
+      if (auto failed = OnDeath(children, c, o, &recovery)) return *failed;
+      ended = false;
+      break;  // every process is new
     }
     for (const auto& c : children)
-      if (c.exited && c.spec.ends_run && !ending) ending = std::chrono::steady_clock::now();
+      if (c.exited && c.spec.ends_run && !ended) {
+        ended = true;
+        ending = std::chrono::steady_clock::now();
+      }
     // (A process that ended the run on bad input leaves `result` failed; the rest finish.)
-    if (ending && std::chrono::steady_clock::now() - *ending >
-                      std::chrono::milliseconds(static_cast<long>(o.finish_timeout_s * 1000))) {
+    if (ended && std::chrono::steady_clock::now() - ending >
+                     std::chrono::milliseconds(static_cast<long>(o.finish_timeout_s * 1000))) {
       std::string late;
       for (const auto& c : children)
         if (!c.exited) late += (late.empty() ? "" : ", ") + c.spec.name;

@@ -3,7 +3,9 @@
 // one fails, a non-zero exit naming it.
 #include <sys/types.h>
 
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,11 +15,13 @@ struct ProcessSpec {
   std::string name;
   std::vector<std::string> argv;  ///< argv[0] is resolved against the bin folder
   bool ends_run = false;          ///< when it exits 0, the others finish by themselves
+  std::string state_part;         ///< its recovery checkpoints' part (empty: stateless)
 };
 
 // Built by BuildGraph (graph.h), the one description of the process graph.
 struct Graph {
   std::vector<ProcessSpec> processes;
+  int max_deaths = 3;  ///< config run.max_deaths
 };
 
 struct LaunchOptions {
@@ -26,6 +30,13 @@ struct LaunchOptions {
   double finish_timeout_s = 120.0;  ///< after the run-ending process exits
   std::function<void()> on_tick;    ///< called every ~100 ms while running (progress)
   std::string control_dir;          ///< where `cogmap swap` leaves requests (with SIGUSR1)
+  // Crash recovery: a process that dies (a signal, a runtime error, stopped from outside) is
+  // restarted with every other from the newest frame all regions have a recovery checkpoint of
+  // in state_dir (--resume-frame F, the player --resume-after F); the max_deaths-th death of
+  // one process ends the run.
+  std::string state_dir;
+  int max_deaths = 3;
+  std::function<std::uint64_t()> last_frame_done;  ///< progress, for the recovery message
 };
 
 // A request to replace a running region: stop it (it checkpoints), start `extra_args` appended
@@ -35,6 +46,9 @@ struct SwapRequest {
   std::vector<std::string> extra_args;
 };
 void WriteSwapRequest(const std::string& control_dir, const SwapRequest& r);
+// The launcher's answer to a swap request: "" when done, else why not; nullopt until it answers
+// (the answer is taken: a second call waits for the next request's).
+std::optional<std::string> TakeSwapResult(const std::string& control_dir);
 
 struct LaunchResult {
   int exit_code = 0;

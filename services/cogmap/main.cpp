@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <set>
+#include <thread>
 
 #include "echo.h"
 #include "launcher.h"
@@ -45,7 +46,22 @@ int SwapCommand(const std::string& run, const std::string& region, const std::st
   WriteSwapRequest(control, req);
   kill(static_cast<pid_t>(pid), SIGUSR1);
   std::cerr << "cogmap swap: asked the launcher (pid " << pid << ") to replace " << region << "\n";
-  return 0;
+  // The launcher answers once the old instance has stopped and the new one is started.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (auto err = TakeSwapResult(control)) {
+      if (err->empty()) return 0;
+      std::cerr << "cogmap swap: failed: " << *err << "\n";
+      return 1;
+    }
+    if (kill(static_cast<pid_t>(pid), 0) != 0) {
+      std::cerr << "cogmap swap: the launcher exited before it answered\n";
+      return 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::cerr << "cogmap swap: no answer from the launcher after 120 s\n";
+  return 1;
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ state::Container Assemble(const std::string& dir, const std::string& out) {
     if (entry.path().extension() != ".ckpt") continue;
     const state::Container ckpt = state::Load(entry.path().string());
     for (const auto& [part, bytes] : ckpt.parts()) {
-      if (part == services::kLastFramePart) continue;
+      if (part == services::kLastFramePart || part == services::kRunPart) continue;
       if (part == kInfoPart || map.Has(part)) {
         throw state::StateError(ckpt.origin() + ": part '" + part + "' is reserved or repeated");
       }

@@ -42,6 +42,8 @@ class RunMonitor {
   void Tick() {
     msg::FrameDone d;
     while (done_->Take(&d, 0ms)) {
+      // After a recovery the frames since the checkpoint are done again: counted once.
+      if (frames_done_ > 0 && d.header().frame_seq() <= last_done_) continue;
       ++frames_done_;
       last_done_ = d.header().frame_seq();
     }
@@ -51,6 +53,7 @@ class RunMonitor {
   }
   void Finish() { bar_.Finish(); }
   std::uint64_t frames_done() const { return frames_done_; }
+  std::uint64_t last_done() const { return last_done_; }
   void WriteHealth(const std::string& path) const {
     if (!WriteJsonFile(path, HealthJson(health_by_source_))) {
       std::cerr << "cogmap run: cannot write " << path << "\n";
@@ -180,6 +183,9 @@ int Run(const RunArgs& a) {
   o.log_dir = a.out + "/logs";
   o.on_tick = [&] { monitor.Tick(); };
   o.control_dir = a.out + "/control";
+  o.state_dir = a.out + "/state";
+  o.max_deaths = graph.max_deaths;
+  o.last_frame_done = [&] { return monitor.last_done(); };
   const LaunchResult r = Launch(graph, o);
   monitor.Tick();
   monitor.Finish();

@@ -8,7 +8,10 @@
 #include <cogmap/services/grid_modules.h>
 #include <cogmap/services/recipe.h>
 
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "snapshot.h"
 
@@ -92,13 +95,67 @@ class MapService {
   }
   expmap::ExperienceMap& map() { return map_; }
 
+  // The run outputs so far: how much of trace.csv and codes.csv is written (flushed here) and
+  // the VO poses, so that a resumed map continues the files instead of starting them anew.
+  std::string SaveRun() {
+    trace_.Flush();
+    codes_.Flush();
+    std::string b;
+    Append(&b, std::filesystem::file_size(out_ + "/trace.csv"));
+    Append(&b, std::filesystem::file_size(out_ + "/codes.csv"));
+    for (const auto& T : vo_poses_) b.append(reinterpret_cast<const char*>(T.data()), kPoseBytes);
+    return b;
+  }
+  // `trace` and `codes`: the files as the stopped map left them (read before they were
+  // started anew); their first bytes up to the checkpoint are written again.
+  void RestoreRun(const std::string& b, const std::string& trace, const std::string& codes) {
+    if (b.size() < 16 || (b.size() - 16) % kPoseBytes != 0) {
+      throw std::runtime_error("expmap checkpoint: run position of " + std::to_string(b.size()) +
+                               " bytes");
+    }
+    Restore(trace, Read(b, 0), "trace.csv", &trace_);
+    Restore(codes, Read(b, 8), "codes.csv", &codes_);
+    vo_poses_.assign((b.size() - 16) / kPoseBytes, Eigen::Isometry3d::Identity());
+    for (std::size_t i = 0; i < vo_poses_.size(); ++i) {
+      std::memcpy(vo_poses_[i].data(), b.data() + 16 + i * kPoseBytes, kPoseBytes);
+    }
+    if (!vo_poses_.empty()) T_w_c_ = vo_poses_.back();
+  }
+
  private:
+  static constexpr std::size_t kPoseBytes = 16 * sizeof(double);
+  static void Append(std::string* b, std::uint64_t v) {
+    b->append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  static std::uint64_t Read(const std::string& b, std::size_t at) {
+    std::uint64_t v = 0;
+    std::memcpy(&v, b.data() + at, sizeof v);
+    return v;
+  }
+  // Writes the rows of `old` (header excluded) up to byte `size` to the new stream.
+  void Restore(const std::string& old, std::uint64_t size, const std::string& file,
+               expmap::CsvStream* stream) {
+    if (old.size() < size) {
+      throw std::runtime_error(out_ + "/" + file + " holds " + std::to_string(old.size()) +
+                               " bytes, its checkpoint " + std::to_string(size));
+    }
+    std::istringstream rows(old.substr(0, size));
+    std::string row;
+    std::getline(rows, row);  // the header, written by the new stream
+    while (std::getline(rows, row)) stream->WriteLine(row);
+  }
+
   expmap::ExperienceMap map_;
   std::string out_;
   expmap::CsvStream trace_, codes_;
   Eigen::Isometry3d T_w_c_ = Eigen::Isometry3d::Identity();
   io::Poses vo_poses_;
 };
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
 
 }  // namespace
 
@@ -108,6 +165,7 @@ int main(int argc, char** argv) {
   int snapshot_every = 500;
   std::size_t grid_modules = 0;
   std::optional<MapService> service;
+  std::string old_trace, old_codes;  // with --resume: the files the stopped map wrote
   expmap::FrameResult last;
   std::int64_t last_t = 0;
   services::RegionRecipe<expmap::ExpMapOptions, Inputs> r{
@@ -128,6 +186,10 @@ int main(int argc, char** argv) {
       return;
     }
     std::filesystem::create_directories(out);
+    if (args.Resuming()) {  // before the streams start the files anew
+      old_trace = ReadFile(out + "/trace.csv");
+      old_codes = ReadFile(out + "/codes.csv");
+    }
     service.emplace(o, out);
   };
   r.wire = [&](services::RegionHost<Inputs>& host) {
@@ -146,6 +208,10 @@ int main(int argc, char** argv) {
                                  service->map().DeserializeState(b);
                                  if (from_map) service->map().BeginSession();
                                }};
+    state.save_run = [&] { return service->SaveRun(); };
+    state.restore_run = [&](const std::string& b, std::uint64_t) {
+      service->RestoreRun(b, old_trace, old_codes);
+    };
     const auto step = [&, done, updates, name](std::uint64_t seq, Inputs& in) mutable {
       last = service->Step(seq, in);
       if (snapshot_every > 0 && seq % snapshot_every == 0) {

@@ -39,6 +39,7 @@ struct PlayerArgs {
   int window = kDefaultWindow;
   std::vector<std::string> wait_regions;
   bool progress = false;
+  std::int64_t resume_after = -1;  ///< >= 0: the regions resumed after this frame; send the next
 };
 
 struct RegionHealth {
@@ -57,10 +58,12 @@ class Player {
         health_(node->CreateReader<msg::Health>()) {}
 
   int Run() {
-    const std::uint64_t first = static_cast<std::uint64_t>(args_.start);
+    std::uint64_t first = static_cast<std::uint64_t>(args_.start);
     std::uint64_t last = dataset_.size();
     if (args_.frames >= 0) last = std::min<std::uint64_t>(last, first + args_.frames);
-    if (first >= last) {
+    // The run's last frame stays where --start and --frames put it.
+    if (args_.resume_after >= 0) first = std::max<std::uint64_t>(first, args_.resume_after + 1);
+    if (first >= last && args_.resume_after < 0) {
       spdlog::error("{}: no frames to play (start {}, {} frames)", args_.dataset, first,
                     dataset_.size());
       return 1;
@@ -238,6 +241,9 @@ int main(int argc, char** argv) {
          "regions (Health source names) that must report ready (waiting or running) before frame 0")
       ->delimiter(',');
   app.add_flag("--progress", args.progress, "force the progress bar even when not a terminal");
+  app.add_option("--resume-after", args.resume_after,
+                 "the regions resumed after this frame (crash recovery): send the frames after it")
+      ->check(CLI::NonNegativeNumber);
   if (auto rc = transport::ParseCommandLine(app, argc, argv)) return *rc;
   transport::InstallSignalHandlers();
   try {

@@ -22,7 +22,7 @@ class CheckpointTest : public ::testing::Test {
 
 TEST_F(CheckpointTest, HoldsTheRegionsPartAndTheFrame) {
   EXPECT_FALSE(ReadCheckpoint(dir_, "dg"));
-  WriteCheckpoint(dir_, "dg", {412, std::string("w\0eights", 8)});
+  WriteCheckpoint(dir_, "dg", {412, std::string("w\0eights", 8), ""});
   const auto c = ReadCheckpoint(dir_, "dg");
   ASSERT_TRUE(c);
   EXPECT_EQ(c->last_frame, 412u);
@@ -35,7 +35,7 @@ TEST_F(CheckpointTest, HoldsTheRegionsPartAndTheFrame) {
 }
 
 TEST_F(CheckpointTest, AnotherRegionsCheckpointIsRejectedByName) {
-  WriteCheckpoint(dir_, "hd", {3, "heading"});
+  WriteCheckpoint(dir_, "hd", {3, "heading", ""});
   fs::rename(CheckpointPath(dir_, "hd"), CheckpointPath(dir_, "grid0"));
   try {
     ReadCheckpoint(dir_, "grid0");
@@ -45,6 +45,28 @@ TEST_F(CheckpointTest, AnotherRegionsCheckpointIsRejectedByName) {
               std::string::npos)
         << e.what();
   }
+}
+
+TEST_F(CheckpointTest, RecoveryCheckpointsKeepTheNewestTwoOfAPart) {
+  for (std::uint64_t f : {49u, 99u, 149u})
+    WriteRecoveryCheckpoint(dir_, "hd", {f, "s" + std::to_string(f), ""});
+  WriteRecoveryCheckpoint(dir_, "grid0", {49, "g", ""});
+  EXPECT_EQ(RecoveryFrames(dir_, "hd"), (std::vector<std::uint64_t>{99, 149}));
+  EXPECT_EQ(RecoveryFrames(dir_, "grid0"), std::vector<std::uint64_t>{49});
+  EXPECT_EQ(RecoveryFrames(dir_, "grid"), std::vector<std::uint64_t>{});
+  EXPECT_EQ(ReadRecoveryCheckpoint(dir_, "hd", 99).state, "s99");
+  EXPECT_THROW(ReadRecoveryCheckpoint(dir_, "hd", 49), CheckpointError);
+  EXPECT_FALSE(ReadCheckpoint(dir_, "hd"));  // the stop checkpoint is another file
+}
+
+TEST_F(CheckpointTest, ARunPositionAloneLeavesNoPartForTheMap) {
+  WriteCheckpoint(dir_, "vo", {7, "", "0"});
+  const auto c = ReadCheckpoint(dir_, "vo");
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->last_frame, 7u);
+  EXPECT_EQ(c->state, "");
+  EXPECT_EQ(c->run, "0");
+  EXPECT_FALSE(state::Load(CheckpointPath(dir_, "vo")).Has("vo"));
 }
 
 }  // namespace

@@ -78,6 +78,9 @@ class HealthReporter {
 // it has announced the end of the stream before that frame, so the regions finish and write
 // their outputs for what came before, and the launcher then fails the run naming the reason.
 inline constexpr int kExitEndedOnBadInput = 3;
+// Exit code of a region stopped by SIGINT/SIGTERM before the end of the stream (it wrote its
+// checkpoint): the launcher tells a stop on request (a swap) from a region that finished.
+inline constexpr int kExitStopped = 4;
 
 struct CommonArgs {
   std::string config;         ///< whole-system YAML; the service reads its own section

@@ -18,6 +18,9 @@ struct ServiceArgs : transport::CommonArgs {
   bool localise = false;  ///< with load_map: learn nothing new
   bool position_only =
       false;  ///< with --resume: continue after the checkpoint's frame, fresh state
+  std::int64_t checkpoint_every = 0;  ///< recovery checkpoint after frames N-1, 2N-1, ... (0: none)
+  std::int64_t resume_frame = -1;     ///< >= 0: resume from the recovery checkpoint of this frame
+  bool Resuming() const { return resume || resume_frame >= 0; }
 };
 
 inline void AddServiceOptions(CLI::App& app, ServiceArgs* a) {
@@ -27,6 +30,12 @@ inline void AddServiceOptions(CLI::App& app, ServiceArgs* a) {
   app.add_flag("--localise", a->localise, "with --load-map: localise only, learn nothing");
   app.add_flag("--position-only", a->position_only,
                "with --resume: take only the frame position (another implementation swapped in)");
+  app.add_option("--checkpoint-every", a->checkpoint_every,
+                 "write a recovery checkpoint every N frames (0: none)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--resume-frame", a->resume_frame,
+                 "resume from the recovery checkpoint taken after this frame (crash recovery)")
+      ->check(CLI::NonNegativeNumber);
 }
 
 // State hooks of a region: how to take and restore its state.
@@ -34,12 +43,17 @@ struct StateHooks {
   std::string part;  ///< name in map.pb / checkpoint file (hd, grid0, dg, ...)
   std::function<std::string()> save;
   std::function<void(const std::string& bytes, bool from_map)> restore;
+  // Optional: where the region stands in the run beyond its model (what it has written to the
+  // run's outputs, which frames rebuild it): checkpointed, never in map.pb.
+  std::function<std::string()> save_run = nullptr;
+  std::function<void(const std::string& bytes, std::uint64_t last_frame)> restore_run = nullptr;
 };
 
 // Restores state (checkpoint with --resume, else --load-map); returns the frame to continue after.
 std::optional<std::uint64_t> RestoreState(const ServiceArgs& args, const StateHooks& hooks);
-// Writes the checkpoint if a state dir is given.
-void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last);
+// Writes the checkpoint if a state dir is given; `recovery`: the periodic one of frame `last`.
+void SaveState(const ServiceArgs& args, const StateHooks& hooks, std::optional<std::uint64_t> last,
+               bool recovery = false);
 
 // Runs a region: restore, loop, `on_stop` (final work that the checkpoint must include), save.
 // Hooks with an empty part: a stateless region (no checkpoint read or written).
@@ -50,11 +64,14 @@ int RunRegion(const ServiceArgs& args, transport::HealthReporter* health, Region
               const std::function<void()>& on_stop = nullptr) {
   const bool stateful = !hooks.part.empty();
   const auto resumed = stateful ? RestoreState(args, hooks) : std::nullopt;
-  if (resumed && args.resume) region->joiner().SetNext(*resumed + 1);
+  if (resumed && args.Resuming()) region->joiner().SetNext(*resumed + 1);
   std::optional<std::uint64_t> last = resumed;
+  const auto every = static_cast<std::uint64_t>(args.checkpoint_every);
   const StopReason why = region->Run([&](std::uint64_t seq, Set& in) {
     step(seq, in);
     last = seq;
+    // The same frames in every region, so that a crashed run has a frame all can resume after.
+    if (stateful && every > 0 && (seq + 1) % every == 0) SaveState(args, hooks, last, true);
   });
   health->SetState(msg::STOPPING);
   if (on_stop) on_stop();
@@ -62,7 +79,7 @@ int RunRegion(const ServiceArgs& args, transport::HealthReporter* health, Region
   spdlog::info("{} stopped ({}), last frame {}", args.name,
                why == StopReason::kSignal ? "signal" : "end of stream",
                last ? std::to_string(*last) : "none");
-  return 0;
+  return why == StopReason::kSignal ? transport::kExitStopped : transport::kExitOk;
 }
 
 // What every region process holds, built in this order: signal handlers, its DDS participant,
