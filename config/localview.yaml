@@ -103,12 +103,20 @@ max_dark_fraction: 0.6       # fraction of crop pixels <= dark_level
 # when those points register to this frame (PnP + RANSAC, LM refinement) with enough inliers,
 # a small reprojection error and a vehicle-like relative pose. The measured transform and its
 # covariance travel in ViewActivation; a match that does not verify makes a new cell.
+# Speed (issue 16, one core, bench_localview BM_Verify): the corners are refined to sub-pixel
+# only where used (300 stored + the guided matches, not all 1000 detected), FAST threshold 20
+# (12 before: the same strongest corners survive ORB's per-level cut, FAST runs faster), AP3P
+# in RANSAC (EPnP before). The old settings (refine_corners: all, fast_threshold: 12,
+# ransac_solver: epnp) on the real KITTI 06 clip / synthetic 00 (287 verified re-activations of
+# a full run, every second one): verified 106/138 / 287/287, error median 0.042 / 0.030 m;
+# these: 106/138 / 287/287, 0.035 / 0.032 m, and the unit tests' bounds hold with both.
 geometry:
   verify: true
   max_features: 1000
   max_stored: 300
-  fast_threshold: 12
+  fast_threshold: 20
   orb_levels: 4
+  refine_corners: used     # all (every detected corner) | used | none
   stereo_patch: 9
   min_depth_m: 3.0
   max_depth_m: 80.0
@@ -121,6 +129,7 @@ geometry:
   max_hamming_guided: 80
   ransac_reprojection_px: 2.0
   ransac_iterations: 200
+  ransac_solver: ap3p      # ap3p | epnp
   min_inliers: 30
   min_inlier_ratio: 0.25
   max_rms_px: 1.5

@@ -5,10 +5,13 @@
 //    the query is a further noisy real frame after 9 others (the sequence test runs on their
 //    history). Skipped when ../shared/data is absent.
 //  BM_NoPruning/N: the same real cells, early termination disabled (brute-force reference).
-//  BM_ExtractFeatures: ORB keypoints + stereo depth of one real 1226x370 KITTI 06 pair (paid on
-//    every valid frame by the stereo Step).
-//  BM_Register/k: verification of a re-activation: the view stored at frame 9 registered to
-//    frame 9 + k (1.2 m per frame), descriptor matching + PnP RANSAC + refinement.
+//  BM_ExtractFeatures/new: ORB keypoints + stereo depth of one real 1226x370 KITTI 06 pair
+//    (what a view cell that keeps keypoints costs: every third new cell).
+//  BM_Register/k: the registration part of a verification: the view stored at frame 9
+//    registered to frame 9 + k (1.2 m per frame), descriptor matching + PnP RANSAC + refinement.
+//  BM_Verify/k/new: one whole verification of a re-activation at full resolution (ORB keypoints
+//    of frame 9 + k, then BM_Register's work). new:0 are the settings before issue 16's speed
+//    work (every corner refined, FAST threshold 12, EPnP in RANSAC), new:1 the defaults.
 #include <benchmark/benchmark.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/localview/local_view_cells.h>
@@ -147,15 +150,42 @@ const RealPairs& Pairs() {
   return r;
 }
 
+// The geometry settings before issue 16's speed work (0) or the current ones (1).
+GeometryOptions Geometry(std::int64_t current) {
+  GeometryOptions o = BenchOptions().geometry;
+  if (current) return o;
+  o.refine_corners = CornerRefinement::kAll;
+  o.fast_threshold = 12;
+  o.ransac_solver = RansacSolver::kEpnp;
+  return o;
+}
+
 void BM_ExtractFeatures(benchmark::State& state) {
   if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
-  const GeometryOptions o = BenchOptions().geometry;
+  const GeometryOptions o = Geometry(state.range(0));
   const io::StereoPair& p = Pairs().pairs[9];
   for (auto _ : state) {
     benchmark::DoNotOptimize(
         StoredFeatures(ExtractFeatures(p.left, o), p.left, p.right, Pairs().camera, o));
   }
   state.SetLabel("real KITTI 06 pair, 1226x370");
+}
+
+void BM_Verify(benchmark::State& state) {
+  if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
+  const GeometryOptions o = Geometry(state.range(1));
+  const auto& [pairs, cam] = Pairs();
+  const ViewFeatures stored =
+      StoredFeatures(ExtractFeatures(pairs[9].left, o), pairs[9].left, pairs[9].right, cam, o);
+  const cv::Mat& current = pairs[9 + static_cast<std::size_t>(state.range(0))].left;
+  int inliers = 0;
+  for (auto _ : state) {
+    const Registration r = Register(stored, ExtractFeatures(current, o), cam, o);
+    inliers = r.inliers;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["inliers"] = inliers;
+  state.SetLabel("real KITTI 06, 1226x370: keypoints + registration");
 }
 
 void BM_Register(benchmark::State& state) {
@@ -198,7 +228,11 @@ void BM_ExtractFeaturesHalf(benchmark::State& state) {
   state.SetLabel(state.range(0) ? "detect + stereo depth" : "detect only");
 }
 BENCHMARK(BM_ExtractFeaturesHalf)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ExtractFeatures)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExtractFeatures)->ArgName("new")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Register)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Verify)
+    ->ArgNames({"k", "new"})
+    ->ArgsProduct({{1, 3}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace cogmap::localview

@@ -21,6 +21,10 @@ void ReadOptions(config::Reader& r, GeometryOptions* o) {
   r.Get("max_stored", &o->max_stored, 10, 20000);
   r.Get("fast_threshold", &o->fast_threshold, 1, 100);
   r.Get("orb_levels", &o->orb_levels, 1, 12);
+  r.GetEnum("refine_corners", &o->refine_corners,
+            {{"all", CornerRefinement::kAll},
+             {"used", CornerRefinement::kUsed},
+             {"none", CornerRefinement::kNone}});
   r.Get("stereo_patch", &o->stereo_patch, 3, 31);
   r.Get("min_depth_m", &o->min_depth_m, 0.1, 1000.0);
   r.Get("max_depth_m", &o->max_depth_m, 0.2, 10000.0);
@@ -33,6 +37,8 @@ void ReadOptions(config::Reader& r, GeometryOptions* o) {
   r.Get("max_hamming_guided", &o->max_hamming_guided, 1, 256);
   r.Get("ransac_reprojection_px", &o->ransac_reprojection_px, 0.1, 50.0);
   r.Get("ransac_iterations", &o->ransac_iterations, 10, 100000);
+  r.GetEnum("ransac_solver", &o->ransac_solver,
+            {{"ap3p", RansacSolver::kAp3p}, {"epnp", RansacSolver::kEpnp}});
   r.Get("min_inliers", &o->min_inliers, 6, 100000);
   r.Get("min_inlier_ratio", &o->min_inlier_ratio, 0.0, 1.0);
   r.Get("max_rms_px", &o->max_rms_px, 0.01, 50.0);
@@ -63,6 +69,16 @@ std::vector<float> ZnccCosts(const cv::Mat& patch, const cv::Mat& strip) {
   }
   const double m = n * n, vp = spp - sp * sp / m;
   std::vector<float> cost(static_cast<std::size_t>(std::max(0, windows)), 2.0f);
+  // Cross terms of every window at once: the inner loop runs along the strip (vectorised).
+  std::vector<float> cross(cost.size(), 0.0f);
+  for (int y = 0; y < n; ++y) {
+    const float* p = patch.ptr<float>(y);
+    for (int x = 0; x < n; ++x) {
+      const float px = p[x];
+      const float* q = strip.ptr<float>(y) + x;
+      for (int k = 0; k < windows; ++k) cross[k] += px * q[k];
+    }
+  }
   double ss = 0, sss = 0;
   for (int x = 0; x < n; ++x) ss += col[x], sss += col2[x];
   for (int k = 0; k < windows; ++k) {
@@ -70,15 +86,9 @@ std::vector<float> ZnccCosts(const cv::Mat& patch, const cv::Mat& strip) {
       ss += col[k + n - 1] - col[k - 1];
       sss += col2[k + n - 1] - col2[k - 1];
     }
-    float sps = 0.0f;
-    for (int y = 0; y < n; ++y) {
-      const float* p = patch.ptr<float>(y);
-      const float* q = strip.ptr<float>(y) + k;
-      for (int x = 0; x < n; ++x) sps += p[x] * q[x];
-    }
     const double vs = sss - ss * ss / m;
     if (vp > 1e-6 && vs > 1e-6) {
-      cost[k] = static_cast<float>(1.0 - (sps - sp * ss / m) / std::sqrt(vp * vs));
+      cost[k] = static_cast<float>(1.0 - (cross[k] - sp * ss / m) / std::sqrt(vp * vs));
     }
   }
   return cost;
@@ -125,16 +135,14 @@ double StereoDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Poin
 // Corner positions refined to sub-pixel at full resolution: ORB places a corner found on a
 // coarse pyramid level only to that level's pixel, and the same corner seen from another
 // distance is found on another level, which would bias every registration by a pixel.
-void RefineCorners(const cv::Mat& image, std::vector<cv::KeyPoint>* kps) {
-  if (kps->empty()) return;
-  std::vector<cv::Point2f> pts;
-  for (const cv::KeyPoint& k : *kps) pts.push_back(k.pt);
-  const std::vector<cv::Point2f> before = pts;
-  cv::cornerSubPix(image, pts, cv::Size(3, 3), cv::Size(-1, -1),
+void RefineCorners(const cv::Mat& image, std::vector<cv::Point2f>* pts) {
+  if (pts->empty()) return;
+  const std::vector<cv::Point2f> before = *pts;
+  cv::cornerSubPix(image, *pts, cv::Size(3, 3), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
-  for (std::size_t i = 0; i < pts.size(); ++i) {
+  for (std::size_t i = 0; i < pts->size(); ++i) {
     // A corner that wanders off was not a corner at this scale: keep ORB's position.
-    if (cv::norm(pts[i] - before[i]) < 1.5) (*kps)[i].pt = pts[i];
+    if (cv::norm((*pts)[i] - before[i]) >= 1.5) (*pts)[i] = before[i];
   }
 }
 
@@ -150,7 +158,6 @@ ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o) {
   std::vector<cv::KeyPoint> kps;
   cv::Mat descriptors;
   MakeOrb(o)->detectAndCompute(left, cv::noArray(), kps, descriptors);
-  RefineCorners(left, &kps);
   // Strongest first, so a stored subset keeps the most repeatable corners; stable_sort keeps
   // the order deterministic among equals.
   std::vector<int> order(kps.size());
@@ -163,6 +170,8 @@ ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o) {
     descriptors.row(order[i]).copyTo(f.descriptors.row(static_cast<int>(i)));
     f.pixels.push_back(kps[order[i]].pt);
   }
+  if (o.refine_corners == CornerRefinement::kAll) RefineCorners(left, &f.pixels);
+  f.image = left;
   return f;
 }
 
@@ -172,18 +181,27 @@ ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv
     throw std::invalid_argument("StoredFeatures: need two CV_8UC1 images of one size");
   }
   ViewFeatures out;
-  for (std::size_t i = 0; i < f.size() && static_cast<int>(out.size()) < o.max_stored; ++i) {
-    const cv::Point2f& px = f.pixels[i];
-    const double fb = cam.fx * cam.baseline;
-    const double d = StereoDisparity(left, right, px, fb, o);
-    if (!(std::isfinite(d) && d > 0.0)) continue;
-    const double z = fb / d;
-    if (z < o.min_depth_m || z > o.max_depth_m) continue;
-    out.pixels.push_back(px);
-    out.points.emplace_back(static_cast<float>((px.x - cam.cx) * z / cam.fx),
-                            static_cast<float>((px.y - cam.cy) * z / cam.fy),
-                            static_cast<float>(z));
-    out.descriptors.push_back(f.descriptors.row(static_cast<int>(i)));
+  const double fb = cam.fx * cam.baseline;
+  const bool refine = o.refine_corners == CornerRefinement::kUsed;
+  // In chunks of max_stored candidates, strongest first: only the corners that may be stored
+  // are refined (most of them get a depth).
+  for (std::size_t begin = 0; begin < f.size() && static_cast<int>(out.size()) < o.max_stored;
+       begin += static_cast<std::size_t>(o.max_stored)) {
+    const std::size_t end = std::min(f.size(), begin + static_cast<std::size_t>(o.max_stored));
+    std::vector<cv::Point2f> chunk(f.pixels.begin() + begin, f.pixels.begin() + end);
+    if (refine) RefineCorners(left, &chunk);
+    for (std::size_t i = begin; i < end && static_cast<int>(out.size()) < o.max_stored; ++i) {
+      const cv::Point2f& px = chunk[i - begin];
+      const double d = StereoDisparity(left, right, px, fb, o);
+      if (!(std::isfinite(d) && d > 0.0)) continue;
+      const double z = fb / d;
+      if (z < o.min_depth_m || z > o.max_depth_m) continue;
+      out.pixels.push_back(px);
+      out.points.emplace_back(static_cast<float>((px.x - cam.cx) * z / cam.fx),
+                              static_cast<float>((px.y - cam.cy) * z / cam.fy),
+                              static_cast<float>(z));
+      out.descriptors.push_back(f.descriptors.row(static_cast<int>(i)));
+    }
   }
   return out;
 }
@@ -194,24 +212,48 @@ cv::Matx33d CameraMatrix(const io::StereoCalib& cam) {
   return {cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0};
 }
 
+// Hamming distances of every stored descriptor to every current one, keeping the best two
+// (lowest index first among equals). ORB descriptors are 32 bytes: four 64-bit popcounts,
+// with the popcnt instruction where the CPU has it (the same integers either way).
+#if defined(__GNUC__) && defined(__x86_64__)
+__attribute__((target_clones("popcnt", "default")))
+#endif
+void BestTwo(const cv::Mat& stored, const cv::Mat& current, std::vector<cv::Vec4i>* out) {
+  out->assign(stored.rows, cv::Vec4i(-1, 1 << 20, -1, 1 << 20));
+  for (int i = 0; i < stored.rows; ++i) {
+    std::uint64_t a[4];
+    std::memcpy(a, stored.ptr(i), 32);
+    int b0 = 1 << 20, b1 = 1 << 20, j0 = -1, j1 = -1;
+    for (int j = 0; j < current.rows; ++j) {
+      std::uint64_t b[4];
+      std::memcpy(b, current.ptr(j), 32);
+      const int d = __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
+                    __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+      if (d < b0) {
+        b1 = b0, j1 = j0, b0 = d, j0 = j;
+      } else if (d < b1) {
+        b1 = d, j1 = j;
+      }
+    }
+    (*out)[i] = cv::Vec4i(j0, b0, j1, b1);
+  }
+}
+
 // Stored index -> current index pairs passing the ratio test and the distance cap.
 std::vector<std::pair<int, int>> MatchDescriptors(const ViewFeatures& stored,
                                                   const ViewFeatures& current,
                                                   const GeometryOptions& o) {
   std::vector<std::pair<int, int>> out;
   if (stored.descriptors.empty() || current.descriptors.rows < 2) return out;
-  cv::BFMatcher matcher(cv::NORM_HAMMING);
-  std::vector<std::vector<cv::DMatch>> knn;
-  matcher.knnMatch(stored.descriptors, current.descriptors, knn, 2);
+  std::vector<cv::Vec4i> best;
+  BestTwo(stored.descriptors, current.descriptors, &best);
   std::vector<int> used(current.size(), -1);
-  for (const auto& m : knn) {
-    if (m.size() < 2 || m[0].distance > o.max_hamming ||
-        m[0].distance >= o.match_ratio * m[1].distance) {
-      continue;
-    }
-    if (used[m[0].trainIdx] >= 0) continue;  // one current keypoint serves one stored point
-    used[m[0].trainIdx] = m[0].queryIdx;
-    out.emplace_back(m[0].queryIdx, m[0].trainIdx);
+  for (int i = 0; i < static_cast<int>(best.size()); ++i) {
+    const cv::Vec4i& m = best[i];
+    if (m[0] < 0 || m[1] > o.max_hamming || m[1] >= o.match_ratio * m[3]) continue;
+    if (used[m[0]] >= 0) continue;  // one current keypoint serves one stored point
+    used[m[0]] = i;
+    out.emplace_back(i, m[0]);
   }
   return out;
 }
@@ -325,18 +367,11 @@ std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
   return out;
 }
 
-// Levenberg-Marquardt on the pairs, dropping those off by more than `threshold` px and refining
-// again; fills the inlier points.
-void RefineOnInliers(const ViewFeatures& stored, const ViewFeatures& current,
-                     const std::vector<std::pair<int, int>>& pairs, const io::StereoCalib& cam,
-                     double threshold, cv::Vec3d* rvec, cv::Vec3d* tvec,
+// Levenberg-Marquardt on the correspondences, dropping those off by more than `threshold` px
+// and refining again; fills the inlier points.
+void RefineOnInliers(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
+                     const io::StereoCalib& cam, double threshold, cv::Vec3d* rvec, cv::Vec3d* tvec,
                      std::vector<cv::Point3f>* obj_in, std::vector<cv::Point2f>* img_in) {
-  std::vector<cv::Point3f> obj;
-  std::vector<cv::Point2f> img;
-  for (const auto& [s, c] : pairs) {
-    obj.push_back(stored.points[s]);
-    img.push_back(current.pixels[c]);
-  }
   for (int round = 0; round < 2; ++round) {
     std::vector<cv::Point2f> proj;
     cv::projectPoints(obj, *rvec, *tvec, CameraMatrix(cam), cv::noArray(), proj);
@@ -385,9 +420,10 @@ Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
   cv::Vec3d rvec, tvec;
   std::vector<int> inl;
   cv::setRNGSeed(1);  // RANSAC's sampling, so a replay draws the same hypotheses
-  const bool found = cv::solvePnPRansac(obj, img, CameraMatrix(cam), cv::noArray(), rvec, tvec,
-                                        false, o.ransac_iterations, o.ransac_reprojection_px, 0.999,
-                                        inl, cv::SOLVEPNP_EPNP);
+  const bool found = cv::solvePnPRansac(
+      obj, img, CameraMatrix(cam), cv::noArray(), rvec, tvec, false, o.ransac_iterations,
+      o.ransac_reprojection_px, 0.999, inl,
+      o.ransac_solver == RansacSolver::kAp3p ? cv::SOLVEPNP_AP3P : cv::SOLVEPNP_EPNP);
   reg.inliers = static_cast<int>(inl.size());
   if (!found || reg.inliers < o.min_inliers ||
       reg.inliers < o.min_inlier_ratio * static_cast<double>(reg.matches)) {
@@ -398,8 +434,17 @@ Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
   std::vector<cv::Point2f> img_in;
   const auto guided =
       GuidedMatches(stored, current, rvec, tvec, cam, o.guided_radius_px, o.max_hamming_guided);
-  RefineOnInliers(stored, current, guided, cam, o.ransac_reprojection_px, &rvec, &tvec, &obj_in,
-                  &img_in);
+  obj.clear();
+  img.clear();
+  for (const auto& [s, c] : guided) {
+    obj.push_back(stored.points[s]);
+    img.push_back(current.pixels[c]);
+  }
+  // The measurement rests on these corners: refine them (only them) before the final fit.
+  if (o.refine_corners == CornerRefinement::kUsed && !current.image.empty()) {
+    RefineCorners(current.image, &img);
+  }
+  RefineOnInliers(obj, img, cam, o.ransac_reprojection_px, &rvec, &tvec, &obj_in, &img_in);
   reg.inliers = static_cast<int>(obj_in.size());
   if (reg.inliers < o.min_inliers) {
     reg.reason = "too few inliers after refinement";

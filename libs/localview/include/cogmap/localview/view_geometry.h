@@ -18,13 +18,22 @@
 
 namespace cogmap::localview {
 
+// Which ORB corners are refined to sub-pixel (cv::cornerSubPix, 3 us each): every detected
+// one; only those a computation uses (a new cell's stored subset before its stereo depth, and
+// the current frame's matches before the final refinement); or none.
+enum class CornerRefinement { kAll, kUsed, kNone };
+// The PnP solver inside RANSAC: EPnP on 5 points or AP3P on 4 (fewer hypotheses to find an
+// all-inlier sample, each cheaper); the pose is refined on the guided matches either way.
+enum class RansacSolver { kEpnp, kAp3p };
+
 struct GeometryOptions {
-  bool verify = true;              ///< false: template matching only (re-activations unverified)
-  int max_features = 1000;         ///< ORB keypoints detected per left image
-  int max_stored = 300;            ///< keypoints with stereo depth kept per view cell (best first)
-  int fast_threshold = 12;         ///< ORB's FAST threshold
-  int orb_levels = 4;              ///< ORB pyramid levels (scale 1.2): revisits are metres apart
-  int stereo_patch = 9;            ///< stereo block size, px (odd)
+  bool verify = true;       ///< false: template matching only (re-activations unverified)
+  int max_features = 1000;  ///< ORB keypoints detected per left image
+  int max_stored = 300;     ///< keypoints with stereo depth kept per view cell (best first)
+  int fast_threshold = 20;  ///< ORB's FAST threshold
+  int orb_levels = 4;       ///< ORB pyramid levels (scale 1.2): revisits are metres apart
+  CornerRefinement refine_corners = CornerRefinement::kUsed;  ///< old default: kAll
+  int stereo_patch = 9;                                       ///< stereo block size, px (odd)
   double min_depth_m = 3.0;        ///< stereo search range: nearest depth, m
   double max_depth_m = 80.0;       ///< ... and farthest (a farther depth is too uncertain)
   int store_every = 3;             ///< a new cell stores keypoints only if no cell of the last
@@ -37,31 +46,36 @@ struct GeometryOptions {
   double guided_radius_px = 6.0;   ///< after RANSAC: search radius around each projected point
   int max_hamming_guided = 80;     ///< ... and the descriptor distance accepted there
   double ransac_reprojection_px = 2.0;  ///< RANSAC inlier threshold
-  int ransac_iterations = 200;          ///< RANSAC hypotheses
-  int min_inliers = 30;                 ///< fewer inliers: not verified
-  double min_inlier_ratio = 0.25;       ///< inliers / matches below this: not verified
-  double max_rms_px = 1.5;              ///< reprojection RMS of the inliers above this: refused
-  double max_translation_m = 20.0;      ///< a larger measured displacement is implausible
-  double max_height_m = 2.0;            ///< |vertical displacement| above this is implausible
-  double max_tilt_rad = 0.15;           ///< |relative pitch| or |roll| above this: implausible
+  int ransac_iterations = 200;          ///< RANSAC hypotheses (at most; fewer when confident)
+  RansacSolver ransac_solver = RansacSolver::kAp3p;  ///< old default: kEpnp
+  int min_inliers = 30;                              ///< fewer inliers: not verified
+  double min_inlier_ratio = 0.25;                    ///< inliers / matches below this: not verified
+  double max_rms_px = 1.5;          ///< reprojection RMS of the inliers above this: refused
+  double max_translation_m = 20.0;  ///< a larger measured displacement is implausible
+  double max_height_m = 2.0;        ///< |vertical displacement| above this is implausible
+  double max_tilt_rad = 0.15;       ///< |relative pitch| or |roll| above this: implausible
 };
 void ReadOptions(config::Reader& r, GeometryOptions* o);
 
 // Keypoints of one frame, strongest first, with ORB descriptor rows. A frame's own keypoints
-// (ExtractFeatures) have no `points`; a stored view's (StoredFeatures) have the stereo point
-// (camera frame, m) of every keypoint.
+// (ExtractFeatures) have no `points` but keep their `image` (shared, not copied) so that the
+// corners a registration uses can be refined; a stored view's (StoredFeatures) have the stereo
+// point (camera frame, m) of every keypoint and no image.
 struct ViewFeatures {
   std::vector<cv::Point2f> pixels;
   std::vector<cv::Point3f> points;
   cv::Mat descriptors;
+  cv::Mat image;
   std::size_t size() const { return pixels.size(); }
 };
 
-// ORB keypoints of a left image (CV_8UC1), corners refined to sub-pixel, strongest first,
-// without depth: what a frame needs to be registered to a stored view. Deterministic.
+// ORB keypoints of a left image (CV_8UC1), strongest first, without depth (refined to sub-pixel
+// only with CornerRefinement::kAll): what a frame needs to be registered to a stored view.
+// Deterministic.
 ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o);
 // What a new view cell stores: the strongest max_stored keypoints of `f` that get a stereo
-// depth by ZNCC block matching along the row of `right`.
+// depth by ZNCC block matching along the row of `right` (with CornerRefinement::kUsed refined
+// to sub-pixel first; kAll refined them on extraction).
 ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv::Mat& right,
                             const io::StereoCalib& cam, const GeometryOptions& o);
 

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Crash recovery: `kill -9` of vo, then dg, then the player, one after another in one run of the
+# real clip (recovery checkpoints every 10 frames): the launcher restarts every process from the
+# newest checkpoint each time, and the five outputs are byte-identical to an uninterrupted run.
+set -euo pipefail
+source "$(dirname "$0")/deploy_lib.sh"
+
+DOMAIN="${COGMAP_DOMAIN:-69}"
+FRAMES=51
+deploy_require_pipeline
+deploy_tmpdir recovery
+WORK="$DEPLOY_TMP"
+
+deploy_log "reference: $FRAMES frames, no death"
+deploy_reference_run "$WORK/ref" "$FRAMES" "$DOMAIN"
+
+sed 's/^  checkpoint_every: .*/  checkpoint_every: 10/' "$COGMAP_SOURCE_DIR/config/default.yaml" \
+  > "$WORK/config.yaml"
+grep -q '^  checkpoint_every: 10' "$WORK/config.yaml" || deploy_fail "no run.checkpoint_every to set"
+"$COGMAP_BIN_DIR/cogmap" run --dataset "$(deploy_clip)" --frames "$FRAMES" --out "$WORK/run" \
+  --domain "$DOMAIN" --config "$WORK/config.yaml" --no-report > "$WORK/run.log" 2>&1 &
+RUN=$!
+# (SIGINT: the launcher stops its processes; a launcher killed outright would leave them.)
+deploy_on_exit "kill -INT $RUN 2> /dev/null; wait $RUN 2> /dev/null || true"
+
+# kill_after FRAME NAME: once the experience map has a checkpoint after FRAME, kill -9 NAME.
+kill_after() {
+  local ckpt="$WORK/run/state/recovery/expmap.$1.ckpt" pid deadline=$((SECONDS + 120))
+  until [[ -e "$ckpt" ]]; do
+    kill -0 "$RUN" 2> /dev/null || deploy_fail "the run ended before frame $1: $(tail -3 "$WORK/run.log")"
+    ((SECONDS < deadline)) || deploy_fail "no checkpoint after frame $1 in 120 s"
+    sleep 0.05
+  done
+  pid="$(pgrep -P "$RUN" -f -- "--name $2( |$)" | head -1)"
+  [[ -n "$pid" ]] || deploy_fail "no process $2 under the launcher"
+  deploy_log "kill -9 $2 (pid $pid) after frame $1"
+  kill -9 "$pid"
+}
+kill_after 19 vo
+kill_after 29 dg
+kill_after 39 player
+rc=0
+wait "$RUN" || rc=$?
+[[ $rc -eq 0 ]] || deploy_fail "exit $rc after three deaths: $(tail -5 "$WORK/run.log")"
+[[ "$(grep -c 'restarting every process from' "$WORK/run.log")" -eq 3 ]] ||
+  deploy_fail "not three restarts: $(grep cogmap: "$WORK/run.log")"
+for f in "${DEPLOY_OUTPUTS[@]}"; do
+  cmp -s "$WORK/ref/$f" "$WORK/run/$f" || deploy_fail "$f differs from the uninterrupted run"
+done
+grep 'cogmap: recovered' "$WORK/run.log" || true
+deploy_log "PASS: vo, dg and the player killed one after another; the five outputs byte-identical"
