@@ -60,16 +60,21 @@ void ReadOptions(config::Reader& r, GridOptions* o) {
 }
 
 std::pair<double, double> LatticePhase(const std::vector<float>& sheet, int n_theta, int k) {
+  // cos and sin of 2 pi k t / n_theta once per t (the same values as inside the sums).
+  std::vector<double> cos_t(n_theta), sin_t(n_theta);
+  for (int t = 0; t < n_theta; ++t) {
+    const double a = 2.0 * M_PI * k * t / n_theta;
+    cos_t[t] = std::cos(a);
+    sin_t[t] = std::sin(a);
+  }
   double cx = 0, sx = 0, cy = 0, sy = 0;
   for (int ty = 0; ty < n_theta; ++ty) {
-    const double ay = 2.0 * M_PI * k * ty / n_theta;
     for (int tx = 0; tx < n_theta; ++tx) {
-      const double ax = 2.0 * M_PI * k * tx / n_theta;
       const double s = sheet[static_cast<std::size_t>(ty) * n_theta + tx];
-      cx += s * std::cos(ax);
-      sx += s * std::sin(ax);
-      cy += s * std::cos(ay);
-      sy += s * std::sin(ay);
+      cx += s * cos_t[tx];
+      sx += s * sin_t[tx];
+      cy += s * cos_t[ty];
+      sy += s * sin_t[ty];
     }
   }
   return {std::atan2(sx, cx), std::atan2(sy, cy)};
