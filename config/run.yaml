@@ -4,3 +4,5 @@
 # Measured on the e2e city (half res, 640 frames): see README, "Recovery from a crash".
 checkpoint_every: 50   # frames; 0: no checkpoints, a death ends the run
 max_deaths: 3          # the third death of one process ends the run with its reason
+stall_timeout: 10.0    # s without Health (sent every second) from a live process: it is named,
+                       # killed and restarted as a death (SIGSTOP, a hang)

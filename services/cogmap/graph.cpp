@@ -50,6 +50,7 @@ Graph BuildGraph(const RunArgs& a, const std::string& config) {
   Graph g;
   const auto run = config::ParseSection<services::RunOptions>(config, "run");
   g.max_deaths = run.max_deaths;
+  g.stall_timeout_s = run.stall_timeout;
   auto common = [&](const std::string& name) {
     return Common(a, config, name, run.checkpoint_every);
   };

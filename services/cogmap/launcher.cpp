@@ -36,6 +36,7 @@ struct Child {
   int deaths = 0;
   std::vector<std::string> base_argv;   ///< as the graph built it
   std::vector<std::string> swap_extra;  ///< options of the last swap (kept by a recovery)
+  std::string stalled;                  ///< why the launcher killed it, if it did
 };
 
 std::string LogPath(const Child& c, const LaunchOptions& o) {
@@ -50,6 +51,7 @@ void Start(Child* c, const LaunchOptions& o) {
   c->pid = services::Spawn(argv, LogPath(*c, o));
   c->exited = false;
   c->status = 0;
+  c->stalled.clear();
 }
 
 int Code(const Child& c) { return WIFEXITED(c.status) ? WEXITSTATUS(c.status) : -1; }
@@ -260,8 +262,12 @@ struct Recovery {
 std::optional<LaunchResult> OnDeath(std::vector<Child>& children, Child& dead,
                                     const LaunchOptions& o, std::optional<Recovery>* recovery) {
   const std::string error = LastError(LogPath(dead, o));
+  const std::string status = !dead.stalled.empty() ? dead.stalled
+                             : Code(dead) == transport::kExitStopped
+                                 ? "was stopped by a signal from outside before the end"
+                                 : services::DescribeStatus(dead.status);
   const std::string what =
-      "process '" + dead.spec.name + "' " + services::DescribeStatus(dead.status) + " (" +
+      "process '" + dead.spec.name + "' " + status + " (" +
       (error.rfind("see ", 0) == 0 ? error : error + "; log: " + LogPath(dead, o)) + ")";
   ++dead.deaths;
   if (!Recoverable(dead) || o.state_dir.empty() || dead.deaths >= o.max_deaths) {
@@ -278,7 +284,21 @@ std::optional<LaunchResult> OnDeath(std::vector<Child>& children, Child& dead,
       dead.deaths, o.max_deaths);
   *recovery = Recovery{std::chrono::steady_clock::now(), reached, from};
   RestartAll(children, from, o);
+  if (o.on_restart) o.on_restart();
   return std::nullopt;
+}
+
+// A live process whose Health stopped (SIGSTOP, a hang) is killed, named, and handled as dead.
+void KillStalled(std::vector<Child>& children, const LaunchOptions& o) {
+  if (!o.silent_for) return;
+  for (auto& c : children) {
+    const double silent = c.exited ? 0 : o.silent_for(c.spec.name);
+    if (silent <= o.stall_timeout_s) continue;
+    kill(c.pid, SIGKILL);
+    waitpid(c.pid, &c.status, 0);
+    c.exited = true;
+    c.stalled = "stalled: no Health for " + std::to_string(static_cast<int>(silent)) + " s, killed";
+  }
 }
 
 void ReportRecovery(const LaunchOptions& o, std::optional<Recovery>* recovery) {
@@ -338,6 +358,7 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     if (o.on_tick) o.on_tick();
     ReportRecovery(o, &recovery);
     Reap(children);
+    KillStalled(children, o);
     if (g_interrupted) {
       StopAll(children);
       return {130, "", "interrupted: all processes stopped"};

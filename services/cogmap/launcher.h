@@ -21,7 +21,8 @@ struct ProcessSpec {
 // Built by BuildGraph (graph.h), the one description of the process graph.
 struct Graph {
   std::vector<ProcessSpec> processes;
-  int max_deaths = 3;  ///< config run.max_deaths
+  int max_deaths = 3;             ///< config run.max_deaths
+  double stall_timeout_s = 10.0;  ///< config run.stall_timeout
 };
 
 struct LaunchOptions {
@@ -37,6 +38,11 @@ struct LaunchOptions {
   std::string state_dir;
   int max_deaths = 3;
   std::function<std::uint64_t()> last_frame_done;  ///< progress, for the recovery message
+  // Seconds since a process last reported Health; one silent for stall_timeout_s is stalled
+  // (stopped, hung): it is killed, which counts as a death. on_restart: all started anew.
+  std::function<double(const std::string& name)> silent_for;
+  std::function<void()> on_restart;
+  double stall_timeout_s = 10.0;
 };
 
 // A request to replace a running region: stop it (it checkpoints), start `extra_args` appended

@@ -48,9 +48,20 @@ class RunMonitor {
       last_done_ = d.header().frame_seq();
     }
     msg::Health h;
-    while (health_->Take(&h, 0ms)) health_by_source_[h.header().source()] = h;
+    while (health_->Take(&h, 0ms)) {
+      health_by_source_[h.header().source()] = h;
+      seen_[h.header().source()] = std::chrono::steady_clock::now();
+    }
     bar_.Update(frames_done_);
   }
+  // Seconds since the last Health of `source` (published every second by its own thread);
+  // 0 before the first one.
+  double SilentFor(const std::string& source) const {
+    const auto it = seen_.find(source);
+    if (it == seen_.end()) return 0;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second).count();
+  }
+  void ForgetSeen() { seen_.clear(); }  // every process was started again
   void Finish() { bar_.Finish(); }
   std::uint64_t frames_done() const { return frames_done_; }
   std::uint64_t last_done() const { return last_done_; }
@@ -67,6 +78,7 @@ class RunMonitor {
   services::ProgressBar bar_;
   std::uint64_t frames_done_ = 0, last_done_ = 0;
   std::map<std::string, msg::Health> health_by_source_;
+  std::map<std::string, std::chrono::steady_clock::time_point> seen_;
 };
 
 // The monitor counts FrameDone as it arrives; a short run can finish before its reader has
@@ -186,6 +198,9 @@ int Run(const RunArgs& a) {
   o.state_dir = a.out + "/state";
   o.max_deaths = graph.max_deaths;
   o.last_frame_done = [&] { return monitor.last_done(); };
+  o.silent_for = [&](const std::string& name) { return monitor.SilentFor(name); };
+  o.on_restart = [&] { monitor.ForgetSeen(); };
+  o.stall_timeout_s = graph.stall_timeout_s;
   const LaunchResult r = Launch(graph, o);
   monitor.Tick();
   monitor.Finish();

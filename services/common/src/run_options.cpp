@@ -10,6 +10,7 @@ void ReadOptions(config::Reader& r, RunOptions* o) {
     r.Fail("checkpoint_every", "0 (no recovery) or at least 10 frames");
   }
   r.Get("max_deaths", &o->max_deaths, 1, 100);
+  r.Get("stall_timeout", &o->stall_timeout, 3.0, 3600.0);
 }
 
 }  // namespace cogmap::services
