@@ -41,6 +41,19 @@ loop_view_window: 5
 # 6 stays.
 loop_confirm_frames: 6
 loop_confirm_window: 4
+# ... unless the verified view puts the frame within loop_agree_m and loop_agree_yaw_rad of where
+# the map has it already: code, view and odometry then agree, so it closes (or re-attaches to
+# the old path, keeping its map pose) at once. Replayed with cogmap-expmap-replay on recorded
+# runs (revisit frames on a first-pass vertex | map ATE SE(3) | map t_err / VO t_err):
+#   synthetic 00 full res (4541 frames): off -> 71.5 % | 0.310 m | 1.153
+#     0.5 m -> 72.9 % | 0.298 m | 1.244 and 1 m -> 75.3 % | 0.304 m | 1.243 when the frame also
+#     moves to the measured pose; keeping its map pose: 1 m -> 75.3 % | 0.327 m | 1.184,
+#     2 m -> 75.9 % | 0.328 m | 1.187 (3, 4 m, yaw 0.02-0.1 rad and 3-6 confirmation frames: the
+#     same); all closures correct
+#   built-in city half res (3551): off -> 23.6 % | 1.027 m;  2 m -> 24.4 % | 1.020 m
+#   synthetic 06 (held out, 1101):  off -> 94.2 % | 0.589 m;  2 m -> the same
+loop_agree_m: 2.0
+loop_agree_yaw_rad: 0.05
 # The newest N vertices are never candidates (they share the current code by construction).
 # 30 vertices ≈ 90 m, well below the 300-frame revisit gap of the evaluation.
 loop_exclude_recent: 30

@@ -17,6 +17,8 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("loop_view_window", &o->loop_view_window, 0, 1000000);
   r.Get("loop_confirm_frames", &o->loop_confirm_frames, 1, 1000);
   r.Get("loop_confirm_window", &o->loop_confirm_window, 0, 1000000);
+  r.Get("loop_agree_m", &o->loop_agree_m, 0.0, 1000.0);
+  r.Get("loop_agree_yaw_rad", &o->loop_agree_yaw_rad, 0.0, M_PI);
   r.Get("loop_exclude_recent", &o->loop_exclude_recent, 0, 1000000);
   r.Get("follow_hops", &o->follow_hops, 0, 1000);
   r.Get("follow_overlap", &o->follow_overlap, 0.0, 1.0);
@@ -236,6 +238,18 @@ bool ExperienceMap::Confirmed(std::uint32_t vertex) {
   return streak_ >= options_.loop_confirm_frames;
 }
 
+bool ExperienceMap::AgreesWithMap(const ViewActivation& view, const PlanarViewMeasurement& measured,
+                                  const Pose2& pose) const {
+  // A verified view that puts the frame where the map already has it is no new hypothesis: the
+  // place code, the view and the odometry agree, so it need not wait for a streak of frames.
+  if (options_.loop_agree_m <= 0.0) return false;
+  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch checked ViewAgrees
+  const Pose2 there =
+      Compose(vertices_[home.vertex].pose, Compose(home.offset, Level(measured, home.tilt).pose));
+  return std::hypot(there.x - pose.x, there.y - pose.y) <= options_.loop_agree_m &&
+         std::fabs(WrapAngle(there.yaw - pose.yaw)) <= options_.loop_agree_yaw_rad;
+}
+
 bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const {
   // A re-activated view cell says "I have been here": where the map stood when that view was
   // new must be near the vertex the place code points to. Only a verified view measures where
@@ -305,7 +319,8 @@ void ExperienceMap::MoveComponent(const std::vector<std::uint32_t>& component,
 }
 
 bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
-                              const PlanarViewMeasurement& measured, FrameResult* result) {
+                              const PlanarViewMeasurement& measured, bool keep_pose,
+                              FrameResult* result) {
   const ViewHome& home = view_home_.at(view.view_id);  // FindMatch checked ViewAgrees
   if (home.vertex == current_) return false;
   // The link goes to the vertex the measurement refers to (the view's home H, near the code's
@@ -337,6 +352,16 @@ bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
     result->loop = e;
   } else {
     result->relocalised = true;
+    if (keep_pose) {
+      // Where the map has the frame already agrees with the measurement: moving it there would
+      // only add the measurement's noise to the frame's path.
+      const Pose2 pose = Compose(vertices_[current_].pose, offset_);
+      const double z = vertices_[current_].z + offset_dz_;
+      current_ = home.vertex;
+      offset_ = Between(vertices_[current_].pose, pose);
+      offset_dz_ = z - vertices_[current_].z;
+      return true;
+    }
   }
   current_ = home.vertex;
   offset_ = T_H_cur;  // where the measurement puts the frame: no snap onto the vertex
@@ -366,9 +391,12 @@ void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
     streak_ = 0;
     streak_vertex_ = kNoVertex;
   }
-  if (m.vertex != kNoVertex && Confirmed(m.vertex) && m.vertex != current_ &&
-      CloseLoop(m, view, measured, r)) {
-    return;
+  if (m.vertex != kNoVertex) {
+    const bool confirmed = Confirmed(m.vertex);  // keeps the streak going either way
+    const bool agrees = !confirmed && AgreesWithMap(view, measured, pose);
+    if ((confirmed || agrees) && m.vertex != current_ && CloseLoop(m, view, measured, agrees, r)) {
+      return;
+    }
   }
   const Vertex& cur = vertices_[current_];
   const bool far = std::hypot(offset_.x, offset_.y) > options_.vertex_distance_m ||

@@ -493,6 +493,42 @@ TEST(ExperienceMap, NewSessionOnAHillsideIsLevelledIntoTheStoredMap) {
   EXPECT_LT(worst_tilt_deg, 0.5);
 }
 
+// First frame of the second lap that stands on a first-lap vertex (exact odometry, so the map
+// already has the frame where the view measures it).
+std::size_t FirstFrameBackOnTheFirstLap(const ExpMapOptions& o) {
+  SyntheticRouteOptions ro;
+  // Streets along the middle of the code cells (4 m), so both laps see the same cells.
+  ro.waypoints = {{102, 2}, {102, 62}, {2, 62}, {2, 2}, {102, 2}, {102, 62}};
+  ro.scale_error = 0.0;
+  ro.yaw_bias_per_m = 0.0;
+  ro.yaw_noise = 0.0;
+  const SyntheticRoute route = MakeSyntheticRoute(ro);
+  ExperienceMap map(o);
+  std::uint64_t first_view_frame = 0;  // the first frame whose view re-activates
+  for (std::size_t i = 0; i < route.gt.size(); ++i) {
+    const FrameResult r = map.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
+    if (i < 300) continue;
+    if (first_view_frame == 0 && route.views[i].verified &&
+        route.views[i].view_frame_seq + 300 < i) {
+      first_view_frame = i;
+    }
+    if (map.vertices()[r.vertex].frame_seq + 300 < i) return i - first_view_frame;
+  }
+  return route.gt.size();
+}
+
+TEST(ExperienceMap, AMatchWhereTheMapAlreadyIsClosesWithoutAStreak) {
+  ExpMapOptions o;
+  o.loop_confirm_frames = 6;
+  // A new closure waits for six consecutive agreeing frames (27 here: the corner before the
+  // old street breaks the first streak) ...
+  EXPECT_GE(FirstFrameBackOnTheFirstLap(o), 5u);
+  // ... unless the measurement puts the frame where the map has it already.
+  o.loop_agree_m = 2.0;
+  o.loop_agree_yaw_rad = 0.05;
+  EXPECT_EQ(FirstFrameBackOnTheFirstLap(o), 0u);
+}
+
 // Second lap of a block whose views are recognised only along the first 20 m of its second
 // side (the camera sees something else later): returns, for each second-lap frame, whether it
 // stands on a first-lap vertex within 6 m of its true position, and counts the wrong ones.

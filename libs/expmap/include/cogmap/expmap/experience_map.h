@@ -65,6 +65,9 @@ struct ExpMapOptions {
   int loop_confirm_frames = 1;       ///< consecutive frames whose matches agree (within
                                      ///< loop_confirm_window vertices) before a closure
   int loop_confirm_window = 4;       ///< vertices between consecutive frames' matches
+  double loop_agree_m = 0.0;         ///< a match whose measured pose lies within this of the
+                                     ///< frame's map pose closes at once (0 = off) ...
+  double loop_agree_yaw_rad = 0.02;  ///< ... and within this in heading
   int loop_exclude_recent = 30;      ///< the newest N vertices are never loop candidates
   int follow_hops = 0;               ///< follow a known path: a frame leaving its vertex
                                      ///< moves onto a vertex up to this many links away
@@ -224,11 +227,15 @@ class ExperienceMap {
   // ExpMapOptions::follow_hops), or kNoVertex.
   std::uint32_t FollowKnownPath(const Pose2& pose, const PlaceCode& code) const;
   bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
+  // The verified view measures the frame within loop_agree_m / loop_agree_yaw_rad of `pose`.
+  bool AgreesWithMap(const ViewActivation& view, const PlanarViewMeasurement& measured,
+                     const Pose2& pose) const;
   bool Confirmed(std::uint32_t vertex);
   // A confirmed match: links the current vertex to the view's home with the measured transform
-  // and moves the frame there. False (nothing done) when the home is the current vertex.
+  // and moves the frame there (or, with keep_pose, onto the home where it stands, when the two
+  // are already linked). False (nothing done) when the home is the current vertex.
   bool CloseLoop(const Match& m, const ViewActivation& view, const PlanarViewMeasurement& measured,
-                 FrameResult* result);
+                 bool keep_pose, FrameResult* result);
   // One frame after the first: closure, following, new vertex or staying.
   void Advance(const PlaceCode& code, const ViewActivation& view,
                const PlanarViewMeasurement& measured, FrameResult* r);
