@@ -155,6 +155,34 @@ void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {
   }
 }
 
+// What a run leaves in --out. An earlier run's are removed first, so that a run that fails
+// leaves nothing of another beside its own files; nothing else in the folder is touched.
+constexpr const char* kRunOutputs[] = {"trace.csv",    "codes.csv", "loops.csv",   "map_poses.txt",
+                                       "vo_poses.txt", "map.pb",    "health.json", "run_info.json",
+                                       "metrics.json", "report",    "state",       "logs",
+                                       "control"};
+// Free space a run needs before it starts: the regions' checkpoints (two recovery ones and the
+// last, dg's 30 MB each with the default config) and map.pb.
+constexpr std::uintmax_t kMinFreeBytes = 256ull << 20;
+
+// Empties --out of an earlier run's files and checks that it can be written; "" or the error.
+std::string PrepareOut(const std::string& out) {
+  try {
+    fs::create_directories(out);
+    for (const char* name : kRunOutputs) fs::remove_all(fs::path(out) / name);
+    fs::create_directories(out + "/logs");
+    fs::create_directories(out + "/state");
+    const fs::space_info space = fs::space(out);
+    if (space.available < kMinFreeBytes) {
+      return out + " has " + std::to_string(space.available >> 20) + " MB free, a run needs " +
+             std::to_string(kMinFreeBytes >> 20) + " MB (checkpoints and map.pb)";
+    }
+  } catch (const fs::filesystem_error& e) {
+    return "cannot write to " + out + ": " + e.code().message();
+  }
+  return "";
+}
+
 }  // namespace
 
 int Run(const RunArgs& a) {
@@ -177,8 +205,6 @@ int Run(const RunArgs& a) {
               << (config.empty() ? "config/default.yaml" : config) << "\n";
     return 2;
   }
-  fs::create_directories(a.out + "/logs");
-  fs::create_directories(a.out + "/state");
   Graph graph;
   try {
     graph = BuildGraph(a, config);
@@ -187,6 +213,10 @@ int Run(const RunArgs& a) {
     return 2;
   }
   if (MissingExecutables(graph) || !CheckConfigs(graph) || DomainInUse(a.domain, graph)) return 2;
+  if (const std::string err = PrepareOut(a.out); !err.empty()) {
+    std::cerr << "cogmap run: --out: " << err << "\n";
+    return 2;
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   RunMonitor monitor(a.domain, total);
