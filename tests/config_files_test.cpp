@@ -2,6 +2,7 @@
 // each key its options parser reads (none is left to an in-code default that could drift from
 // what the file documents), and config/default.yaml's section is that file
 // (scripts/make_default_config.sh). One test per region.
+#include <cogmap/bvc/boundary.h>
 #include <cogmap/config/reader.h>
 #include <cogmap/dg/options.h>
 #include <cogmap/expmap/experience_map.h>
@@ -55,6 +56,7 @@ TEST(ConfigFiles, Hd) { ExpectEveryOptionSet<hd::HdOptions>("hd"); }
 TEST(ConfigFiles, Grid) { ExpectEveryOptionSet<grid::GridOptions>("grid"); }
 TEST(ConfigFiles, Dg) { ExpectEveryOptionSet<dg::DgOptions>("dg"); }
 TEST(ConfigFiles, ExpMap) { ExpectEveryOptionSet<expmap::ExpMapOptions>("expmap"); }
+TEST(ConfigFiles, Bvc) { ExpectEveryOptionSet<bvc::BvcOptions>("bvc"); }
 TEST(ConfigFiles, Run) { ExpectEveryOptionSet<services::RunOptions>("run"); }
 // synth is the dataset renderer's, not a region of the running system: not in default.yaml.
 TEST(ConfigFiles, Synth) { ExpectEveryOptionSet<synth::SynthOptions>("synth", false); }

@@ -153,8 +153,9 @@ T ParseFile(const std::string& path) {
 // Parses the section `section` of a whole-system config file; other top-level sections are
 // left to their own parsers (but must be known region names: see KnownSections()).
 inline const std::vector<std::string>& KnownSections() {
-  static const std::vector<std::string> kSections{
-      "player", "vo", "oracle", "localview", "hd", "grid", "dg", "expmap", "synth", "viz", "run"};
+  static const std::vector<std::string> kSections{"player", "vo",   "oracle", "localview",
+                                                  "hd",     "grid", "dg",     "expmap",
+                                                  "synth",  "viz",  "run",    "bvc"};
   return kSections;
 }
 template <typename T>

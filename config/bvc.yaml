@@ -1,0 +1,44 @@
+# Boundary vector cells (cogmap::bvc::BvcOptions, libs/bvc). Every option is listed.
+# Evidence: build/tests/bvc_test (synthetic street driven out and back on the other side of the
+# road, 7 m apart) and build/bin/bench_bvc (one core; synthetic 00 full res frame 1400).
+depth:
+  downscale: 3             # StereoBM at 1/3 size: 3.0 ms CPU per 1241x376 pair (bench_bvc
+                           # BM_BoundaryPoints/3/48); 1/2 size costs 6.8 ms, over the 5 ms bar
+  num_disparities: 48      # at 1/3 size: depth >= 3.2 m (fx/3 * b / 48)
+  block_size: 11
+  pixel_step: 2            # every 2nd disparity pixel: ~2300 boundary points per frame
+  min_depth_m: 3.0
+  max_depth_m: 30.0        # depth error grows as z^2; at 1/3 size 1 px is ~7 m at 30 m
+  camera_height_m: 1.65    # KITTI rig (the synthetic renderer uses the same)
+  min_height_m: 0.5        # above the ground plane: kerbs and road texture stay out
+  max_height_m: 4.0
+map:
+  cell_m: 0.25             # one boundary point per 25 cm cell
+  trail_m: 40.0            # what was seen over the last 40 m of travel stays in the map
+  radius_m: 30.0           # a code's local map: cells within 30 m of the agent
+code:
+  n_directions: 60         # 6-degree allocentric direction bins
+  n_distances: 12          # preferred distances 2 .. 30 m, geometric
+  d_min_m: 2.0
+  d_max_m: 30.0
+  sigma0_m: 0.4            # distance tuning width sigma0 (1 + d / beta) (Hartley et al. 2000)
+  beta_m: 8.0
+  sigma_dir_rad: 0.1
+match:
+  store_every_m: 3.0       # one code per 3 m of travel, as the map's vertices
+  exclude_recent_m: 80.0   # the last 80 m of travel are not a revisit
+  max_vo_distance_m: 25.0  # candidates within 25 m by VO: the key alone does not find the
+                           # street driven on its other side (bvc_test: 0 of 59 returns had the
+                           # outbound place among 30 key-nearest, all were return-pass places)
+  candidates: 3            # key-nearest candidates registered (~10 ms CPU each, bench_bvc)
+  max_heading_error_rad: 0.35
+  min_code_similarity: 0.0 # off: 7 m sideways the true place's code cosine is ~0.2 (bvc_test)
+  min_points: 150
+  search_xy_m: 10.0        # the opposite pass of synthetic 00 is 6.8-9.9 m from the first
+  search_step_m: 1.0
+  search_yaw_rad: 0.2      # around the allocentric prior (the maps share the HD's heading)
+  search_yaw_step_rad: 0.04
+  inlier_m: 0.5
+  min_fitness: 0.55        # bvc_test street: true matches 0.86-0.97
+  min_margin: 0.1          # a pose 2 m away must fit clearly worse (corridor test refuses)
+  ambiguity_m: 2.0

@@ -1,0 +1,125 @@
+#pragma once
+// Boundary vector cells (O'Keefe & Burgess 1996; Hartley et al. 2000; Barry et al. 2006): cells
+// that fire for a boundary at a preferred distance in a preferred allocentric direction. Here the
+// boundaries are the stereo points above the ground plane (facades, trees, poles, parked cars),
+// accumulated with the odometry into a local 2-D map around the agent, so that what was seen
+// ahead is still known when it is beside or behind. Driven the other way along the same street,
+// the map holds the same boundaries in the same world directions (Bicanski & Burgess 2018), which
+// a forward camera's view does not.
+//
+// Planar frames are those of cogmap/core/planar.h (x forward at frame 0, y left, yaw CCW).
+// "Allocentric" axes are the world's, rotated by the heading correction (HD heading minus VO
+// yaw), centred on the agent.
+#include <cogmap/config/reader.h>
+#include <cogmap/core/planar.h>
+#include <cogmap/io/kitti.h>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace cogmap::bvc {
+
+struct DepthOptions {
+  int downscale = 3;              ///< images shrunk by this factor before block matching
+  int num_disparities = 48;       ///< StereoBM search range at the reduced size (multiple of 16)
+  int block_size = 11;            ///< StereoBM window (odd)
+  int pixel_step = 2;             ///< every Nth disparity pixel (at the reduced size) is a point
+  double min_depth_m = 3.0;       ///< nearer points are dropped (car bonnet, wrong matches)
+  double max_depth_m = 30.0;      ///< farther depth is too coarse at the reduced size
+  double camera_height_m = 1.65;  ///< ground plane: this far below the camera (KITTI rig)
+  double min_height_m = 0.5;      ///< points at least this high above the ground are boundary
+  double max_height_m = 4.0;      ///< ... and at most this high
+};
+
+struct MapOptions {
+  double cell_m = 0.25;    ///< 2-D cell of the boundary map (one point per cell)
+  double trail_m = 40.0;   ///< cells last seen more than this far back along the path are gone
+  double radius_m = 30.0;  ///< the local map of a code: cells within this distance
+};
+
+struct CodeOptions {
+  int n_directions = 60;  ///< allocentric direction bins (6 degrees each)
+  int n_distances = 12;   ///< preferred distances, geometric from d_min_m to d_max_m
+  double d_min_m = 2.0;
+  double d_max_m = 30.0;
+  double sigma0_m = 0.4;       ///< distance tuning width at d = 0 ...
+  double beta_m = 8.0;         ///< ... growing as sigma0 (1 + d / beta) (Hartley et al. 2000)
+  double sigma_dir_rad = 0.1;  ///< direction tuning width
+};
+
+struct MatchOptions {
+  double store_every_m = 3.0;       ///< a code is stored every this much travel
+  double exclude_recent_m = 80.0;   ///< codes stored within this much travel are not candidates
+  double max_vo_distance_m = 25.0;  ///< candidates lie this near by VO (0: any stored place)
+  int candidates = 3;               ///< nearest rotation-invariant keys that are registered
+  /// Codes are allocentric: two of one place differ by the heading's error only. A street looks
+  /// much the same turned by 180 degrees, so the shift search stays within this.
+  double max_heading_error_rad = 0.35;
+  double min_code_similarity = 0.0;  ///< best-shift cosine of the codes before registration
+  int min_points = 150;              ///< both local maps need this many cells
+  double search_xy_m = 10.0;         ///< translation searched (the other side of the road)
+  double search_step_m = 1.0;        ///< coarse translation step (and its tolerance)
+  double search_yaw_rad = 0.2;       ///< yaw searched around the allocentric prior (0)
+  double search_yaw_step_rad = 0.04;
+  double inlier_m = 0.5;      ///< a registered cell is an inlier this near a stored one
+  double min_fitness = 0.55;  ///< inlier share of the current map, to accept a match
+  double min_margin = 0.1;    ///< the fitness must beat any pose farther than
+  double ambiguity_m = 2.0;   ///< this from the best by this margin (no corridor aliasing)
+};
+
+struct BvcOptions {
+  DepthOptions depth;
+  MapOptions map;
+  CodeOptions code;
+  MatchOptions match;
+};
+void ReadOptions(config::Reader& r, DepthOptions* o);
+void ReadOptions(config::Reader& r, MapOptions* o);
+void ReadOptions(config::Reader& r, CodeOptions* o);
+void ReadOptions(config::Reader& r, MatchOptions* o);
+void ReadOptions(config::Reader& r, BvcOptions* o);
+
+using Points2 = std::vector<Eigen::Vector2f>;
+
+// Stereo points above the ground plane, in the planar frame of the camera (x forward, y left),
+// one per pixel_step at the reduced size. Images are CV_8UC1 of the calibration's size.
+Points2 BoundaryPoints(const cv::Mat& left, const cv::Mat& right, const io::StereoCalib& calib,
+                       const DepthOptions& o);
+
+// The BVC population of a local map: rates[dir * n_distances + dist], unit L2 norm (all zero for
+// an empty map). Points are allocentric, relative to the agent.
+class BvcEncoder {
+ public:
+  explicit BvcEncoder(const CodeOptions& o);
+  std::vector<float> Encode(const Points2& points) const;
+  // Rotation-invariant key: each distance's summed rate over all directions, unit norm.
+  std::vector<float> Key(const std::vector<float>& code) const;
+  // The best circular direction shift s, |s| <= max_shift (code(dir) of `a` ~ code(dir - s) of
+  // `b`, i.e. `a` is `b` rotated by s bins) and its cosine similarity.
+  std::pair<int, double> BestShift(const std::vector<float>& a, const std::vector<float>& b,
+                                   int max_shift) const;
+  const CodeOptions& options() const { return o_; }
+  double bin_rad() const;
+  double PreferredDistance(int j) const { return distances_[j]; }
+
+ private:
+  CodeOptions o_;
+  std::vector<double> distances_;
+};
+
+// 2-D registration of a local map to a stored one: a correlative search on the stored map's
+// distance field (Olson 2009), then Gauss-Newton on it.
+struct Registration {
+  bool ok = false;
+  double x = 0.0, y = 0.0, yaw = 0.0;  ///< stored = R(yaw) current + (x, y)
+  double fitness = 0.0;                ///< inlier share of the current points
+  double rms_m = 0.0;                  ///< of the inliers' distances
+  double margin = 0.0;                 ///< fitness minus the best farther than ambiguity_m
+};
+Registration Register(const Points2& current, const Points2& stored, double yaw0,
+                      const MatchOptions& o, double radius_m);
+
+}  // namespace cogmap::bvc

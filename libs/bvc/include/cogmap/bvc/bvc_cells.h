@@ -1,0 +1,88 @@
+#pragma once
+// The BVC region's model: per frame, the stereo boundary points join the local boundary map
+// (placed with the integrated VO); every store_every_m of travel the map is encoded as a BVC
+// population and stored, keyed by the frame. A stored frame is also a query: the stored codes
+// nearest by the rotation-invariant key are registered to the current local map, and the best
+// registration that passes the fitness and ambiguity checks is a measured place recognition.
+// Nothing flows back from the map: the experience map finds the vertex from the frame.
+#include <cogmap/bvc/boundary.h>
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace cogmap::bvc {
+
+struct BvcActivation {
+  std::uint64_t frame_seq = 0;
+  std::int64_t t_ns = 0;
+  bool stored = false;                ///< a code was stored on this frame
+  bool matched = false;               ///< a stored code was recognised and registered
+  std::uint64_t match_frame_seq = 0;  ///< the frame whose code matched
+  /// This frame's planar pose in the planar frame of match_frame_seq (x forward, y left).
+  Pose2 pose;
+  double dz = 0.0;       ///< height gain from the matched frame (VO; BVC do not measure it)
+  double fitness = 0.0;  ///< inlier share of the registration
+  double rms_m = 0.0;
+  double margin = 0.0;
+  double key_distance = 0.0;   ///< of the matched candidate
+  double similarity = 0.0;     ///< best-shift cosine of the codes
+  std::uint32_t n_points = 0;  ///< cells of the current local map
+  int n_directions = 0, n_distances = 0;
+  std::vector<float> code;  ///< the population ([dir][dist]); empty unless stored
+};
+
+// A stored code and the local map it was made from.
+struct StoredPlace {
+  std::uint64_t frame_seq = 0;
+  double path_m = 0.0;      ///< travel when stored
+  double heading = 0.0;     ///< allocentric heading of the agent, rad
+  double x = 0.0, y = 0.0;  ///< VO planar position, m
+  double z = 0.0;           ///< VO height, m
+  std::vector<float> code, key;
+  Points2 points;  ///< allocentric, relative to the agent
+};
+
+class BvcCells {
+ public:
+  explicit BvcCells(const BvcOptions& o);
+  // One frame: its boundary points (BoundaryPoints), the integrated VO camera pose and the
+  // allocentric heading (HD). Deterministic.
+  BvcActivation Step(std::uint64_t frame_seq, std::int64_t t_ns, const Points2& points,
+                     const Eigen::Isometry3d& T_w_c, double heading);
+  // The local map now: allocentric cells within radius_m, relative to the agent.
+  Points2 LocalMap() const;
+  const std::vector<StoredPlace>& places() const { return places_; }
+  const BvcEncoder& encoder() const { return encoder_; }
+
+  // For a later run in a stored map (--load-map): keeps the stored places, forgets the boundary
+  // map and the odometry (the new session's world frame is another one).
+  void BeginSession();
+
+  std::string SerializeState() const;
+  // Throws std::runtime_error on corrupt input, leaving the model unchanged.
+  void DeserializeState(const std::string& bytes);
+
+ private:
+  struct Cell {
+    float x = 0.0f, y = 0.0f;  ///< world planar position of the last point in it
+    double seen_m = 0.0;       ///< path length when last seen
+  };
+  void AddPoints(const Points2& points, const Pose2& pose);
+  void Forget();
+  void Match(const StoredPlace& query, BvcActivation* a) const;
+
+  BvcOptions o_;
+  BvcEncoder encoder_;
+  std::unordered_map<std::int64_t, Cell> cells_;  ///< key: packed cell indices
+  std::vector<StoredPlace> places_;
+  Pose2 pose_;                   ///< VO planar pose of the last frame
+  double heading_offset_ = 0.0;  ///< allocentric heading minus VO yaw, last frame
+  double path_m_ = 0.0;
+  double last_store_m_ = -1e9;
+  bool started_ = false;
+};
+
+}  // namespace cogmap::bvc

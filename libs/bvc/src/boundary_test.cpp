@@ -1,0 +1,116 @@
+#include <cogmap/bvc/boundary.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "synthetic_street.h"
+
+namespace cogmap::bvc {
+namespace {
+
+Points2 Rotate(const Points2& pts, double yaw, double tx = 0.0, double ty = 0.0) {
+  Points2 out;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  for (const auto& p : pts) {
+    out.emplace_back(static_cast<float>(c * p.x() - s * p.y() + tx),
+                     static_cast<float>(s * p.x() + c * p.y() + ty));
+  }
+  return out;
+}
+
+// The street around x = 100, relative to an agent standing there.
+Points2 LocalStreet(unsigned seed) {
+  Points2 local;
+  for (const auto& p : testing::SyntheticStreet(200.0, seed)) {
+    if (std::hypot(p.x() - 100.0, p.y()) < 28.0) local.emplace_back(p.x() - 100.0f, p.y());
+  }
+  return local;
+}
+
+TEST(BvcEncoder, TurningTheWorldByWholeBinsShiftsTheCodeAndKeepsTheKey) {
+  const BvcEncoder enc{CodeOptions{}};
+  const Points2 local = LocalStreet(1);
+  const auto code = enc.Encode(local);
+  for (const int k : {1, 7, 29, 59}) {
+    const auto turned = enc.Encode(Rotate(local, k * enc.bin_rad()));
+    const int nd = enc.options().n_directions, nr = enc.options().n_distances;
+    double max_diff = 0.0;
+    for (int i = 0; i < nd; ++i) {
+      for (int j = 0; j < nr; ++j) {
+        max_diff = std::max<double>(
+            max_diff, std::fabs(turned[i * nr + j] - code[((i - k + nd) % nd) * nr + j]));
+      }
+    }
+    EXPECT_LT(max_diff, 1e-4) << k;
+    const auto key = enc.Key(code), turned_key = enc.Key(turned);
+    for (std::size_t j = 0; j < key.size(); ++j) EXPECT_NEAR(key[j], turned_key[j], 1e-4);
+    const auto [shift, sim] = enc.BestShift(turned, code, 60);
+    EXPECT_EQ(k <= 30 ? k : k - 60, shift);
+    EXPECT_GT(sim, 0.999);
+  }
+}
+
+TEST(BvcEncoder, ACellPrefersADistanceAndAnAllocentricDirection) {
+  CodeOptions o;
+  const BvcEncoder enc{o};
+  // A single boundary point 5 m away at 90 degrees: the strongest cell is the one at the
+  // nearest preferred distance in the direction bin of 90 degrees.
+  const auto code = enc.Encode({Eigen::Vector2f(0.0f, 5.0f)});
+  const auto best = std::max_element(code.begin(), code.end()) - code.begin();
+  EXPECT_EQ(best / o.n_distances, o.n_directions / 4);
+  int nearest = 0;
+  for (int j = 0; j < o.n_distances; ++j) {
+    if (std::fabs(enc.PreferredDistance(j) - 5.0) < std::fabs(enc.PreferredDistance(nearest) - 5.0))
+      nearest = j;
+  }
+  EXPECT_EQ(best % o.n_distances, nearest);
+}
+
+TEST(Register, RecoversAKnownTransformOfAStreet) {
+  const Points2 stored = LocalStreet(2);
+  MatchOptions o;
+  o.search_xy_m = 10.0;
+  for (const auto& [x, y, yaw] :
+       {std::array<double, 3>{1.3, -0.7, 0.05}, std::array<double, 3>{-7.6, 3.1, -0.08},
+        std::array<double, 3>{0.2, 8.4, 3.1}}) {
+    // current = T^-1 stored, so that stored = R(yaw) current + t.
+    const Points2 current = Rotate(Rotate(stored, 0.0, -x, -y), -yaw);
+    // The initial yaw is off by 4 degrees (a code shift is only good to a bin).
+    const Registration r = Register(current, stored, yaw + 0.07, o, 28.0);
+    EXPECT_TRUE(r.ok) << x << " " << y;
+    EXPECT_NEAR(r.x, x, 0.05);
+    EXPECT_NEAR(r.y, y, 0.05);
+    EXPECT_NEAR(WrapAngle(r.yaw - yaw), 0.0, 0.005);
+    EXPECT_GT(r.fitness, 0.9);
+  }
+}
+
+TEST(Register, RefusesACorridorThatFitsAnywhereAlongIt) {
+  Points2 corridor;
+  for (double x = -30.0; x <= 30.0; x += 0.2) {
+    corridor.emplace_back(x, 8.0);
+    corridor.emplace_back(x, -8.0);
+  }
+  const Registration r =
+      Register(Rotate(corridor, 0.0, 2.0, 0.0), corridor, 0.0, MatchOptions{}, 30.0);
+  EXPECT_GT(r.fitness, 0.6);  // it fits well ...
+  EXPECT_FALSE(r.ok);         // ... but as well a few metres further: no measurement
+}
+
+TEST(BvcOptions, ReadsEverySectionAndRejectsInconsistentValues) {
+  const auto o = config::ParseString<BvcOptions>(
+      "depth: {downscale: 3}\nmap: {trail_m: 50}\ncode: {n_directions: 36}\n"
+      "match: {min_fitness: 0.7}\n");
+  EXPECT_EQ(o.depth.downscale, 3);
+  EXPECT_EQ(o.map.trail_m, 50.0);
+  EXPECT_EQ(o.code.n_directions, 36);
+  EXPECT_EQ(o.match.min_fitness, 0.7);
+  EXPECT_THROW(config::ParseString<BvcOptions>("depth: {num_disparities: 40}"),
+               config::ConfigError);
+  EXPECT_THROW(config::ParseString<BvcOptions>("code: {d_min_m: 5, d_max_m: 4}"),
+               config::ConfigError);
+  EXPECT_THROW(config::ParseString<BvcOptions>("match: {unknown: 1}"), config::ConfigError);
+}
+
+}  // namespace
+}  // namespace cogmap::bvc

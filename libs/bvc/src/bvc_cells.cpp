@@ -1,0 +1,241 @@
+#include <cogmap/bvc/bvc_cells.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "proto/bvc.pb.h"  // generated (build tree)
+
+namespace cogmap::bvc {
+namespace {
+
+std::int64_t CellKey(double x, double y, double cell) {
+  const auto ix = static_cast<std::int64_t>(std::floor(x / cell));
+  const auto iy = static_cast<std::int64_t>(std::floor(y / cell));
+  return (ix << 32) ^ (iy & 0xffffffffLL);
+}
+
+double KeyDistance(const std::vector<float>& a, const std::vector<float>& b) {
+  double s = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(s);
+}
+
+}  // namespace
+
+BvcCells::BvcCells(const BvcOptions& o) : o_(o), encoder_(o.code) {
+  if (o.map.radius_m > o.map.trail_m + o.depth.max_depth_m) {
+    throw std::invalid_argument("bvc.map.radius_m exceeds what the trail can have seen");
+  }
+}
+
+void BvcCells::AddPoints(const Points2& points, const Pose2& pose) {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  for (const auto& p : points) {
+    const double x = pose.x + c * p.x() - s * p.y();
+    const double y = pose.y + s * p.x() + c * p.y();
+    cells_[CellKey(x, y, o_.map.cell_m)] = {static_cast<float>(x), static_cast<float>(y), path_m_};
+  }
+}
+
+void BvcCells::Forget() {
+  for (auto it = cells_.begin(); it != cells_.end();) {
+    it = it->second.seen_m < path_m_ - o_.map.trail_m ? cells_.erase(it) : std::next(it);
+  }
+}
+
+Points2 BvcCells::LocalMap() const {
+  // Sorted by cell so that the order (which the registration subsamples) does not depend on the
+  // hash table's history: a restored model gives the same points.
+  std::vector<std::pair<std::int64_t, Eigen::Vector2f>> near;
+  const double c = std::cos(heading_offset_), s = std::sin(heading_offset_);
+  const double r2 = o_.map.radius_m * o_.map.radius_m;
+  for (const auto& [key, cell] : cells_) {
+    const double dx = cell.x - pose_.x, dy = cell.y - pose_.y;
+    if (dx * dx + dy * dy > r2) continue;
+    near.emplace_back(key, Eigen::Vector2f(static_cast<float>(c * dx - s * dy),
+                                           static_cast<float>(s * dx + c * dy)));
+  }
+  std::sort(near.begin(), near.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  Points2 out;
+  out.reserve(near.size());
+  for (const auto& n : near) out.push_back(n.second);
+  return out;
+}
+
+void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
+  std::vector<std::pair<double, std::size_t>> ranked;
+  for (std::size_t k = 0; k < places_.size(); ++k) {
+    const StoredPlace& p = places_[k];
+    if (p.path_m > query.path_m - o_.match.exclude_recent_m) break;  // stored in order
+    // The key alone does not find a street driven on its other side: a few metres sideways
+    // change every distance (measured on the synthetic street, bvc_test). VO says which
+    // stored places can be near; the key orders them.
+    if (o_.match.max_vo_distance_m > 0.0 &&
+        std::hypot(p.x - query.x, p.y - query.y) > o_.match.max_vo_distance_m) {
+      continue;
+    }
+    ranked.emplace_back(KeyDistance(query.key, places_[k].key), k);
+  }
+  const std::size_t n = std::min<std::size_t>(ranked.size(), o_.match.candidates);
+  std::partial_sort(ranked.begin(), ranked.begin() + n, ranked.end());
+  Registration best;
+  for (std::size_t r = 0; r < n; ++r) {
+    const StoredPlace& cand = places_[ranked[r].second];
+    if (static_cast<int>(cand.points.size()) < o_.match.min_points) continue;
+    const double sim =
+        encoder_
+            .BestShift(
+                query.code, cand.code,
+                static_cast<int>(std::ceil(o_.match.max_heading_error_rad / encoder_.bin_rad())))
+            .second;
+    if (sim < o_.match.min_code_similarity) continue;
+    // The maps are allocentric, so the registration starts from the same heading; the code's
+    // best shift is not used as the start: a few metres sideways it is often a bin or more off
+    // (bvc_test's street).
+    const Registration reg = Register(query.points, cand.points, 0.0, o_.match, o_.map.radius_m);
+    if (!reg.ok || (best.ok && reg.fitness <= best.fitness)) continue;
+    best = reg;
+    // The agent stands at (x, y) of the stored map (allocentric axes there) with heading
+    // query.heading + yaw; in the stored frame's planar frame:
+    const double c = std::cos(cand.heading), s = std::sin(cand.heading);
+    a->matched = true;
+    a->match_frame_seq = cand.frame_seq;
+    a->pose = {c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
+               WrapAngle(query.heading + reg.yaw - cand.heading)};
+    a->dz = query.z - cand.z;
+    a->fitness = reg.fitness;
+    a->rms_m = reg.rms_m;
+    a->margin = reg.margin;
+    a->key_distance = ranked[r].first;
+    a->similarity = sim;
+  }
+}
+
+BvcActivation BvcCells::Step(std::uint64_t frame_seq, std::int64_t t_ns, const Points2& points,
+                             const Eigen::Isometry3d& T_w_c, double heading) {
+  const Pose2 pose = PlanarFromCamera(T_w_c);
+  if (started_) path_m_ += std::hypot(pose.x - pose_.x, pose.y - pose_.y);
+  started_ = true;
+  pose_ = pose;
+  heading_offset_ = WrapAngle(heading - pose.yaw);
+  AddPoints(points, pose);
+  BvcActivation a;
+  a.frame_seq = frame_seq;
+  a.t_ns = t_ns;
+  a.n_directions = o_.code.n_directions;
+  a.n_distances = o_.code.n_distances;
+  if (path_m_ - last_store_m_ < o_.match.store_every_m) return a;
+  Forget();
+  StoredPlace q;
+  q.frame_seq = frame_seq;
+  q.path_m = path_m_;
+  q.heading = heading;
+  q.z = -T_w_c.translation().y();
+  q.x = pose.x;
+  q.y = pose.y;
+  q.points = LocalMap();
+  a.n_points = static_cast<std::uint32_t>(q.points.size());
+  if (static_cast<int>(q.points.size()) < o_.match.min_points) return a;  // retry next frame
+  q.code = encoder_.Encode(q.points);
+  q.key = encoder_.Key(q.code);
+  Match(q, &a);
+  a.stored = true;
+  a.code = q.code;
+  places_.push_back(std::move(q));
+  last_store_m_ = path_m_;
+  return a;
+}
+
+void BvcCells::BeginSession() {
+  cells_.clear();
+  started_ = false;
+  // Travel keeps counting, so every stored place is older than exclude_recent_m.
+  path_m_ = places_.empty() ? path_m_
+                            : std::max(path_m_, places_.back().path_m) + o_.match.exclude_recent_m;
+  last_store_m_ = -1e9;
+}
+
+std::string BvcCells::SerializeState() const {
+  pb::BvcState m;
+  m.set_format_version(1);
+  std::vector<std::int64_t> keys;
+  for (const auto& kv : cells_) keys.push_back(kv.first);
+  std::sort(keys.begin(), keys.end());
+  for (const std::int64_t k : keys) {
+    const Cell& c = cells_.at(k);
+    m.add_cell_keys(k);
+    m.add_cell_xy(c.x);
+    m.add_cell_xy(c.y);
+    m.add_cell_seen_m(c.seen_m);
+  }
+  for (const StoredPlace& p : places_) {
+    pb::Place* q = m.add_places();
+    q->set_frame_seq(p.frame_seq);
+    q->set_path_m(p.path_m);
+    q->set_heading(p.heading);
+    q->set_x(p.x);
+    q->set_y(p.y);
+    q->set_z(p.z);
+    *q->mutable_code() = {p.code.begin(), p.code.end()};
+    *q->mutable_key() = {p.key.begin(), p.key.end()};
+    for (const auto& pt : p.points) {
+      q->add_points(pt.x());
+      q->add_points(pt.y());
+    }
+  }
+  m.set_x(pose_.x);
+  m.set_y(pose_.y);
+  m.set_yaw(pose_.yaw);
+  m.set_heading_offset(heading_offset_);
+  m.set_path_m(path_m_);
+  m.set_last_store_m(last_store_m_);
+  m.set_started(started_);
+  return m.SerializeAsString();
+}
+
+void BvcCells::DeserializeState(const std::string& bytes) {
+  pb::BvcState m;
+  const auto fail = [](const std::string& why) { throw std::runtime_error("bvc state: " + why); };
+  if (!m.ParseFromString(bytes)) fail("corrupt input (not a cogmap.bvc.pb.BvcState)");
+  if (m.format_version() != 1) fail("unknown format_version");
+  const int n_cells = m.cell_keys_size();
+  if (m.cell_xy_size() != 2 * n_cells || m.cell_seen_m_size() != n_cells) {
+    fail("cell arrays of different lengths");
+  }
+  const std::size_t code_size = static_cast<std::size_t>(o_.code.n_directions) *
+                                static_cast<std::size_t>(o_.code.n_distances);
+  std::vector<StoredPlace> places;
+  for (const pb::Place& q : m.places()) {
+    if (q.code_size() != static_cast<int>(code_size) || q.key_size() != o_.code.n_distances ||
+        q.points_size() % 2 != 0) {
+      fail("a stored place does not fit the configured code");
+    }
+    StoredPlace p{q.frame_seq(),
+                  q.path_m(),
+                  q.heading(),
+                  q.x(),
+                  q.y(),
+                  q.z(),
+                  {q.code().begin(), q.code().end()},
+                  {q.key().begin(), q.key().end()},
+                  {}};
+    for (int k = 0; k < q.points_size(); k += 2)
+      p.points.emplace_back(q.points(k), q.points(k + 1));
+    places.push_back(std::move(p));
+  }
+  std::unordered_map<std::int64_t, Cell> cells;
+  for (int k = 0; k < n_cells; ++k) {
+    cells[m.cell_keys(k)] = {m.cell_xy(2 * k), m.cell_xy(2 * k + 1), m.cell_seen_m(k)};
+  }
+  cells_ = std::move(cells);
+  places_ = std::move(places);
+  pose_ = {m.x(), m.y(), m.yaw()};
+  heading_offset_ = m.heading_offset();
+  path_m_ = m.path_m();
+  last_store_m_ = m.last_store_m();
+  started_ = m.started();
+}
+
+}  // namespace cogmap::bvc

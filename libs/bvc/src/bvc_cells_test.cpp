@@ -1,0 +1,88 @@
+#include <cogmap/bvc/bvc_cells.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "synthetic_street.h"
+
+namespace cogmap::bvc {
+namespace {
+
+// A drive along the synthetic street: out on the right lane (y = -2, heading +x) to x = 300,
+// then back on the other side of the road 7 m away (y = +5, heading -x), one frame per metre.
+// The VO pose is the true one, turned and shifted a little (rigidly) on the way back (drift).
+struct Drive {
+  std::vector<Pose2> truth, vo;
+};
+Drive OutAndBack() {
+  Drive d;
+  for (int x = 0; x <= 300; ++x) d.truth.push_back({double(x), -2.0, 0.0});
+  for (int k = 0; k <= 30; ++k) {  // the U-turn
+    const double a = M_PI * k / 30.0;
+    d.truth.push_back({300.0 + 3.5 * std::sin(a), 1.5 - 3.5 * std::cos(a), a});
+  }
+  for (int x = 300; x >= 0; --x) d.truth.push_back({double(x), 5.0, M_PI});
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    const double drift = k > 301 ? 0.02 : 0.0;  // rad, after the turn
+    const Pose2& t = d.truth[k];
+    const double c = std::cos(drift), s = std::sin(drift);
+    d.vo.push_back({c * t.x - s * t.y + (k > 301 ? 1.5 : 0.0), s * t.x + c * t.y, t.yaw + drift});
+  }
+  return d;
+}
+
+Eigen::Isometry3d CameraPose(const Pose2& p) { return CameraFromPlanar(p); }
+
+TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
+  const Points2 street = testing::SyntheticStreet(300.0, 3);
+  BvcOptions o;
+  BvcCells cells(o);
+  const Drive d = OutAndBack();
+  int matched = 0, returns = 0;
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    const auto a =
+        cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
+    if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
+    ++returns;
+    if (!a.matched) continue;
+    ++matched;
+    // The measured pose of this frame in the matched frame's planar frame, against the truth.
+    const Pose2 truth = [&] {
+      const Pose2& m = d.truth[a.match_frame_seq];
+      const Pose2& c = d.truth[k];
+      const double cs = std::cos(m.yaw), sn = std::sin(m.yaw);
+      return Pose2{cs * (c.x - m.x) + sn * (c.y - m.y), -sn * (c.x - m.x) + cs * (c.y - m.y),
+                   WrapAngle(c.yaw - m.yaw)};
+    }();
+    EXPECT_LT(a.match_frame_seq, 301u) << k;  // an outbound frame
+    EXPECT_NEAR(a.pose.x, truth.x, 0.25) << k;
+    EXPECT_NEAR(a.pose.y, truth.y, 0.25) << k;
+    EXPECT_NEAR(WrapAngle(a.pose.yaw - truth.yaw), 0.0, 0.01) << k;
+  }
+  EXPECT_GT(returns, 50);
+  EXPECT_GT(matched, returns * 8 / 10);
+}
+
+TEST(BvcCells, ARestoredModelContinuesIdentically) {
+  const Points2 street = testing::SyntheticStreet(300.0, 4);
+  BvcOptions o;
+  BvcCells a(o), b(o);
+  const Drive d = OutAndBack();
+  const auto step = [&](BvcCells& m, std::size_t k) {
+    return m.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
+  };
+  for (std::size_t k = 0; k < 400; ++k) step(a, k);
+  b.DeserializeState(a.SerializeState());
+  for (std::size_t k = 400; k < d.truth.size(); ++k) {
+    const auto ra = step(a, k), rb = step(b, k);
+    ASSERT_EQ(ra.stored, rb.stored) << k;
+    ASSERT_EQ(ra.matched, rb.matched) << k;
+    ASSERT_EQ(ra.match_frame_seq, rb.match_frame_seq) << k;
+    ASSERT_EQ(ra.pose.x, rb.pose.x) << k;
+    ASSERT_EQ(ra.code, rb.code) << k;
+  }
+  EXPECT_THROW(b.DeserializeState("not a state"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace cogmap::bvc
