@@ -18,3 +18,4 @@ cogmap_executable(NAME cogmap-evidence-localview SOURCES localview_main.cpp
   DEPS cogmap_localview_internal ${COGMAP_EVIDENCE_DEPS})
 cogmap_executable(NAME cogmap-evidence-calib SOURCES calib_main.cpp
   DEPS cogmap_localview cogmap_hd cogmap_grid ${COGMAP_EVIDENCE_DEPS})
+cogmap_executable(NAME cogmap-evidence-bvc SOURCES bvc_main.cpp DEPS cogmap_bvc ${COGMAP_EVIDENCE_DEPS})

@@ -1,0 +1,115 @@
+// cogmap-evidence-bvc: the BVC region's library on recorded inputs. Reads a rendered or KITTI
+// dataset (stereo pairs + ground truth poses) and the VO poses of an earlier run
+// (OUT/vo_poses.txt), steps libs/bvc on every frame (heading: VO yaw) and checks every match
+// against ground truth: a match is correct when the measured relative pose is within
+// --max-error-m / --max-error-deg of the true one. Recall counts the stored frames that have
+// a stored place of an earlier pass (older than exclude_recent_m) within --revisit-m by ground
+// truth. Prints one line per match and a summary; the step's CPU time (depth + Step) per frame.
+#include <cogmap/bvc/bvc_cells.h>
+#include <cogmap/evidence/evidence.h>
+#include <cogmap/io/kitti.h>
+
+#include <CLI/CLI.hpp>
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+using namespace cogmap;
+
+namespace {
+
+struct Args {
+  std::string dataset, vo, config = "config/bvc.yaml";
+  std::size_t first = 0, last = 0;  // last 0: all frames
+  double revisit_m = 10.0, max_error_m = 1.0, max_error_deg = 2.0;
+};
+
+Pose2 RelativePose(const Pose2& m, const Pose2& c) {
+  const double cs = std::cos(m.yaw), sn = std::sin(m.yaw);
+  return {cs * (c.x - m.x) + sn * (c.y - m.y), -sn * (c.x - m.x) + cs * (c.y - m.y),
+          WrapAngle(c.yaw - m.yaw)};
+}
+
+int Run(const Args& a) {
+  cv::setNumThreads(1);
+  const auto options = config::ParseFile<bvc::BvcOptions>(a.config);
+  const io::KittiDataset data(a.dataset);
+  if (!data.has_poses()) throw std::runtime_error("dataset has no poses.txt");
+  const io::Poses vo = io::ReadKittiPoses(a.vo);
+  const std::size_t last = std::min({a.last ? a.last : data.size(), data.size(), vo.size()});
+  bvc::BvcCells cells(options);
+  std::vector<double> ms;
+  std::vector<std::pair<std::size_t, double>> stored;  // frame, path (ground truth)
+  int matches = 0, correct = 0, revisits = 0, revisits_matched = 0;
+  double path = 0.0;
+  for (std::size_t k = a.first; k < last; ++k) {
+    const io::StereoPair pair = data.Load(k);
+    const Pose2 gt = PlanarFromCamera(data.poses()[k]);
+    if (k > a.first) {
+      const Pose2 prev = PlanarFromCamera(data.poses()[k - 1]);
+      path += std::hypot(gt.x - prev.x, gt.y - prev.y);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto points = bvc::BoundaryPoints(pair.left, pair.right, data.calib(), options.depth);
+    const auto act = cells.Step(k, 0, points, vo[k], PlanarFromCamera(vo[k]).yaw);
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (!act.stored) continue;
+    bool revisit = false;
+    for (const auto& [f, p] : stored) {
+      const Pose2 o = PlanarFromCamera(data.poses()[f]);
+      if (p < path - options.match.exclude_recent_m &&
+          std::hypot(o.x - gt.x, o.y - gt.y) < a.revisit_m) {
+        revisit = true;
+      }
+    }
+    stored.emplace_back(k, path);
+    revisits += revisit;
+    if (!act.matched) continue;
+    ++matches;
+    const Pose2 truth = RelativePose(PlanarFromCamera(data.poses()[act.match_frame_seq]), gt);
+    const double et = std::hypot(act.pose.x - truth.x, act.pose.y - truth.y);
+    const double ey = std::fabs(WrapAngle(act.pose.yaw - truth.yaw)) * 180.0 / M_PI;
+    const bool ok = et <= a.max_error_m && ey <= a.max_error_deg;
+    correct += ok;
+    revisits_matched += ok && revisit;
+    std::printf(
+        "match frame %zu -> %lu: measured (%.2f, %.2f, %.2f deg) true (%.2f, %.2f, %.2f deg) "
+        "error %.2f m %.2f deg fitness %.2f margin %.3f %s\n",
+        k, static_cast<unsigned long>(act.match_frame_seq), act.pose.x, act.pose.y,
+        act.pose.yaw * 180 / M_PI, truth.x, truth.y, truth.yaw * 180 / M_PI, et, ey, act.fitness,
+        act.margin, ok ? "correct" : "WRONG");
+  }
+  std::vector<double> sorted = ms;
+  std::sort(sorted.begin(), sorted.end());
+  const auto pct = [&](double q) {
+    return sorted.empty() ? 0.0 : sorted[static_cast<std::size_t>(q * (sorted.size() - 1))];
+  };
+  std::printf(
+      "frames %zu-%zu: %zu stored, %d matches, %d correct, %d wrong (precision %.1f %%); stored "
+      "frames on a revisit (GT within %.0f m of an older place) %d, matched correctly %d (recall "
+      "%.1f %%); step (depth + Step, wall ms) p50 %.2f p90 %.2f max %.2f\n",
+      a.first, last - 1, stored.size(), matches, correct, matches - correct,
+      matches ? 100.0 * correct / matches : 100.0, a.revisit_m, revisits, revisits_matched,
+      revisits ? 100.0 * revisits_matched / revisits : 0.0, pct(0.5), pct(0.9), pct(1.0));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  CLI::App app{"cogmap-evidence-bvc: BVC place recognition on recorded inputs vs ground truth"};
+  app.add_option("--dataset", a.dataset, "KITTI-layout dataset with poses.txt")->required();
+  app.add_option("--vo", a.vo, "VO poses of an earlier run (KITTI format)")->required();
+  app.add_option("--config", a.config, "bvc options file");
+  app.add_option("--first", a.first, "first frame");
+  app.add_option("--last", a.last, "one past the last frame (0: all)");
+  app.add_option("--revisit-m", a.revisit_m, "ground-truth distance of a revisit");
+  app.add_option("--max-error-m", a.max_error_m, "largest translation error of a correct match");
+  app.add_option("--max-error-deg", a.max_error_deg, "largest yaw error of a correct match");
+  CLI11_PARSE(app, argc, argv);
+  return evidence::ReportErrors("cogmap-evidence-bvc", [&] { return Run(a); });
+}
