@@ -1,8 +1,9 @@
 // The neural core per 100 ms frame at paper sizes on one core: HD (256 x 41), three grid
 // modules (20x20 x 7x7 each), DG (6400 x 1200) with learning, fed by oracle odometry of
 // KITTI 00 (or a constant 10 m/s, 0.2 rad/s drive without the shared data). docs/architecture.md
-// §11: <= 3 ms. Arg 0 is the grid operator in use (GridOperator::kLowRank), arg 1 the previous
-// one (kPerNuInverse) as the baseline; the counters are each network's CPU time per frame (ms).
+// §11: <= 3 ms. Arg 0 is the core in use (grid GridOperator::kLowRank, DG screened projection),
+// arg 1 the previous one as the baseline (grid kPerNuInverse, DG dense projection; same codes);
+// the counters are each network's CPU time per frame (ms).
 #include <benchmark/benchmark.h>
 #include <cogmap/config/reader.h>
 #include <cogmap/dg/dentate_gyrus.h>
@@ -63,6 +64,7 @@ void BM_NeuralCoreFrame(benchmark::State& state) {
     grid::GridModuleAccess::UseOperator(&grids.back(), op);
   }
   dg::DentateGyrus dg(Options<dg::DgOptions>("dg"));
+  dg.set_screening(op == grid::GridOperator::kLowRank);
   ViewActivation view;
   view.valid = false;
   std::size_t k = 0;
@@ -97,7 +99,7 @@ void BM_NeuralCoreFrame(benchmark::State& state) {
   }
   state.counters["dg_ms"] = per_frame_ms(t_dg);
   state.SetLabel(op == grid::GridOperator::kLowRank ? "HD + 3 grid + DG, one 100 ms frame"
-                                                    : "baseline: grid kPerNuInverse");
+                                                    : "baseline: grid kPerNuInverse, DG dense");
 }
 BENCHMARK(BM_NeuralCoreFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(5.0);
 

@@ -5,9 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace cogmap::dg {
 
@@ -28,6 +34,29 @@ bool LittleEndianHost() {
   unsigned char b;
   std::memcpy(&b, &one, 1);
   return b == 1;
+}
+
+// sum_j q_j p_j of 8-bit weights and 16-bit inputs (exact: the caller keeps every 32-bit lane
+// below 2^31, see ProjectScreened).
+std::int64_t DotQuantized(const std::uint8_t* q, const std::int16_t* p, int n) {
+  std::int64_t sum = 0;
+  int j = 0;
+#if defined(__SSE2__)
+  __m128i acc = _mm_setzero_si128();
+  const __m128i zero = _mm_setzero_si128();
+  for (; j + 16 <= n; j += 16) {
+    const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + j));
+    const __m128i p0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + j));
+    const __m128i p1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + j + 8));
+    acc = _mm_add_epi32(acc, _mm_madd_epi16(_mm_unpacklo_epi8(x, zero), p0));
+    acc = _mm_add_epi32(acc, _mm_madd_epi16(_mm_unpackhi_epi8(x, zero), p1));
+  }
+  alignas(16) std::int32_t lanes[4];
+  _mm_store_si128(reinterpret_cast<__m128i*>(lanes), acc);
+  sum = static_cast<std::int64_t>(lanes[0]) + lanes[1] + lanes[2] + lanes[3];
+#endif
+  for (; j < n; ++j) sum += static_cast<std::int64_t>(q[j]) * p[j];
+  return sum;
 }
 
 // Threshold-linear rates of the selected cells, ids ascending, and the achieved statistics.
@@ -80,6 +109,29 @@ void DentateGyrus::InitWeights() {
   for (int i = 0; i < options_.n_cells; ++i) {
     for (int j = 0; j < options_.n_inputs; ++j) weights_(i, j) = uniform(rng);
     weights_.row(i) /= weights_.row(i).norm();
+  }
+  RefreshApproxRows(0, options_.n_cells);
+}
+
+void DentateGyrus::RefreshApproxRows(int first, int count) {
+  const std::size_t N = options_.n_inputs, M = options_.n_cells;
+  weights_q_.resize(M * N);
+  row_scale_.resize(M);
+  row_qsum_.resize(M);
+  for (std::size_t i = first; i < static_cast<std::size_t>(first + count); ++i) {
+    // w_ij = s_i (q_ij + e_ij), |e_ij| <= 1/2, q in 0..255.
+    const double top = weights_.row(i).maxCoeff();
+    const double scale = top > 0.0 ? top / 255.0 : 0.0;
+    const double inv = scale > 0.0 ? 1.0 / scale : 0.0;
+    std::uint32_t qsum = 0;
+    for (std::size_t j = 0; j < N; ++j) {
+      // w >= 0: truncating w / s + 1/2 rounds to nearest (w * inv is off by < 1e-13).
+      const int q = std::min(255, static_cast<int>(weights_(i, j) * inv + 0.5));
+      weights_q_[i * N + j] = static_cast<std::uint8_t>(q);
+      qsum += static_cast<std::uint32_t>(q);
+    }
+    row_scale_[i] = scale;
+    row_qsum_[i] = qsum;
   }
 }
 
@@ -146,8 +198,20 @@ PlaceCode DentateGyrus::StepInput(const Eigen::VectorXf& m, std::uint64_t frame_
   if (!m.allFinite()) throw std::invalid_argument("dg: non-finite grid activity");
   PlaceCode code;
   if (learned()) {
-    Project(m, &h_);
-    code = Threshold(h_);
+    bool coded = false;
+    if (screening_ && ProjectScreened(m, &h_)) {
+      // Without a full sort the solver read only inputs ProjectScreened computed exactly.
+      const ThresholdSolution sol =
+          solver_.Solve(h_.data(), options_.n_cells, options_.sparsity, &order_);
+      if (!sol.full_sort) {
+        code = CodeOf(h_, sol);
+        coded = true;
+      }
+    }
+    if (!coded) {
+      Project(m, &h_);
+      code = Threshold(h_);
+    }
     if (options_.learning && options_.learning_rate > 0.0) Learn(m, code);
   } else {
     code = FlyHash(m);
@@ -162,9 +226,71 @@ void DentateGyrus::Project(const Eigen::VectorXf& m, Eigen::VectorXf* h) const {
   h->noalias() = weights_ * m;
 }
 
+bool DentateGyrus::ProjectScreened(const Eigen::VectorXf& m, Eigen::VectorXf* h) {
+  const int M = options_.n_cells, N = options_.n_inputs;
+  const int need = ThresholdCandidates(M, options_.sparsity) + 1;  // inputs Solve reads
+  if (!learned() || need >= M || m.size() != N || !(m.minCoeff() >= 0.f)) return false;
+  const double m_top = m.maxCoeff();
+  if (!(m_top > 0.0)) return false;
+  // m_j = t (p_j + d_j), |d_j| <= 1/2, p_j <= p_max: each 32-bit lane of DotQuantized sums
+  // ceil(N / 4) products of at most 255 p_max.
+  const double lane_terms = (N + 3) / 4;
+  const double p_max = std::min(16384.0, std::floor(2147483647.0 / (255.0 * lane_terms)));
+  if (p_max < 64.0) return false;
+  const double t = m_top / p_max, inv_t = p_max / m_top;
+  quantized_input_.resize(N);
+  double p_sum = 0.0;
+  for (int j = 0; j < N; ++j) {
+    const int p = std::min(static_cast<int>(p_max), static_cast<int>(m[j] * inv_t + 0.5));
+    quantized_input_[j] = static_cast<std::int16_t>(p);
+    p_sum += p;
+  }
+  // h_i = s_i t (sum q p + sum q d + sum e p + sum e d), so |h_i - s_i t sum q p| <=
+  // s_i t (Q_i / 2 + P / 2 + N / 4); plus 1e-4 relative for the float sums of h.
+  lower_.resize(M);
+  upper_.resize(M);
+  for (int i = 0; i < M; ++i) {
+    const double st = row_scale_[i] * t;
+    const double dot = static_cast<double>(
+        DotQuantized(&weights_q_[static_cast<std::size_t>(i) * N], quantized_input_.data(), N));
+    const double approx = st * dot;
+    const double err = st * (0.5 * row_qsum_[i] + 0.5 * p_sum + 0.25 * N);
+    const double bound = err + 1e-4 * (std::abs(approx) + err);
+    lower_[i] = static_cast<float>(approx - bound);
+    upper_[i] = static_cast<float>(approx + bound);
+  }
+  // At least `need` cells have h >= cut; a cell whose upper bound is below it cannot be read.
+  std::nth_element(lower_.begin(), lower_.begin() + (need - 1), lower_.end(),
+                   std::greater<float>());
+  const float cut = lower_[need - 1];
+  exact_rows_.clear();
+  for (int i = 0; i < M; ++i) {
+    if (upper_[i] >= cut) exact_rows_.push_back(static_cast<std::uint32_t>(i));
+  }
+  if (2 * exact_rows_.size() > static_cast<std::size_t>(M)) return false;
+  h->setConstant(M, -std::numeric_limits<float>::infinity());
+  // Two rows at a time through the dense kernel (one row would go to a dot product, which sums
+  // in another order): each row's sum is the same as in Project.
+  Eigen::VectorXf pair(2);
+  for (std::size_t c = 0; c < exact_rows_.size(); c += 2) {
+    const std::size_t other = c + 1 < exact_rows_.size() ? c + 1 : c - 1;
+    const std::uint32_t i1 = exact_rows_[std::min(c, other)];
+    const std::uint32_t i2 = exact_rows_[std::max(c, other)];
+    const Eigen::Map<const WeightMatrix, 0, Eigen::OuterStride<>> rows(
+        weights_.data() + static_cast<std::size_t>(i1) * N, 2, N,
+        Eigen::OuterStride<>(static_cast<Eigen::Index>(i2 - i1) * N));
+    pair.noalias() = rows * m;
+    (*h)[i1] = pair[0];
+    (*h)[i2] = pair[1];
+  }
+  return true;
+}
+
 PlaceCode DentateGyrus::Threshold(const Eigen::VectorXf& h) {
-  const ThresholdSolution sol =
-      solver_.Solve(h.data(), options_.n_cells, options_.sparsity, &order_);
+  return CodeOf(h, solver_.Solve(h.data(), options_.n_cells, options_.sparsity, &order_));
+}
+
+PlaceCode DentateGyrus::CodeOf(const Eigen::VectorXf& h, const ThresholdSolution& sol) const {
   if (!sol.ok) {
     // Uniform input (e.g. an all-zero sheet before the grid networks settle): no place code.
     PlaceCode empty;
@@ -184,6 +310,7 @@ void DentateGyrus::Learn(const Eigen::VectorXf& m, const PlaceCode& code) {
     const float norm = updated.norm();
     // A row whose every weight would be clipped keeps its old weights (cannot normalise 0).
     if (norm > 0.0f) row = updated / norm;
+    RefreshApproxRows(static_cast<int>(code.ids[k]), 1);
   }
 }
 
@@ -271,6 +398,7 @@ void DentateGyrus::DeserializeState(const std::string& bytes) {
       throw std::runtime_error("dg: checkpoint weights are negative or not finite");
     }
     weights_.swap(w);
+    RefreshApproxRows(0, options_.n_cells);
   } else {
     const std::size_t c = options_.flyhash.connections;
     if (s.connections().size() != sizeof(std::uint32_t) * M * c) {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "cogmap/config/reader.h"
@@ -182,6 +184,45 @@ TEST(DentateGyrus, CorruptOrForeignCheckpointIsRejectedWithoutChange) {
   EXPECT_TRUE(b.weights() == before);
   DentateGyrus fly(Small("flyhash"));
   EXPECT_THROW(fly.DeserializeState(bytes), std::runtime_error);  // other impl
+}
+
+// The screened projection (bfloat16 bounds, exact rows where the threshold reads) gives the
+// dense projection's codes bit for bit, with learning, at the paper's size; and its exact rows
+// hold the dense values and include every input the threshold reads.
+TEST(DentateGyrus, ScreenedProjectionGivesTheDenseCodes) {
+  DentateGyrus screened(DgOptions{}), dense(DgOptions{});
+  dense.set_screening(false);
+  const int need = ThresholdCandidates(6400, DgOptions{}.sparsity) + 1;
+  for (int f = 0; f < 60; ++f) {
+    const auto grids = IdealGridStates(IdealGridOptions{}, 1.7 * f, 0.6 * f, f);
+    const PlaceCode a = screened.Step(Pointers(grids));
+    const PlaceCode b = dense.Step(Pointers(grids));
+    ASSERT_FALSE(a.ids.empty());
+    ASSERT_EQ(a.ids, b.ids) << "frame " << f;
+    ASSERT_EQ(a.rates, b.rates) << "frame " << f;
+    ASSERT_EQ(a.mean, b.mean);
+    ASSERT_EQ(a.sparsity, b.sparsity);
+  }
+  Eigen::VectorXf m(1200), h_dense, h_screened;
+  int j = 0;
+  for (const auto& g : IdealGridStates(IdealGridOptions{}, 5.0, 9.0)) {
+    for (float v : g.sheet) m[j++] = v;
+  }
+  dense.Project(m, &h_dense);
+  ASSERT_TRUE(screened.ProjectScreened(m, &h_screened));
+  std::vector<float> sorted(h_dense.data(), h_dense.data() + h_dense.size());
+  std::nth_element(sorted.begin(), sorted.begin() + (need - 1), sorted.end(), std::greater<>());
+  int exact = 0;
+  for (int i = 0; i < h_dense.size(); ++i) {
+    if (std::isinf(h_screened[i])) {
+      EXPECT_LT(h_dense[i], sorted[need - 1]) << "cell " << i << " is read but was skipped";
+    } else {
+      EXPECT_EQ(h_screened[i], h_dense[i]) << "cell " << i;
+      ++exact;
+    }
+  }
+  EXPECT_GE(exact, need);
+  EXPECT_LT(exact, 3200);  // the screen skips most rows
 }
 
 TEST(DentateGyrus, FlyHashHasExactlyKWinners) {

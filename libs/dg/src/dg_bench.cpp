@@ -1,6 +1,8 @@
 // Time per frame of the dentate gyrus at the paper's size (6400 x 1200), one core.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "cogmap/dg/dentate_gyrus.h"
 #include "cogmap/dg/ideal_grid.h"
 
@@ -26,6 +28,21 @@ void BM_Projection(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Projection)->Unit(benchmark::kMicrosecond);
+
+// The screened projection of the learned step (exact only where the threshold reads).
+void BM_ProjectionScreened(benchmark::State& state) {
+  DentateGyrus dg(DgOptions{});
+  const Eigen::VectorXf m = InputAt(10.0, 20.0);
+  Eigen::VectorXf h(6400);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(dg.ProjectScreened(m, &h));
+    benchmark::DoNotOptimize(h.data());
+  }
+  int exact = 0;
+  for (int i = 0; i < h.size(); ++i) exact += std::isfinite(h[i]) ? 1 : 0;
+  state.counters["exact_rows"] = exact;
+}
+BENCHMARK(BM_ProjectionScreened)->Unit(benchmark::kMicrosecond);
 
 void BM_Threshold(benchmark::State& state) {
   DentateGyrus dg(DgOptions{});
@@ -56,10 +73,11 @@ void BM_Learning(benchmark::State& state) {
 }
 BENCHMARK(BM_Learning)->Unit(benchmark::kMicrosecond);
 
-void StepAlongLine(benchmark::State& state, const std::string& impl) {
+void StepAlongLine(benchmark::State& state, const std::string& impl, bool screening = true) {
   DgOptions o;
   o.impl = *config::ValueOf(impl, DgImplNames());
   DentateGyrus dg(o);
+  dg.set_screening(screening);
   std::vector<Eigen::VectorXf> inputs;
   for (int f = 0; f < 64; ++f) inputs.push_back(InputAt(0.8 * f, 0.3 * f));
   std::size_t f = 0;
@@ -68,9 +86,12 @@ void StepAlongLine(benchmark::State& state, const std::string& impl) {
     benchmark::DoNotOptimize(c.ids.data());
   }
 }
-void BM_StepLearned(benchmark::State& state) { StepAlongLine(state, "learned"); }
+// Arg 1: the dense projection every frame (the baseline).
+void BM_StepLearned(benchmark::State& state) {
+  StepAlongLine(state, "learned", state.range(0) == 0);
+}
 void BM_StepFlyHash(benchmark::State& state) { StepAlongLine(state, "flyhash"); }
-BENCHMARK(BM_StepLearned)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StepLearned)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StepFlyHash)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -7,13 +7,11 @@
 
 namespace cogmap::dg {
 
-namespace {
 // Candidates sorted first: a threshold-linear code with sparsity a has roughly 2-3 a M active
 // cells on bell-shaped inputs; if the solution lies deeper, the solver falls back to all M.
-int InitialCandidates(int M, double a) {
+int ThresholdCandidates(int M, double a) {
   return std::min(M, static_cast<int>(std::ceil(8.0 * a * M)) + 64);
 }
-}  // namespace
 
 bool ThresholdSolver::ScanSorted(const float* h, int n_sorted, int M, double a,
                                  ThresholdSolution* out) const {
@@ -53,7 +51,7 @@ ThresholdSolution ThresholdSolver::Solve(const float* h, int M, double a,
   auto greater = [h](std::uint32_t i, std::uint32_t j) {
     return h[i] > h[j] || (h[i] == h[j] && i < j);
   };
-  int n = InitialCandidates(M, a);
+  int n = ThresholdCandidates(M, a);
   if (n < M) {
     std::nth_element(index_.begin(), index_.begin() + n, index_.end(), greater);
     std::sort(index_.begin(), index_.begin() + n, greater);
@@ -62,6 +60,7 @@ ThresholdSolution ThresholdSolver::Solve(const float* h, int M, double a,
   }
   // The scan over the first n needs h_(n+1): after nth_element it sits at position n.
   if (!ScanSorted(h, n, M, a, &sol) && n < M) {
+    sol.full_sort = true;
     std::sort(index_.begin(), index_.end(), greater);
     ScanSorted(h, M, M, a, &sol);
   }

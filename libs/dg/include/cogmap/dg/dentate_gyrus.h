@@ -32,8 +32,15 @@ class DentateGyrus {
   // The same on an already concatenated input (n_inputs values).
   PlaceCode StepInput(const Eigen::VectorXf& m, std::uint64_t frame_seq = 0, std::int64_t t_ns = 0);
 
-  // Stages of the learned step, public for benchmarks and tests.
+  // Stages of the learned step, public for benchmarks and tests. Project is the dense h = W m.
+  // ProjectScreened gives the same values (bit for bit) for the inputs the threshold reads and
+  // -infinity for the rest, or returns false when it cannot (then h is unspecified): it
+  // streams an 8-bit copy of W (a quarter of the bytes; the projection is bound by memory)
+  // against m in 16 bits, bounds each h_i from the exact integer sum and the rounding, and
+  // computes exactly, with the dense kernel, only the rows that can be among the
+  // ThresholdCandidates + 1 largest.
   void Project(const Eigen::VectorXf& m, Eigen::VectorXf* h) const;
+  bool ProjectScreened(const Eigen::VectorXf& m, Eigen::VectorXf* h);
   PlaceCode Threshold(const Eigen::VectorXf& h);
   void Learn(const Eigen::VectorXf& m, const PlaceCode& code);
 
@@ -45,6 +52,8 @@ class DentateGyrus {
   std::string Fingerprint() const;
 
   void set_learning(bool on) { options_.learning = on; }
+  /// false: the dense projection every frame (the benchmarks' baseline); same codes.
+  void set_screening(bool on) { screening_ = on; }
   const DgOptions& options() const { return options_; }
   const WeightMatrix& weights() const { return weights_; }
   int winners() const { return winners_; }
@@ -54,18 +63,29 @@ class DentateGyrus {
   bool learned() const { return options_.impl == DgImpl::kLearned; }
   void InitWeights();
   void InitConnections();
+  void RefreshApproxRows(int first, int count);  // weights_q_, row_scale_, row_qsum_
+  PlaceCode CodeOf(const Eigen::VectorXf& h, const ThresholdSolution& sol) const;
   void Concatenate(const std::vector<const GridState*>& modules, Eigen::VectorXf* m) const;
   PlaceCode FlyHash(const Eigen::VectorXf& m);
 
   DgOptions options_;
   int winners_ = 0;
-  WeightMatrix weights_;                    // learned: M x N, rows unit L2, entries >= 0
+  WeightMatrix weights_;  // learned: M x N, rows unit L2, entries >= 0
+  // learned: weights_ in 8 bits per row scale, w_ij ~ row_scale_[i] weights_q_[ij], and the
+  // row sums of weights_q_ (ProjectScreened's bounds).
+  std::vector<std::uint8_t> weights_q_;
+  std::vector<double> row_scale_;
+  std::vector<std::uint32_t> row_qsum_;
+  bool screening_ = true;
   std::vector<std::uint32_t> connections_;  // flyhash: M x connections input ids
   std::uint64_t frames_ = 0;
   // Scratch, reused every frame.
   ThresholdSolver solver_;
   Eigen::VectorXf m_, h_;
   std::vector<std::uint32_t> order_;
+  std::vector<std::int16_t> quantized_input_;  // ProjectScreened: m in 16 bits
+  std::vector<float> lower_, upper_;       // ProjectScreened: bounds of h (lower_ partly ordered)
+  std::vector<std::uint32_t> exact_rows_;  // ProjectScreened: rows computed exactly
   Eigen::RowVectorXf delta_row_;
 };
 

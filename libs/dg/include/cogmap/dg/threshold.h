@@ -18,7 +18,13 @@ struct ThresholdSolution {
   double delta = 0.0;  ///< threshold
   double gain = 0.0;   ///< g
   int n_active = 0;    ///< cells with h_i > delta
+  /// The solution is not among the ThresholdCandidates(M, a) largest inputs: all were sorted.
+  bool full_sort = false;
 };
+
+// How many of the largest inputs the solver sorts first: without full_sort, Solve reads only
+// these and the next largest input.
+int ThresholdCandidates(int M, double a);
 
 class ThresholdSolver {
  public:
