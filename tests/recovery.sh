@@ -20,6 +20,17 @@ sed -e 's/^  checkpoint_every: .*/  checkpoint_every: 10/' -e 's/^  stall_timeou
   "$COGMAP_SOURCE_DIR/config/default.yaml" > "$WORK/config.yaml"
 [[ "$(grep -cE '^  (checkpoint_every: 10|stall_timeout: 3.0)' "$WORK/config.yaml")" -eq 2 ]] ||
   deploy_fail "no run.checkpoint_every or run.stall_timeout to set"
+# --out that cannot be written: one line, exit 2, before anything runs.
+touch "$WORK/file"
+rc=0
+"$COGMAP_BIN_DIR/cogmap" run --dataset "$(deploy_clip)" --out "$WORK/file/out" --domain "$DOMAIN" \
+  --config "$WORK/config.yaml" --no-report > "$WORK/bad_out.log" 2>&1 || rc=$?
+[[ $rc -eq 2 ]] && grep -q "cogmap run: --out: cannot write to $WORK/file/out: Not a directory" \
+  "$WORK/bad_out.log" || deploy_fail "unwritable --out: exit $rc, $(tail -2 "$WORK/bad_out.log")"
+# An earlier run's files in --out are removed before the run starts.
+mkdir -p "$WORK/run/report" "$WORK/run/state/recovery"
+echo stale | tee "$WORK/run/map.pb" "$WORK/run/metrics.json" "$WORK/run/report/old.png" \
+  "$WORK/run/state/recovery/expmap.19.ckpt" > /dev/null
 "$COGMAP_BIN_DIR/cogmap" run --dataset "$(deploy_clip)" --frames "$FRAMES" --out "$WORK/run" \
   --domain "$DOMAIN" --config "$WORK/config.yaml" --no-report > "$WORK/run.log" 2>&1 &
 RUN=$!
@@ -55,5 +66,7 @@ grep -q "process 'hd' was stopped by a signal from outside" "$WORK/run.log" ||
 for f in "${DEPLOY_OUTPUTS[@]}"; do
   cmp -s "$WORK/ref/$f" "$WORK/run/$f" || deploy_fail "$f differs from the uninterrupted run"
 done
+[[ ! -e "$WORK/run/metrics.json" && ! -e "$WORK/run/report/old.png" ]] &&
+  ! grep -q stale "$WORK/run/map.pb" || deploy_fail "the earlier run's files are still in --out"
 grep 'cogmap: recovered' "$WORK/run.log" || true
 deploy_log "PASS: vo killed, grid1 stalled, hd stopped, the player killed; the five outputs byte-identical"
