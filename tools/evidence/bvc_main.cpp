@@ -67,7 +67,14 @@ int Run(const Args& a) {
     }
     stored.emplace_back(k, path);
     revisits += revisit;
-    if (!act.matched) continue;
+    if (!act.matched) {
+      if (revisit) {
+        std::printf("revisit frame %zu unmatched: %d tried, best fitness %.2f margin %.3f (%lu)\n",
+                    k, act.tried, act.fitness, act.margin,
+                    static_cast<unsigned long>(act.match_frame_seq));
+      }
+      continue;
+    }
     ++matches;
     const Pose2 truth = RelativePose(PlanarFromCamera(data.poses()[act.match_frame_seq]), gt);
     const double et = std::hypot(act.pose.x - truth.x, act.pose.y - truth.y);

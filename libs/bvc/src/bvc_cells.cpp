@@ -95,6 +95,12 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     // best shift is not used as the start: a few metres sideways it is often a bin or more off
     // (bvc_test's street).
     const Registration reg = Register(query.points, cand.points, 0.0, o_.match, o_.map.radius_m);
+    ++a->tried;
+    if (!a->matched && reg.fitness > a->fitness) {  // the best attempt, for the evidence
+      a->fitness = reg.fitness;
+      a->margin = reg.margin;
+      a->match_frame_seq = cand.frame_seq;
+    }
     if (!reg.ok || (best.ok && reg.fitness <= best.fitness)) continue;
     best = reg;
     // The agent stands at (x, y) of the stored map (allocentric axes there) with heading

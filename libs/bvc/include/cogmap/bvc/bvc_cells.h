@@ -23,7 +23,10 @@ struct BvcActivation {
   std::uint64_t match_frame_seq = 0;  ///< the frame whose code matched
   /// This frame's planar pose in the planar frame of match_frame_seq (x forward, y left).
   Pose2 pose;
-  double dz = 0.0;       ///< height gain from the matched frame (VO; BVC do not measure it)
+  double dz = 0.0;  ///< height gain from the matched frame (VO; BVC do not measure it)
+  int tried = 0;    ///< candidates registered
+  /// Of the match; with no match, of the best registration tried (match_frame_seq is then its
+  /// candidate's frame).
   double fitness = 0.0;  ///< inlier share of the registration
   double rms_m = 0.0;
   double margin = 0.0;
