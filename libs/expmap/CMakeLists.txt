@@ -10,3 +10,4 @@ cogmap_executable(NAME cogmap-expmap-compare SOURCES app/compare_main.cpp
   DEPS cogmap_expmap cogmap_eval cogmap_io CLI11::CLI11)
 cogmap_executable(NAME cogmap-expmap-replay SOURCES app/replay_main.cpp
   DEPS cogmap_expmap cogmap_eval cogmap_io CLI11::CLI11)
+cogmap_benchmark(NAME bench_expmap SOURCES src/expmap_bench.cpp DEPS cogmap_expmap)

@@ -1,0 +1,92 @@
+// bench_expmap: what one frame of the experience map costs as the map grows (issue
+// "Performance", item 5): 10k, 50k and 100k stored places. The map is built by driving a long
+// synthetic lawn-mower route (one vertex per frame, codes hashed from the position like the
+// unit tests' routes); each timed frame then drives on into new ground, so it pays the loop
+// candidate search over the whole map but closes nothing. A second benchmark times the
+// optimisation a closure triggers on a map of that size.
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "cogmap/expmap/experience_map.h"
+#include "cogmap/expmap/synthetic_route.h"
+
+namespace cogmap::expmap {
+namespace {
+
+// Streets 60 m apart, each `street_m` long, driven back and forth: about `places` vertices.
+SyntheticRoute LawnMower(int places, double step_m) {
+  SyntheticRouteOptions o;
+  o.step_m = step_m;
+  o.code_size = 65;  // as many active units as the DG's codes on synthetic 00
+  o.cell_m = step_m;
+  const double street_m = 3000.0;
+  const int streets = static_cast<int>(places * step_m / street_m) + 2;
+  for (int s = 0; s < streets; ++s) {
+    const double y = 60.0 * (s + 1);
+    const bool east = s % 2 == 0;
+    o.waypoints.push_back({east ? street_m : 0.0, y - 60.0});
+    o.waypoints.push_back({east ? street_m : 0.0, y});
+  }
+  return MakeSyntheticRoute(o);
+}
+
+struct Fixture {
+  SyntheticRoute route;
+  std::unique_ptr<ExperienceMap> map;
+  std::size_t next = 0;  ///< first frame not yet stepped
+};
+
+// One map per size, built once (a 100k-place map takes a while to drive).
+Fixture& MapOf(int places) {
+  static std::map<int, std::unique_ptr<Fixture>> maps;
+  auto& f = maps[places];
+  if (f) return *f;
+  f = std::make_unique<Fixture>();
+  f->route = LawnMower(places + 20000, 3.5);
+  ExpMapOptions o;
+  o.vertex_distance_m = 3.0;  // 3.5 m steps: a vertex per frame
+  o.loop_agree_m = 2.0;
+  f->map = std::make_unique<ExperienceMap>(o);
+  while (f->map->vertices().size() < static_cast<std::size_t>(places)) {
+    const std::size_t i = f->next++;
+    f->map->Step(f->route.odometry[i], f->route.codes[i], f->route.views[i], f->route.hd[i]);
+  }
+  return *f;
+}
+
+void BM_ExpMapFrame(benchmark::State& state) {
+  Fixture& f = MapOf(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    if (f.next >= f.route.gt.size()) {
+      state.SkipWithError("route exhausted");
+      break;
+    }
+    const std::size_t i = f.next++;
+    benchmark::DoNotOptimize(
+        f.map->Step(f.route.odometry[i], f.route.codes[i], f.route.views[i], f.route.hd[i]));
+  }
+  state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
+}
+BENCHMARK(BM_ExpMapFrame)->Arg(10000)->Arg(50000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+void BM_ExpMapClosureOptimisation(benchmark::State& state) {
+  Fixture& f = MapOf(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(f.map->Optimize(f.map->options().ceres_max_iterations));
+  }
+  state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
+}
+BENCHMARK(BM_ExpMapClosureOptimisation)
+    ->Arg(10000)
+    ->Arg(50000)
+    ->Arg(100000)
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace cogmap::expmap
