@@ -264,6 +264,20 @@ void GridDynamics::ApplyOperator() {
   }
 }
 
+void GridDynamics::BinsToColumns(const MatF& spectra) {
+  const int w2 = 2 * hx_;
+  for (int iy = 0; iy < ny_; ++iy) {
+    float* dst = &hy_(iy, 0);
+    for (int r = 0; r < spectra.rows(); ++r) {
+      const float* src = &spectra(r, 0);
+      for (int qx = 0; qx < hx_; ++qx) {
+        dst[r * w2 + qx] = src[iy * hx_ + qx];
+        dst[r * w2 + hx_ + qx] = src[nbs_ + iy * hx_ + qx];
+      }
+    }
+  }
+}
+
 void GridDynamics::ApplyLowRank() {
   const int qmax = hx_ - 1, wx = hx_ + qmax, w2 = 2 * hx_;
   // DFT of the folded sheets: x, then y (one GEMM each over all nu).
@@ -299,16 +313,7 @@ void GridDynamics::ApplyLowRank() {
   // Projections P_r = lambda_r sum_v u_r(v) A_v, through the inverse DFT (y, then x with the
   // Hermitian weights), and back onto the nu units in space.
   p_.noalias() = ut_ * a_;
-  for (int iy = 0; iy < ny_; ++iy) {
-    float* dst = &hy_(iy, 0);
-    for (int r = 0; r < rank_; ++r) {
-      const float* src = &p_(r, 0);
-      for (int qx = 0; qx < hx_; ++qx) {
-        dst[r * w2 + qx] = src[iy * hx_ + qx];
-        dst[r * w2 + hx_ + qx] = src[nbs_ + iy * hx_ + qx];
-      }
-    }
-  }
+  BinsToColumns(p_);
   z_.noalias() = einv_ * hy_;
   for (int r = 0; r < rank_; ++r) {
     const int o = r * w2;
@@ -362,16 +367,7 @@ void GridDynamics::ApplyPerNuInverse() {
     }
   }
   hc_.noalias() = u_ * p_;  // back onto the nu units
-  for (int iy = 0; iy < ny_; ++iy) {
-    float* dst = &hy_(iy, 0);
-    for (int v = 0; v < V_; ++v) {
-      const float* src = &hc_(v, 0);
-      for (int qx = 0; qx < hx_; ++qx) {
-        dst[v * w2 + qx] = src[iy * hx_ + qx];
-        dst[v * w2 + hx_ + qx] = src[nbs_ + iy * hx_ + qx];
-      }
-    }
-  }
+  BinsToColumns(hc_);
   // Inverse DFT: y, then x (Hermitian half spectrum).
   z_.noalias() = einv_ * hy_;
   for (int j = 0; j < n_; ++j) {

@@ -47,6 +47,8 @@ class GridDynamics {
   void ApplyOperator();      // f_ -> hfold_ (either operator)
   void ApplyLowRank();       // GridOperator::kLowRank
   void ApplyPerNuInverse();  // GridOperator::kPerNuInverse
+  // Rows of spectra [re bins | im bins] to hy_: one row per qy, columns (row, [re | im] qx).
+  void BinsToColumns(const MatF& spectra);
   // Recurrent input of the nu sheet v plus c, tiled to n_theta x n_theta, into hsheet_.
   void TiledSheet(int v, float c);
   // One Euler substep of every unit from hfold_, then the fold of the new activity into f_.
