@@ -122,13 +122,14 @@ void DentateGyrus::RefreshApproxRows(int first, int count) {
     // w_ij = s_i (q_ij + e_ij), |e_ij| <= 1/2, q in 0..255.
     const double top = weights_.row(i).maxCoeff();
     const double scale = top > 0.0 ? top / 255.0 : 0.0;
-    const double inv = scale > 0.0 ? 1.0 / scale : 0.0;
+    const float inv = scale > 0.0 ? static_cast<float>(1.0 / scale) : 0.f;
+    const float* w = &weights_(i, 0);
+    std::uint8_t* q = &weights_q_[i * N];
     std::uint32_t qsum = 0;
     for (std::size_t j = 0; j < N; ++j) {
-      // w >= 0: truncating w / s + 1/2 rounds to nearest (w * inv is off by < 1e-13).
-      const int q = std::min(255, static_cast<int>(weights_(i, j) * inv + 0.5));
-      weights_q_[i * N + j] = static_cast<std::uint8_t>(q);
-      qsum += static_cast<std::uint32_t>(q);
+      // w >= 0: truncating w / s + 1/2 rounds to nearest; in float |e_ij| <= 1/2 + 5e-5.
+      q[j] = static_cast<std::uint8_t>(std::min(255, static_cast<int>(w[j] * inv + 0.5f)));
+      qsum += q[j];
     }
     row_scale_[i] = scale;
     row_qsum_[i] = qsum;
@@ -246,7 +247,8 @@ bool DentateGyrus::ProjectScreened(const Eigen::VectorXf& m, Eigen::VectorXf* h)
     p_sum += p;
   }
   // h_i = s_i t (sum q p + sum q d + sum e p + sum e d), so |h_i - s_i t sum q p| <=
-  // s_i t (Q_i / 2 + P / 2 + N / 4); plus 1e-4 relative for the float sums of h.
+  // s_i t (Q_i / 2 + P / 2 + N / 4); plus 2e-4 relative for the float sums of h and the float
+  // rounding of q and p (|e|, |d| <= 1/2 + 5e-5).
   lower_.resize(M);
   upper_.resize(M);
   for (int i = 0; i < M; ++i) {
@@ -255,7 +257,7 @@ bool DentateGyrus::ProjectScreened(const Eigen::VectorXf& m, Eigen::VectorXf* h)
         DotQuantized(&weights_q_[static_cast<std::size_t>(i) * N], quantized_input_.data(), N));
     const double approx = st * dot;
     const double err = st * (0.5 * row_qsum_[i] + 0.5 * p_sum + 0.25 * N);
-    const double bound = err + 1e-4 * (std::abs(approx) + err);
+    const double bound = err + 2e-4 * (std::abs(approx) + err);
     lower_[i] = static_cast<float>(approx - bound);
     upper_[i] = static_cast<float>(approx + bound);
   }
