@@ -17,7 +17,7 @@
 #   COGMAP_ODOMETRY vo (default) or oracle: set COMPOSE_PROFILES=oracle and COGMAP_ODOMETRY=oracle
 #                   to replace the VO by poses.txt
 #   COGMAP_WAIT_REGIONS the regions the player waits for (their --name, comma-separated);
-#                   default vo,localview,hd,grid0,grid1,grid2,dg,expmap (put oracle for vo with
+#                   default vo,localview,hd,grid0,grid1,grid2,dg,bvc,expmap (put oracle for vo with
 #                   the oracle profile)
 #   COGMAP_DDS_PROFILE DDS profiles file inside the image (FASTRTPS_DEFAULT_PROFILES_FILE).
 #                   Default /etc/cogmap/profiles_udp.xml: UDPv4 only. Each container has its own
@@ -54,7 +54,7 @@ services:
     <<: *region
     command: [cogmap-player, --dataset, /data, --domain, "${COGMAP_DOMAIN:-0}", --name, player,
               --frames, "${COGMAP_FRAMES:--1}", --wait-subscribers, "2",
-              --wait-regions, "${COGMAP_WAIT_REGIONS:-vo,localview,hd,grid0,grid1,grid2,dg,expmap}",
+              --wait-regions, "${COGMAP_WAIT_REGIONS:-vo,localview,hd,grid0,grid1,grid2,dg,bvc,expmap}",
               --timeout, "${COGMAP_TIMEOUT:-60}", --startup-timeout, "300"]
     volumes:
       - ${COGMAP_DATASET:-../data/sequence}:/data:ro
@@ -104,6 +104,11 @@ services:
     <<: *region
     command: [cogmap-dg, --config, /config/default.yaml, --domain, "${COGMAP_DOMAIN:-0}",
               --name, dg, --state-dir, /out/state, --impl, "${COGMAP_DG_IMPL:-learned}"]
+
+  bvc:
+    <<: *region
+    command: [cogmap-bvc, --config, /config/default.yaml, --domain, "${COGMAP_DOMAIN:-0}",
+              --name, bvc, --state-dir, /out/state]
 
   expmap:
     <<: *region

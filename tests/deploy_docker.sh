@@ -75,7 +75,7 @@ mkdir -p "$WORK/context"
 # shellcheck disable=SC2016
 "$DOCKER" build --network host -f "$WORK/context/docker/Dockerfile" -t cogmap:test \
   --build-arg "COGMAP_ONLY=oracle;common;player;cogmap;hd;grid;dg;localview;calib;expmap;eval;plot;report;vo;synth" \
-  --build-arg "TARGETS=cogmap cogmap-player cogmap-vo cogmap-oracle cogmap-localview cogmap-hd cogmap-grid cogmap-dg cogmap-expmap cogmap-mapfile" \
+  --build-arg "TARGETS=cogmap cogmap-player cogmap-vo cogmap-oracle cogmap-localview cogmap-hd cogmap-grid cogmap-dg cogmap-bvc cogmap-expmap cogmap-mapfile" \
   --build-arg "JOBS=$(nproc)" "$WORK/context" > "$WORK/build.log" 2>&1 ||
   { tail -n 40 "$WORK/build.log"; deploy_fail "docker build failed (log above)"; }
 deploy_log "image: $("$DOCKER" image inspect cogmap:test --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}')"

@@ -180,6 +180,17 @@ void Body(V& j, const msg::ViewActivation& m, bool) {
   j.Add("view_frame_seq", V::Num(m.view_frame_seq())).Add("inliers", V::Num(m.inliers()));
   j.Add("T_view_cur", V::NumList(m.T_view_cur())).Add("covariance", V::NumList(m.covariance()));
 }
+void Body(V& j, const msg::BvcActivation& m, bool full) {
+  j.Add("stored", V::Num(m.stored())).Add("matched", V::Num(m.matched()));
+  j.Add("match_frame_seq", V::Num(m.match_frame_seq())).Add("x", V::Num(m.x()));
+  j.Add("y", V::Num(m.y())).Add("yaw", V::Num(m.yaw())).Add("dz", V::Num(m.dz()));
+  j.Add("tried", V::Num(m.tried())).Add("fitness", V::Num(m.fitness()));
+  j.Add("rms_m", V::Num(m.rms_m())).Add("margin", V::Num(m.margin()));
+  j.Add("key_distance", V::Num(m.key_distance())).Add("similarity", V::Num(m.similarity()));
+  j.Add("n_points", V::Num(m.n_points())).Add("n_directions", V::Num(m.n_directions()));
+  j.Add("n_distances", V::Num(m.n_distances()));
+  j.Add("code", V::Array(m.code(), {m.n_directions(), m.n_distances()}, full));
+}
 void Body(V& j, const msg::HdState& m, bool full) {
   j.Add("heading", V::Num(m.heading())).Add("omega", V::Num(m.omega()));
   j.Add("n_theta", V::Num(m.n_theta())).Add("n_nu", V::Num(m.n_nu()));
@@ -271,10 +282,12 @@ Entry MakeEntry() {
 // In the order of idl/cogmap.idl.
 const std::vector<Entry>& EchoTable() {
   static const std::vector<Entry> table{
-      MakeEntry<msg::StereoFrame>(), MakeEntry<msg::Odometry>(),  MakeEntry<msg::ViewActivation>(),
-      MakeEntry<msg::HdState>(),     MakeEntry<msg::GridState>(), MakeEntry<msg::PlaceCode>(),
-      MakeEntry<msg::MapUpdate>(),   MakeEntry<msg::FrameDone>(), MakeEntry<msg::Control>(),
-      MakeEntry<msg::Health>()};
+      MakeEntry<msg::StereoFrame>(),    MakeEntry<msg::Odometry>(),
+      MakeEntry<msg::ViewActivation>(), MakeEntry<msg::HdState>(),
+      MakeEntry<msg::GridState>(),      MakeEntry<msg::PlaceCode>(),
+      MakeEntry<msg::MapUpdate>(),      MakeEntry<msg::FrameDone>(),
+      MakeEntry<msg::Control>(),        MakeEntry<msg::Health>(),
+      MakeEntry<msg::BvcActivation>()};
   return table;
 }
 
@@ -354,6 +367,7 @@ COGMAP_FORMAT(MapUpdate)
 COGMAP_FORMAT(FrameDone)
 COGMAP_FORMAT(Control)
 COGMAP_FORMAT(Health)
+COGMAP_FORMAT(BvcActivation)
 #undef COGMAP_FORMAT
 
 int Topics(int domain, double wait_s, bool all) {

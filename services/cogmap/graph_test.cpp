@@ -65,15 +65,15 @@ RunArgs Args() {
 TEST(Graph, OneGridProcessPerConfiguredModule) {
   const Graph g = BuildGraph(Args(), kConfig);
   EXPECT_EQ(Names(g), (std::vector<std::string>{"vo", "localview", "hd", "grid0", "grid1", "grid2",
-                                                "dg", "expmap", "player"}));
+                                                "dg", "bvc", "expmap", "player"}));
   const std::string two = Dir("two") + "/two.yaml";
   std::ofstream(two) << "grid:\n  modules:\n    - {S: 20.0, time_compression: 1.4}\n"
                         "    - {S: 28.0, time_compression: 1.96}\n";
   const Graph g2 = BuildGraph(Args(), two);
   EXPECT_EQ(Names(g2), (std::vector<std::string>{"vo", "localview", "hd", "grid0", "grid1", "dg",
-                                                 "expmap", "player"}));
+                                                 "bvc", "expmap", "player"}));
   EXPECT_EQ(ValueOf(g2.processes.back().argv, "--wait-regions"),
-            "vo,localview,hd,grid0,grid1,dg,expmap");
+            "vo,localview,hd,grid0,grid1,dg,bvc,expmap");
   EXPECT_EQ(ValueOf(g2.processes[4].argv, "--module"), "1");
   for (const auto& p : g2.processes) EXPECT_EQ(p.ends_run, p.name == "player") << p.name;
 }

@@ -154,8 +154,14 @@ BvcActivation BvcCells::Step(std::uint64_t frame_seq, std::int64_t t_ns, const P
   return a;
 }
 
+BvcActivation BvcCells::Step(const Points2& points, const Odometry& odo, double heading) {
+  T_w_c_ = T_w_c_ * odo.T_prev_cur;
+  return Step(odo.frame_seq, odo.t_ns, points, T_w_c_, heading);
+}
+
 void BvcCells::BeginSession() {
   cells_.clear();
+  T_w_c_ = Eigen::Isometry3d::Identity();
   started_ = false;
   // Travel keeps counting, so every stored place is older than exclude_recent_m.
   path_m_ = places_.empty() ? path_m_
@@ -198,6 +204,8 @@ std::string BvcCells::SerializeState() const {
   m.set_path_m(path_m_);
   m.set_last_store_m(last_store_m_);
   m.set_started(started_);
+  const Eigen::Matrix<double, 3, 4, Eigen::RowMajor> T = T_w_c_.matrix().topRows<3>();
+  for (int k = 0; k < 12; ++k) m.add_t_w_c(T.data()[k]);
   return m.SerializeAsString();
 }
 
@@ -231,6 +239,11 @@ void BvcCells::DeserializeState(const std::string& bytes) {
       p.points.emplace_back(q.points(k), q.points(k + 1));
     places.push_back(std::move(p));
   }
+  if (m.t_w_c_size() != 12) fail("T_w_c is not 12 numbers");
+  Eigen::Isometry3d T_w_c = Eigen::Isometry3d::Identity();
+  Eigen::Matrix<double, 3, 4, Eigen::RowMajor> T;
+  for (int k = 0; k < 12; ++k) T.data()[k] = m.t_w_c(k);
+  T_w_c.matrix().topRows<3>() = T;
   std::unordered_map<std::int64_t, Cell> cells;
   for (int k = 0; k < n_cells; ++k) {
     cells[m.cell_keys(k)] = {m.cell_xy(2 * k), m.cell_xy(2 * k + 1), m.cell_seen_m(k)};
@@ -242,6 +255,7 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   path_m_ = m.path_m();
   last_store_m_ = m.last_store_m();
   started_ = m.started();
+  T_w_c_ = T_w_c;
 }
 
 }  // namespace cogmap::bvc

@@ -172,6 +172,54 @@ std::string FromMsg(const msg::ViewActivation& m, ViewActivation* v) {
   return "";
 }
 
+msg::BvcActivation ToMsg(const bvc::BvcActivation& a, const std::string& source) {
+  msg::BvcActivation m;
+  m.header(MakeHeader(a.frame_seq, a.t_ns, source));
+  m.stored(a.stored);
+  m.matched(a.matched);
+  m.match_frame_seq(a.match_frame_seq);
+  m.x(a.pose.x);
+  m.y(a.pose.y);
+  m.yaw(a.pose.yaw);
+  m.dz(a.dz);
+  m.tried(a.tried);
+  m.fitness(a.fitness);
+  m.rms_m(a.rms_m);
+  m.margin(a.margin);
+  m.key_distance(a.key_distance);
+  m.similarity(a.similarity);
+  m.n_points(a.n_points);
+  m.n_directions(static_cast<std::uint32_t>(a.n_directions));
+  m.n_distances(static_cast<std::uint32_t>(a.n_distances));
+  m.code(a.code);
+  return m;
+}
+
+std::string FromMsg(const msg::BvcActivation& m, bvc::BvcActivation* a) {
+  if (!m.code().empty() &&
+      m.code().size() != static_cast<std::size_t>(m.n_directions()) * m.n_distances()) {
+    return "BvcActivation code size does not match n_directions x n_distances";
+  }
+  a->frame_seq = m.header().frame_seq();
+  a->t_ns = m.header().stamp_ns();
+  a->stored = m.stored();
+  a->matched = m.matched();
+  a->match_frame_seq = m.match_frame_seq();
+  a->pose = {m.x(), m.y(), m.yaw()};
+  a->dz = m.dz();
+  a->tried = m.tried();
+  a->fitness = m.fitness();
+  a->rms_m = m.rms_m();
+  a->margin = m.margin();
+  a->key_distance = m.key_distance();
+  a->similarity = m.similarity();
+  a->n_points = m.n_points();
+  a->n_directions = static_cast<int>(m.n_directions());
+  a->n_distances = static_cast<int>(m.n_distances());
+  a->code = m.code();
+  return "";
+}
+
 msg::HdState ToMsg(const HdState& s, const std::string& source) {
   msg::HdState m;
   m.header(MakeHeader(s.frame_seq, s.t_ns, source));

@@ -92,5 +92,27 @@ TEST(Convert, NeuralStatesRoundTripAndShapeCheck) {
   EXPECT_EQ(vb.view_id, 42u);
 }
 
+TEST(Convert, BvcActivationRoundTripAndShapeCheck) {
+  bvc::BvcActivation a;
+  a.frame_seq = 7;
+  a.stored = a.matched = true;
+  a.match_frame_seq = 3;
+  a.pose = {1.5, -7.0, 3.0};
+  a.fitness = 0.9;
+  a.n_directions = 2;
+  a.n_distances = 3;
+  a.code = {1, 2, 3, 4, 5, 6};
+  bvc::BvcActivation b;
+  ASSERT_EQ(FromMsg(ToMsg(a, "bvc"), &b), "");
+  EXPECT_EQ(b.frame_seq, 7u);
+  EXPECT_TRUE(b.matched);
+  EXPECT_EQ(b.match_frame_seq, 3u);
+  EXPECT_EQ(b.pose.y, -7.0);
+  EXPECT_EQ(b.pose.yaw, 3.0);
+  EXPECT_EQ(b.code, a.code);
+  a.code.pop_back();
+  EXPECT_NE(FromMsg(ToMsg(a, "bvc"), &b), "");
+}
+
 }  // namespace
 }  // namespace cogmap::services

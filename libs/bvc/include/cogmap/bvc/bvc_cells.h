@@ -6,6 +6,7 @@
 // registration that passes the fitness and ambiguity checks is a measured place recognition.
 // Nothing flows back from the map: the experience map finds the vertex from the frame.
 #include <cogmap/bvc/boundary.h>
+#include <cogmap/core/types.h>
 
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -55,6 +56,9 @@ class BvcCells {
   // allocentric heading (HD). Deterministic.
   BvcActivation Step(std::uint64_t frame_seq, std::int64_t t_ns, const Points2& points,
                      const Eigen::Isometry3d& T_w_c, double heading);
+  // The same, integrating the frame's VO motion (odo.T_prev_cur) into the camera pose (the
+  // region process's way; the pose is part of the state).
+  BvcActivation Step(const Points2& points, const Odometry& odo, double heading);
   // The local map now: allocentric cells within radius_m, relative to the agent.
   Points2 LocalMap() const;
   const std::vector<StoredPlace>& places() const { return places_; }
@@ -86,6 +90,7 @@ class BvcCells {
   double path_m_ = 0.0;
   double last_store_m_ = -1e9;
   bool started_ = false;
+  Eigen::Isometry3d T_w_c_ = Eigen::Isometry3d::Identity();  ///< integrated VO (Step(odo))
 };
 
 }  // namespace cogmap::bvc

@@ -29,6 +29,7 @@ COGMAP_TOPIC(FrameDone, "cogmap/control/frame_done", "cogmap_control_writer",
              "cogmap_control_reader")
 COGMAP_TOPIC(Control, "cogmap/control/command", "cogmap_control_writer", "cogmap_control_reader")
 COGMAP_TOPIC(Health, "cogmap/health", "cogmap_health_writer", "cogmap_health_reader")
+COGMAP_TOPIC(BvcActivation, "cogmap/bvc/activation", "cogmap_data_writer", "cogmap_data_reader")
 #undef COGMAP_TOPIC
 
 }  // namespace cogmap::transport

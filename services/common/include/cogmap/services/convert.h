@@ -3,6 +3,7 @@
 // empty string on success, otherwise why the sample is malformed (the service drops and counts
 // it in Health; it never crashes on a bad message).
 #include <cogmap.h>
+#include <cogmap/bvc/bvc_cells.h>
 #include <cogmap/core/types.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/fill.h>
@@ -32,6 +33,9 @@ std::string FromMsg(const msg::GridState& m, GridState* s);
 
 msg::PlaceCode ToMsg(const PlaceCode& c, const std::string& impl, const std::string& source);
 std::string FromMsg(const msg::PlaceCode& m, PlaceCode* c);
+
+msg::BvcActivation ToMsg(const bvc::BvcActivation& a, const std::string& source);
+std::string FromMsg(const msg::BvcActivation& m, bvc::BvcActivation* a);
 
 // Converts m and stores it in a joiner slot.
 template <typename Msg, typename T>

@@ -1,0 +1,1 @@
+cogmap_executable(NAME cogmap-bvc SOURCES main.cpp DEPS cogmap_services_common cogmap_bvc)
