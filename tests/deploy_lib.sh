@@ -206,7 +206,7 @@ deploy_reference_run() {
 
 deploy_require_pipeline() {
   local e
-  for e in cogmap cogmap-player cogmap-vo cogmap-localview cogmap-hd cogmap-grid cogmap-dg cogmap-expmap; do
+  for e in cogmap cogmap-player cogmap-vo cogmap-localview cogmap-hd cogmap-grid cogmap-dg cogmap-bvc cogmap-expmap; do
     [[ -x "$COGMAP_BIN_DIR/$e" ]] || deploy_skip "$e not built (the pipeline test needs every region)"
   done
 }
