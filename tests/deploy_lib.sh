@@ -78,6 +78,17 @@ deploy_wait() {
   DEPLOY_REAPED[$pid]=1
 }
 
+# deploy_wait_checkpoint OUT FRAME PID: waits (at most 120 s) until the experience map of the
+# `cogmap run` PID writing OUT has a recovery checkpoint after FRAME; fails if the run ends first.
+deploy_wait_checkpoint() {
+  local ckpt="$1/state/recovery/expmap.$2.ckpt" deadline=$((SECONDS + 120))
+  until [[ -e "$ckpt" ]]; do
+    kill -0 "$3" 2> /dev/null || deploy_fail "the run ended before frame $2: $(tail -3 "$1.log")"
+    ((SECONDS < deadline)) || deploy_fail "no checkpoint after frame $2 in 120 s"
+    sleep 0.05
+  done
+}
+
 # ---- network namespaces: a LAN of hosts h1..hN on one bridge ("switch" namespace) ----
 
 deploy_require_netns() {

@@ -39,12 +39,8 @@ deploy_on_exit "kill -INT $RUN 2> /dev/null; wait $RUN 2> /dev/null || true"
 
 # kill_after FRAME NAME SIGNAL: once the experience map has a checkpoint after FRAME, signal NAME.
 kill_after() {
-  local ckpt="$WORK/run/state/recovery/expmap.$1.ckpt" pid deadline=$((SECONDS + 120))
-  until [[ -e "$ckpt" ]]; do
-    kill -0 "$RUN" 2> /dev/null || deploy_fail "the run ended before frame $1: $(tail -3 "$WORK/run.log")"
-    ((SECONDS < deadline)) || deploy_fail "no checkpoint after frame $1 in 120 s"
-    sleep 0.05
-  done
+  local pid
+  deploy_wait_checkpoint "$WORK/run" "$1" "$RUN"
   pid="$(pgrep -P "$RUN" -f -- "--name $2( |$)" | head -1)"
   [[ -n "$pid" ]] || deploy_fail "no process $2 under the launcher"
   deploy_log "kill -$3 $2 (pid $pid) after frame $1"

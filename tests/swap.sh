@@ -23,12 +23,7 @@ deploy_on_exit "kill -INT $RUN 2> /dev/null; wait $RUN 2> /dev/null || true"
 
 # swap_after FRAME NAME: once the experience map has a checkpoint after FRAME, swap NAME.
 swap_after() {
-  local ckpt="$WORK/run/state/recovery/expmap.$1.ckpt" deadline=$((SECONDS + 120))
-  until [[ -e "$ckpt" ]]; do
-    kill -0 "$RUN" 2> /dev/null || deploy_fail "the run ended before frame $1: $(tail -3 "$WORK/run.log")"
-    ((SECONDS < deadline)) || deploy_fail "no checkpoint after frame $1 in 120 s"
-    sleep 0.05
-  done
+  deploy_wait_checkpoint "$WORK/run" "$1" "$RUN"
   deploy_log "cogmap swap $2 after frame $1"
   "$COGMAP_BIN_DIR/cogmap" swap "$2" --run "$WORK/run" > "$WORK/swap_$2.log" 2>&1 ||
     deploy_fail "cogmap swap $2 failed: $(cat "$WORK/swap_$2.log")"
