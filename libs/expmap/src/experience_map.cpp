@@ -80,6 +80,21 @@ LevelMeasurement Level(const PlanarViewMeasurement& m, const Eigen::Quaterniond&
 
 double Length(const Pose2& d, double dz) { return std::hypot(std::hypot(d.x, d.y), dz); }
 
+// Units two ascending codes share.
+std::size_t SharedUnits(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
+  std::size_t shared = 0;
+  for (auto i = a.begin(), j = b.begin(); i != a.end() && j != b.end();) {
+    if (*i < *j) {
+      ++i;
+    } else if (*j < *i) {
+      ++j;
+    } else {
+      ++shared, ++i, ++j;
+    }
+  }
+  return shared;
+}
+
 // A map pose in camera axes: level heading and height, then the frame's pitch and roll.
 Eigen::Isometry3d CameraPose(const Pose2& p, double z, const Eigen::Quaterniond& tilt) {
   Eigen::Isometry3d T = CameraFromPlanar(p);
@@ -113,7 +128,6 @@ std::uint32_t ExperienceMap::AddVertex(const Pose2& pose, double z, const PlaceC
   v.view_valid = view.valid;
   v.frame_seq = step_frame_;
   v.t_ns = code.t_ns;
-  for (const std::uint32_t unit : v.code) index_[unit].push_back(v.id);
   vertices_.push_back(std::move(v));
   links_of_.emplace_back();
   return vertices_.back().id;
@@ -194,32 +208,30 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
                                               const Pose2& pose) const {
   Match best;
   if (static_cast<int>(code.ids.size()) < options_.loop_min_active) return best;
+  // Only vertices within loop_view_window of a verified view's home can agree with it
+  // (ViewAgrees), so the search looks there alone: its cost does not grow with the map.
+  if (!view.valid || view.novel || !view.verified) return best;
+  const auto home = view_home_.find(view.view_id);
+  if (home == view_home_.end()) return best;
   const std::size_t n = vertices_.size();
   const std::size_t recent =
       std::min<std::size_t>(n, static_cast<std::size_t>(options_.loop_exclude_recent));
-  const std::uint32_t newest_allowed = static_cast<std::uint32_t>(n - recent);  // ids below
-  // Shared-unit counts through the inverted index; a sorted list keeps the order deterministic.
-  std::unordered_map<std::uint32_t, int> shared;
-  for (const std::uint32_t unit : code.ids) {
-    const auto it = index_.find(unit);
-    if (it == index_.end()) continue;
-    for (const std::uint32_t v : it->second) {
-      if (v < newest_allowed) ++shared[v];
-    }
-  }
-  std::vector<std::pair<std::uint32_t, int>> counts(shared.begin(), shared.end());
-  std::sort(counts.begin(), counts.end());
+  const auto window = static_cast<std::int64_t>(options_.loop_view_window);
+  const std::int64_t first = std::max<std::int64_t>(0, home->second.vertex - window);
+  const std::int64_t last = std::min<std::int64_t>(static_cast<std::int64_t>(n - recent) - 1,
+                                                   home->second.vertex + window);
   double best_dist = 0.0;
-  for (const auto& [v, count] : counts) {
-    const Vertex& vx = vertices_[v];
-    const double overlap =
-        static_cast<double>(count) / static_cast<double>(std::max(code.ids.size(), vx.code.size()));
+  for (std::int64_t v = first; v <= last; ++v) {
+    const Vertex& vx = vertices_[static_cast<std::size_t>(v)];
     if (static_cast<int>(vx.code.size()) < options_.loop_min_active) continue;
-    if (!ViewAgrees(view, v)) continue;
+    const std::size_t shared = SharedUnits(code.ids, vx.code);
+    if (shared == 0) continue;
+    const double overlap = static_cast<double>(shared) /
+                           static_cast<double>(std::max(code.ids.size(), vx.code.size()));
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
     // Highest overlap wins; among equals the vertex nearest in the map.
     if (overlap > best.overlap || (overlap == best.overlap && dist < best_dist)) {
-      best = {v, overlap};
+      best = {static_cast<std::uint32_t>(v), overlap};
       best_dist = dist;
     }
   }
@@ -541,12 +553,8 @@ void ExperienceMap::BeginSession() {
   streak_vertex_ = kNoVertex;
 }
 
-void ExperienceMap::RebuildIndex() {
-  index_.clear();
+void ExperienceMap::RebuildLinkIndex() {
   links_of_.assign(vertices_.size(), {});
-  for (const Vertex& v : vertices_) {
-    for (const std::uint32_t unit : v.code) index_[unit].push_back(v.id);
-  }
   for (std::uint32_t i = 0; i < links_.size(); ++i) {
     links_of_[links_[i].from].push_back(i);
     links_of_[links_[i].to].push_back(i);

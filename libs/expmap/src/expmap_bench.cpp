@@ -2,14 +2,18 @@
 // "Performance", item 5): 10k, 50k and 100k stored places. The map is built by driving a long
 // synthetic lawn-mower route (one vertex per frame, codes hashed from the position like the
 // unit tests' routes); each timed frame then drives on into new ground, so it pays the loop
-// candidate search over the whole map but closes nothing. A second benchmark times the
+// candidate search but closes nothing. BM_WholeMapCodeSearch is the search the map made before
+// (shared-unit counts through an inverted index of every vertex's code, then the view check),
+// the baseline the frame cost is compared with. BM_ExpMapClosureOptimisation times the
 // optimisation a closure triggers on a map of that size.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "cogmap/expmap/experience_map.h"
@@ -73,6 +77,34 @@ void BM_ExpMapFrame(benchmark::State& state) {
   state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
 }
 BENCHMARK(BM_ExpMapFrame)->Arg(10000)->Arg(50000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// The candidate search before the window (the code, as it was): every vertex sharing a unit.
+void BM_WholeMapCodeSearch(benchmark::State& state) {
+  Fixture& f = MapOf(static_cast<int>(state.range(0)));
+  std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> index;
+  for (const Vertex& v : f.map->vertices()) {
+    for (const std::uint32_t unit : v.code) index[unit].push_back(v.id);
+  }
+  std::size_t i = f.next;
+  for (auto _ : state) {
+    const PlaceCode& code = f.route.codes[i++ % f.route.codes.size()];
+    std::unordered_map<std::uint32_t, int> shared;
+    for (const std::uint32_t unit : code.ids) {
+      const auto it = index.find(unit);
+      if (it == index.end()) continue;
+      for (const std::uint32_t v : it->second) ++shared[v];
+    }
+    std::vector<std::pair<std::uint32_t, int>> counts(shared.begin(), shared.end());
+    std::sort(counts.begin(), counts.end());
+    benchmark::DoNotOptimize(counts.data());
+  }
+  state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
+}
+BENCHMARK(BM_WholeMapCodeSearch)
+    ->Arg(10000)
+    ->Arg(50000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_ExpMapClosureOptimisation(benchmark::State& state) {
   Fixture& f = MapOf(static_cast<int>(state.range(0)));

@@ -167,7 +167,7 @@ void ExperienceMap::DeserializeState(const std::string& bytes) {
     fresh.streak_ = m.streak();
   }
   fresh.ReadViewHomes(m);
-  fresh.RebuildIndex();
+  fresh.RebuildLinkIndex();
   *this = std::move(fresh);
 }
 

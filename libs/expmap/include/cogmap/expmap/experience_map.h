@@ -21,7 +21,6 @@
 #include <map>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace cogmap::expmap {
@@ -248,7 +247,7 @@ class ExperienceMap {
   // it), by T_there_now; this session's odometry follows.
   void MoveComponent(const std::vector<std::uint32_t>& component,
                      const Eigen::Isometry3d& T_there_now);
-  void RebuildIndex();
+  void RebuildLinkIndex();
   // Parts of DeserializeState (into a fresh map; throw on corrupt input).
   void ReadGraph(const pb::ExperienceMap& m);
   void ReadFrames(const pb::ExperienceMap& m);
@@ -260,7 +259,6 @@ class ExperienceMap {
   std::vector<std::vector<std::uint32_t>> links_of_;  ///< link ids touching each vertex
   std::vector<FrameRecord> frames_;
   std::vector<LoopEvent> loops_;
-  std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> index_;  ///< unit -> vertices
   std::uint32_t current_ = kNoVertex;
   std::map<std::uint32_t, ViewHome> view_home_;  ///< view id -> where it was first seen
   std::uint32_t streak_vertex_ = kNoVertex;      ///< last frame's candidate (sequence check)
