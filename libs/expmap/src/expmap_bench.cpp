@@ -51,7 +51,7 @@ Fixture& MapOf(int places) {
   auto& f = maps[places];
   if (f) return *f;
   f = std::make_unique<Fixture>();
-  f->route = LawnMower(places + 20000, 3.5);
+  f->route = LawnMower(places + 6000, 3.5);  // + the timed frames
   ExpMapOptions o;
   o.vertex_distance_m = 3.0;  // 3.5 m steps: a vertex per frame
   o.loop_agree_m = 2.0;
@@ -76,7 +76,13 @@ void BM_ExpMapFrame(benchmark::State& state) {
   }
   state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
 }
-BENCHMARK(BM_ExpMapFrame)->Arg(10000)->Arg(50000)->Arg(100000)->Unit(benchmark::kMillisecond);
+// A fixed number of frames, so the map stays at its size (5000 frames add 5 %).
+BENCHMARK(BM_ExpMapFrame)
+    ->Arg(10000)
+    ->Arg(50000)
+    ->Arg(100000)
+    ->Iterations(5000)
+    ->Unit(benchmark::kMillisecond);
 
 // The candidate search before the window (the code, as it was): every vertex sharing a unit.
 void BM_WholeMapCodeSearch(benchmark::State& state) {
