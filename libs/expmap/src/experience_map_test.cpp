@@ -376,27 +376,43 @@ TEST(ExperienceMap, DeterministicAndStateRoundTrip) {
   EXPECT_FALSE(a.loops().empty());
 }
 
-TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
-  // Two laps of a block; the first lap is the stored map, the second session starts on the
-  // block's second side, so its own odometry frame is 90 degrees and 100 m off the map's.
+// Two laps of a block (exact odometry): the first lap is the stored map, the second session
+// starts on the block's second side, so its own odometry frame is 90 degrees and 100 m off the
+// map's.
+SyntheticRoute TwoLaps() {
   SyntheticRouteOptions ro;
   ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}};
   ro.scale_error = 0.0;
   ro.yaw_bias_per_m = 0.0;
-  const SyntheticRoute route = MakeSyntheticRoute(ro);
-  std::size_t lap = 0;  // first frame of the second lap's second side
-  for (std::size_t i = 300; i < route.gt.size() && lap == 0; ++i) {
-    if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
+  return MakeSyntheticRoute(ro);
+}
+
+// First frame of the second lap's second side (0 if none).
+std::size_t SecondSessionStart(const SyntheticRoute& route) {
+  for (std::size_t i = 300; i < route.gt.size(); ++i) {
+    if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) return i;
   }
-  ASSERT_GT(lap, 0u);
+  return 0;
+}
+
+// The map of the route's frames before `start` (minus a few), loaded into a new session.
+ExperienceMap StoredMapNewSession(const SyntheticRoute& route, std::size_t start) {
   ExperienceMap stored;
-  for (std::size_t i = 0; i + 5 < lap; ++i) {
+  for (std::size_t i = 0; i + 5 < start; ++i) {
     stored.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
   }
   stored.Finish();
   ExperienceMap map;
   map.DeserializeState(stored.SerializeState());
   map.BeginSession();
+  return map;
+}
+
+TEST(ExperienceMap, NewSessionInAStoredMapJoinsItsFrame) {
+  const SyntheticRoute route = TwoLaps();
+  const std::size_t lap = SecondSessionStart(route);
+  ASSERT_GT(lap, 0u);
+  ExperienceMap map = StoredMapNewSession(route, lap);
   std::size_t first_loop = 0;
   for (std::size_t i = lap; i < route.gt.size(); ++i) {
     const FrameResult r = map.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
@@ -448,25 +464,11 @@ TEST(ExperienceMap, NewSessionOnAHillsideIsLevelledIntoTheStoredMap) {
   // The stored session starts on the flat, the new one on the slope facing uphill: their camera
   // frames differ by ~3 degrees in pitch, which over the new session's 300 m would put its
   // frames metres off in height if the merge moved it in the plane only.
-  SyntheticRouteOptions ro;
-  ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}, {100, 60}, {0, 60}};
-  ro.scale_error = 0.0;
-  ro.yaw_bias_per_m = 0.0;
-  SyntheticRoute route = MakeSyntheticRoute(ro);
+  SyntheticRoute route = TwoLaps();
   const std::vector<Eigen::Isometry3d> T_w_c = OnHillside(&route);
-  std::size_t lap = 0;
-  for (std::size_t i = 300; i < route.gt.size() && lap == 0; ++i) {
-    if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
-  }
+  const std::size_t lap = SecondSessionStart(route);
   ASSERT_GT(lap, 0u);
-  ExperienceMap stored;
-  for (std::size_t i = 0; i + 5 < lap; ++i) {
-    stored.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
-  }
-  stored.Finish();
-  ExperienceMap map;
-  map.DeserializeState(stored.SerializeState());
-  map.BeginSession();
+  ExperienceMap map = StoredMapNewSession(route, lap);
   route.odometry[lap].T_prev_cur = Eigen::Isometry3d::Identity();  // a session's first frame
   bool closed = false;
   for (std::size_t i = lap; i < route.gt.size(); ++i) {
