@@ -52,6 +52,11 @@ loop_confirm_window: 4
 #     same); all closures correct
 #   built-in city half res (3551): off -> 23.6 % | 1.027 m;  2 m -> 24.4 % | 1.020 m
 #   synthetic 06 (held out, 1101):  off -> 94.2 % | 0.589 m;  2 m -> the same
+# With the faster view verification (geometry.refine_corners: used, FAST 20, AP3P), replayed on
+# its own synthetic 00 full-res run: off -> 71.9 % | 0.289 m | 1.184;  1 m -> 75.4 % | 0.300 m |
+# 1.220;  2 m -> 76.0 % | 0.300 m | 1.222 (moving the frame to the measurement also on a new
+# closure: 1.268; only near the current path: 71.9 % | 1.212). 2 m stays: the map stands on the
+# old path for 37 more of the 912 revisit frames, at 3 % more local error (1.222 vs 1.184 x VO).
 loop_agree_m: 2.0
 loop_agree_yaw_rad: 0.05
 # The newest N vertices are never candidates (they share the current code by construction).
