@@ -66,7 +66,7 @@ TEST(Echo, EveryIdlMessageTypeHasATopic) {
     EXPECT_TRUE(names.insert(t.name).second) << t.name << " twice";
     EXPECT_EQ(t.name.rfind("cogmap/", 0), 0u) << t.name;
   }
-  EXPECT_EQ(idl_types.size(), 10u);
+  EXPECT_EQ(idl_types.size(), 11u);
   EXPECT_EQ(idl_types, echo_types);
 }
 

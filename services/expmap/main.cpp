@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "snapshot.h"
@@ -69,25 +70,27 @@ msg::MapUpdate ToMapUpdate(const expmap::ExperienceMap& map, const expmap::Frame
 
 class MapService {
  public:
-  MapService(const expmap::ExpMapOptions& options, const std::string& out)
-      : map_(options),
-        out_(out),
-        trace_(out + "/trace.csv", expmap::kTraceHeader),
-        codes_(out + "/codes.csv", "frame,ids") {}
+  // Resuming, the files stay as they are until RestoreRun cuts them at the checkpoint.
+  MapService(const expmap::ExpMapOptions& options, const std::string& out, bool resuming)
+      : map_(options), out_(out) {
+    if (!resuming) StartFiles();
+  }
 
   expmap::FrameResult Step(std::uint64_t seq, Inputs& in) {
+    if (!trace_) StartFiles();  // resumed from a checkpoint without a run position
     const auto r = map_.Step(*in.odo, *in.code, *in.view, *in.hd);
-    trace_.WriteLine(expmap::FormatTraceRow(
+    trace_->WriteLine(expmap::FormatTraceRow(
         expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, in.grid.Values())));
-    codes_.WriteLine(expmap::FormatCodeRow({seq, in.code->ids}));
+    codes_->WriteLine(expmap::FormatCodeRow({seq, in.code->ids}));
     T_w_c_ = T_w_c_ * in.odo->T_prev_cur;
     vo_poses_.push_back(T_w_c_);
     return r;
   }
 
   void Finish() {
-    trace_.Flush();
-    codes_.Flush();
+    if (!trace_) StartFiles();
+    trace_->Flush();
+    codes_->Flush();
     map_.Finish();
     io::WriteKittiPoses(out_ + "/vo_poses.txt", vo_poses_);
     expmap::WriteMapPoses(out_ + "/map_poses.txt", map_);
@@ -98,23 +101,22 @@ class MapService {
   // The run outputs so far: how much of trace.csv and codes.csv is written (flushed here) and
   // the VO poses, so that a resumed map continues the files instead of starting them anew.
   std::string SaveRun() {
-    trace_.Flush();
-    codes_.Flush();
+    if (!trace_) StartFiles();
+    trace_->Flush();
+    codes_->Flush();
     std::string b;
     Append(&b, std::filesystem::file_size(out_ + "/trace.csv"));
     Append(&b, std::filesystem::file_size(out_ + "/codes.csv"));
     for (const auto& T : vo_poses_) b.append(reinterpret_cast<const char*>(T.data()), kPoseBytes);
     return b;
   }
-  // `trace` and `codes`: the files as the stopped map left them (read before they were
-  // started anew); their first bytes up to the checkpoint are written again.
-  void RestoreRun(const std::string& b, const std::string& trace, const std::string& codes) {
+  void RestoreRun(const std::string& b) {
     if (b.size() < 16 || (b.size() - 16) % kPoseBytes != 0) {
       throw std::runtime_error("expmap checkpoint: run position of " + std::to_string(b.size()) +
                                " bytes");
     }
-    Restore(trace, Read(b, 0), "trace.csv", &trace_);
-    Restore(codes, Read(b, 8), "codes.csv", &codes_);
+    trace_.emplace(out_ + "/trace.csv", Read(b, 0));
+    codes_.emplace(out_ + "/codes.csv", Read(b, 8));
     vo_poses_.assign((b.size() - 16) / kPoseBytes, Eigen::Isometry3d::Identity());
     for (std::size_t i = 0; i < vo_poses_.size(); ++i) {
       std::memcpy(vo_poses_[i].data(), b.data() + 16 + i * kPoseBytes, kPoseBytes);
@@ -132,30 +134,17 @@ class MapService {
     std::memcpy(&v, b.data() + at, sizeof v);
     return v;
   }
-  // Writes the rows of `old` (header excluded) up to byte `size` to the new stream.
-  void Restore(const std::string& old, std::uint64_t size, const std::string& file,
-               expmap::CsvStream* stream) {
-    if (old.size() < size) {
-      throw std::runtime_error(out_ + "/" + file + " holds " + std::to_string(old.size()) +
-                               " bytes, its checkpoint " + std::to_string(size));
-    }
-    std::istringstream rows(old.substr(0, size));
-    std::string row;
-    std::getline(rows, row);  // the header, written by the new stream
-    while (std::getline(rows, row)) stream->WriteLine(row);
+  void StartFiles() {
+    trace_.emplace(out_ + "/trace.csv", expmap::kTraceHeader);
+    codes_.emplace(out_ + "/codes.csv", "frame,ids");
   }
 
   expmap::ExperienceMap map_;
   std::string out_;
-  expmap::CsvStream trace_, codes_;
+  std::optional<expmap::CsvStream> trace_, codes_;
   Eigen::Isometry3d T_w_c_ = Eigen::Isometry3d::Identity();
   io::Poses vo_poses_;
 };
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 }  // namespace
 
@@ -165,7 +154,6 @@ int main(int argc, char** argv) {
   int snapshot_every = 500;
   std::size_t grid_modules = 0;
   std::optional<MapService> service;
-  std::string old_trace, old_codes;  // with --resume: the files the stopped map wrote
   expmap::FrameResult last;
   std::int64_t last_t = 0;
   services::RegionRecipe<expmap::ExpMapOptions, Inputs> r{
@@ -186,11 +174,7 @@ int main(int argc, char** argv) {
       return;
     }
     std::filesystem::create_directories(out);
-    if (args.Resuming()) {  // before the streams start the files anew
-      old_trace = ReadFile(out + "/trace.csv");
-      old_codes = ReadFile(out + "/codes.csv");
-    }
-    service.emplace(o, out);
+    service.emplace(o, out, args.Resuming());
   };
   r.wire = [&](services::RegionHost<Inputs>& host) {
     services::AddSlot<msg::Odometry>(host.region, &Inputs::odo);
@@ -209,9 +193,7 @@ int main(int argc, char** argv) {
                                  if (from_map) service->map().BeginSession();
                                }};
     state.save_run = [&] { return service->SaveRun(); };
-    state.restore_run = [&](const std::string& b, std::uint64_t) {
-      service->RestoreRun(b, old_trace, old_codes);
-    };
+    state.restore_run = [&](const std::string& b, std::uint64_t) { service->RestoreRun(b); };
     const auto step = [&, done, updates, name](std::uint64_t seq, Inputs& in) mutable {
       last = service->Step(seq, in);
       if (snapshot_every > 0 && seq % snapshot_every == 0) {

@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace cogmap::expmap {
@@ -314,6 +317,29 @@ CsvStream::CsvStream(const std::string& path, const std::string& header)
     : path_(path), out_(path, std::ios::trunc) {
   if (!out_) throw OutputError(path + ": cannot write");
   out_ << header << "\n";
+}
+
+CsvStream::CsvStream(const std::string& path, std::uint64_t keep_bytes) : path_(path) {
+  // Cut through a temporary and a rename, so that a kill at any moment leaves either the old
+  // file or the cut one, never an empty one.
+  std::string kept;
+  {
+    std::ifstream in(path, std::ios::binary);
+    kept.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  if (kept.size() < keep_bytes) {
+    throw OutputError(path + " holds " + std::to_string(kept.size()) + " bytes, its checkpoint " +
+                      std::to_string(keep_bytes));
+  }
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream cut(tmp, std::ios::binary | std::ios::trunc);
+    cut.write(kept.data(), static_cast<std::streamsize>(keep_bytes));
+    if (!cut.flush()) throw OutputError(tmp + ": cannot write");
+  }
+  std::filesystem::rename(tmp, path);
+  out_.open(path, std::ios::app);
+  if (!out_) throw OutputError(path + ": cannot write");
 }
 
 void CsvStream::WriteLine(const std::string& line) {

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "cogmap/expmap/synthetic_route.h"
 
@@ -142,6 +143,35 @@ TEST_F(OutputsTest, OlderRunFilesStillRead) {
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].vertex, 4);
   EXPECT_FALSE(rows[0].view_verified);
+}
+
+TEST_F(OutputsTest, AResumedStreamContinuesAfterTheCheckpoint) {
+  const std::string path = P("trace.csv");
+  {
+    CsvStream first(path, "frame,x");
+    first.WriteLine("0,a");
+    first.WriteLine("1,b");  // written after the checkpoint (at 12 bytes), then the process died
+  }
+  const auto read = [&] {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  {
+    CsvStream resumed(path, 12);          // "frame,x\n0,a\n"
+    EXPECT_EQ(read(), "frame,x\n0,a\n");  // cut at once, before anything is written
+    resumed.WriteLine("1,c");
+  }
+  EXPECT_EQ(read(), "frame,x\n0,a\n1,c\n");
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  try {
+    CsvStream too_far(path, 1000);
+    FAIL() << "a checkpoint beyond the file was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(path + " holds 16 bytes, its checkpoint 1000"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(read(), "frame,x\n0,a\n1,c\n");  // left as it was
 }
 
 TEST_F(OutputsTest, BadCsvNamesFileAndLine) {

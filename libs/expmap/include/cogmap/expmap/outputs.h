@@ -83,6 +83,9 @@ std::vector<CodeRow> ReadCodesCsv(const std::string& path);
 class CsvStream {
  public:
   CsvStream(const std::string& path, const std::string& header);
+  // Continues `path` after its first `keep_bytes` bytes (a resumed run; the rest, written after
+  // the checkpoint, goes). Throws when the file is shorter.
+  CsvStream(const std::string& path, std::uint64_t keep_bytes);
   void WriteLine(const std::string& line);
   void Flush() { out_.flush(); }
 
