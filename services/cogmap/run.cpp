@@ -55,13 +55,19 @@ class RunMonitor {
     bar_.Update(frames_done_);
   }
   // Seconds since the last Health of `source` (published every second by its own thread);
-  // 0 before the first one.
+  // 0 before the first one. After a restart a process gets kStartupGrace more: the killed
+  // instance's last samples may still be read after it, and a new process needs a while to
+  // join the domain (without the grace recovery_test saw a restarted player "stalled").
   double SilentFor(const std::string& source) const {
     const auto it = seen_.find(source);
     if (it == seen_.end()) return 0;
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second).count();
+    const auto from = std::max(it->second, restarted_ + kStartupGrace);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - from).count();
   }
-  void ForgetSeen() { seen_.clear(); }  // every process was started again
+  void ForgetSeen() {  // every process was started again
+    seen_.clear();
+    restarted_ = std::chrono::steady_clock::now();
+  }
   void Finish() { bar_.Finish(); }
   std::uint64_t frames_done() const { return frames_done_; }
   std::uint64_t last_done() const { return last_done_; }
@@ -79,6 +85,8 @@ class RunMonitor {
   std::uint64_t frames_done_ = 0, last_done_ = 0;
   std::map<std::string, msg::Health> health_by_source_;
   std::map<std::string, std::chrono::steady_clock::time_point> seen_;
+  std::chrono::steady_clock::time_point restarted_{};
+  static constexpr std::chrono::seconds kStartupGrace{5};
 };
 
 // The monitor counts FrameDone as it arrives; a short run can finish before its reader has
