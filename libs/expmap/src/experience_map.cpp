@@ -57,6 +57,13 @@ Pose2 PlanarMotion(const Odometry& odo, bool from_velocity) {
   return {chord * std::cos(0.5 * dyaw), chord * std::sin(0.5 * dyaw), WrapAngle(dyaw)};
 }
 
+Eigen::Isometry3d CameraPose(const Pose2& pose, double z, const Eigen::Quaterniond& tilt) {
+  Eigen::Isometry3d T = CameraFromPlanar(pose);
+  T.linear() = T.linear() * tilt.toRotationMatrix();
+  T.translation().y() = -z;  // camera y points down
+  return T;
+}
+
 Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c) {
   const Eigen::Matrix3d heading = CameraFromPlanar(PlanarFromCamera(T_w_c)).linear();
   return Eigen::Quaterniond(heading.transpose() * T_w_c.linear()).normalized();
@@ -80,28 +87,6 @@ LevelMeasurement Level(const PlanarViewMeasurement& m, const Eigen::Quaterniond&
 
 double Length(const Pose2& d, double dz) { return std::hypot(std::hypot(d.x, d.y), dz); }
 
-// Units two ascending codes share.
-std::size_t SharedUnits(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
-  std::size_t shared = 0;
-  for (auto i = a.begin(), j = b.begin(); i != a.end() && j != b.end();) {
-    if (*i < *j) {
-      ++i;
-    } else if (*j < *i) {
-      ++j;
-    } else {
-      ++shared, ++i, ++j;
-    }
-  }
-  return shared;
-}
-
-// A map pose in camera axes: level heading and height, then the frame's pitch and roll.
-Eigen::Isometry3d CameraPose(const Pose2& p, double z, const Eigen::Quaterniond& tilt) {
-  Eigen::Isometry3d T = CameraFromPlanar(p);
-  T.linear() = T.linear() * tilt.toRotationMatrix();
-  T.translation().y() = -z;  // camera y points down
-  return T;
-}
 double HeightOf(const Eigen::Isometry3d& T) { return -T.translation().y(); }
 
 // The pitch and roll of a frame that stands on the same ground as one with `tilt`, turned by
@@ -208,8 +193,11 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
                                               const Pose2& pose) const {
   Match best;
   if (static_cast<int>(code.ids.size()) < options_.loop_min_active) return best;
-  // Only vertices within loop_view_window of a verified view's home can agree with it
-  // (ViewAgrees), so the search looks there alone: its cost does not grow with the map.
+  // A re-activated view cell says "I have been here": where the map stood when that view was
+  // new must be near the vertex the place code points to. Only a verified view measures where
+  // the frame stands; an unverified one cannot give the loop link its transform. So only
+  // vertices within loop_view_window of a verified view's home are candidates, and the search
+  // looks there alone: its cost does not grow with the map.
   if (!view.valid || view.novel || !view.verified) return best;
   const auto home = view_home_.find(view.view_id);
   if (home == view_home_.end()) return best;
@@ -224,10 +212,8 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   for (std::int64_t v = first; v <= last; ++v) {
     const Vertex& vx = vertices_[static_cast<std::size_t>(v)];
     if (static_cast<int>(vx.code.size()) < options_.loop_min_active) continue;
-    const std::size_t shared = SharedUnits(code.ids, vx.code);
-    if (shared == 0) continue;
-    const double overlap = static_cast<double>(shared) /
-                           static_cast<double>(std::max(code.ids.size(), vx.code.size()));
+    const double overlap = MaxNormOverlap(code.ids, vx.code);
+    if (overlap == 0.0) continue;
     const double dist = std::hypot(vx.pose.x - pose.x, vx.pose.y - pose.y);
     // Highest overlap wins; among equals the vertex nearest in the map.
     if (overlap > best.overlap || (overlap == best.overlap && dist < best_dist)) {
@@ -255,22 +241,11 @@ bool ExperienceMap::AgreesWithMap(const ViewActivation& view, const PlanarViewMe
   // A verified view that puts the frame where the map already has it is no new hypothesis: the
   // place code, the view and the odometry agree, so it need not wait for a streak of frames.
   if (options_.loop_agree_m <= 0.0) return false;
-  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch checked ViewAgrees
+  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch found it
   const Pose2 there =
       Compose(vertices_[home.vertex].pose, Compose(home.offset, Level(measured, home.tilt).pose));
   return std::hypot(there.x - pose.x, there.y - pose.y) <= options_.loop_agree_m &&
          std::fabs(WrapAngle(there.yaw - pose.yaw)) <= options_.loop_agree_yaw_rad;
-}
-
-bool ExperienceMap::ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const {
-  // A re-activated view cell says "I have been here": where the map stood when that view was
-  // new must be near the vertex the place code points to. Only a verified view measures where
-  // the frame stands; an unverified one cannot give the loop link its transform.
-  if (!view.valid || view.novel || !view.verified) return false;
-  const auto it = view_home_.find(view.view_id);
-  if (it == view_home_.end()) return false;
-  const long d = static_cast<long>(it->second.vertex) - static_cast<long>(vertex);
-  return std::labs(d) <= options_.loop_view_window;
 }
 
 void ExperienceMap::MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur,
@@ -333,7 +308,7 @@ void ExperienceMap::MoveComponent(const std::vector<std::uint32_t>& component,
 bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
                               const PlanarViewMeasurement& measured, bool keep_pose,
                               FrameResult* result) {
-  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch checked ViewAgrees
+  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch found it
   if (home.vertex == current_) return false;
   // The link goes to the vertex the measurement refers to (the view's home H, near the code's
   // candidate): the frame in H is the view's frame in H (+) the measured frame in the view's
@@ -364,28 +339,26 @@ bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
     result->loop = e;
   } else {
     result->relocalised = true;
-    if (keep_pose) {
-      // Where the map has the frame already agrees with the measurement: moving it there would
-      // only add the measurement's noise to the frame's path.
-      const Pose2 pose = Compose(vertices_[current_].pose, offset_);
-      const double z = vertices_[current_].z + offset_dz_;
-      current_ = home.vertex;
-      offset_ = Between(vertices_[current_].pose, pose);
-      offset_dz_ = z - vertices_[current_].z;
-      return true;
-    }
   }
+  const Pose2 frame = Compose(vertices_[current_].pose, offset_);
+  const double frame_z = vertices_[current_].z + offset_dz_;
   current_ = home.vertex;
-  offset_ = T_H_cur;  // where the measurement puts the frame: no snap onto the vertex
-  offset_dz_ = z_H_cur;
+  if (keep_pose && result->relocalised) {
+    // Where the map has the frame already agrees with the measurement: moving it there would
+    // only add the measurement's noise to the frame's path.
+    offset_ = Between(vertices_[current_].pose, frame);
+    offset_dz_ = frame_z - vertices_[current_].z;
+  } else {
+    offset_ = T_H_cur;  // where the measurement puts the frame: no snap onto the vertex
+    offset_dz_ = z_H_cur;
+  }
   return true;
 }
 
-Pose2 ExperienceMap::Integrate(const Odometry& odo, double* dz, Eigen::Quaterniond* tilt) {
+Pose2 ExperienceMap::Integrate(const Odometry& odo, double* dz) {
   const Eigen::Isometry3d before = T_w_c_;
   T_w_c_ = T_w_c_ * odo.T_prev_cur;
   *dz = before.translation().y() - T_w_c_.translation().y();  // camera y points down
-  *tilt = TiltOf(T_w_c_);
   if (options_.odometry_source == OdometrySource::kVelocity) return PlanarMotion(odo, true);
   // Between the planar poses of the integrated VO, not the planar projection of the relative
   // motion: on a slope the camera's own x-z plane is tilted, and projecting the motion in it
@@ -447,8 +420,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
   r.frame_seq = odo.frame_seq;
   step_frame_ = odo.frame_seq;
   double dz = 0.0;
-  Eigen::Quaterniond tilt;
-  const Pose2 motion = Integrate(odo, &dz, &tilt);
+  const Pose2 motion = Integrate(odo, &dz);
   PlaceCode sorted = code;
   std::sort(sorted.ids.begin(), sorted.ids.end());
   if (current_ == kNoVertex) {
@@ -460,8 +432,9 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
     offset_ = Compose(offset_, motion);
     offset_dz_ += dz;
     Advance(sorted, view, measured, &r);
-    tilt = TiltOf(T_w_c_);  // moved if this frame joined its session to the stored map
   }
+  // After Advance: a frame that joined its session to the stored map moved T_w_c_.
+  const Eigen::Quaterniond tilt = TiltOf(T_w_c_);
   frames_.push_back({odo.frame_seq, current_, offset_, offset_dz_, tilt});
   if (view.valid && view.novel) {
     view_home_[view.view_id] = {current_, offset_, offset_dz_, tilt};

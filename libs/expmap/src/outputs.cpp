@@ -106,10 +106,7 @@ std::vector<Eigen::Isometry3d> MapPosesCamera(const ExperienceMap& map) {
   std::vector<Eigen::Isometry3d> out;
   out.reserve(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i) {
-    Eigen::Isometry3d T = CameraFromPlanar(poses[i]);
-    T.linear() = T.linear() * map.frames()[i].tilt.toRotationMatrix();
-    T.translation().y() = -heights[i];
-    out.push_back(T);
+    out.push_back(CameraPose(poses[i], heights[i], map.frames()[i].tilt));
   }
   return out;
 }

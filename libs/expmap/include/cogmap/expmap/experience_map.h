@@ -98,6 +98,8 @@ Pose2 PlanarMotion(const Odometry& odo, bool from_velocity);
 // The tilt of a camera pose: CameraFromPlanar(PlanarFromCamera(T)).linear()^T * T.linear(), the
 // rotation that is left once the heading is taken out (pitch and roll).
 Eigen::Quaterniond TiltOf(const Eigen::Isometry3d& T_w_c);
+// A map pose in camera axes: the level heading and height, then the frame's pitch and roll.
+Eigen::Isometry3d CameraPose(const Pose2& pose, double z, const Eigen::Quaterniond& tilt);
 
 struct Vertex {
   std::uint32_t id = 0;
@@ -212,7 +214,7 @@ class ExperienceMap {
   void AddLink(std::uint32_t from, std::uint32_t to, const Pose2& delta, double dz, bool loop,
                double sigma_xy, double sigma_yaw);
   // The VO pose after this frame's motion; returns the planar motion and height gain.
-  Pose2 Integrate(const Odometry& odo, double* dz, Eigen::Quaterniond* tilt);
+  Pose2 Integrate(const Odometry& odo, double* dz);
   struct Match {
     std::uint32_t vertex = kNoVertex;
     double overlap = 0.0;
@@ -225,7 +227,6 @@ class ExperienceMap {
   // A vertex of the current one's neighbourhood that this frame can stand on (see
   // ExpMapOptions::follow_hops), or kNoVertex.
   std::uint32_t FollowKnownPath(const Pose2& pose, const PlaceCode& code) const;
-  bool ViewAgrees(const ViewActivation& view, std::uint32_t vertex) const;
   // The verified view measures the frame within loop_agree_m / loop_agree_yaw_rad of `pose`.
   bool AgreesWithMap(const ViewActivation& view, const PlanarViewMeasurement& measured,
                      const Pose2& pose) const;
