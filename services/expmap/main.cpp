@@ -10,9 +10,7 @@
 
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <optional>
-#include <sstream>
 
 #include "snapshot.h"
 
