@@ -108,7 +108,7 @@ services:
   bvc:
     <<: *region
     command: [cogmap-bvc, --config, /config/default.yaml, --domain, "${COGMAP_DOMAIN:-0}",
-              --name, bvc, --state-dir, /out/state]
+              --name, bvc, --state-dir, /out/state, --out, /out]
 
   expmap:
     <<: *region

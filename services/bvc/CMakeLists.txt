@@ -1,1 +1,2 @@
-cogmap_executable(NAME cogmap-bvc SOURCES main.cpp DEPS cogmap_services_common cogmap_bvc)
+cogmap_executable(NAME cogmap-bvc SOURCES main.cpp
+  DEPS cogmap_services_common cogmap_bvc cogmap_expmap)

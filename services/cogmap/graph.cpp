@@ -73,7 +73,7 @@ Graph BuildGraph(const RunArgs& a, const std::string& config) {
     g.processes.push_back(Spec(name, "cogmap-grid", common(name), {"--module", std::to_string(m)}));
   }
   g.processes.push_back(Spec("dg", "cogmap-dg", common("dg"), {"--impl", a.dg_impl}));
-  g.processes.push_back(Spec("bvc", "cogmap-bvc", common("bvc")));
+  g.processes.push_back(Spec("bvc", "cogmap-bvc", common("bvc"), {"--out", a.out}));
   g.processes.push_back(Spec("expmap", "cogmap-expmap", common("expmap"),
                              {"--out", a.out, "--odometry-source", a.odometry}));
   std::vector<std::string> player{"cogmap-player",

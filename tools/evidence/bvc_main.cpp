@@ -5,7 +5,9 @@
 // --max-error-m / --max-error-deg of the true one. Recall counts the stored frames that have
 // a stored place of an earlier pass (older than exclude_recent_m) within --revisit-m by ground
 // truth. Prints one line per match and a summary; the step's CPU time (depth + Step) per frame.
-#include <cogmap/bvc/bvc_cells.h>
+// With --out DIR, writes DIR/bvc.csv and DIR/bvc_codes.csv as the region does, so that
+// `cogmap report --run DIR --gt GT` draws the precision-recall curve and the firing-rate maps.
+#include <cogmap/bvc/outputs.h>
 #include <cogmap/evidence/evidence.h>
 #include <cogmap/io/kitti.h>
 
@@ -15,13 +17,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 using namespace cogmap;
 
 namespace {
 
 struct Args {
-  std::string dataset, vo, config = "config/bvc.yaml";
+  std::string dataset, vo, config = "config/bvc.yaml", out;
   std::size_t first = 0, last = 0;  // last 0: all frames
   double revisit_m = 10.0, max_error_m = 1.0, max_error_deg = 2.0;
 };
@@ -44,6 +48,15 @@ int Run(const Args& a) {
   std::vector<std::pair<std::size_t, double>> stored;  // frame, path (ground truth)
   int matches = 0, correct = 0, revisits = 0, revisits_matched = 0;
   double path = 0.0;
+  std::ofstream rows, codes;
+  if (!a.out.empty()) {
+    std::filesystem::create_directories(a.out);
+    rows.open(a.out + "/bvc.csv");
+    codes.open(a.out + "/bvc_codes.csv");
+    if (!rows || !codes) throw std::runtime_error(a.out + ": cannot write bvc.csv");
+    rows << bvc::kBvcHeader << "\n";
+    codes << bvc::kBvcCodesHeader << "\n";
+  }
   for (std::size_t k = a.first; k < last; ++k) {
     const io::StereoPair pair = data.Load(k);
     const Pose2 gt = PlanarFromCamera(data.poses()[k]);
@@ -57,6 +70,10 @@ int Run(const Args& a) {
     ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (!act.stored) continue;
+    if (rows.is_open()) {
+      for (const bvc::BvcRow& r : bvc::RowsOf(act)) rows << bvc::FormatBvcRow(r) << "\n";
+      codes << bvc::FormatBvcCodeRow(act) << "\n";
+    }
     bool revisit = false;
     for (const auto& [f, p] : stored) {
       const Pose2 o = PlanarFromCamera(data.poses()[f]);
@@ -117,6 +134,7 @@ int main(int argc, char** argv) {
   app.add_option("--revisit-m", a.revisit_m, "ground-truth distance of a revisit");
   app.add_option("--max-error-m", a.max_error_m, "largest translation error of a correct match");
   app.add_option("--max-error-deg", a.max_error_deg, "largest yaw error of a correct match");
+  app.add_option("--out", a.out, "folder for bvc.csv and bvc_codes.csv (cogmap report --run)");
   CLI11_PARSE(app, argc, argv);
   return evidence::ReportErrors("cogmap-evidence-bvc", [&] { return Run(a); });
 }

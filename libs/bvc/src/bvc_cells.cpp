@@ -96,6 +96,13 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     // (bvc_test's street).
     const Registration reg = Register(query.points, cand.points, 0.0, o_.match, o_.map.radius_m);
     ++a->tried;
+    // The agent stands at (x, y) of the stored map (allocentric axes there) with heading
+    // query.heading + yaw; in the stored frame's planar frame:
+    const double c = std::cos(cand.heading), s = std::sin(cand.heading);
+    const Pose2 pose{c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
+                     WrapAngle(query.heading + reg.yaw - cand.heading)};
+    a->attempts.push_back(
+        {cand.frame_seq, pose, reg.fitness, reg.margin, reg.rms_m, ranked[r].first, sim});
     if (!a->matched && reg.fitness > a->fitness) {  // the best attempt, for the evidence
       a->fitness = reg.fitness;
       a->margin = reg.margin;
@@ -103,13 +110,11 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     }
     if (!reg.ok || (best.ok && reg.fitness <= best.fitness)) continue;
     best = reg;
-    // The agent stands at (x, y) of the stored map (allocentric axes there) with heading
-    // query.heading + yaw; in the stored frame's planar frame:
-    const double c = std::cos(cand.heading), s = std::sin(cand.heading);
+    for (auto& t : a->attempts) t.accepted = false;
+    a->attempts.back().accepted = true;
     a->matched = true;
     a->match_frame_seq = cand.frame_seq;
-    a->pose = {c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
-               WrapAngle(query.heading + reg.yaw - cand.heading)};
+    a->pose = pose;
     a->dz = query.z - cand.z;
     a->fitness = reg.fitness;
     a->rms_m = reg.rms_m;

@@ -1,6 +1,7 @@
 #include <cogmap/bvc/bvc_cells.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "synthetic_street.h"
@@ -44,8 +45,18 @@ TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
         cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
     if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
     ++returns;
+    // Every registration is listed; the match is the one accepted, with the published pose.
+    ASSERT_EQ(static_cast<int>(a.attempts.size()), a.tried) << k;
+    const auto accepted = std::count_if(a.attempts.begin(), a.attempts.end(),
+                                        [](const BvcAttempt& t) { return t.accepted; });
+    ASSERT_EQ(accepted, a.matched ? 1 : 0) << k;
     if (!a.matched) continue;
     ++matched;
+    const auto& t = *std::find_if(a.attempts.begin(), a.attempts.end(),
+                                  [](const BvcAttempt& t) { return t.accepted; });
+    EXPECT_EQ(t.frame_seq, a.match_frame_seq) << k;
+    EXPECT_EQ(t.pose.x, a.pose.x) << k;
+    EXPECT_EQ(t.fitness, a.fitness) << k;
     // The measured pose of this frame in the matched frame's planar frame, against the truth.
     const Pose2 truth = [&] {
       const Pose2& m = d.truth[a.match_frame_seq];

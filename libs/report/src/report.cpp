@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 namespace cogmap::report {
@@ -37,6 +38,8 @@ void ReadOptions(config::Reader& r, ReportOptions* o) {
   r.Get("link_ok_m", &o->link_ok_m, 0.0, 1000.0);
   r.Get("link_ok_deg", &o->link_ok_deg, 0.0, 180.0);
   r.Get("injection_far_m", &o->injection_far_m, 0.0, 1000.0);
+  config::Reader bvc = r.Child("bvc");
+  ReadOptions(bvc, &o->bvc);
 }
 
 namespace {
@@ -695,8 +698,17 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
   const std::vector<TuningBin> tuning =
       codes.empty() ? std::vector<TuningBin>{} : CodeTuning(codes, gt2, o);
   if (!codes.empty()) j["place_codes"] = CodeStats(codes, gt2, rs, tuning, o);
+  // The BVC region's retrieval (bvc.csv: every registration of a stored frame).
+  std::optional<BvcScore> bvc;
+  if (fs::exists(dir / "bvc.csv")) {
+    bvc = ScoreBvc(bvc::ReadBvcCsv((dir / "bvc.csv").string()), gt2, o.bvc);
+    j["bvc"] = BvcJson(*bvc, o.bvc);
+    j["summary"]["bvc_precision"] = bvc->operating.precision;
+    j["summary"]["bvc_recall"] = bvc->operating.recall;
+  }
   // The bars of docs/architecture.md §11 for the experience map.
   eval::Json& bars = j["design_bars"];
+  if (bvc) bars["bvc_precision_100pct"] = bvc->operating.correct == bvc->operating.accepted;
   if (!map.empty() && map.size() == gt.size()) {
     bars["map_ate_se3_le_5m"] =
         eval::AbsoluteTrajectoryError(gt, map, eval::AlignMode::kSe3).rmse <= 5.0;
@@ -759,6 +771,14 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
                  "active");
       TuningFigure(save("place_code_tuning.png"), tuning, o);
       j["place_unit_plotted"] = unit;
+    }
+    if (bvc) BvcPrFigure(save("bvc_precision_recall.png"), *bvc);
+    if (fs::exists(dir / "bvc_codes.csv")) {
+      const auto bvc_codes = bvc::ReadBvcCodesCsv((dir / "bvc_codes.csv").string());
+      if (!bvc_codes.empty()) {
+        BvcRateFigures(save("rate_bvc_cells.png"), save("rate_bvc_place_cells.png"), bvc_codes,
+                       gt2, o.bvc);
+      }
     }
     j["figures"] = figs;
   }

@@ -103,6 +103,7 @@ Subscription::Subscription(transport::Node* node, LiveState* state) : impl_(new 
   impl_->Add<msg::PlaceCode>(state, 2);
   impl_->Add<msg::MapUpdate>(state, 1);
   impl_->Add<msg::FrameDone>(state, 2);
+  impl_->Add<msg::BvcActivation>(state, 2);
   impl_->Add<msg::Health>(state, 16);
 }
 

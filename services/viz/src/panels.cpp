@@ -124,6 +124,39 @@ cv::Mat PlacePanel(const msg::PlaceCode& c, int top_k) {
   return img;
 }
 
+cv::Mat BvcPanel(const msg::BvcActivation& a) {
+  constexpr int kSide = 320, kInner = 12;
+  const std::uint64_t nd = a.n_directions(), nr = a.n_distances();
+  if (!Shaped(a.code().size(), nd * nr)) return Placeholder(kSide, kSide, "malformed BVC code");
+  cv::Mat img(kSide, kSide, CV_8UC3, cv::Scalar(40, 40, 40));
+  const float top = *std::max_element(a.code().begin(), a.code().end());
+  const cv::Point2d c(kSide / 2.0, kSide / 2.0);
+  const double ring = (kSide / 2.0 - 4 - kInner) / static_cast<double>(nr);
+  const double bin = 2.0 * M_PI / static_cast<double>(nd);
+  for (std::uint64_t d = 0; d < nd; ++d) {
+    for (std::uint64_t r = 0; r < nr; ++r) {
+      const float rate = a.code()[d * nr + r];
+      if (rate <= 0.0f || top <= 0.0f) continue;
+      // The cell's wedge: direction bin d (centred on d * bin, counter-clockwise from east).
+      std::vector<cv::Point> poly;
+      const double r0 = kInner + ring * r, r1 = r0 + ring;
+      for (int k = 0; k <= 4; ++k) {
+        const double t = (d - 0.5 + k / 4.0) * bin;
+        poly.emplace_back(cv::Point2d(c.x + r1 * std::cos(t), c.y - r1 * std::sin(t)));
+      }
+      for (int k = 4; k >= 0; --k) {
+        const double t = (d - 0.5 + k / 4.0) * bin;
+        poly.emplace_back(cv::Point2d(c.x + r0 * std::cos(t), c.y - r0 * std::sin(t)));
+      }
+      cv::fillConvexPoly(img, poly, plot::Colormap(rate / top), cv::LINE_AA);
+    }
+  }
+  cv::circle(img, c, 4, kWhite, cv::FILLED, cv::LINE_AA);
+  Label(&img, "N", {kSide / 2 - 5, 14});
+  Label(&img, "E", {kSide - 14, kSide / 2 + 5});
+  return img;
+}
+
 cv::Mat MapPanel(const msg::MapUpdate& m) {
   plot::Figure f(640, 560, "frame " + std::to_string(m.header().frame_seq()));
   f.XLabel("x [m]");

@@ -69,6 +69,12 @@ void Readouts(const Snapshot& s, int top_units, eval::Json* j) {
                     {"impl", p->impl()},
                     {"top", std::move(top)}};
   }
+  out["bvc"] = nullptr;
+  if (const auto* b = s.bvc.sample.get()) {
+    out["bvc"] = {{"matched", b->matched()}, {"match_frame", b->match_frame_seq()},
+                  {"fitness", b->fitness()}, {"margin", b->margin()},
+                  {"tried", b->tried()},     {"n_points", b->n_points()}};
+  }
   out["map"] = nullptr;
   if (const auto* m = s.map.sample.get()) {
     out["map"] = {{"vertices", m->vertices().size()},
@@ -109,7 +115,7 @@ std::uint64_t RateMeter::total() const {
 const std::vector<std::string>& PanelNames() {
   static const std::vector<std::string> names{"camera", "hd",         "grid0",      "grid1",
                                               "grid2",  "grid0_conj", "grid1_conj", "grid2_conj",
-                                              "place",  "map"};
+                                              "place",  "map",        "bvc"};
   return names;
 }
 
@@ -145,6 +151,7 @@ std::string VizServer::StateJson() {
   }
   topics["place"] = TopicJson(s.place, now);
   topics["map"] = TopicJson(s.map, now);
+  topics["bvc"] = TopicJson(s.bvc, now);
   topics["done"] = TopicJson(s.done, now);
   Readouts(s, options_.top_units, &j);
   eval::Json& health = j["health"] = eval::Json::object();
@@ -198,6 +205,9 @@ std::optional<std::shared_ptr<const std::vector<unsigned char>>> VizServer::Pane
   } else if (name == "place" && s.place.sample) {
     version = s.place.updates;
     draw = [&] { return PlacePanel(*s.place.sample, options_.top_units); };
+  } else if (name == "bvc" && s.bvc.sample) {
+    version = s.bvc.updates;
+    draw = [&] { return BvcPanel(*s.bvc.sample); };
   } else if (name == "map" && s.map.sample) {
     version = s.map.updates;
     draw = [&] { return MapPanel(*s.map.sample); };

@@ -71,6 +71,27 @@ TEST(Panels, ConjunctivePeakIsTheMostActiveVelocitySlice) {
   EXPECT_NE(img.at<cv::Vec3b>(1 * 21 + 5, 2 * 21 - 1), cv::Vec3b(255, 255, 255));
 }
 
+TEST(Panels, BvcCodeIsDrawnAroundTheAgentInWorldDirections) {
+  // 4 directions (east, north, west, south) x 2 distances: a boundary near to the north and
+  // far to the east.
+  msg::BvcActivation a;
+  a.n_directions(4);
+  a.n_distances(2);
+  a.code({0.0f, 0.5f, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f});
+  const cv::Mat img = BvcPanel(a);
+  ASSERT_EQ(img.size(), cv::Size(320, 320));
+  // Rings: 12 px inside, then 2 of 72 px: near 12-84, far 84-156 px from the centre (160, 160).
+  const cv::Vec3b north = img.at<cv::Vec3b>(160 - 50, 160),
+                  east = img.at<cv::Vec3b>(160, 160 + 120);
+  EXPECT_GT(north[2], 100) << "jet red: the strongest cell";
+  EXPECT_LT(north[0], 100);
+  EXPECT_NE(east, cv::Vec3b(40, 40, 40)) << "the weaker far east cell is drawn";
+  EXPECT_EQ(img.at<cv::Vec3b>(160 + 50, 160), cv::Vec3b(40, 40, 40)) << "nothing to the south";
+  EXPECT_EQ(img.at<cv::Vec3b>(160 - 120, 160), cv::Vec3b(40, 40, 40)) << "nor far north";
+  a.code().pop_back();
+  EXPECT_EQ(BvcPanel(a).at<cv::Vec3b>(5, 5), cv::Vec3b(90, 90, 90)) << "malformed: placeholder";
+}
+
 TEST(Panels, MalformedSamplesGivePlaceholdersNotCrashes) {
   msg::GridState g = Grid(1, 1, 0, 0);
   g.activity().resize(10);

@@ -16,6 +16,15 @@
 
 namespace cogmap::bvc {
 
+// One stored code registered to the current map (a candidate of the retrieval), accepted or not.
+struct BvcAttempt {
+  std::uint64_t frame_seq = 0;  ///< the candidate's frame
+  Pose2 pose;                   ///< this frame in the candidate's planar frame, as registered
+  double fitness = 0.0, margin = 0.0, rms_m = 0.0;
+  double key_distance = 0.0, similarity = 0.0;
+  bool accepted = false;  ///< the published match
+};
+
 struct BvcActivation {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
@@ -36,6 +45,9 @@ struct BvcActivation {
   std::uint32_t n_points = 0;  ///< cells of the current local map
   int n_directions = 0, n_distances = 0;
   std::vector<float> code;  ///< the population ([dir][dist]); empty unless stored
+  /// Every registration of this frame in the order tried (the acceptance thresholds' inputs:
+  /// the region's bvc.csv, whose precision-recall curve the report draws).
+  std::vector<BvcAttempt> attempts;
 };
 
 // A stored code and the local map it was made from.

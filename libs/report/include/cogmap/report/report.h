@@ -9,6 +9,7 @@
 #include <cogmap/eval/json.h>
 #include <cogmap/expmap/experience_map.h>
 #include <cogmap/expmap/outputs.h>
+#include <cogmap/report/bvc_report.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -38,6 +39,7 @@ struct ReportOptions {
   double link_ok_m = 0.5;        ///< a loop link is metric within this translation error, m
   double link_ok_deg = 1.0;      ///< ... and this yaw error, deg
   double injection_far_m = 3.0;  ///< a calibration from a snapshot stored farther is counted
+  BvcReportOptions bvc;          ///< section bvc: the BVC region's bvc.csv and bvc_codes.csv
 };
 void ReadOptions(config::Reader& r, ReportOptions* o);
 
@@ -135,8 +137,9 @@ eval::Json CodeStats(const std::vector<expmap::CodeRow>& codes, const std::vecto
                      const RevisitScore& revisits, const std::vector<TuningBin>& tuning,
                      const ReportOptions& o);
 
-// Reads DIR/{vo_poses.txt,map_poses.txt,loops.csv,trace.csv,codes.csv} (each optional) and
-// the ground truth, writes DIR/metrics.json and DIR/report/*.png, returns the metrics.
+// Reads DIR/{vo_poses.txt,map_poses.txt,loops.csv,trace.csv,codes.csv,bvc.csv,bvc_codes.csv}
+// (each optional) and the ground truth, writes DIR/metrics.json and DIR/report/*.png, returns
+// the metrics.
 // Throws std::runtime_error naming the file on unreadable input.
 eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path,
                           const ReportOptions& options);

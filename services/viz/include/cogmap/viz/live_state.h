@@ -41,6 +41,7 @@ struct Snapshot {
   std::array<Latest<msg::GridState>, 3> grid;
   Latest<msg::PlaceCode> place;
   Latest<msg::MapUpdate> map;
+  Latest<msg::BvcActivation> bvc;  ///< the last activation that stored a code (every few m)
   Latest<msg::FrameDone> done;
   std::map<std::string, HealthSeen> health;
   std::uint64_t bad_messages = 0;  ///< samples the viewer could not place (e.g. module > 2)
@@ -56,6 +57,9 @@ class LiveState {
   void Put(std::shared_ptr<const msg::PlaceCode> s) { Store(&state_.place, std::move(s)); }
   void Put(std::shared_ptr<const msg::MapUpdate> s) { Store(&state_.map, std::move(s), false); }
   void Put(std::shared_ptr<const msg::FrameDone> s) { Store(&state_.done, std::move(s)); }
+  void Put(std::shared_ptr<const msg::BvcActivation> s) {
+    if (!s->code().empty()) Store(&state_.bvc, std::move(s), false);
+  }
   void Put(std::shared_ptr<const msg::Health> s);
 
   Snapshot Get() const {

@@ -22,7 +22,7 @@ inline constexpr const char* kPage = R"HTML(<!DOCTYPE html>
  #p-camera img, #p-map img { image-rendering: auto; }
  #p-camera img { width: 100%; }
  #p-hd img { width: 100%; height: 190px; }
- #p-place img { width: 320px; height: 320px; }
+ #p-place img, #p-bvc img { width: 320px; height: 320px; }
  .grids div { color: #aaa; font-size: 12px; }
  .meta { color: #aaa; font-size: 12px; margin-top: 3px; min-height: 15px; }
  .grids { display: grid; grid-template-columns: repeat(3, 1fr); gap: 6px; }
@@ -50,6 +50,8 @@ inline constexpr const char* kPage = R"HTML(<!DOCTYPE html>
   </div><div class="meta"></div></div>
  <div class="panel" id="p-place" data-topic="place"><h2>DG place code 80 &times; 80 (top units circled) <span></span></h2>
   <img data-panel="place" alt="place code"><div class="meta"></div></div>
+ <div class="panel" id="p-bvc" data-topic="bvc"><h2>Boundary vector cells: the last stored code around the agent (N up, rings 2&ndash;30 m) <span></span></h2>
+  <img data-panel="bvc" alt="BVC code"><div class="meta"></div></div>
  <div class="panel" id="p-health" data-topic="health" style="grid-column: span 3"><h2>Region health <span></span></h2>
   <table><thead><tr><th>region</th><th>state</th><th>frames</th><th>last frame</th><th>dropped</th>
   <th>bad msgs</th><th>step p50 ms</th><th>step p99 ms</th><th>heartbeat age s</th></tr></thead>
@@ -115,6 +117,9 @@ function render() {
       "), peak slice " + g.peak_slice.join(",") + (g.calibrated ? " cal" : "") : "module " + i + ": -").join(" | "));
   if (p) meta("p-place", p.active + " active (" + p.impl + "), sparsity " + fmt(p.sparsity, 4) + "; top " +
       p.top.map(u => u[0] + ":" + fmt(u[1], 2)).join(" "));
+  const b = s.bvc;
+  if (b) meta("p-bvc", b.n_points + " boundary cells; " + (b.matched ? "recognised frame " + b.match_frame +
+      ", fitness " + fmt(b.fitness, 2) + ", margin " + fmt(b.margin, 3) : b.tried + " candidates tried, none accepted"));
   if (m) meta("p-map", m.vertices + " vertices, " + m.links + " links, " + m.loops + " loop closures; pose (" +
       fmt(m.x, 1) + ", " + fmt(m.y, 1) + ") m, vertex " + m.current_vertex);
   renderHealth(s);

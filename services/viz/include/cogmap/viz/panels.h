@@ -37,6 +37,11 @@ cv::Mat PlacePanel(const msg::PlaceCode& c, int top_k);
 // libs/plot.
 cv::Mat MapPanel(const msg::MapUpdate& m);
 
+// The BVC population of a stored code as the boundary map it encodes: a polar plot around the
+// agent (centre), allocentric east to the right and north up, one ring per preferred distance
+// (nearest inside, equal ring widths), each cell coloured by its rate (jet, own maximum).
+cv::Mat BvcPanel(const msg::BvcActivation& a);
+
 std::vector<unsigned char> EncodePng(const cv::Mat& img);
 // The camera: a tenth of PNG's encoding time for a natural image.
 std::vector<unsigned char> EncodeJpeg(const cv::Mat& img);

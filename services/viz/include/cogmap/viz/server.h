@@ -45,7 +45,7 @@ class RateMeter {
   std::uint64_t total_ = 0;
 };
 
-// Panel names: camera, hd, grid0..2, grid0_conj..grid2_conj, place, map.
+// Panel names: camera, hd, grid0..2, grid0_conj..grid2_conj, place, map, bvc.
 const std::vector<std::string>& PanelNames();
 
 class VizServer {
