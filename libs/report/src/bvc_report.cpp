@@ -118,20 +118,34 @@ BvcPrPoint Accept(const std::vector<Query>& queries, int revisits, double min_fi
   return p;
 }
 
-// A firing-rate map panel: the ground-truth trajectory and the rate at the stored frames.
+// A firing-rate map panel: the ground-truth trajectory and the rate at the stored frames; with
+// a centre and zoom_m > 0, only the square of half-width zoom_m around it.
 cv::Mat RatePanel(const std::string& title, const std::vector<Pose2>& gt,
                   const std::vector<bvc::BvcCodeRow>& codes, const std::vector<double>& rate,
-                  const Pose2* centre) {
+                  const Pose2* centre, double zoom_m = 0.0) {
   plot::Figure f(620, 540, title);
   f.XLabel("x [m] (ground truth)");
   f.YLabel("y [m]");
   f.EqualAspect();
+  const bool zoom = centre && zoom_m > 0.0;
+  const auto inside = [&](const Pose2& p) {
+    return !zoom || (std::abs(p.x - centre->x) <= zoom_m && std::abs(p.y - centre->y) <= zoom_m);
+  };
+  if (zoom) {
+    f.Limits(centre->x - zoom_m, centre->x + zoom_m, centre->y - zoom_m, centre->y + zoom_m);
+  }
   std::vector<double> x, y;
   for (const Pose2& p : gt) {
+    if (!inside(p)) continue;
     x.push_back(p.x);
     y.push_back(p.y);
   }
-  f.Line(x, y, plot::kGrey, 1);
+  // Zoomed, the trajectory leaves and re-enters the square: dots, not one line.
+  if (zoom) {
+    f.Scatter(x, y, plot::kGrey, 1);
+  } else {
+    f.Line(x, y, plot::kGrey, 1);
+  }
   // Under the rates: a black ring around the field centre.
   if (centre) f.Scatter({centre->x}, {centre->y}, plot::kBlack, 9, "field centre (stored frame)");
   std::vector<std::size_t> order(rate.size());
@@ -140,11 +154,12 @@ cv::Mat RatePanel(const std::string& title, const std::vector<Pose2>& gt,
   std::stable_sort(order.begin(), order.end(), [&](auto a, auto b) { return rate[a] < rate[b]; });
   std::vector<double> sx, sy, sv;
   for (const std::size_t i : order) {
+    if (!inside(gt[codes[i].frame])) continue;
     sx.push_back(gt[codes[i].frame].x);
     sy.push_back(gt[codes[i].frame].y);
     sv.push_back(rate[i]);
   }
-  f.ScatterMapped(sx, sy, sv, 0.0, 1.0, 3, "rate");
+  f.ScatterMapped(sx, sy, sv, 0.0, 1.0, zoom ? 5 : 3, "rate");
   return f.Render();
 }
 
@@ -186,6 +201,7 @@ void ReadOptions(config::Reader& r, BvcReportOptions* o) {
   r.Get("place_cells", &o->place_cells, 0, 100);
   r.Get("place_inputs", &o->place_inputs, 1, 10000);
   r.Get("place_threshold", &o->place_threshold, 0.0, 0.99);
+  r.Get("place_zoom_m", &o->place_zoom_m, 1.0, 10000.0);
 }
 
 BvcScore ScoreBvc(const std::vector<bvc::BvcRow>& rows, const std::vector<Pose2>& gt,
@@ -344,6 +360,7 @@ void BvcRateFigures(const std::string& bvc_path, const std::string& place_path,
   }
   SaveGrid(bvc_path, panels, 2);
   panels.clear();
+  std::vector<cv::Mat> zoomed;
   // Barry et al. 2006: a place cell fires where the thresholded sum of its BVC inputs is high;
   // its inputs here are the BVCs most active at its centre.
   for (int k = 0; k < o.place_cells; ++k) {
@@ -370,8 +387,14 @@ void BvcRateFigures(const std::string& bvc_path, const std::string& place_path,
     std::snprintf(title, sizeof title, "Place cell: %zu BVCs of frame %lu, threshold %.2f", n,
                   static_cast<unsigned long>(codes[centre].frame), o.place_threshold);
     panels.push_back(RatePanel(title, gt, codes, rate, &gt[codes[centre].frame]));
+    std::snprintf(title, sizeof title, "the same, %.0f m around frame %lu", o.place_zoom_m,
+                  static_cast<unsigned long>(codes[centre].frame));
+    zoomed.push_back(RatePanel(title, gt, codes, rate, &gt[codes[centre].frame], o.place_zoom_m));
   }
-  if (!panels.empty()) SaveGrid(place_path, panels, std::min<int>(o.place_cells, 3));
+  // The whole map on the first row, the fields up close on the second.
+  const int columns = static_cast<int>(panels.size());
+  panels.insert(panels.end(), zoomed.begin(), zoomed.end());
+  if (!panels.empty()) SaveGrid(place_path, panels, columns);
 }
 
 }  // namespace cogmap::report

@@ -35,6 +35,7 @@ struct BvcReportOptions {
   /// rate there (Hebbian), and is silent below place_threshold of that sum at the centre.
   int place_inputs = 40;
   double place_threshold = 0.5;
+  double place_zoom_m = 40.0;  ///< half-width of the close-up of each place field
 };
 void ReadOptions(config::Reader& r, BvcReportOptions* o);
 
@@ -72,7 +73,8 @@ eval::Json BvcJson(const BvcScore& s, const BvcReportOptions& o);
 // Writes report/bvc_precision_recall.png (into `dir`); the names go to `figures`.
 void BvcPrFigure(const std::string& path, const BvcScore& s);
 // Firing-rate maps over the ground-truth trajectory at the stored frames: four BVCs (east,
-// north, west, south at cell_distance) and place_cells place cells.
+// north, west, south at cell_distance) and place_cells place cells (the whole map, and each
+// field up close).
 void BvcRateFigures(const std::string& bvc_path, const std::string& place_path,
                     const std::vector<bvc::BvcCodeRow>& codes, const std::vector<Pose2>& gt,
                     const BvcReportOptions& o);
