@@ -41,7 +41,11 @@ vo:
     # with it, and affine is worse on the clean synthetic highway; affine is opt-in.
     subpixel: parabola
     subpixel_iterations: 4
-    disparity_offset: 0.0   # px added to every disparity; +-0.1 moves the 06 path ratio by < 0.03 %
+    # px added to every measured disparity (a known rectification error of the rig), in the static
+    # stereo and the window's stereo residuals alike. Real 06 clip path length ratio: 0 -> 1.00322,
+    # +0.1 -> 1.00004, +0.15 -> 0.99821, +0.2 -> 0.99663 (window.estimate_disparity_offset reads
+    # +0.142 there). Before the window used it too, +-0.3 moved the ratio by < 0.1 %.
+    disparity_offset: 0.0
     # px, known vertical rectification error of the right camera (the right image is resampled by
     # it). Synthetic highway rendered with a 0.3 px offset: t_err 0.713 % with 0, 0.578 % with
     # -0.3 (the right sign), 2.834 % with +0.3. Not estimated online (see libs/vo/README.md).
@@ -105,6 +109,12 @@ vo:
     gradient_c: 50.0
     linear_solver: dense_schur  # sparse_schur and sparse_normal_cholesky measured no faster
     max_idepth_change: 0.5
+    # Estimate the rig's disparity offset (a horizontal rectification error of the right camera) in
+    # every window's stereo residuals; the mean over windows corrects new keyframes' stereo depths.
+    # Real 06 clip: reads +0.142 px, path length ratio 1.00322 -> 0.99969, end drift 0.919 ->
+    # 0.867 %. Off by default: on an exact rig (synthetic 00 full res, frames 0-999) one window's
+    # estimate scatters by 0.07 px and t_err goes 0.113 -> 0.143 % (its mean ends at +0.007 px).
+    estimate_disparity_offset: false
 
 oracle:
   # Oracle odometry (cogmap run --odometry oracle): Odometry from poses.txt instead of images.
@@ -554,6 +564,20 @@ expmap:
   # huber 3 and cauchy 3 gave 1.058 / 1.058 / 1.057 m (all closures correct there).
   loop_loss: huber
   loop_loss_scale: 3.0
+  # Closures from boundary vector cells (cogmap-bvc; BoundaryMatch): a place recognised by the
+  # layout of the boundaries around it, whatever the direction of travel, measured by registering
+  # the two boundary maps (BVC matches on synthetic 00 / city / synthetic 06: median 0.15 / 0.14 /
+  # 0.08 m, at most 0.79 m and 0.8 deg off the ground truth: cogmap-evidence-bvc).
+  # A match that puts the frame within loop_agree_m / loop_agree_yaw_rad of its map pose acts at
+  # once; otherwise bvc_confirm_matches consecutive matches must agree within bvc_confirm_m /
+  # bvc_confirm_yaw_rad on the correction they apply to the map. Sessions in a stored map
+  # (--load-map) ignore them (their codes name frames of the stored session).
+  bvc_closures: false
+  bvc_confirm_matches: 2
+  bvc_confirm_m: 1.0
+  bvc_confirm_yaw_rad: 0.02
+  bvc_sigma_xy: 0.3           # m: twice the median error of a match
+  bvc_sigma_yaw: 0.01         # rad
 
 bvc:
   # Boundary vector cells (cogmap::bvc::BvcOptions, libs/bvc). Every option is listed.

@@ -122,3 +122,17 @@ loop_sigma_yaw_min: 0.01    # rad
 # huber 3 and cauchy 3 gave 1.058 / 1.058 / 1.057 m (all closures correct there).
 loop_loss: huber
 loop_loss_scale: 3.0
+# Closures from boundary vector cells (cogmap-bvc; BoundaryMatch): a place recognised by the
+# layout of the boundaries around it, whatever the direction of travel, measured by registering
+# the two boundary maps (BVC matches on synthetic 00 / city / synthetic 06: median 0.15 / 0.14 /
+# 0.08 m, at most 0.79 m and 0.8 deg off the ground truth: cogmap-evidence-bvc).
+# A match that puts the frame within loop_agree_m / loop_agree_yaw_rad of its map pose acts at
+# once; otherwise bvc_confirm_matches consecutive matches must agree within bvc_confirm_m /
+# bvc_confirm_yaw_rad on the correction they apply to the map. Sessions in a stored map
+# (--load-map) ignore them (their codes name frames of the stored session).
+bvc_closures: false
+bvc_confirm_matches: 2
+bvc_confirm_m: 1.0
+bvc_confirm_yaw_rad: 0.02
+bvc_sigma_xy: 0.3           # m: twice the median error of a match
+bvc_sigma_yaw: 0.01         # rad

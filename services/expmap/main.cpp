@@ -1,7 +1,7 @@
-// cogmap-expmap: the experience map. Joins Odometry, PlaceCode, ViewActivation, HdState and the
-// GridStates (one per grid module) of a frame, steps the map, streams trace.csv / codes.csv,
-// publishes MapUpdate (transient-local) and FrameDone (lockstep); at the end writes vo_poses.txt,
-// map_poses.txt and loops.csv.
+// cogmap-expmap: the experience map. Joins Odometry, PlaceCode, ViewActivation, HdState,
+// BvcActivation and the GridStates (one per grid module) of a frame, steps the map, streams
+// trace.csv / codes.csv, publishes MapUpdate (transient-local) and FrameDone (lockstep); at the end
+// writes vo_poses.txt, map_poses.txt and loops.csv.
 #include <cogmap/expmap/experience_map.h>
 #include <cogmap/expmap/outputs.h>
 #include <cogmap/io/kitti.h>
@@ -23,8 +23,9 @@ struct Inputs {
   std::optional<PlaceCode> code;
   std::optional<ViewActivation> view;
   std::optional<HdState> hd;
+  std::optional<bvc::BvcActivation> bvc;
   services::ModuleSlots<GridState> grid;
-  bool Complete() const { return odo && code && view && hd && grid.Complete(); }
+  bool Complete() const { return odo && code && view && hd && bvc && grid.Complete(); }
 };
 
 msg::MapUpdate ToMapUpdate(const expmap::ExperienceMap& map, const expmap::FrameResult& r,
@@ -66,6 +67,19 @@ msg::MapUpdate ToMapUpdate(const expmap::ExperienceMap& map, const expmap::Frame
   return m;
 }
 
+BoundaryMatch ToBoundaryMatch(const bvc::BvcActivation& a) {
+  BoundaryMatch b;
+  b.frame_seq = a.frame_seq;
+  b.matched = a.matched;
+  if (!a.matched) return b;
+  b.match_frame_seq = a.match_frame_seq;
+  b.x = a.pose.x;
+  b.y = a.pose.y;
+  b.yaw = a.pose.yaw;
+  b.dz = a.dz;
+  return b;
+}
+
 class MapService {
  public:
   // Resuming, the files stay as they are until RestoreRun cuts them at the checkpoint.
@@ -76,9 +90,11 @@ class MapService {
 
   expmap::FrameResult Step(std::uint64_t seq, Inputs& in) {
     if (!trace_) StartFiles();  // resumed from a checkpoint without a run position
-    const auto r = map_.Step(*in.odo, *in.code, *in.view, *in.hd);
+    const BoundaryMatch boundary = ToBoundaryMatch(*in.bvc);
+    const auto r =
+        map_.Step(*in.odo, *in.code, *in.view, PlanarFromView(*in.view), boundary, *in.hd);
     trace_->WriteLine(expmap::FormatTraceRow(
-        expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, in.grid.Values())));
+        expmap::MakeTraceRow(r, *in.hd, *in.view, *in.code, in.grid.Values(), boundary)));
     codes_->WriteLine(expmap::FormatCodeRow({seq, in.code->ids}));
     T_w_c_ = T_w_c_ * in.odo->T_prev_cur;
     vo_poses_.push_back(T_w_c_);
@@ -179,6 +195,7 @@ int main(int argc, char** argv) {
     services::AddSlot<msg::PlaceCode>(host.region, &Inputs::code);
     services::AddSlot<msg::ViewActivation>(host.region, &Inputs::view);
     services::AddSlot<msg::HdState>(host.region, &Inputs::hd);
+    services::AddSlot<msg::BvcActivation>(host.region, &Inputs::bvc);
     host.region.Input<msg::GridState>([&](const msg::GridState& m, Inputs* in) {
       return services::FillModule(m, grid_modules, &in->grid);
     });

@@ -60,8 +60,9 @@ int main(int argc, char** argv) {
       // The view as the live map saw it: its measurement exactly as recorded (%.17g).
       const ViewActivation view = expmap::ViewFromTraceRow(trace[i]);
       HdState hd;
-      replayed[i].vertex =
-          map.Step(odo, code, view, expmap::MeasurementFromTraceRow(trace[i]), hd).vertex;
+      replayed[i].vertex = map.Step(odo, code, view, expmap::MeasurementFromTraceRow(trace[i]),
+                                    expmap::BoundaryFromTraceRow(trace[i]), hd)
+                               .vertex;
     }
     map.Finish();
     if (!out.empty()) {

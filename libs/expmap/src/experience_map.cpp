@@ -35,6 +35,12 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("loop_sigma_yaw_min", &o->loop_sigma_yaw_min, 1e-6, 10.0);
   r.GetEnum("loop_loss", &o->loop_loss, LoopLossNames());
   r.Get("loop_loss_scale", &o->loop_loss_scale, 1e-6, 1000.0);
+  r.Get("bvc_closures", &o->bvc_closures);
+  r.Get("bvc_confirm_matches", &o->bvc_confirm_matches, 1, 1000);
+  r.Get("bvc_confirm_m", &o->bvc_confirm_m, 0.0, 1000.0);
+  r.Get("bvc_confirm_yaw_rad", &o->bvc_confirm_yaw_rad, 0.0, M_PI);
+  r.Get("bvc_sigma_xy", &o->bvc_sigma_xy, 1e-6, 1000.0);
+  r.Get("bvc_sigma_yaw", &o->bvc_sigma_yaw, 1e-6, 10.0);
 }
 
 Pose2 Compose(const Pose2& a, const Pose2& b) {
@@ -236,16 +242,77 @@ bool ExperienceMap::Confirmed(std::uint32_t vertex) {
   return streak_ >= options_.loop_confirm_frames;
 }
 
-bool ExperienceMap::AgreesWithMap(const ViewActivation& view, const PlanarViewMeasurement& measured,
-                                  const Pose2& pose) const {
-  // A verified view that puts the frame where the map already has it is no new hypothesis: the
-  // place code, the view and the odometry agree, so it need not wait for a streak of frames.
-  if (options_.loop_agree_m <= 0.0) return false;
+std::optional<ExperienceMap::Recognition> ExperienceMap::FromView(
+    const Match& m, const ViewActivation& view, const PlanarViewMeasurement& measured) const {
+  // The frame in the view's home H is the view's frame in H (+) the measured frame in the
+  // view's frame. The first part is odometry within one vertex (a few metres), so the link
+  // keeps the measurement's standard deviations.
   const ViewHome& home = view_home_.at(view.view_id);  // FindMatch found it
-  const Pose2 there =
-      Compose(vertices_[home.vertex].pose, Compose(home.offset, Level(measured, home.tilt).pose));
+  const LevelMeasurement level = Level(measured, home.tilt);
+  Recognition rec;
+  rec.home = home.vertex;
+  rec.T_home_cur = Compose(home.offset, level.pose);
+  rec.z_home_cur = home.dz + level.dz;
+  rec.tilt_there = TiltAfterTurn(home.tilt, measured.yaw);
+  rec.sigma_xy = measured.sigma_xy;
+  rec.sigma_yaw = measured.sigma_yaw;
+  rec.event.overlap = m.overlap;
+  rec.event.view_frame = view.view_frame_seq;
+  rec.event.inliers = view.inliers;
+  rec.event.source = LoopSource::kView;
+  return rec;
+}
+
+std::optional<ExperienceMap::Recognition> ExperienceMap::FromBoundary(
+    const BoundaryMatch& b) const {
+  // A stored map's BVC codes name frames of an earlier session, whose records are gone (and
+  // whose frame numbers this session may repeat): such sessions join the map through views.
+  if (!options_.bvc_closures || !b.matched || loaded_map_ || b.match_frame_seq >= step_frame_) {
+    return std::nullopt;
+  }
+  const auto f =
+      std::lower_bound(frames_.begin(), frames_.end(), b.match_frame_seq,
+                       [](const FrameRecord& r, std::uint64_t seq) { return r.frame_seq < seq; });
+  if (f == frames_.end() || f->frame_seq != b.match_frame_seq) return std::nullopt;
+  const std::size_t recent = std::min<std::size_t>(
+      vertices_.size(), static_cast<std::size_t>(options_.loop_exclude_recent));
+  if (f->vertex >= vertices_.size() - recent) return std::nullopt;
+  // The BVC measure in the level planar frames the map's records use.
+  const Pose2 measured{b.x, b.y, b.yaw};
+  Recognition rec;
+  rec.home = f->vertex;
+  rec.T_home_cur = Compose(f->offset, measured);
+  rec.z_home_cur = f->dz + b.dz;
+  rec.tilt_there = TiltAfterTurn(f->tilt, b.yaw);
+  rec.sigma_xy = options_.bvc_sigma_xy;
+  rec.sigma_yaw = options_.bvc_sigma_yaw;
+  rec.event.view_frame = b.match_frame_seq;
+  rec.event.source = LoopSource::kBoundary;
+  return rec;
+}
+
+bool ExperienceMap::AgreesWithMap(const Recognition& rec, const Pose2& pose) const {
+  // A recognition that puts the frame where the map already has it is no new hypothesis: the
+  // place code (or the boundaries), the view and the odometry agree, so it need not wait for a
+  // streak of frames.
+  if (options_.loop_agree_m <= 0.0) return false;
+  const Pose2 there = Compose(vertices_[rec.home].pose, rec.T_home_cur);
   return std::hypot(there.x - pose.x, there.y - pose.y) <= options_.loop_agree_m &&
          std::fabs(WrapAngle(there.yaw - pose.yaw)) <= options_.loop_agree_yaw_rad;
+}
+
+bool ExperienceMap::BoundaryConfirmed(const Recognition& rec, const Pose2& pose) {
+  // Matches of one revisit put the map's frames through the same correction (the drift since
+  // the first pass), so consecutive matches must agree on it; a chance registration does not.
+  const Pose2 there = Compose(vertices_[rec.home].pose, rec.T_home_cur);
+  const Pose2 correction = Compose(there, Inverse(pose));
+  const Pose2 change = Between(boundary_correction_, correction);
+  const bool agrees = boundary_streak_ > 0 &&
+                      std::hypot(change.x, change.y) <= options_.bvc_confirm_m &&
+                      std::fabs(change.yaw) <= options_.bvc_confirm_yaw_rad;
+  boundary_streak_ = agrees ? boundary_streak_ + 1 : 1;
+  boundary_correction_ = correction;
+  return boundary_streak_ >= options_.bvc_confirm_matches;
 }
 
 void ExperienceMap::MergeComponent(std::uint32_t home, const Pose2& T_home_cur, double z_home_cur,
@@ -305,52 +372,39 @@ void ExperienceMap::MoveComponent(const std::vector<std::uint32_t>& component,
   T_w_c_ = T_there_now * T_w_c_;  // this session's odometry continues in the stored map's frame
 }
 
-bool ExperienceMap::CloseLoop(const Match& m, const ViewActivation& view,
-                              const PlanarViewMeasurement& measured, bool keep_pose,
-                              FrameResult* result) {
-  const ViewHome& home = view_home_.at(view.view_id);  // FindMatch found it
-  if (home.vertex == current_) return false;
-  // The link goes to the vertex the measurement refers to (the view's home H, near the code's
-  // candidate): the frame in H is the view's frame in H (+) the measured frame in the view's
-  // frame. The first part is odometry within one vertex (a few metres), so the link keeps the
-  // measurement's standard deviations.
-  const LevelMeasurement level = Level(measured, home.tilt);
-  const Pose2 T_H_cur = Compose(home.offset, level.pose);
-  const double z_H_cur = home.dz + level.dz;
-  MergeComponent(home.vertex, T_H_cur, z_H_cur, TiltAfterTurn(home.tilt, measured.yaw));
-  if (!Linked(current_, home.vertex)) {
-    const Pose2 delta = Compose(offset_, Inverse(T_H_cur));  // H in the current vertex's frame
-    const double dz = offset_dz_ - z_H_cur;
-    AddLink(current_, home.vertex, delta, dz, true,
-            std::max(measured.sigma_xy, options_.loop_sigma_xy_min),
-            std::max(measured.sigma_yaw, options_.loop_sigma_yaw_min));
-    LoopEvent e;
+bool ExperienceMap::CloseLoop(const Recognition& rec, bool keep_pose, FrameResult* result) {
+  if (rec.home == current_) return false;
+  MergeComponent(rec.home, rec.T_home_cur, rec.z_home_cur, rec.tilt_there);
+  if (!Linked(current_, rec.home)) {
+    const Pose2 delta = Compose(offset_, Inverse(rec.T_home_cur));  // home in current's frame
+    const double dz = offset_dz_ - rec.z_home_cur;
+    AddLink(current_, rec.home, delta, dz, true, std::max(rec.sigma_xy, options_.loop_sigma_xy_min),
+            std::max(rec.sigma_yaw, options_.loop_sigma_yaw_min));
+    LoopEvent e = rec.event;
     e.frame = step_frame_;
-    e.matched_frame = vertices_[home.vertex].frame_seq;
+    e.matched_frame = vertices_[rec.home].frame_seq;
     e.vertex = current_;
-    e.matched_vertex = home.vertex;
-    e.overlap = m.overlap;
+    e.matched_vertex = rec.home;
     e.vertex_frame = vertices_[current_].frame_seq;
-    e.view_frame = view.view_frame_seq;
     e.link = delta;
     e.link_dz = dz;
-    e.inliers = view.inliers;
     loops_.push_back(e);
     result->loop = e;
+    boundary_streak_ = 0;  // the map moves: corrections measured before no longer compare
   } else {
     result->relocalised = true;
   }
   const Pose2 frame = Compose(vertices_[current_].pose, offset_);
   const double frame_z = vertices_[current_].z + offset_dz_;
-  current_ = home.vertex;
+  current_ = rec.home;
   if (keep_pose && result->relocalised) {
     // Where the map has the frame already agrees with the measurement: moving it there would
     // only add the measurement's noise to the frame's path.
     offset_ = Between(vertices_[current_].pose, frame);
     offset_dz_ = frame_z - vertices_[current_].z;
   } else {
-    offset_ = T_H_cur;  // where the measurement puts the frame: no snap onto the vertex
-    offset_dz_ = z_H_cur;
+    offset_ = rec.T_home_cur;  // where the measurement puts the frame: no snap onto the vertex
+    offset_dz_ = rec.z_home_cur;
   }
   return true;
 }
@@ -367,7 +421,8 @@ Pose2 ExperienceMap::Integrate(const Odometry& odo, double* dz) {
 }
 
 void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
-                            const PlanarViewMeasurement& measured, FrameResult* r) {
+                            const PlanarViewMeasurement& measured, const BoundaryMatch& boundary,
+                            FrameResult* r) {
   const Pose2 pose = Compose(vertices_[current_].pose, offset_);
   const double z = vertices_[current_].z + offset_dz_;
   const Match m = FindMatch(code, view, pose);
@@ -378,8 +433,17 @@ void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
   }
   if (m.vertex != kNoVertex) {
     const bool confirmed = Confirmed(m.vertex);  // keeps the streak going either way
-    const bool agrees = !confirmed && AgreesWithMap(view, measured, pose);
-    if ((confirmed || agrees) && m.vertex != current_ && CloseLoop(m, view, measured, agrees, r)) {
+    const Recognition rec = *FromView(m, view, measured);
+    const bool agrees = !confirmed && AgreesWithMap(rec, pose);
+    if ((confirmed || agrees) && m.vertex != current_ && CloseLoop(rec, agrees, r)) return;
+  }
+  if (const auto rec = FromBoundary(boundary)) {
+    // A BVC link is coarser than a view's (0.15 against 0.02 m median on synthetic 00): one
+    // that agrees with the map would add error, not information, so it only moves the frame
+    // onto the recognised vertex where it is already linked.
+    if (AgreesWithMap(*rec, pose)) {
+      if (Linked(current_, rec->home) && CloseLoop(*rec, true, r)) return;
+    } else if (BoundaryConfirmed(*rec, pose) && CloseLoop(*rec, false, r)) {
       return;
     }
   }
@@ -415,7 +479,13 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
 
 FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
                                 const ViewActivation& view, const PlanarViewMeasurement& measured,
-                                const HdState& /*hd*/) {
+                                const HdState& hd) {
+  return Step(odo, code, view, measured, BoundaryMatch{}, hd);
+}
+
+FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
+                                const ViewActivation& view, const PlanarViewMeasurement& measured,
+                                const BoundaryMatch& boundary, const HdState& /*hd*/) {
   FrameResult r;
   r.frame_seq = odo.frame_seq;
   step_frame_ = odo.frame_seq;
@@ -431,7 +501,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
   } else {
     offset_ = Compose(offset_, motion);
     offset_dz_ += dz;
-    Advance(sorted, view, measured, &r);
+    Advance(sorted, view, measured, boundary, &r);
   }
   // After Advance: a frame that joined its session to the stored map moved T_w_c_.
   const Eigen::Quaterniond tilt = TiltOf(T_w_c_);
@@ -524,6 +594,8 @@ void ExperienceMap::BeginSession() {
   T_w_c_ = Eigen::Isometry3d::Identity();
   streak_ = 0;
   streak_vertex_ = kNoVertex;
+  boundary_streak_ = 0;
+  loaded_map_ = true;
 }
 
 void ExperienceMap::RebuildLinkIndex() {

@@ -624,5 +624,129 @@ TEST(ExperienceMap, DefaultConfigFileParses) {
   EXPECT_DOUBLE_EQ(o.odom_sigma_xy_per_m, defaults.odom_sigma_xy_per_m);
   EXPECT_DOUBLE_EQ(o.loop_sigma_xy_min, defaults.loop_sigma_xy_min);
 }
+
+// Out along a street and back on its other side (3 m over, the opposite heading), with a yaw
+// bias in the odometry: the forward camera sees other views on the way back, so only boundary
+// matches (BVC) recognise the street. `bogus_every` > 0 makes every such match measure 3 m off.
+struct OutAndBack {
+  std::vector<Pose2> gt, dead_reckoning;
+  std::vector<Odometry> odometry;
+  std::vector<BoundaryMatch> boundary;
+  std::size_t back = 0;  ///< first frame of the way back
+};
+OutAndBack MakeOutAndBack(int bogus_every) {
+  OutAndBack t;
+  for (int k = 0; k <= 80; ++k) t.gt.push_back({1.0 * k, 0.0, 0.0});
+  for (int j = 1; j < 8; ++j) {  // a U-turn of radius 1.5 m
+    const double a = M_PI * j / 8.0;
+    t.gt.push_back({80.0 + 1.5 * std::sin(a), 1.5 - 1.5 * std::cos(a), a});
+  }
+  t.back = t.gt.size();
+  for (int k = 80; k >= 0; --k) t.gt.push_back({1.0 * k, 3.0, M_PI});
+  Pose2 dr;
+  int matches = 0;
+  for (std::size_t f = 0; f < t.gt.size(); ++f) {
+    Pose2 step = f ? Between(t.gt[f - 1], t.gt[f]) : Pose2{};
+    step.yaw += 5e-4 * std::hypot(step.x, step.y);  // 0.04 rad (2.3 deg) after the turn
+    dr = Compose(dr, step);
+    Odometry odo = Forward(f, 0.0);
+    odo.T_prev_cur = CameraFromPlanar(step);
+    t.odometry.push_back(odo);
+    t.dead_reckoning.push_back(dr);
+    BoundaryMatch b;
+    b.frame_seq = f;
+    const auto outbound = static_cast<std::size_t>(std::lround(t.gt[f].x));
+    if (f >= t.back && f % 3 == 0 && outbound < 60) {  // the BVC keeps the last tens of metres
+      Pose2 measured = Between(t.gt[outbound], t.gt[f]);
+      if (bogus_every > 0 && ++matches % bogus_every == 0) measured.x += 3.0;
+      b = {f, true, outbound, measured.x, measured.y, measured.yaw, 0.0};
+    }
+    t.boundary.push_back(b);
+  }
+  return t;
+}
+
+ExperienceMap DriveOutAndBack(const OutAndBack& t, bool bvc_closures) {
+  ExpMapOptions o;
+  o.bvc_closures = bvc_closures;
+  o.loop_exclude_recent = 10;
+  ExperienceMap map(o);
+  for (std::size_t f = 0; f < t.gt.size(); ++f) {
+    ViewActivation v;  // every view novel: the way back looks at other facades
+    v.frame_seq = f;
+    v.view_id = static_cast<std::uint32_t>(f);
+    v.novel = true;
+    const PlaceCode code = Code(f, {static_cast<std::uint32_t>(10 * f)});
+    map.Step(t.odometry[f], code, v, PlanarFromView(v), t.boundary[f], HdState{});
+  }
+  map.Finish();
+  return map;
+}
+
+double AteOfTheWayBack(const OutAndBack& t, const std::vector<Pose2>& poses) {
+  const std::vector<Pose2> gt(t.gt.begin() + static_cast<long>(t.back), t.gt.end());
+  const std::vector<Pose2> est(poses.begin() + static_cast<long>(t.back), poses.end());
+  return eval::AbsoluteTrajectoryError(ToCamera(gt), ToCamera(est), eval::AlignMode::kNone).rmse;
+}
+
+TEST(ExperienceMap, BoundaryMatchesCloseTheStreetDrivenTheOtherWay) {
+  const OutAndBack t = MakeOutAndBack(0);
+  EXPECT_TRUE(DriveOutAndBack(t, false).loops().empty());  // the views never recognise it
+  const ExperienceMap map = DriveOutAndBack(t, true);
+  ASSERT_FALSE(map.loops().empty());
+  for (const LoopEvent& e : map.loops()) {
+    EXPECT_EQ(e.source, LoopSource::kBoundary);
+    EXPECT_EQ(e.inliers, 0u);
+    // The link is the true pose of the matched vertex seen from the current one (turned by
+    // about 180 degrees): odometry within one vertex plus the boundary measurement.
+    const Pose2 truth = Between(t.gt[e.vertex_frame], t.gt[e.matched_frame]);
+    EXPECT_NEAR(e.link.x, truth.x, 0.1);
+    EXPECT_NEAR(e.link.y, truth.y, 0.1);
+    EXPECT_NEAR(WrapAngle(e.link.yaw - truth.yaw), 0.0, 0.01);
+    EXPECT_GT(std::fabs(truth.yaw), 3.0);
+  }
+  const double odometry = AteOfTheWayBack(t, t.dead_reckoning);
+  const double mapped = AteOfTheWayBack(t, map.FramePoses());
+  // 1.59 -> 0.42 m: what is left is the bend both passes share (the odometry's yaw bias).
+  EXPECT_LT(mapped, 0.3 * odometry) << "odometry " << odometry << " m, map " << mapped << " m";
+}
+
+TEST(ExperienceMap, BoundaryMatchesThatDisagreeDoNotClose) {
+  // Every second match 3 m off: no two consecutive matches agree on the correction.
+  const OutAndBack t = MakeOutAndBack(2);
+  EXPECT_TRUE(DriveOutAndBack(t, true).loops().empty());
+  // With every fourth one off, the two agreeing ones in between close, with the true link.
+  const OutAndBack mostly = MakeOutAndBack(4);
+  const ExperienceMap map = DriveOutAndBack(mostly, true);
+  ASSERT_FALSE(map.loops().empty());
+  const LoopEvent& e = map.loops().front();
+  const Pose2 truth = Between(mostly.gt[e.vertex_frame], mostly.gt[e.matched_frame]);
+  EXPECT_NEAR(e.link.x, truth.x, 0.1);
+  EXPECT_NEAR(e.link.y, truth.y, 0.1);
+}
+
+TEST(ExperienceMap, BoundaryMatchesOfAStoredSessionAreIgnored) {
+  const OutAndBack t = MakeOutAndBack(0);
+  ExperienceMap stored = DriveOutAndBack(t, true);
+  ExpMapOptions o;
+  o.bvc_closures = true;
+  o.loop_exclude_recent = 10;
+  ExperienceMap map(o);
+  map.DeserializeState(stored.SerializeState());
+  map.BeginSession();
+  // The stored session's frame numbers come again: a match naming one must not close.
+  for (std::size_t f = 0; f < t.gt.size(); ++f) {
+    ViewActivation v;
+    v.frame_seq = f;
+    v.view_id = static_cast<std::uint32_t>(100000 + f);
+    v.novel = true;
+    map.Step(t.odometry[f], Code(f, {static_cast<std::uint32_t>(7 * f + 3)}), v, PlanarFromView(v),
+             t.boundary[f], HdState{});
+  }
+  EXPECT_TRUE(map.loops().empty());
+  ExperienceMap restored(o);
+  restored.DeserializeState(map.SerializeState());  // the session's kind survives a restart
+  EXPECT_EQ(restored.SerializeState(), map.SerializeState());
+}
 }  // namespace
 }  // namespace cogmap::expmap

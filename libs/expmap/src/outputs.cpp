@@ -88,6 +88,13 @@ void ReadCsv(const std::string& path, const std::vector<std::string>& headers, F
 }
 
 constexpr const char* kLegacyLoopsHeader = "frame,matched_frame,vertex,matched_vertex";
+constexpr const char* kViewLoopsHeader =
+    "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,link_dyaw,"
+    "link_dz,inliers";
+constexpr const char* kViewTraceHeader =
+    "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,grid2_px,"
+    "grid2_py,dg_active,vertex,view_verified,view_frame,view_inliers,view_x,view_y,view_yaw,"
+    "view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated";
 constexpr const char* kLegacyTraceHeader =
     "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,grid2_px,"
     "grid2_py,dg_active,vertex";
@@ -132,20 +139,20 @@ void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops)
   out << kLoopsHeader << "\n";
   char buf[512];
   for (const LoopEvent& e : loops) {
-    std::snprintf(buf, sizeof(buf), "%llu,%llu,%u,%u,%llu,%llu,%.17g,%.17g,%.17g,%.17g,%u",
+    std::snprintf(buf, sizeof(buf), "%llu,%llu,%u,%u,%llu,%llu,%.17g,%.17g,%.17g,%.17g,%u,%s",
                   static_cast<unsigned long long>(e.frame),
                   static_cast<unsigned long long>(e.matched_frame), e.vertex, e.matched_vertex,
                   static_cast<unsigned long long>(e.vertex_frame),
                   static_cast<unsigned long long>(e.view_frame), e.link.x, e.link.y, e.link.yaw,
-                  e.link_dz, e.inliers);
+                  e.link_dz, e.inliers, e.source == LoopSource::kBoundary ? "bvc" : "view");
     out << buf << "\n";
   }
 }
 
 std::vector<LoopEvent> ReadLoopsCsv(const std::string& path) {
   std::vector<LoopEvent> loops;
-  ReadCsv(path, {kLoopsHeader, kLegacyLoopsHeader},
-          [&](const std::vector<std::string>& f, int line, std::size_t legacy) {
+  ReadCsv(path, {kLoopsHeader, kViewLoopsHeader, kLegacyLoopsHeader},
+          [&](const std::vector<std::string>& f, int line, std::size_t version) {
             const auto u = [&](int i) {
               return static_cast<std::uint64_t>(ToInt(f[i], path, line));
             };
@@ -154,7 +161,7 @@ std::vector<LoopEvent> ReadLoopsCsv(const std::string& path) {
             e.matched_frame = u(1);
             e.vertex = static_cast<std::uint32_t>(u(2));
             e.matched_vertex = static_cast<std::uint32_t>(u(3));
-            if (!legacy) {
+            if (version < 2) {
               e.vertex_frame = u(4);
               e.view_frame = u(5);
               e.link = {ToDouble(f[6], path, line), ToDouble(f[7], path, line),
@@ -162,13 +169,20 @@ std::vector<LoopEvent> ReadLoopsCsv(const std::string& path) {
               e.link_dz = ToDouble(f[9], path, line);
               e.inliers = static_cast<std::uint32_t>(u(10));
             }
+            if (version == 0) {
+              if (f[11] != "view" && f[11] != "bvc") {
+                Bad(path, line, "source '" + f[11] + "' is neither view nor bvc");
+              }
+              e.source = f[11] == "bvc" ? LoopSource::kBoundary : LoopSource::kView;
+            }
             loops.push_back(e);
           });
   return loops;
 }
 
 TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewActivation& view,
-                      const PlaceCode& code, const std::vector<GridState>& grids) {
+                      const PlaceCode& code, const std::vector<GridState>& grids,
+                      const BoundaryMatch& boundary) {
   TraceRow row;
   row.frame = result.frame_seq;
   row.hd_heading = hd.heading;
@@ -194,6 +208,14 @@ TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewAc
   row.view_sigma_yaw = m.sigma_yaw;
   row.hd_calibrated = hd.calibrated;
   for (const GridState& g : grids) row.grid_calibrated += g.calibrated ? 1 : 0;
+  if (boundary.matched) {
+    row.bvc_matched = true;
+    row.bvc_frame = boundary.match_frame_seq;
+    row.bvc_x = boundary.x;
+    row.bvc_y = boundary.y;
+    row.bvc_yaw = boundary.yaw;
+    row.bvc_dz = boundary.dz;
+  }
   return row;
 }
 
@@ -201,13 +223,15 @@ std::string FormatTraceRow(const TraceRow& r) {
   char buf[1024];
   std::snprintf(buf, sizeof(buf),
                 "%llu,%.9g,%.9g,%u,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%lld,%d,%llu,%u,%.17g,%.17g,"
-                "%.17g,%.17g,%.17g,%.17g,%d,%d",
+                "%.17g,%.17g,%.17g,%.17g,%d,%d,%d,%llu,%.17g,%.17g,%.17g,%.17g",
                 static_cast<unsigned long long>(r.frame), r.hd_heading, r.hd_omega, r.view_id,
                 r.view_novel ? 1 : 0, r.grid_px[0], r.grid_py[0], r.grid_px[1], r.grid_py[1],
                 r.grid_px[2], r.grid_py[2], r.dg_active, static_cast<long long>(r.vertex),
                 r.view_verified ? 1 : 0, static_cast<unsigned long long>(r.view_frame),
                 r.view_inliers, r.view_x, r.view_y, r.view_yaw, r.view_dz, r.view_sigma_xy,
-                r.view_sigma_yaw, r.hd_calibrated ? 1 : 0, r.grid_calibrated);
+                r.view_sigma_yaw, r.hd_calibrated ? 1 : 0, r.grid_calibrated, r.bvc_matched ? 1 : 0,
+                static_cast<unsigned long long>(r.bvc_frame), r.bvc_x, r.bvc_y, r.bvc_yaw,
+                r.bvc_dz);
   return buf;
 }
 
@@ -240,6 +264,19 @@ PlanarViewMeasurement MeasurementFromTraceRow(const TraceRow& r) {
   return m;
 }
 
+BoundaryMatch BoundaryFromTraceRow(const TraceRow& r) {
+  BoundaryMatch b;
+  b.frame_seq = r.frame;
+  if (!r.bvc_matched) return b;
+  b.matched = true;
+  b.match_frame_seq = r.bvc_frame;
+  b.x = r.bvc_x;
+  b.y = r.bvc_y;
+  b.yaw = r.bvc_yaw;
+  b.dz = r.bvc_dz;
+  return b;
+}
+
 void WriteTraceCsv(const std::string& path, const std::vector<TraceRow>& rows) {
   auto out = OpenOut(path);
   out << kTraceHeader << "\n";
@@ -248,8 +285,8 @@ void WriteTraceCsv(const std::string& path, const std::vector<TraceRow>& rows) {
 
 std::vector<TraceRow> ReadTraceCsv(const std::string& path) {
   std::vector<TraceRow> rows;
-  ReadCsv(path, {kTraceHeader, kLegacyTraceHeader},
-          [&](const std::vector<std::string>& f, int line, std::size_t legacy) {
+  ReadCsv(path, {kTraceHeader, kViewTraceHeader, kLegacyTraceHeader},
+          [&](const std::vector<std::string>& f, int line, std::size_t version) {
             const auto d = [&](int i) { return ToDouble(f[i], path, line); };
             const auto n = [&](int i) { return ToInt(f[i], path, line); };
             TraceRow r;
@@ -264,7 +301,7 @@ std::vector<TraceRow> ReadTraceCsv(const std::string& path) {
             }
             r.dg_active = static_cast<int>(n(11));
             r.vertex = n(12);
-            if (!legacy) {
+            if (version < 2) {
               r.view_verified = n(13) != 0;
               r.view_frame = static_cast<std::uint64_t>(n(14));
               r.view_inliers = static_cast<std::uint32_t>(n(15));
@@ -276,6 +313,14 @@ std::vector<TraceRow> ReadTraceCsv(const std::string& path) {
               r.view_sigma_yaw = d(21);
               r.hd_calibrated = n(22) != 0;
               r.grid_calibrated = static_cast<int>(n(23));
+            }
+            if (version == 0) {
+              r.bvc_matched = n(24) != 0;
+              r.bvc_frame = static_cast<std::uint64_t>(n(25));
+              r.bvc_x = d(26);
+              r.bvc_y = d(27);
+              r.bvc_yaw = d(28);
+              r.bvc_dz = d(29);
             }
             rows.push_back(r);
           });

@@ -38,7 +38,9 @@ TEST_F(OutputsTest, RunFilesRoundTrip) {
     GridState g;
     g.module = 1;
     g.phase_x = 0.25 * static_cast<double>(i);
-    trace.push_back(MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {g}));
+    BoundaryMatch b;
+    if (i % 10 == 3) b = {i, true, i / 2, 1.0 / 3.0, -0.1 * static_cast<double>(i), 3.0, 0.25};
+    trace.push_back(MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {g}, b));
     stream.WriteLine(FormatTraceRow(trace.back()));
     codes.push_back({route.codes[i].frame_seq, route.codes[i].ids});
   }
@@ -63,6 +65,14 @@ TEST_F(OutputsTest, RunFilesRoundTrip) {
   ASSERT_EQ(trace_back.size(), trace.size());
   EXPECT_EQ(trace_back[10].vertex, trace[10].vertex);
   EXPECT_NEAR(trace_back[10].grid_px[1], 2.5, 1e-9);
+  const BoundaryMatch b13 = BoundaryFromTraceRow(trace_back[13]);
+  EXPECT_TRUE(b13.matched);
+  EXPECT_EQ(b13.match_frame_seq, 6u);
+  EXPECT_EQ(b13.x, 1.0 / 3.0);  // all digits
+  EXPECT_EQ(b13.y, -1.3);
+  EXPECT_EQ(b13.yaw, 3.0);
+  EXPECT_EQ(b13.dz, 0.25);
+  EXPECT_FALSE(BoundaryFromTraceRow(trace_back[14]).matched);
   EXPECT_EQ(ReadTraceCsv(P("trace_stream.csv")).size(), trace.size());
   const auto codes_back = ReadCodesCsv(P("codes.csv"));
   ASSERT_EQ(codes_back.size(), codes.size());
@@ -73,12 +83,13 @@ TEST_F(OutputsTest, RunFilesRoundTrip) {
   EXPECT_EQ(header,
             "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,"
             "grid2_px,grid2_py,dg_active,vertex,view_verified,view_frame,view_inliers,view_x,"
-            "view_y,view_yaw,view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated");
+            "view_y,view_yaw,view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated,"
+            "bvc_matched,bvc_frame,bvc_x,bvc_y,bvc_yaw,bvc_dz");
   std::ifstream l(P("loops.csv"));
   std::getline(l, header);
   EXPECT_EQ(header,
             "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,"
-            "link_dyaw,link_dz,inliers");
+            "link_dyaw,link_dz,inliers,source");
   for (std::size_t i = 0; i < loops.size(); ++i) {
     const LoopEvent& a = map.loops()[i];
     const LoopEvent& b = loops[i];
@@ -88,6 +99,7 @@ TEST_F(OutputsTest, RunFilesRoundTrip) {
     EXPECT_EQ(b.link.x, a.link.x);  // all digits
     EXPECT_EQ(b.link.yaw, a.link.yaw);
     EXPECT_EQ(b.link_dz, a.link_dz);
+    EXPECT_EQ(b.source, a.source);
   }
 }
 
@@ -105,7 +117,7 @@ TEST_F(OutputsTest, ReplayFromTraceReproducesTheMap) {
   std::vector<TraceRow> trace;
   for (std::size_t i = 0; i < route.gt.size(); ++i) {
     const auto r = live.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
-    trace.push_back(MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {}));
+    trace.push_back(MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {}, {}));
   }
   live.Finish();
   ASSERT_FALSE(live.loops().empty());
@@ -143,6 +155,29 @@ TEST_F(OutputsTest, OlderRunFilesStillRead) {
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].vertex, 4);
   EXPECT_FALSE(rows[0].view_verified);
+  // The files before BVC closures: no source column (view), no BVC match columns.
+  std::ofstream(P("loops.csv"))
+      << "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,"
+         "link_dyaw,link_dz,inliers\n700,99,5,2,690,98,1,2,0.5,0,40\n";
+  const auto view_loops = ReadLoopsCsv(P("loops.csv"));
+  ASSERT_EQ(view_loops.size(), 1u);
+  EXPECT_EQ(view_loops[0].inliers, 40u);
+  EXPECT_EQ(view_loops[0].source, LoopSource::kView);
+  std::ofstream(P("trace.csv"))
+      << "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,"
+         "grid2_px,grid2_py,dg_active,vertex,view_verified,view_frame,view_inliers,view_x,view_y,"
+         "view_yaw,view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated\n"
+         "3,0.5,0,7,0,0,0,0,0,0,0,20,4,1,1,30,0.5,0,0,0,0.1,0.01,1,3\n";
+  const auto view_rows = ReadTraceCsv(P("trace.csv"));
+  ASSERT_EQ(view_rows.size(), 1u);
+  EXPECT_TRUE(view_rows[0].view_verified);
+  EXPECT_EQ(view_rows[0].grid_calibrated, 3);
+  EXPECT_FALSE(view_rows[0].bvc_matched);
+}
+
+TEST_F(OutputsTest, ALoopOfAnUnknownSourceIsAnError) {
+  std::ofstream(P("loops.csv")) << kLoopsHeader << "\n700,99,5,2,690,98,1,2,0.5,0,40,sonar\n";
+  EXPECT_THROW(ReadLoopsCsv(P("loops.csv")), OutputError);
 }
 
 TEST_F(OutputsTest, AResumedStreamContinuesAfterTheCheckpoint) {

@@ -95,6 +95,7 @@ std::string ExperienceMap::SerializeState() const {
     ToPb(e.link, pe->mutable_link());
     pe->set_link_dz(e.link_dz);
     pe->set_inliers(e.inliers);
+    pe->set_source(static_cast<std::uint32_t>(e.source));
   }
   m.set_has_current(current_ != kNoVertex);
   m.set_current_vertex(current_ == kNoVertex ? 0 : current_);
@@ -114,6 +115,9 @@ std::string ExperienceMap::SerializeState() const {
   m.set_has_streak(streak_vertex_ != kNoVertex);
   m.set_streak_vertex(streak_vertex_ == kNoVertex ? 0 : streak_vertex_);
   m.set_streak(streak_);
+  m.set_boundary_streak(boundary_streak_);
+  ToPb(boundary_correction_, m.mutable_boundary_correction());
+  m.set_loaded_map(loaded_map_);
   std::string out;
   m.SerializeToString(&out);
   return out;
@@ -166,6 +170,11 @@ void ExperienceMap::DeserializeState(const std::string& bytes) {
     fresh.streak_vertex_ = m.streak_vertex();
     fresh.streak_ = m.streak();
   }
+  fresh.boundary_streak_ = m.boundary_streak();
+  fresh.loaded_map_ = m.loaded_map();
+  if (m.has_boundary_correction()) {
+    fresh.boundary_correction_ = FromPb(m.boundary_correction(), "boundary correction");
+  }
   fresh.ReadViewHomes(m);
   fresh.RebuildLinkIndex();
   *this = std::move(fresh);
@@ -217,6 +226,10 @@ void ExperienceMap::ReadGraph(const pb::ExperienceMap& m) {
     e.link = FromPb(pe.link(), "loop event " + std::to_string(i));
     e.link_dz = pe.link_dz();
     e.inliers = pe.inliers();
+    if (pe.source() > static_cast<std::uint32_t>(LoopSource::kBoundary)) {
+      Corrupt("loop event " + std::to_string(i) + " has an unknown source");
+    }
+    e.source = static_cast<LoopSource>(pe.source());
     loops_.push_back(e);
   }
 }

@@ -40,7 +40,8 @@ class ReportTest : public ::testing::Test {
       g.module = 0;
       g.phase_x = std::fmod(route.gt[i].x / 7.0, 2 * M_PI);
       g.phase_y = std::fmod(route.gt[i].y / 7.0, 2 * M_PI);
-      trace.push_back(expmap::MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {g}));
+      trace.push_back(
+          expmap::MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], {g}, {}));
       codes.push_back({i, route.codes[i].ids});
       gt.push_back(CameraFromPlanar(route.gt[i]));
       vo.push_back(CameraFromPlanar(route.dead_reckoning[i]));

@@ -61,6 +61,17 @@ struct PlanarViewMeasurement {
   double sigma_yaw = 0.0;              ///< rad
 };
 
+// A place recognised by its boundaries (the BVC region, cogmap-bvc): where this frame stands
+// in the level planar frame of an earlier frame of the same session, from a registration of
+// the two boundary maps (no covariance: the map gives such links fixed standard deviations).
+struct BoundaryMatch {
+  std::uint64_t frame_seq = 0;
+  bool matched = false;
+  std::uint64_t match_frame_seq = 0;   ///< the earlier frame whose boundary code matched
+  double x = 0.0, y = 0.0, yaw = 0.0;  ///< this frame in match_frame_seq's planar frame
+  double dz = 0.0;                     ///< height gain from that frame (VO), m (up)
+};
+
 struct HdState {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;

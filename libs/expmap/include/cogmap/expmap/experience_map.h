@@ -86,6 +86,14 @@ struct ExpMapOptions {
   double loop_sigma_yaw_min = 0.01;         ///< rad, floor of a loop link's (measured) std-dev
   LoopLoss loop_loss = LoopLoss::kHuber;    ///< none | huber | cauchy: Ceres loss on loop links
   double loop_loss_scale = 3.0;             ///< loss scale in standard deviations
+  // Closures from boundary vector cells (BoundaryMatch): recognised whatever the direction of
+  // travel, measured by registering two boundary maps.
+  bool bvc_closures = false;          ///< accept them (off: the map ignores the BVC region)
+  int bvc_confirm_matches = 2;        ///< consecutive matches that must agree before a closure
+  double bvc_confirm_m = 1.0;         ///< ... on where they put the frame in the map, m
+  double bvc_confirm_yaw_rad = 0.02;  ///< ... and on its heading
+  double bvc_sigma_xy = 0.3;          ///< m, std-dev of a BVC loop link's translation
+  double bvc_sigma_yaw = 0.01;        ///< rad, std-dev of its rotation
 };
 void ReadOptions(config::Reader& r, ExpMapOptions* o);
 
@@ -140,6 +148,8 @@ struct ViewHome {
   Eigen::Quaterniond tilt = Eigen::Quaterniond::Identity();  ///< of the view's frame
 };
 
+enum class LoopSource : std::uint8_t { kView = 0, kBoundary = 1 };
+
 struct LoopEvent {
   std::uint64_t frame = 0;
   std::uint64_t matched_frame = 0;  ///< frame that created the matched vertex
@@ -150,7 +160,8 @@ struct LoopEvent {
   std::uint64_t view_frame = 0;    ///< frame that created the verified view
   Pose2 link{};                    ///< the loop link's delta: matched vertex in vertex's frame
   double link_dz = 0.0;            ///< the loop link's height difference, m
-  std::uint32_t inliers = 0;       ///< of the view's registration
+  std::uint32_t inliers = 0;       ///< of the view's registration (0 for a BVC closure)
+  LoopSource source = LoopSource::kView;  ///< what recognised the place and measured the link
 };
 
 struct FrameResult {
@@ -177,6 +188,10 @@ class ExperienceMap {
   // a verified view, so a replay from trace.csv reproduces the live map exactly).
   FrameResult Step(const Odometry& odo, const PlaceCode& code, const ViewActivation& view,
                    const PlanarViewMeasurement& measured, const HdState& hd);
+  // The same with the BVC region's recognition of the frame (used with options.bvc_closures).
+  FrameResult Step(const Odometry& odo, const PlaceCode& code, const ViewActivation& view,
+                   const PlanarViewMeasurement& measured, const BoundaryMatch& boundary,
+                   const HdState& hd);
   // End of a run: the final relaxation (or optimisation) of the whole map.
   void Finish();
 
@@ -227,18 +242,32 @@ class ExperienceMap {
   // A vertex of the current one's neighbourhood that this frame can stand on (see
   // ExpMapOptions::follow_hops), or kNoVertex.
   std::uint32_t FollowKnownPath(const Pose2& pose, const PlaceCode& code) const;
-  // The verified view measures the frame within loop_agree_m / loop_agree_yaw_rad of `pose`.
-  bool AgreesWithMap(const ViewActivation& view, const PlanarViewMeasurement& measured,
-                     const Pose2& pose) const;
   bool Confirmed(std::uint32_t vertex);
-  // A confirmed match: links the current vertex to the view's home with the measured transform
+  // Where a recognition puts the frame: in the frame of the vertex `home` of the recognised
+  // earlier frame (a view's home, or the BVC match's frame), with the link's deviations.
+  struct Recognition {
+    std::uint32_t home = kNoVertex;
+    Pose2 T_home_cur;
+    double z_home_cur = 0.0;
+    Eigen::Quaterniond tilt_there = Eigen::Quaterniond::Identity();  ///< frame's pitch, roll
+    double sigma_xy = 0.0, sigma_yaw = 0.0;
+    LoopEvent event;  ///< source, overlap, view_frame and inliers filled in
+  };
+  std::optional<Recognition> FromView(const Match& m, const ViewActivation& view,
+                                      const PlanarViewMeasurement& measured) const;
+  std::optional<Recognition> FromBoundary(const BoundaryMatch& b) const;
+  // The recognition puts the frame within loop_agree_m / loop_agree_yaw_rad of `pose`.
+  bool AgreesWithMap(const Recognition& rec, const Pose2& pose) const;
+  // A confirmed recognition: links the current vertex to its home with the measured transform
   // and moves the frame there (or, with keep_pose, onto the home where it stands, when the two
   // are already linked). False (nothing done) when the home is the current vertex.
-  bool CloseLoop(const Match& m, const ViewActivation& view, const PlanarViewMeasurement& measured,
-                 bool keep_pose, FrameResult* result);
+  bool CloseLoop(const Recognition& rec, bool keep_pose, FrameResult* result);
+  // A BVC match closes after bvc_confirm_matches consecutive ones that agree on the frame.
+  bool BoundaryConfirmed(const Recognition& rec, const Pose2& pose);
   // One frame after the first: closure, following, new vertex or staying.
   void Advance(const PlaceCode& code, const ViewActivation& view,
-               const PlanarViewMeasurement& measured, FrameResult* r);
+               const PlanarViewMeasurement& measured, const BoundaryMatch& boundary,
+               FrameResult* r);
   // Joins the current vertex's component to the home's one when they are not yet connected,
   // moving it rigidly (SE(3)) so that the frame lands where the measurement puts it, with the
   // pitch and roll `tilt_there`.
@@ -264,6 +293,9 @@ class ExperienceMap {
   std::map<std::uint32_t, ViewHome> view_home_;  ///< view id -> where it was first seen
   std::uint32_t streak_vertex_ = kNoVertex;      ///< last frame's candidate (sequence check)
   int streak_ = 0;                               ///< consecutive agreeing candidates
+  int boundary_streak_ = 0;                      ///< consecutive agreeing BVC matches
+  Pose2 boundary_correction_;  ///< the last BVC match: where it puts the frame (+) map pose^-1
+  bool loaded_map_ = false;    ///< a session in a stored map (BeginSession)
   Pose2 offset_;
   double offset_dz_ = 0.0;  ///< height of the frame above its vertex
   /// Integrated VO (world = the session's first camera frame): the map follows its planar

@@ -27,16 +27,18 @@ void WriteMapPoses(const std::string& path, const ExperienceMap& map);
 // ---- loops.csv: one loop link per line (vertex -> matched_vertex, link_* its delta) ----
 inline constexpr const char* kLoopsHeader =
     "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,link_dyaw,"
-    "link_dz,inliers";
+    "link_dz,inliers,source";
 void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops);
-/// Overlap is not stored. Also reads the older frame,matched_frame,vertex,matched_vertex files.
+/// Overlap is not stored. source: view | bvc. Also reads the older files without source (view)
+/// and the oldest frame,matched_frame,vertex,matched_vertex ones.
 std::vector<LoopEvent> ReadLoopsCsv(const std::string& path);
 
 // ---- trace.csv ----
 inline constexpr const char* kTraceHeader =
     "frame,hd_heading,hd_omega,view_id,view_novel,grid0_px,grid0_py,grid1_px,grid1_py,grid2_px,"
     "grid2_py,dg_active,vertex,view_verified,view_frame,view_inliers,view_x,view_y,view_yaw,"
-    "view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated";
+    "view_dz,view_sigma_xy,view_sigma_yaw,hd_calibrated,grid_calibrated,bvc_matched,bvc_frame,"
+    "bvc_x,bvc_y,bvc_yaw,bvc_dz";
 
 struct TraceRow {
   std::uint64_t frame = 0;
@@ -57,17 +59,24 @@ struct TraceRow {
   double view_sigma_xy = 0.0, view_sigma_yaw = 0.0;
   bool hd_calibrated = false;
   int grid_calibrated = 0;  ///< grid modules that were calibrated on this frame
+  // The BVC region's recognition of the frame (BoundaryMatch), all digits, for the replay.
+  bool bvc_matched = false;
+  std::uint64_t bvc_frame = 0;
+  double bvc_x = 0.0, bvc_y = 0.0, bvc_yaw = 0.0, bvc_dz = 0.0;
 };
 // A row from one frame's inputs and result; `grids` in module order (missing modules give 0).
 TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewActivation& view,
-                      const PlaceCode& code, const std::vector<GridState>& grids);
+                      const PlaceCode& code, const std::vector<GridState>& grids,
+                      const BoundaryMatch& boundary);
 std::string FormatTraceRow(const TraceRow& row);
 // The map's view input of a recorded row: the ViewActivation (T_view_cur from x, y, yaw, dz;
 // covariance diagonal from the sigmas) and the exact measurement ExperienceMap::Step uses.
 ViewActivation ViewFromTraceRow(const TraceRow& row);
 PlanarViewMeasurement MeasurementFromTraceRow(const TraceRow& row);
+BoundaryMatch BoundaryFromTraceRow(const TraceRow& row);
 void WriteTraceCsv(const std::string& path, const std::vector<TraceRow>& rows);
-/// Also reads the older 13-column files (the view and calibration columns are then zero).
+/// Also reads the older 24-column files (no BVC match) and 13-column ones (the view and
+/// calibration columns are then zero).
 std::vector<TraceRow> ReadTraceCsv(const std::string& path);
 
 // ---- codes.csv: frame,ids (space separated) ----
