@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
   run_cmd
       ->add_option("--window", run.window,
                    "lockstep frames in flight (default 3; outputs do not depend on it)")
-      ->check(CLI::Range(1, 4));
+      ->check(CLI::Range(1, 8));
   run_cmd->add_flag("--no-report", run.no_report, "skip metrics.json and report/");
 
   int domain = 0, count = -1;

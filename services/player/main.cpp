@@ -4,6 +4,7 @@
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/convert.h>
 #include <cogmap/services/progress.h>
+#include <cogmap/transport/prefetch.h>
 #include <cogmap/transport/process.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -22,10 +23,10 @@ using transport::Writer;
 
 // Lockstep frames in flight: frame k is sent once FrameDone(k - window) came back. Regions
 // still step in frame_seq order, so outputs do not depend on it; at most the frame writer's
-// history depth (4 in deploy/dds/profiles.xml), or RELIABLE KEEP_LAST could overwrite a frame
+// history depth (8 in deploy/dds/profiles.xml), or RELIABLE KEEP_LAST could overwrite a frame
 // a slow reader has not taken yet.
 constexpr int kDefaultWindow = 3;
-constexpr int kMaxWindow = 4;
+constexpr int kMaxWindow = 8;
 
 struct PlayerArgs {
   transport::CommonArgs common;
@@ -70,6 +71,12 @@ class Player {
     }
     spdlog::info("playing {} frames {}..{} of {} ({})", args_.dataset, first, last - 1,
                  dataset_.size(), args_.common.realtime ? "free-running" : "lockstep");
+    // Decoding (PNG) and conversion run on their own thread, ahead of the window, from start-up
+    // on: the next frame is ready when FrameDone opens the window.
+    transport::Prefetcher<msg::StereoFrame> ahead(
+        first, last, std::max(2, args_.window), [this](std::uint64_t k) {
+          return services::ToMsg(dataset_.Load(k), dataset_.calib(), args_.common.name);
+        });
     if (!frames_.WaitForMatched(args_.wait_subscribers, Seconds(args_.startup_timeout_s))) {
       spdlog::error("no subscriber for {} after {} s", transport::Topic<msg::StereoFrame>::kName,
                     args_.startup_timeout_s);
@@ -82,15 +89,15 @@ class Player {
     const auto t0 = std::chrono::steady_clock::now();
     for (std::uint64_t k = first; k < last; ++k) {
       if (transport::ShutdownRequested()) return Stop(k, "interrupted", 130);
-      io::StereoPair pair;
+      msg::StereoFrame frame;
       try {
-        pair = dataset_.Load(k);
+        frame = ahead.Next();
       } catch (const io::IoError& e) {
         spdlog::error("{}", e.what());
         return Stop(k, "bad input", transport::kExitEndedOnBadInput);
       }
       if (args_.common.realtime) PaceTo(k, first, t0);
-      frames_.Write(services::ToMsg(pair, dataset_.calib(), args_.common.name));
+      frames_.Write(frame);
       if (!args_.common.realtime && k + 1 >= first + args_.window) {
         const std::uint64_t oldest = k + 1 - args_.window;
         if (!WaitLockstep(oldest, first)) return Stop(oldest, "timeout", 2);

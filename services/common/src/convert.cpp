@@ -1,6 +1,6 @@
 #include "cogmap/services/convert.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <cmath>
 
@@ -45,12 +45,18 @@ msg::Header MakeHeader(std::uint64_t frame_seq, std::int64_t t_ns, const std::st
   return h;
 }
 
+// libdeflate's CRC-32 is zlib's (same polynomial and values) but folds with PCLMULQDQ: the
+// player and every frame reader (VO's critical path among them) checksum ~1 MB per frame.
 std::uint32_t Crc32(const cv::Mat& left, const cv::Mat& right) {
-  uLong crc = crc32(0L, Z_NULL, 0);
+  std::uint32_t crc = 0;
   for (const cv::Mat* img : {&left, &right}) {
-    for (int r = 0; r < img->rows; ++r) crc = crc32(crc, img->ptr(r), img->cols);
+    if (img->isContinuous()) {
+      crc = libdeflate_crc32(crc, img->data, img->total());
+      continue;
+    }
+    for (int r = 0; r < img->rows; ++r) crc = libdeflate_crc32(crc, img->ptr(r), img->cols);
   }
-  return static_cast<std::uint32_t>(crc);
+  return crc;
 }
 
 msg::StereoFrame ToMsg(const io::StereoPair& pair, const io::StereoCalib& calib,

@@ -2,8 +2,24 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 namespace cogmap::services {
 namespace {
+
+// The checksum is the standard CRC-32 (zlib's) of the left then the right pixels, so an outside
+// reader can verify a frame with any zlib; rows of a non-continuous image count as its pixels.
+TEST(Convert, ChecksumIsCrc32OfLeftThenRightPixels) {
+  std::string left = "1234", right = "56789";
+  const cv::Mat l(1, 4, CV_8UC1, left.data()), r(1, 5, CV_8UC1, right.data());
+  EXPECT_EQ(Crc32(l, r), 0xCBF43926u);  // the CRC-32 check value of "123456789"
+  cv::Mat big(40, 60, CV_8UC1);
+  cv::randu(big, 0, 255);
+  const cv::Mat roi = big(cv::Rect(3, 5, 31, 17));
+  ASSERT_FALSE(roi.isContinuous());
+  EXPECT_EQ(Crc32(roi, big), Crc32(roi.clone(), big));
+  EXPECT_NE(Crc32(roi, big), Crc32(big, roi));
+}
 
 TEST(Convert, StereoFrameRoundTripAndChecksum) {
   io::StereoPair p;

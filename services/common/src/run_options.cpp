@@ -4,7 +4,7 @@ namespace cogmap::services {
 
 void ReadOptions(config::Reader& r, RunOptions* o) {
   r.Get("checkpoint_every", &o->checkpoint_every, 0, 1000000);
-  // Regions of a lockstep run are up to a window (at most 4 frames) apart and keep their two
+  // Regions of a lockstep run are up to a window (at most 8 frames) apart and keep their two
   // newest checkpoints: closer checkpoints could leave no frame that all of them still have.
   if (o->checkpoint_every > 0 && o->checkpoint_every < 10) {
     r.Fail("checkpoint_every", "0 (no recovery) or at least 10 frames");

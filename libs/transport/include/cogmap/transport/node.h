@@ -13,11 +13,13 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -64,7 +66,9 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* writer_;
 };
 
-// Queues every received sample; Take() pops in arrival order.
+// Queues the received samples, at most the reader's history depth (its QoS profile), as
+// KEEP_LAST would: when full the oldest goes (counted, warned once). Take() pops in arrival
+// order and wakes on data: the listener notifies a condition variable, nothing polls.
 template <typename T>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
@@ -83,17 +87,30 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return matched_;
   }
+  // Samples dropped because the queue held its depth already (the consumer fell behind).
+  std::uint64_t Dropped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return dropped_;
+  }
   // Called (from the DDS thread) after each queued sample; set before samples can arrive.
   void SetNotify(std::function<void()> notify) { notify_ = std::move(notify); }
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
-    T sample;
+    const auto depth = static_cast<std::size_t>(std::max(1, reader->get_qos().history().depth));
     eprosima::fastdds::dds::SampleInfo info;
-    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    while (true) {
+      T sample;  // deserialised here once, then moved (a stereo frame is ~1 MB)
+      if (reader->take_next_sample(&sample, &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;
+      bool first_drop = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        queue_.push_back(sample);
+        if (queue_.size() >= depth) {
+          queue_.pop_front();
+          first_drop = dropped_++ == 0;
+        }
+        queue_.push_back(std::move(sample));
       }
+      if (first_drop) WarnFull(reader, depth);
       cv_.notify_one();
       if (notify_) notify_();
     }
@@ -106,9 +123,14 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   }
 
  private:
+  static void WarnFull(eprosima::fastdds::dds::DataReader* reader, std::size_t depth) {
+    std::cerr << "warning: reader of " << reader->get_topicdescription()->get_name() << " fell "
+              << depth << " samples behind (its history depth): dropping the oldest\n";
+  }
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<T> queue_;
+  std::uint64_t dropped_ = 0;
   int matched_ = 0;
   std::function<void()> notify_;
 };
