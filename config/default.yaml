@@ -112,8 +112,11 @@ vo:
     # Estimate the rig's disparity offset (a horizontal rectification error of the right camera) in
     # every window's stereo residuals; the mean over windows corrects new keyframes' stereo depths.
     # Real 06 clip: reads +0.142 px, path length ratio 1.00322 -> 0.99969, end drift 0.919 ->
-    # 0.867 %. Off by default: on an exact rig (synthetic 00 full res, frames 0-999) one window's
-    # estimate scatters by 0.07 px and t_err goes 0.113 -> 0.143 % (its mean ends at +0.007 px).
+    # 0.867 %. Not reliable, so off: the estimate depends on the scene. Synthetic 00 full res
+    # (frames 0-999, exact rig): one window's scatters by 0.07 px, mean +0.007, t_err 0.113 ->
+    # 0.143 %; synthetic highway (620x188, 300 frames) exact rig: reads -0.144, t_err 0.250 ->
+    # 1.153 %; rendered with --right-u-offset -0.15: reads +0.054 (true +0.15), t_err
+    # 1.475 -> 1.199 %.
     estimate_disparity_offset: false
 
 oracle:

@@ -34,6 +34,7 @@ photometric:
   right_gamma: 1.0        # ... of the right camera
   right_noise_sigma: -1.0 # grey levels, right camera noise; < 0: noise_sigma
   right_v_offset: 0.0     # px, vertical rectification error of the right camera
+  right_u_offset: 0.0     # px, horizontal rectification error of the right camera (disparity bias)
   motion_blur: 0.0        # shutter time / frame interval; poses interpolated towards the previous frame
   blur_samples: 4         # poses averaged over the shutter time
 city:                     # the built-in route (cogmap-synth --route city)

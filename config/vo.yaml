@@ -36,7 +36,11 @@ stereo:
   # with it, and affine is worse on the clean synthetic highway; affine is opt-in.
   subpixel: parabola
   subpixel_iterations: 4
-  disparity_offset: 0.0   # px added to every disparity; +-0.1 moves the 06 path ratio by < 0.03 %
+  # px added to every measured disparity (a known rectification error of the rig), in the static
+  # stereo and the window's stereo residuals alike. Real 06 clip path length ratio: 0 -> 1.00322,
+  # +0.1 -> 1.00004, +0.15 -> 0.99821, +0.2 -> 0.99663 (window.estimate_disparity_offset reads
+  # +0.142 there). Before the window used it too, +-0.3 moved the ratio by < 0.1 %.
+  disparity_offset: 0.0
   # px, known vertical rectification error of the right camera (the right image is resampled by
   # it). Synthetic highway rendered with a 0.3 px offset: t_err 0.713 % with 0, 0.578 % with
   # -0.3 (the right sign), 2.834 % with +0.3. Not estimated online (see libs/vo/README.md).
@@ -100,3 +104,12 @@ window:
   gradient_c: 50.0
   linear_solver: dense_schur  # sparse_schur and sparse_normal_cholesky measured no faster
   max_idepth_change: 0.5
+  # Estimate the rig's disparity offset (a horizontal rectification error of the right camera) in
+  # every window's stereo residuals; the mean over windows corrects new keyframes' stereo depths.
+  # Real 06 clip: reads +0.142 px, path length ratio 1.00322 -> 0.99969, end drift 0.919 ->
+  # 0.867 %. Not reliable, so off: the estimate depends on the scene. Synthetic 00 full res
+  # (frames 0-999, exact rig): one window's scatters by 0.07 px, mean +0.007, t_err 0.113 ->
+  # 0.143 %; synthetic highway (620x188, 300 frames) exact rig: reads -0.144, t_err 0.250 ->
+  # 1.153 %; rendered with --right-u-offset -0.15: reads +0.054 (true +0.15), t_err
+  # 1.475 -> 1.199 %.
+  estimate_disparity_offset: false

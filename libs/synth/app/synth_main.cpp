@@ -89,7 +89,8 @@ int main(int argc, char** argv) {
   int threads = 0;
   bool no_noise = false, no_vignette = false, no_exposure = false;
   bool highway = false, camera_effects = false;
-  double right_gain = -1, right_gamma = -1, right_v_offset = 1e9, motion_blur = -1;
+  double right_gain = -1, right_gamma = -1, right_v_offset = 1e9, right_u_offset = 1e9;
+  double motion_blur = -1;
   auto* poses_opt =
       app.add_option("--poses", poses_file, "KITTI pose file (T_w_c per line) to render along");
   auto* route_opt = app.add_option("--route", route, "built-in route instead of --poses")
@@ -129,6 +130,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.3, 3.0));
   app.add_option("--right-v-offset", right_v_offset, "px, vertical offset of the right camera")
       ->check(CLI::Range(-5.0, 5.0));
+  app.add_option("--right-u-offset", right_u_offset,
+                 "px, horizontal offset of the right camera (every disparity reads this much "
+                 "too large)")
+      ->check(CLI::Range(-5.0, 5.0));
   app.add_option("--motion-blur", motion_blur, "shutter time / frame interval (0 = none)")
       ->check(CLI::Range(0.0, 1.0));
   CLI11_PARSE(app, argc, argv);
@@ -155,6 +160,7 @@ int main(int argc, char** argv) {
     if (right_gain > 0) options.photometric.right_gain = right_gain;
     if (right_gamma > 0) options.photometric.right_gamma = right_gamma;
     if (right_v_offset < 1e8) options.photometric.right_v_offset = right_v_offset;
+    if (right_u_offset < 1e8) options.photometric.right_u_offset = right_u_offset;
     if (motion_blur >= 0) options.photometric.motion_blur = motion_blur;
 
     cogmap::io::StereoCalib calib;

@@ -37,6 +37,7 @@ void ReadOptions(config::Reader& r, PhotometricOptions* o) {
   r.Get("right_gamma", &o->right_gamma, 0.3, 3.0);
   r.Get("right_noise_sigma", &o->right_noise_sigma, -1.0, 50.0);
   r.Get("right_v_offset", &o->right_v_offset, -5.0, 5.0);
+  r.Get("right_u_offset", &o->right_u_offset, -5.0, 5.0);
   r.Get("motion_blur", &o->motion_blur, 0.0, 1.0);
   r.Get("blur_samples", &o->blur_samples, 1, 32);
 }

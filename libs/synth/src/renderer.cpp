@@ -344,6 +344,7 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
   const bool response = gain_c != 1.0f || gamma_c != 1.0f;
   // A vertical rectification error shifts the right camera's rays by a fraction of a row.
   const float v_offset = right ? static_cast<float>(photo_.right_v_offset) : 0.0f;
+  const float u_offset = right ? static_cast<float>(photo_.right_u_offset) : 0.0f;
   const std::vector<ShutterPose> shutter = ShutterPoses(T_w_cam, T_w_prev);
   const std::uint32_t noise_seed =
       Mix(static_cast<std::uint32_t>(photo_.seed) * 0x9E3779B1U ^
@@ -354,7 +355,7 @@ cv::Mat StereoRenderer::RenderView(std::uint64_t frame_index, int camera,
       float* dout = depth ? depth->ptr<float>(v) : nullptr;
       const float yn = (static_cast<float>(v) + v_offset - cy) / fy;
       for (int u = 0; u < w; ++u) {
-        const float xn = (static_cast<float>(u) - cx) / fx;
+        const float xn = (static_cast<float>(u) + u_offset - cx) / fx;
         const Eigen::Vector3f d = R * Eigen::Vector3f(xn, yn, 1.0f);
         float t;
         float value = Radiance(origin, d, d.norm() / fx, &t);

@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 #include "test_util.h"
 
@@ -74,8 +76,9 @@ double MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v, i
   return refined;
 }
 
-TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
-  Shape wall;  // textured wall facing the camera, near face at z = 8
+// A textured wall facing the camera, near face at z = 8, and nothing else.
+std::shared_ptr<const World> WallWorld() {
+  Shape wall;
   wall.cx = 0;
   wall.cz = 9;
   wall.half_x = 10;
@@ -86,9 +89,26 @@ TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
   WorldOptions o;
   o.building_density = o.tree_density = o.car_density = 0;
   o.pole_spacing = 1000;
-  auto world =
-      std::make_shared<const World>(testing::StraightRoute(2, 0.5), o, std::vector<Shape>{wall});
-  const StereoRenderer renderer(world, SmallCalib(), Clean());
+  return std::make_shared<const World>(testing::StraightRoute(2, 0.5), o, std::vector<Shape>{wall});
+}
+
+// Median over textured wall pixels of the measured disparity minus f*b/8.
+double MedianWallDisparityError(const StereoFrame& f) {
+  std::vector<double> err;
+  for (int v = 8; v < 112; v += 4) {
+    for (int u = 60; u < 310; u += 5) {
+      cv::Scalar mean, sd;
+      cv::meanStdDev(f.left(cv::Rect(u - 5, v - 5, 11, 11)), mean, sd);
+      if (sd[0] < 4) continue;
+      err.push_back(MatchDisparity(f.left, f.right, u, v, 40) - 300.0 * 0.53716 / 8.0);
+    }
+  }
+  std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+  return err.empty() ? 1e9 : err[err.size() / 2];
+}
+
+TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
+  const StereoRenderer renderer(WallWorld(), SmallCalib(), Clean());
   const StereoFrame f = renderer.Render(0, Eigen::Isometry3d::Identity(), true);
   const double expected = 300.0 * 0.53716 / 8.0;
   if (const char* dbg = std::getenv("SYNTH_TEST_DUMP")) {
@@ -107,6 +127,18 @@ TEST(Renderer, DisparityOfAFrontoParallelWallIsFxBOverZ) {
     }
   }
   EXPECT_GT(checked, 60);
+}
+
+// A horizontal rectification error of the right camera is a constant disparity bias.
+TEST(Renderer, RightCameraHorizontalOffsetBiasesEveryDisparity) {
+  PhotometricOptions p = Clean();
+  const double exact = MedianWallDisparityError(
+      StereoRenderer(WallWorld(), SmallCalib(), p).Render(0, Eigen::Isometry3d::Identity(), false));
+  p.right_u_offset = 0.4;
+  const double shifted = MedianWallDisparityError(
+      StereoRenderer(WallWorld(), SmallCalib(), p).Render(0, Eigen::Isometry3d::Identity(), false));
+  EXPECT_NEAR(exact, 0.0, 0.05);
+  EXPECT_NEAR(shifted - exact, 0.4, 0.05);
 }
 
 TEST(Renderer, StereoGeometryOfTheGeneratedWorldIsExact) {

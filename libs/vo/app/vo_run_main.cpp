@@ -72,10 +72,10 @@ void WriteDiagRow(std::FILE* f, std::size_t i, const cogmap::vo::StereoVo& vo,
   } else {
     std::fprintf(f, ",,");
   }
-  std::fprintf(f, "%d,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.5f,%.4f,%.3f,%.3f,%.5f,%.3f\n",
+  std::fprintf(f, "%d,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.5f,%.4f,%.3f,%.3f,%.5f,%.3f,%.4f\n",
                d.points, 1.0 - window_share, window_share, d.depth_q[0], d.depth_q[1], d.depth_q[2],
                d.depth_q[3], d.depth_q[4], d.far_fraction, d.refine_ratio, d.disparity_frac, r.rms,
-               r.inlier_fraction, vo.right_a(), vo.right_b());
+               r.inlier_fraction, vo.right_a(), vo.right_b(), vo.disparity_offset());
 }
 
 // Path length ratio VO / GT over consecutive stretches of 10 frames and overall: a scale error
@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
       std::fprintf(diag,
                    "frame,status,keyframe,t_vo,t_gt,scale,points,stereo_share,window_share,"
                    "z10,z25,z50,z75,z90,far40_share,window_idepth_ratio,disp_subpx_frac,rms,"
-                   "inliers,right_a,right_b\n");
+                   "inliers,right_a,right_b,disparity_offset\n");
     }
     for (std::size_t i = 0; i < n; ++i) {
       const cogmap::io::StereoPair pair = data.Load(i);

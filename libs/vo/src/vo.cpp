@@ -90,6 +90,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("gradient_c", &o->window.gradient_c, 1.0, 1000.0);
     s.Get("max_idepth_change", &o->window.max_idepth_change, 0.01, 10.0);
     s.GetEnum("linear_solver", &o->window.linear_solver, kLinearSolverNames);
+    s.Get("estimate_disparity_offset", &o->window.estimate_disparity_offset);
     if (o->window.fixed >= o->window.size) s.Fail("fixed", "must be below window.size");
   }
 }
@@ -151,7 +152,7 @@ StereoVo::StereoVo(const VoOptions& options, const io::StereoCalib& calib)
       calib_(calib),
       camera_(CameraFromCalib(calib)),
       tracker_(options.tracker),
-      optimizer_(options.window, calib.baseline) {
+      optimizer_(options.window, calib.baseline, options.stereo.disparity_offset) {
   options_.tracker.levels = options_.pyramid_levels;
   tracker_ = FrameTracker(options_.tracker);
 }
@@ -195,8 +196,11 @@ std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyr
   const float dv = options_.stereo.vertical_offset;
   const cv::Mat right = dv != 0.0f ? ShiftRows(pair.right, dv) : pair.right;
   kf->right = std::move(BuildPyramid(right, camera_, 1)[0]);
+  // The rig's disparity offset as the window uses it (configured, or estimated).
+  StereoOptions stereo = options_.stereo;
+  stereo.disparity_offset = static_cast<float>(optimizer_.disparity_offset());
   for (const Eigen::Vector2i& px : SelectPoints(kf->left[0], options_.selection)) {
-    const float d = MatchDisparity(pair.left, right, px.x(), px.y(), options_.stereo);
+    const float d = MatchDisparity(pair.left, right, px.x(), px.y(), stereo);
     if (d <= 0) continue;
     KeyframePoint p;
     p.u = static_cast<float>(px.x());

@@ -122,7 +122,8 @@ void BM_WindowOptimize(benchmark::State& state) {
     std::deque<std::shared_ptr<cogmap::vo::Keyframe>> window;
     for (const auto& kf : vo.window())
       window.push_back(std::make_shared<cogmap::vo::Keyframe>(*kf));
-    cogmap::vo::WindowOptimizer optimizer(VoOptions().window, clip->calib.baseline);
+    cogmap::vo::WindowOptimizer optimizer(VoOptions().window, clip->calib.baseline,
+                                          VoOptions().stereo.disparity_offset);
     state.ResumeTiming();
     residuals = optimizer.Optimize(&window).temporal_residuals;
   }

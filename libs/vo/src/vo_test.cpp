@@ -207,29 +207,62 @@ TEST(Vo, RealKitti06ClipEndPointDriftBelowTwoPercent) {
   EXPECT_GT(vo.num_keyframes_created(), 3u);
 }
 
-// Pins the real clip's drift and scale (numbers in libs/vo/README.md): end-point drift 0.893 %
-// (its lateral and vertical part is a constant 0.25 / 0.18 deg offset of the translation
-// direction, not scale) and path length ratio 1.0023.
-TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
-  REQUIRE_CLIP();
+struct ClipRun {
+  double drift_pct = 0;  // end-point drift, % of the ground-truth path
+  double ratio = 0;      // VO / ground-truth path length
+  double offset_px = 0;  // the VO's disparity offset at the end (configured or estimated)
+};
+
+ClipRun RunRealClip(const VoOptions& options) {
   const Clip& clip = RealClip();
-  // The affine sub-pixel refinement (opt-in, config/vo.yaml) is what brings the scale in.
-  VoOptions options = config::ParseFile<VoOptions>("config/vo.yaml");
-  options.stereo.subpixel = Subpixel::kAffine;
   StereoVo vo(options, clip.data->calib());
   std::vector<Odometry> odo;
   for (const auto& p : clip.pairs) odo.push_back(vo.Step(p));
   const io::Poses est = IntegrateOdometry(odo);
   const io::Poses gt = GroundTruthFromFirst(*clip.data, clip.pairs.size());
-  const double drift_pct =
-      100 * (est.back().translation() - gt.back().translation()).norm() / PathLength(gt);
-  const double ratio = PathLength(est) / PathLength(gt);
-  RecordProperty("drift_percent", std::to_string(drift_pct));
-  RecordProperty("path_length_ratio", std::to_string(ratio));
-  EXPECT_NEAR(drift_pct, 0.893, 0.1);
-  EXPECT_LT(drift_pct, 1.0);
-  EXPECT_NEAR(ratio, 1.0, 0.003);      // the scale bar
-  EXPECT_NEAR(ratio, 1.0023, 0.0005);  // pinned
+  ClipRun r;
+  r.drift_pct = 100 * (est.back().translation() - gt.back().translation()).norm() / PathLength(gt);
+  r.ratio = PathLength(est) / PathLength(gt);
+  r.offset_px = vo.disparity_offset();
+  ::testing::Test::RecordProperty("drift_percent", std::to_string(r.drift_pct));
+  ::testing::Test::RecordProperty("path_length_ratio", std::to_string(r.ratio));
+  return r;
+}
+
+// Pins the real clip's drift and scale (numbers in libs/vo/README.md, issue 21). The default
+// (rectification taken as exact) reads the clip 0.32 % long: its static stereo depths come out
+// too far, as from disparities read ~0.1-0.15 px short. With the window estimating the right
+// camera's horizontal offset the scale is in (0.9997); the rest of the drift is the heading
+// (+0.53 deg over frames 1-5) and translation direction offset (+0.2 deg up) that an
+// independent feature-based VO and ORB-SLAM2 (on KITTI 00) show against the ground truth too.
+TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
+  REQUIRE_CLIP();
+  const VoOptions defaults = config::ParseFile<VoOptions>("config/vo.yaml");
+  const ClipRun plain = RunRealClip(defaults);
+  EXPECT_NEAR(plain.drift_pct, 0.919, 0.03);
+  EXPECT_NEAR(plain.ratio, 1.0032, 0.0005);
+  EXPECT_EQ(plain.offset_px, 0.0);
+
+  VoOptions estimate = defaults;
+  estimate.window.estimate_disparity_offset = true;
+  const ClipRun est = RunRealClip(estimate);
+  EXPECT_NEAR(est.drift_pct, 0.867, 0.03);
+  EXPECT_LT(est.drift_pct, plain.drift_pct);
+  EXPECT_NEAR(est.ratio, 1.0, 0.001);      // the bar is 0.003
+  EXPECT_NEAR(est.ratio, 0.9997, 0.0005);  // pinned
+  EXPECT_NEAR(est.offset_px, 0.142, 0.03);
+}
+
+// A known disparity offset reaches the window's stereo residuals too (it used to correct the
+// static stereo depths only, and the window undid it: +-0.1 px moved the ratio by < 0.03 %).
+TEST(Vo, RealKitti06ClipKnownDisparityOffsetSetsTheScale) {
+  REQUIRE_CLIP();
+  VoOptions options = config::ParseFile<VoOptions>("config/vo.yaml");
+  options.stereo.disparity_offset = 0.1f;
+  const ClipRun r = RunRealClip(options);
+  EXPECT_NEAR(r.ratio, 1.0000, 0.0005);
+  EXPECT_NEAR(r.drift_pct, 0.863, 0.03);
+  EXPECT_FLOAT_EQ(r.offset_px, 0.1);
 }
 
 TEST(Vo, BadInputIsFlaggedAndTrackingRecovers) {

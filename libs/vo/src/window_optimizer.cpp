@@ -14,6 +14,9 @@
 namespace cogmap::vo {
 namespace {
 
+// px; a rectified rig off by more than this is not a rectification error the window can fix.
+constexpr double kMaxDisparityOffsetPx = 2.0;
+
 Eigen::Isometry3d Exp6(const double* d) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   const Eigen::Vector3d w(d[3], d[4], d[5]);
@@ -48,12 +51,13 @@ HostPatch MakePatch(const ImageLevel& img, const KeyframePoint& p, double c) {
 
 // Samples the pattern around (u, v) in `img`; fills residual rows and the photometric
 // derivative dr/d(X) = sw * grad I * dpi/dX for the 3-D point X of the observing camera.
+// `u_shift` px is added to the projected column (the right camera's disparity offset).
 bool SamplePattern(const ImageLevel& img, const Eigen::Vector3d& X, const HostPatch& h,
-                   double scale, double offset, double sqrt_lambda, double* residuals,
-                   Eigen::Matrix<double, kPatternSize, 3>* dr_dX) {
+                   double scale, double offset, double sqrt_lambda, double u_shift,
+                   double* residuals, Eigen::Matrix<double, kPatternSize, 3>* dr_dX) {
   if (X.z() <= 1e-3) return false;
   const double iz = 1.0 / X.z();
-  const double u = img.camera.fx * X.x() * iz + img.camera.cx;
+  const double u = img.camera.fx * X.x() * iz + img.camera.cx + u_shift;
   const double v = img.camera.fy * X.y() * iz + img.camera.cy;
   if (!img.Inside(static_cast<float>(u), static_cast<float>(v), 3)) return false;
   Eigen::Matrix<double, 2, 3> dpi;
@@ -101,7 +105,7 @@ class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1
     const double e = std::exp(a_t - a_h);
     // I_t - b_t = e (I_h - b_h)  <=>  I_t - (b_t - e b_h) - e I_h = 0.
     Eigen::Matrix<double, kPatternSize, 3> dr_dX;
-    if (!SamplePattern(*target_, X_t, host_, e, b_t - e * b_h, 1.0, residuals,
+    if (!SamplePattern(*target_, X_t, host_, e, b_t - e * b_h, 1.0, 0.0, residuals,
                        jacobians ? &dr_dX : nullptr)) {
       ZeroOut(residuals, jacobians, {6, 6, 2, 2, 1});
       return true;
@@ -143,34 +147,38 @@ class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1
 };
 
 // Static stereo residual: host left pattern against the host's right image. Parameters: the
-// right camera's affine w.r.t. the left (a_lr, b_lr) and the inverse depth.
-class StereoCost : public ceres::SizedCostFunction<kPatternSize, 2, 1> {
+// right camera's affine w.r.t. the left (a_lr, b_lr), its disparity offset (px, the right
+// pixel is at the projection + offset) and the inverse depth.
+class StereoCost : public ceres::SizedCostFunction<kPatternSize, 2, 1, 1> {
  public:
   StereoCost(const HostPatch& host, double baseline, double sqrt_lambda, const ImageLevel* right)
       : host_(host), baseline_(baseline), sqrt_lambda_(sqrt_lambda), right_(right) {}
 
   bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
-    const double a = p[0][0], b = p[0][1], id = p[1][0];
+    const double a = p[0][0], b = p[0][1], du = p[1][0], id = p[2][0];
     if (!(id > 1e-6)) {
-      ZeroOut(residuals, jacobians, {2, 1});
+      ZeroOut(residuals, jacobians, {2, 1, 1});
       return true;
     }
     const Eigen::Vector3d X_r = host_.bearing / id - Eigen::Vector3d(baseline_, 0, 0);
     const double e = std::exp(a);
     Eigen::Matrix<double, kPatternSize, 3> dr_dX;
-    if (!SamplePattern(*right_, X_r, host_, e, b, sqrt_lambda_, residuals,
+    if (!SamplePattern(*right_, X_r, host_, e, b, sqrt_lambda_, du, residuals,
                        jacobians ? &dr_dX : nullptr)) {
-      ZeroOut(residuals, jacobians, {2, 1});
+      ZeroOut(residuals, jacobians, {2, 1, 1});
       return true;
     }
     if (!jacobians) return true;
+    // dr/du = sw * dI/du; dr_dX's first column is sw * dI/du * fx / z.
+    const double du_per_dx = X_r.z() / right_->camera.fx;
     for (int k = 0; k < kPatternSize; ++k) {
       const double sw = sqrt_lambda_ * host_.sqrt_weight[k];
       if (jacobians[0]) {
         jacobians[0][2 * k] = -sw * e * host_.intensity[k];
         jacobians[0][2 * k + 1] = -sw;
       }
-      if (jacobians[1]) jacobians[1][k] = dr_dX.row(k).dot(-host_.bearing / (id * id));
+      if (jacobians[1]) jacobians[1][k] = dr_dX(k, 0) * du_per_dx;
+      if (jacobians[2]) jacobians[2][k] = dr_dX.row(k).dot(-host_.bearing / (id * id));
     }
     return true;
   }
@@ -200,7 +208,7 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   if (!options_.enabled || n < 2) return stats;
   // All keyframe parameters in one array, in window order: Ceres orders blocks of a group by
   // address, so one allocation keeps the elimination order (and the result) deterministic.
-  std::vector<double> params(8 * n + 2, 0.0);
+  std::vector<double> params(8 * n + 3, 0.0);
   std::vector<double*> deltas(n), ab(n);
   std::vector<Eigen::Isometry3d> T0(n);
   for (int k = 0; k < n; ++k) {
@@ -213,6 +221,8 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   double* ab_lr = &params[8 * n];
   ab_lr[0] = ab_lr_[0];
   ab_lr[1] = ab_lr_[1];
+  double* disparity_offset = &params[8 * n + 2];
+  *disparity_offset = disparity_offset_;
   struct PointRef {
     int host;
     int index;
@@ -253,11 +263,21 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
     }
     if (observations == 0) continue;
     problem.AddResidualBlock(new StereoCost(patch, baseline, sqrt_lambda, &host.right),
-                             new ceres::HuberLoss(block_huber * sqrt_lambda), ab_lr, &pr.idepth);
+                             new ceres::HuberLoss(block_huber * sqrt_lambda), ab_lr,
+                             disparity_offset, &pr.idepth);
     ++stats.stereo_residuals;
     ++stats.points;
   }
   if (stats.temporal_residuals == 0) return stats;
+  const bool estimating = options_.estimate_disparity_offset;
+  if (problem.HasParameterBlock(disparity_offset)) {
+    if (estimating) {
+      problem.SetParameterLowerBound(disparity_offset, 0, -kMaxDisparityOffsetPx);
+      problem.SetParameterUpperBound(disparity_offset, 0, kMaxDisparityOffsetPx);
+    } else {
+      problem.SetParameterBlockConstant(disparity_offset);
+    }
+  }
   for (int k = 0; k < std::min(n, std::max(1, options_.fixed)); ++k) {
     if (problem.HasParameterBlock(deltas[k])) problem.SetParameterBlockConstant(deltas[k]);
     if (problem.HasParameterBlock(ab[k])) problem.SetParameterBlockConstant(ab[k]);
@@ -271,6 +291,7 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
     if (problem.HasParameterBlock(ab[k])) ordering->AddElementToGroup(ab[k], 1);
   }
   if (problem.HasParameterBlock(ab_lr)) ordering->AddElementToGroup(ab_lr, 1);
+  if (problem.HasParameterBlock(disparity_offset)) ordering->AddElementToGroup(disparity_offset, 1);
   ceres::Solver::Options so;
   if (options_.linear_solver == LinearSolver::kSparseNormalCholesky) {
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -305,6 +326,11 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   }
   ab_lr_[0] = ab_lr[0];
   ab_lr_[1] = ab_lr[1];
+  if (estimating && problem.HasParameterBlock(disparity_offset)) {
+    // One window's estimate scatters by ~0.07 px (synthetic 00); the rig's offset is a constant.
+    ++offset_windows_;
+    disparity_offset_ += (*disparity_offset - disparity_offset_) / offset_windows_;
+  }
   for (const PointRef& pr : points) {
     KeyframePoint& p = window[pr.host]->points[pr.index];
     const double change = std::abs(pr.idepth - p.idepth) / p.idepth;

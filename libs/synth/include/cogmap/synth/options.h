@@ -46,6 +46,7 @@ struct PhotometricOptions {
   double right_gamma = 1.0;         ///< ... of the right camera
   double right_noise_sigma = -1.0;  ///< grey levels, right camera noise; < 0: noise_sigma
   double right_v_offset = 0.0;      ///< px, vertical rectification error of the right camera
+  double right_u_offset = 0.0;      ///< px, horizontal error: every disparity reads this larger
   double motion_blur = 0.0;         ///< shutter time as a fraction of the frame interval
   int blur_samples = 4;             ///< poses averaged over the shutter time
 };

@@ -96,6 +96,8 @@ class StereoVo {
   // Affine brightness of the right camera w.r.t. the left (window estimate).
   double right_a() const { return optimizer_.right_a(); }
   double right_b() const { return optimizer_.right_b(); }
+  // px added to new keyframes' measured disparities (configured, or the window's estimate).
+  double disparity_offset() const { return optimizer_.disparity_offset(); }
 
  private:
   enum class InputCheck { kOk, kBad };

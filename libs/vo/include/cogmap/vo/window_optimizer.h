@@ -30,6 +30,10 @@ struct WindowOptions {
   double gradient_c = 50.0;       ///< c of the weight c^2 / (c^2 + |grad I|^2)
   LinearSolver linear_solver = LinearSolver::kDenseSchur;  ///< Ceres' solver for the window
   double max_idepth_change = 0.5;  ///< relative; larger changes are taken as outliers and undone
+  /// Estimate a horizontal pixel offset of the right camera (a rectification error: a constant
+  /// disparity bias) in every window's stereo residuals; the mean of the windows' estimates
+  /// starts the next window and corrects new keyframes' static stereo depths.
+  bool estimate_disparity_offset = false;
 };
 
 struct WindowStats {
@@ -43,17 +47,23 @@ struct WindowStats {
 
 class WindowOptimizer {
  public:
-  WindowOptimizer(const WindowOptions& options, double baseline)
-      : options_(options), baseline_(baseline) {}
+  // disparity_offset: the rig's known one (px, StereoOptions::disparity_offset), the start of
+  // the estimate if it is estimated.
+  WindowOptimizer(const WindowOptions& options, double baseline, double disparity_offset)
+      : options_(options), baseline_(baseline), disparity_offset_(disparity_offset) {}
   // Optimises the window in place (poses, a, b, idepths of the sampled points).
   WindowStats Optimize(std::deque<std::shared_ptr<Keyframe>>* window);
   double right_a() const { return ab_lr_[0]; }
   double right_b() const { return ab_lr_[1]; }
+  /// px to add to a measured disparity (u_left - u_right): the known or estimated offset.
+  double disparity_offset() const { return disparity_offset_; }
 
  private:
   WindowOptions options_;
-  double baseline_ = 0;       ///< m
-  double ab_lr_[2] = {0, 0};  ///< affine of the right camera w.r.t. the left, shared over time
+  double baseline_ = 0;          ///< m
+  double ab_lr_[2] = {0, 0};     ///< affine of the right camera w.r.t. the left, shared over time
+  double disparity_offset_ = 0;  ///< px: a right pixel is at its projection + this
+  int offset_windows_ = 0;       ///< windows that estimated the offset so far (its mean)
 };
 
 }  // namespace cogmap::vo
