@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """Turns the first frames of a KITTI pose file into an out-and-back drive: the route is driven
-out, the car slows down, makes a U-turn to the left (a half circle), and drives the same road
-back in the other lane, `--lane` metres to the left of the outbound pass, every place of the
-return seen in the opposite direction. The boundary vector cells' test route (issue 17).
+out, the car slows down, turns around a block (right, right, right, left; 6 m radius) and
+drives the same road back in the other lane, `--lane` metres to the left of the outbound pass,
+every place of the return seen in the opposite direction. The boundary vector cells' test
+route (issue 17).
 
 Speed: the original frame spacing (10 Hz), capped by braking and accelerating at `--accel`
-m/s^2 to `--turn-speed` m/s on the U-turn. Orientations between the original poses are
+m/s^2 to `--turn-speed` m/s around the block. Orientations between the original poses are
 interpolated (quaternion slerp), positions linearly, both along the driven distance.
 
-  scripts/make_outback_route.py IN OUT [--frames 660] [--lane 3.0]
+  scripts/make_outback_route.py IN OUT [--frames 600] [--lane 3.0]
 """
 import argparse
 import math
@@ -80,21 +81,61 @@ def rot_y(a):  # about the camera y axis (down): a < 0 turns the forward axis (z
     return [[c, 0, s], [0, 1, 0], [-s, 0, c]]
 
 
+# The turn: around a block to the right of the road's end, then left into the other lane
+# (local frame of the last outbound pose: a forward, b left; ("S", m) straight, ("A", radius,
+# rad) an arc, + to the left). It keeps the world in view: a U-turn on the spot at the end of
+# the rendered world faces empty ground and loses VO (measured: 36 deg of yaw).
+BLOCK_R = 6.0
+
+
+def turn_segments(lane):
+    r = BLOCK_R
+    q = math.pi / 2
+    return [("S", 6.0), ("A", r, -q), ("S", 8.0), ("A", r, -q), ("S", 14.0), ("A", r, -q),
+            ("S", lane + 8.0), ("A", r, q)]
+
+
+def integrate(segments, ds=0.5, ramp=6.0):
+    """(a, b, heading) every ds along the turn. Arcs are entered and left along a clothoid: the
+    curvature ramps over `ramp` metres, as a driver turns the wheel (a step in the turn rate,
+    measured, degrades VO for a few frames and costs it 8 deg of yaw). The arc's angle stays."""
+    out, a, b, psi = [], 0.0, 0.0, 0.0
+    for seg in segments:
+        if seg[0] == "S":
+            kappas = [0.0] * int(round(seg[1] / ds))
+        else:
+            k = math.copysign(1.0 / seg[1], seg[2])
+            n_ramp = int(round(ramp / ds))
+            up = [k * (i + 0.5) / n_ramp for i in range(n_ramp)]
+            # The ramps turn by k * ramp; the constant part makes up the rest of the angle.
+            n_hold = max(0, int(round((abs(seg[2]) - abs(k) * ramp) / abs(k) / ds)))
+            kappas = up + [k] * n_hold + up[::-1]
+        for kappa in kappas:
+            a += math.cos(psi + kappa * ds / 2) * ds
+            b += math.sin(psi + kappa * ds / 2) * ds
+            psi += kappa * ds
+            out.append((a, b, psi))
+    return out
+
+
 def keyframes(poses, lane, turn_speed):
     """(R, t, seconds to the next keyframe) along the whole drive, in driving order."""
     keys = [(R, t, DT) for R, t in poses]
     R_end, t_end = poses[-1]
-    r = lane / 2
-    centre = [a + b for a, b in zip(t_end, apply(R_end, [-r, 0, 0]))]
-    n_turn = 24
-    for k in range(1, n_turn + 1):
-        phi = math.pi * k / n_turn
-        R = mul(R_end, rot_y(-phi))
-        t = [a + b for a, b in zip(centre, apply(R_end, [r * math.cos(phi), 0, r * math.sin(phi)]))]
-        keys.append((R, t, math.pi * r / n_turn / turn_speed))
+    ds = 0.5
+    segments = turn_segments(lane)
+    # The straight before the last (left) arc runs along +b: lengthen it so the turn ends in
+    # the return lane exactly.
+    segments[-2] = ("S", segments[-2][1] + lane - integrate(segments, ds)[-1][1])
+    for a, b, psi in integrate(segments, ds):
+        t = [u + v for u, v in zip(t_end, apply(R_end, [-b, 0, a]))]
+        keys.append((mul(R_end, rot_y(-psi)), t, ds / turn_speed))
+    forward = apply(R_end, [0, 0, 1])
     for R, t in reversed(poses[:-1]):
+        if sum((u - v) * f for u, v, f in zip(t, t_end, forward)) > a:
+            continue  # still beside the block: the return joins the road after it
         Rb = mul(R, rot_y(-math.pi))
-        tb = [a + b for a, b in zip(t, apply(R, [-lane, 0, 0]))]
+        tb = [u + v for u, v in zip(t, apply(R, [-lane, 0, 0]))]
         keys.append((Rb, tb, DT))
     return keys
 
@@ -103,9 +144,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("inp")
     ap.add_argument("out")
-    ap.add_argument("--frames", type=int, default=660, help="outbound frames of IN used")
+    ap.add_argument("--frames", type=int, default=600, help="outbound frames of IN used")
     ap.add_argument("--lane", type=float, default=3.0, help="m, the return lane to the left")
-    ap.add_argument("--turn-speed", type=float, default=2.5, help="m/s on the U-turn")
+    ap.add_argument("--turn-speed", type=float, default=4.0, help="m/s around the block")
     ap.add_argument("--accel", type=float, default=2.0, help="m/s^2, braking and accelerating")
     a = ap.parse_args()
     keys = keyframes(read_poses(a.inp, a.frames), a.lane, a.turn_speed)
@@ -115,7 +156,8 @@ def main():
         s.append(s[-1] + math.dist(keys[k - 1][1], keys[k][1]))
     speed = [max(0.1, (s[k + 1] - s[k]) / keys[k][2]) for k in range(len(keys) - 1)]
     n_out = a.frames
-    turn0, turn1 = s[n_out - 1], s[n_out - 1 + 24]
+    n_turn = sum(1 for k in keys[n_out:] if k[2] != DT)
+    turn0, turn1 = s[n_out - 1], s[n_out - 1 + n_turn]
 
     def v_at(x):
         k = min(max(0, next((i for i in range(len(s) - 1) if s[i + 1] > x), len(s) - 2)), len(s) - 2)
