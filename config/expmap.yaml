@@ -130,9 +130,19 @@ loop_loss_scale: 3.0
 # once; otherwise bvc_confirm_matches consecutive matches must agree within bvc_confirm_m /
 # bvc_confirm_yaw_rad on the correction they apply to the map. Sessions in a stored map
 # (--load-map) ignore them (their codes name frames of the stored session).
-bvc_closures: false
+bvc_closures: true         # replays: city 1.049 -> 1.037 m, synthetic 06 0.587 -> 0.577 m,
+                           # synthetic 00 unchanged (its BVC matches agree with the map)
 bvc_confirm_matches: 2
 bvc_confirm_m: 1.0
 bvc_confirm_yaw_rad: 0.02
 bvc_sigma_xy: 0.3           # m: twice the median error of a match
 bvc_sigma_yaw: 0.01         # rad
+# Frame poses in map_poses.txt: their vertex's pose (+) their offset, smoothed with their own
+# VO steps over about this many frames (0: not smoothed). A revisit frame that passes onto the
+# next vertex of the first pass jumps by the two passes' disagreement (0.1-0.3 m on synthetic
+# 00, against a VO step error of 6 mm median): all of the map's local error came at such changes
+# of vertex. Replays (cogmap-expmap-replay) of synthetic 00 full res / city half res, map t_err
+# over VO t_err: 0 -> 1.228 / 1.118, 10 -> 1.217 / 1.113, 30 -> 1.199 / 1.100,
+# 40 -> 1.188 / 1.094, 100 -> 1.117 / 1.080 with map ATE 0.300 / 1.038 m up to 40 and 0.309 /
+# 1.046 m at 100: 40 ~ 0.25 m / 6 mm. Without a change onto an older pass it changes nothing.
+frame_smoothing_frames: 40

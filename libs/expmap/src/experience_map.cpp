@@ -41,6 +41,7 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("bvc_confirm_yaw_rad", &o->bvc_confirm_yaw_rad, 0.0, M_PI);
   r.Get("bvc_sigma_xy", &o->bvc_sigma_xy, 1e-6, 1000.0);
   r.Get("bvc_sigma_yaw", &o->bvc_sigma_yaw, 1e-6, 10.0);
+  r.Get("frame_smoothing_frames", &o->frame_smoothing_frames, 0.0, 1e6);
 }
 
 Pose2 Compose(const Pose2& a, const Pose2& b) {
@@ -505,7 +506,7 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
   }
   // After Advance: a frame that joined its session to the stored map moved T_w_c_.
   const Eigen::Quaterniond tilt = TiltOf(T_w_c_);
-  frames_.push_back({odo.frame_seq, current_, offset_, offset_dz_, tilt});
+  frames_.push_back({odo.frame_seq, current_, offset_, offset_dz_, tilt, motion, dz});
   if (view.valid && view.novel) {
     view_home_[view.view_id] = {current_, offset_, offset_dz_, tilt};
   }
@@ -569,17 +570,69 @@ void ExperienceMap::Relax(int iterations) {
   }
 }
 
+namespace {
+
+// argmin_p sum (p_i - a_i)^2 + lambda sum_{i>0} (p_i - p_{i-1} - d_i)^2: a tridiagonal system,
+// solved by the Thomas algorithm.
+std::vector<double> SmoothChain(const std::vector<double>& a, const std::vector<double>& d,
+                                double lambda) {
+  const std::size_t n = a.size();
+  std::vector<double> c(n, 0.0), r(n, 0.0), p(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double diag = 1.0 + (i > 0 ? lambda : 0.0) + (i + 1 < n ? lambda : 0.0);
+    double rhs = a[i] + (i > 0 ? lambda * d[i] : 0.0) - (i + 1 < n ? lambda * d[i + 1] : 0.0);
+    const double m = diag + (i > 0 ? lambda * c[i - 1] : 0.0);  // lower diagonal is -lambda
+    c[i] = -lambda / m;
+    r[i] = (rhs + (i > 0 ? lambda * r[i - 1] : 0.0)) / m;
+  }
+  for (std::size_t k = n; k-- > 0;) p[k] = r[k] - (k + 1 < n ? c[k] * p[k + 1] : 0.0);
+  return p;
+}
+
+}  // namespace
+
+std::vector<std::array<double, 4>> ExperienceMap::FramePath() const {
+  const std::size_t n = frames_.size();
+  std::vector<std::array<double, 4>> path(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const FrameRecord& f = frames_[i];
+    const Pose2 p = Compose(vertices_[f.vertex].pose, f.offset);
+    const double yaw = i ? path[i - 1][2] + WrapAngle(p.yaw - path[i - 1][2]) : p.yaw;
+    path[i] = {p.x, p.y, yaw, vertices_[f.vertex].z + f.dz};
+  }
+  const double lambda = options_.frame_smoothing_frames * options_.frame_smoothing_frames;
+  if (lambda <= 0.0 || n < 3) return path;
+  // Each frame stands where its vertex puts it, and moves from the previous frame as its own
+  // odometry says (turned by the map's heading there). Without a change of vertex onto an
+  // older pass both hold exactly, and the smoothing leaves the path as it is.
+  for (int axis = 0; axis < 4; ++axis) {
+    std::vector<double> anchor(n), step(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      anchor[i] = path[i][static_cast<std::size_t>(axis)];
+      if (i == 0) continue;
+      const Pose2& s = frames_[i].step;
+      const double c = std::cos(path[i - 1][2]), sn = std::sin(path[i - 1][2]);
+      const std::array<double, 4> d = {c * s.x - sn * s.y, sn * s.x + c * s.y, s.yaw,
+                                       frames_[i].step_dz};
+      step[i] = d[static_cast<std::size_t>(axis)];
+    }
+    const std::vector<double> smooth = SmoothChain(anchor, step, lambda);
+    for (std::size_t i = 0; i < n; ++i) path[i][static_cast<std::size_t>(axis)] = smooth[i];
+  }
+  return path;
+}
+
 std::vector<Pose2> ExperienceMap::FramePoses() const {
   std::vector<Pose2> poses;
   poses.reserve(frames_.size());
-  for (const FrameRecord& f : frames_) poses.push_back(Compose(vertices_[f.vertex].pose, f.offset));
+  for (const auto& p : FramePath()) poses.push_back({p[0], p[1], WrapAngle(p[2])});
   return poses;
 }
 
 std::vector<double> ExperienceMap::FrameHeights() const {
   std::vector<double> z;
   z.reserve(frames_.size());
-  for (const FrameRecord& f : frames_) z.push_back(vertices_[f.vertex].z + f.dz);
+  for (const auto& p : FramePath()) z.push_back(p[3]);
   return z;
 }
 

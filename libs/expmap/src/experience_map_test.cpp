@@ -131,10 +131,11 @@ TEST(ExperienceMap, OnlyVerifiedViewsOfTheCandidateClose) {
 // A route with hills (slopes up to ~6 %), pitch along the slope, some roll and turns, no
 // closure: the map's frames are VO's integrated poses in all six axes.
 TEST(ExperienceMap, WithoutClosureMapPosesAreVoPosesInSixAxes) {
-  for (const std::string optimizer : {"relaxation", "ceres"}) {
+  for (const std::string optimizer : {"relaxation", "ceres", "ceres, smoothed"}) {
     ExpMapOptions o;
-    o.optimizer = *config::ValueOf(optimizer, OptimizerNames());
+    o.optimizer = optimizer == "relaxation" ? Optimizer::kRelaxation : Optimizer::kCeres;
     o.follow_hops = 2;
+    o.frame_smoothing_frames = optimizer == "ceres, smoothed" ? 40.0 : 0.0;
     ExperienceMap map(o);
     std::vector<Eigen::Isometry3d> vo;
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -332,6 +333,39 @@ TEST_P(SyntheticRouteTest, EveryClosureCorrectAndMapBeatsOdometry) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, SyntheticRouteTest, ::testing::Values("relaxation", "ceres"));
+
+// Largest difference between a frame's step in the map and its odometry's step, m.
+double LargestJump(const std::vector<Pose2>& poses, const std::vector<Odometry>& odometry) {
+  double worst = 0.0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Pose2 map_step = Between(poses[i - 1], poses[i]);
+    const Pose2 odo_step = PlanarMotion(odometry[i], false);
+    worst = std::max(worst, std::hypot(map_step.x - odo_step.x, map_step.y - odo_step.y));
+  }
+  return worst;
+}
+
+TEST(ExperienceMap, SmoothedFramesMoveAsTheirOdometrySaysAndStayOnTheMap) {
+  const SyntheticRoute route = MakeSyntheticRoute({});
+  ExpMapOptions o;
+  o.follow_hops = 2;  // revisits pass from vertex to vertex of the first lap
+  const ExperienceMap raw = RunRoute(o, route);
+  o.frame_smoothing_frames = 40.0;
+  const ExperienceMap smoothed = RunRoute(o, route);
+  // A frame that steps onto the next vertex of an older lap jumps by the laps' disagreement.
+  const double raw_jump = LargestJump(raw.FramePoses(), route.odometry);
+  const double smooth_jump = LargestJump(smoothed.FramePoses(), route.odometry);
+  EXPECT_GT(raw_jump, 0.03);  // 0.041 m
+  EXPECT_LT(smooth_jump, 0.5 * raw_jump) << raw_jump << " m -> " << smooth_jump << " m";
+  const auto gt = ToCamera(route.gt);
+  const double raw_ate =
+      eval::AbsoluteTrajectoryError(gt, ToCamera(raw.FramePoses()), eval::AlignMode::kSe3).rmse;
+  const double smooth_ate =
+      eval::AbsoluteTrajectoryError(gt, ToCamera(smoothed.FramePoses()), eval::AlignMode::kSe3)
+          .rmse;
+  EXPECT_LT(smooth_ate, 1.05 * raw_ate) << raw_ate << " m -> " << smooth_ate << " m";
+  EXPECT_EQ(smoothed.FrameHeights().size(), route.gt.size());
+}
 
 TEST(ExperienceMap, VelocityOdometryStillMaps) {
   // odometry_source velocity integrates v, omega, dt instead of VO's poses (tilt and height

@@ -82,6 +82,10 @@ std::string ExperienceMap::SerializeState() const {
     fr->add_tilt_x(f.tilt.x());
     fr->add_tilt_y(f.tilt.y());
     fr->add_tilt_z(f.tilt.z());
+    fr->add_step_x(f.step.x);
+    fr->add_step_y(f.step.y);
+    fr->add_step_yaw(f.step.yaw);
+    fr->add_step_dz(f.step_dz);
   }
   for (const LoopEvent& e : loops_) {
     pb::LoopEvent* pe = m.add_loops();
@@ -246,6 +250,11 @@ void ExperienceMap::ReadFrames(const pb::ExperienceMap& m) {
              fr.tilt_y_size() != nf || fr.tilt_z_size() != nf)) {
     Corrupt("per-frame height and tilt arrays have different lengths");
   }
+  const bool steps = fr.step_x_size() == nf;  // absent before frame smoothing
+  if ((steps || fr.step_x_size() != 0) &&
+      (!steps || fr.step_y_size() != nf || fr.step_yaw_size() != nf || fr.step_dz_size() != nf)) {
+    Corrupt("per-frame step arrays have different lengths");
+  }
   for (int i = 0; i < nf; ++i) {
     const std::string what = "frame record " + std::to_string(i);
     if (fr.vertex(i) >= n) Corrupt(what + " names a missing vertex");
@@ -265,6 +274,17 @@ void ExperienceMap::ReadFrames(const pb::ExperienceMap& m) {
       q.set_z(fr.tilt_z(i));
       f.tilt = FromPb(q, what);
       if (!std::isfinite(f.dz)) Corrupt("non-finite height in " + what);
+    }
+    if (steps) {
+      f.step = {fr.step_x(i), fr.step_y(i), fr.step_yaw(i)};
+      f.step_dz = fr.step_dz(i);
+      if (!std::isfinite(f.step.x) || !std::isfinite(f.step.y) || !std::isfinite(f.step.yaw) ||
+          !std::isfinite(f.step_dz)) {
+        Corrupt("non-finite step in " + what);
+      }
+    } else if (!frames_.empty() && frames_.back().vertex == f.vertex) {
+      f.step = Between(frames_.back().offset, f.offset);  // older state: the step within a vertex
+      f.step_dz = f.dz - frames_.back().dz;
     }
     frames_.push_back(f);
   }

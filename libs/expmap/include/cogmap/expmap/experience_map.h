@@ -17,6 +17,7 @@
 #include <cogmap/core/types.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -94,6 +95,11 @@ struct ExpMapOptions {
   double bvc_confirm_yaw_rad = 0.02;  ///< ... and on its heading
   double bvc_sigma_xy = 0.3;          ///< m, std-dev of a BVC loop link's translation
   double bvc_sigma_yaw = 0.01;        ///< rad, std-dev of its rotation
+  /// The frames' poses in the final map are their vertices' (+) their offsets, smoothed with
+  /// their own odometry over about this many frames (0 = not smoothed): a frame that passes
+  /// from one vertex to another of an older pass would otherwise jump by the two passes'
+  /// disagreement.
+  double frame_smoothing_frames = 0.0;
 };
 void ReadOptions(config::Reader& r, ExpMapOptions* o);
 
@@ -137,6 +143,8 @@ struct FrameRecord {
   Pose2 offset;     ///< frame pose in the frame of its vertex (odometry since the vertex)
   double dz = 0.0;  ///< frame height minus its vertex's height, m
   Eigen::Quaterniond tilt = Eigen::Quaterniond::Identity();  ///< VO pitch and roll (TiltOf)
+  Pose2 step;            ///< the frame's own planar motion since the previous frame (VO)
+  double step_dz = 0.0;  ///< ... and its height gain, m
 };
 
 // Where a view cell was new: its vertex and the pose of the view's frame in that vertex's frame,
@@ -201,9 +209,10 @@ class ExperienceMap {
   // Returns the final cost.
   double Optimize(int max_iterations);
 
-  // Each frame's pose in the current map: its vertex's pose (+) its offset.
+  // Each frame's pose in the current map: its vertex's pose (+) its offset, smoothed with the
+  // frames' steps (ExpMapOptions::frame_smoothing_frames).
   std::vector<Pose2> FramePoses() const;
-  // Each frame's height in the current map: its vertex's height + its offset.
+  // Each frame's height in the current map: its vertex's height + its offset (smoothed alike).
   std::vector<double> FrameHeights() const;
 
   const ExpMapOptions& options() const { return options_; }
@@ -278,6 +287,8 @@ class ExperienceMap {
   void MoveComponent(const std::vector<std::uint32_t>& component,
                      const Eigen::Isometry3d& T_there_now);
   void RebuildLinkIndex();
+  // Frame poses (x, y, unwrapped yaw, z) on their vertices, smoothed when so configured.
+  std::vector<std::array<double, 4>> FramePath() const;
   // Parts of DeserializeState (into a fresh map; throw on corrupt input).
   void ReadGraph(const pb::ExperienceMap& m);
   void ReadFrames(const pb::ExperienceMap& m);
