@@ -2,15 +2,19 @@
 // deploy/compose.yaml against it, and the one spawner that starts every process.
 #include "graph.h"
 
+#include <cogmap/services/checkpoint.h>
 #include <cogmap/services/spawn.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
+#include <thread>
 
 #include "launcher.h"
 
@@ -140,6 +144,46 @@ TEST(Spawn, ExitCodesAndTimeouts) {
   EXPECT_EQ(sleeper.Wait(10), 128 + SIGTERM);
 }
 
+// A launcher killed outright leaves no process of its run behind (they would keep its DDS domain
+// and its files busy): a child spawned dying-with-parent is killed with it.
+TEST(Spawn, ChildDiesWithItsParent) {
+  EXPECT_THROW(services::Spawn({"/nonexistent/program"}, "", true), std::runtime_error);
+  const std::string dir = Dir("pdeathsig");
+  EXPECT_EQ(services::ExitCode([&] {
+              int status = 0;
+              waitpid(services::Spawn({"/usr/bin/printf", "%s", "x y"}, dir + "/out.log", true),
+                      &status, 0);
+              return status;
+            }()),
+            0);
+  EXPECT_EQ(Slurp(dir + "/out.log"), "x y");
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  const pid_t parent = fork();
+  ASSERT_GE(parent, 0);
+  if (parent == 0) {
+    pid_t child = -1;
+    try {
+      child = services::Spawn({"/bin/sleep", "60"}, "", true);
+    } catch (...) {
+    }
+    _exit(write(fds[1], &child, sizeof child) == sizeof child ? 0 : 1);
+  }
+  pid_t child = -1;
+  ASSERT_EQ(read(fds[0], &child, sizeof child), static_cast<ssize_t>(sizeof child));
+  waitpid(parent, nullptr, 0);
+  ASSERT_GT(child, 0);
+  bool dead = false;  // gone, or a zombie until init reaps it
+  for (int i = 0; i < 200 && !dead; ++i) {
+    std::ifstream stat("/proc/" + std::to_string(child) + "/stat");
+    std::string pid, comm, state;
+    dead = !(stat >> pid >> comm >> state) || state == "Z";
+    if (!dead) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(dead) << "pid " << child << " outlived its parent";
+  if (!dead) kill(child, SIGKILL);
+}
+
 TEST(Launch, NamesTheFailedProcessAndStopsTheOthers) {
   Graph g;
   g.processes.push_back({"sleeper", {"/bin/sleep", "30"}, false, ""});
@@ -179,13 +223,39 @@ TEST(Launch, RestartsEveryProcessAfterADeath) {
   Graph dying;
   dying.processes.push_back(
       {"dying", {"/bin/sh", "-c", "echo '[error] out of luck'; kill -9 $$"}, false, "dying"});
+  for (const std::uint64_t frame : {3, 7}) {  // the map it built: that of the newest checkpoint
+    services::Checkpoint c;
+    c.last_frame = frame;
+    services::WriteRecoveryCheckpoint(o.state_dir, "dying", c);
+  }
   const LaunchResult d = Launch(dying, o);
+  EXPECT_EQ(d.map_frame, std::optional<std::uint64_t>(7));
   EXPECT_EQ(d.exit_code, 1);
   EXPECT_EQ(d.failed, "dying");
   EXPECT_NE(d.message.find("killed by signal 9"), std::string::npos) << d.message;
   EXPECT_NE(d.message.find("out of luck"), std::string::npos) << d.message;
   EXPECT_NE(d.message.find("it died 3 times"), std::string::npos) << d.message;
   EXPECT_TRUE(std::filesystem::exists(o.log_dir + "/dying.2.log"));
+}
+
+// A process that cannot be started again after a death (here its executable is gone) ends the
+// run with the reason, the others stopped: the launcher neither aborts nor leaves them running.
+TEST(Launch, EndsTheRunWhenARestartCannotStart) {
+  const std::string dir = Dir("vanishing");
+  const std::string exe = dir + "/vanishing.sh";
+  std::ofstream(exe) << "#!/bin/sh\nrm -f \"$0\"\nkill -9 $$\n";
+  fs::permissions(exe, fs::perms::owner_all);
+  Graph g;
+  g.processes.push_back({"sleeper", {"/bin/sleep", "30"}, false, ""});
+  g.processes.push_back({"vanishing", {exe}, false, "vanishing"});
+  LaunchOptions o;
+  o.log_dir = dir + "/logs";
+  o.state_dir = dir + "/state";
+  o.start_retry_s = 0.5;
+  const LaunchResult r = Launch(g, o);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.message.find("cannot execute " + exe), std::string::npos) << r.message;
+  EXPECT_FALSE(r.map_frame);
 }
 
 }  // namespace

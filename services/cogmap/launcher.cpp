@@ -44,11 +44,23 @@ std::string LogPath(const Child& c, const LaunchOptions& o) {
          ".log";
 }
 
-// argv[0] without a folder is resolved against the bin folder; one log per generation.
+// argv[0] without a folder is resolved against the bin folder; one log per generation. The
+// child dies with the launcher. One that cannot be started is tried again for start_retry_s,
+// then std::runtime_error.
 void Start(Child* c, const LaunchOptions& o) {
   std::vector<std::string> argv = c->spec.argv;
   if (argv[0].find('/') == std::string::npos) argv[0] = o.bin_dir + "/" + argv[0];
-  c->pid = services::Spawn(argv, LogPath(*c, o));
+  const auto give_up = std::chrono::steady_clock::now() +
+                       std::chrono::milliseconds(static_cast<long>(o.start_retry_s * 1000));
+  while (true) {
+    try {
+      c->pid = services::Spawn(argv, LogPath(*c, o), true);
+      break;
+    } catch (const std::runtime_error&) {
+      if (std::chrono::steady_clock::now() >= give_up) throw;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
   c->exited = false;
   c->status = 0;
   c->stalled.clear();
@@ -166,6 +178,20 @@ std::optional<std::uint64_t> CommonRecoveryFrame(const std::vector<Child>& child
 // Every process again from the checkpoint after `frame` (none: from the start): the regions'
 // inputs after it come again only if every region goes back to it, so all do. The others are
 // killed, not stopped: a stop would write checkpoints and outputs of frames that come again.
+// The command line of a process (re)started from the checkpoint after `frame` (none: from the
+// start).
+void SetResumeArgs(Child* c, std::optional<std::uint64_t> frame) {
+  c->spec.argv = c->base_argv;
+  std::vector<std::string> extra;  // a swapped-in implementation stays; its state is its own
+  for (const auto& a : c->swap_extra)
+    if (a != "--position-only") extra.push_back(a);
+  SetArgs(&c->spec.argv, extra);
+  if (frame) {
+    SetArgs(&c->spec.argv,
+            {c->spec.ends_run ? "--resume-after" : "--resume-frame", std::to_string(*frame)});
+  }
+}
+
 void RestartAll(std::vector<Child>& children, std::optional<std::uint64_t> frame,
                 const LaunchOptions& o) {
   for (auto& c : children) {
@@ -176,15 +202,7 @@ void RestartAll(std::vector<Child>& children, std::optional<std::uint64_t> frame
     }
   }
   for (auto& c : children) {
-    c.spec.argv = c.base_argv;
-    std::vector<std::string> extra;  // a swapped-in implementation stays; its state is its own
-    for (const auto& a : c.swap_extra)
-      if (a != "--position-only") extra.push_back(a);
-    SetArgs(&c.spec.argv, extra);
-    if (frame) {
-      SetArgs(&c.spec.argv,
-              {c.spec.ends_run ? "--resume-after" : "--resume-frame", std::to_string(*frame)});
-    }
+    SetResumeArgs(&c, frame);
     c.generation++;
     Start(&c, o);
   }
@@ -256,6 +274,13 @@ struct Recovery {
   std::optional<std::uint64_t> from;
 };
 
+// A run that ends early (its processes stopped): the map it built is that of the newest frame
+// every region has a recovery checkpoint of.
+LaunchResult Ended(const std::vector<Child>& children, const LaunchOptions& o, int code,
+                   const std::string& failed, const std::string& message) {
+  return {code, failed, message, false, CommonRecoveryFrame(children, o.state_dir)};
+}
+
 // A process died: restarts all from the newest common checkpoint, or ends the run (a death
 // that would only repeat, or the max_deaths-th of one process). Returns the failed result or
 // nullopt when restarted.
@@ -274,10 +299,13 @@ std::optional<LaunchResult> OnDeath(std::vector<Child>& children, Child& dead,
     StopAll(children);
     const std::string times =
         dead.deaths > 1 ? "; it died " + std::to_string(dead.deaths) + " times" : "";
-    return LaunchResult{1, dead.spec.name, what + times + "; stopped all others"};
+    return Ended(children, o, 1, dead.spec.name, what + times + "; stopped all others");
   }
   const auto from = CommonRecoveryFrame(children, o.state_dir);
-  const std::uint64_t reached = o.last_frame_done ? o.last_frame_done() : 0;
+  // The frame reached: at least the checkpoint's (progress may lag: FrameDone of a restarted
+  // map is read once this launcher has discovered it) and that of a recovery not reported yet.
+  std::uint64_t reached = std::max(o.last_frame_done ? o.last_frame_done() : 0, from.value_or(0));
+  if (*recovery) reached = std::max(reached, (*recovery)->reached);
   std::fprintf(
       stderr, "\ncogmap: %s; restarting every process from %s (death %d of %d)\n", what.c_str(),
       from ? ("the checkpoint after frame " + std::to_string(*from)).c_str() : "the first frame",
@@ -328,6 +356,10 @@ void HandleSwap(std::vector<Child>& children, const LaunchOptions& o) {
 
 }  // namespace
 
+namespace {
+LaunchResult Supervise(std::vector<Child>& children, const LaunchOptions& o);
+}  // namespace
+
 LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
   fs::create_directories(o.log_dir);
   struct sigaction sa {};
@@ -346,9 +378,39 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     Child c;
     c.spec = spec;
     c.base_argv = spec.argv;
-    Start(&c, o);
+    c.exited = true;  // not started yet
     children.push_back(std::move(c));
   }
+  if (o.resume) {
+    const auto frame = CommonRecoveryFrame(children, o.state_dir);
+    if (!frame) {
+      return {2, "",
+              "nothing to resume: " + o.state_dir +
+                  "/recovery holds no checkpoint of one "
+                  "frame for every region",
+              false, std::nullopt};
+    }
+    std::fprintf(stderr, "cogmap: resuming every process from the checkpoint after frame %llu\n",
+                 static_cast<unsigned long long>(*frame));
+    for (auto& c : children) {
+      SetResumeArgs(&c, frame);
+      while (fs::exists(LogPath(c, o))) c.generation++;  // the earlier launcher's logs stay
+    }
+  }
+  try {
+    for (auto& c : children) Start(&c, o);
+    return Supervise(children, o);
+  } catch (const std::runtime_error& e) {
+    // (A process that cannot be started, at first or in a restart: the others are stopped, not
+    // left running without a launcher.)
+    StopAll(children);
+    return Ended(children, o, 1, "", std::string(e.what()) + "; stopped all others");
+  }
+}
+
+namespace {
+
+LaunchResult Supervise(std::vector<Child>& children, const LaunchOptions& o) {
   LaunchResult result;
   bool ended = false;  // the run-ending process exited at `ending`
   std::chrono::steady_clock::time_point ending;
@@ -361,7 +423,7 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     KillStalled(children, o);
     if (g_interrupted) {
       StopAll(children);
-      return {130, "", "interrupted: all processes stopped"};
+      return Ended(children, o, 130, "", "interrupted: all processes stopped");
     }
     if (g_swap) {
       g_swap = 0;
@@ -370,7 +432,8 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     for (auto& c : children) {
       if (!c.exited || !Failed(c.status)) continue;
       if (EndedOnBadInput(c)) {  // checked on every tick: read its log once
-        if (result.failed.empty()) result = {1, c.spec.name, LastError(LogPath(c, o)), true};
+        if (result.failed.empty())
+          result = {1, c.spec.name, LastError(LogPath(c, o)), true, std::nullopt};
         continue;
       }
       if (auto failed = OnDeath(children, c, o, &recovery)) return *failed;
@@ -389,10 +452,12 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
       for (const auto& c : children)
         if (!c.exited) late += (late.empty() ? "" : ", ") + c.spec.name;
       StopAll(children);
-      return {1, late, "processes did not finish after the end of stream: " + late};
+      return Ended(children, o, 1, late,
+                   "processes did not finish after the end of stream: " + late);
     }
   }
   return result;
 }
 
+}  // namespace
 }  // namespace cogmap::cli

@@ -43,6 +43,12 @@ struct LaunchOptions {
   std::function<double(const std::string& name)> silent_for;
   std::function<void()> on_restart;
   double stall_timeout_s = 10.0;
+  // An executable that cannot be started is tried again for this long: it may be being
+  // replaced (a relink or an upgrade gives "Permission denied" or "Text file busy" meanwhile).
+  double start_retry_s = 20.0;
+  // `cogmap run --resume`: every process starts from the newest frame all regions have a
+  // recovery checkpoint of in state_dir (as after a death), its logs beside the earlier ones.
+  bool resume = false;
 };
 
 // A request to replace a running region: stop it (it checkpoints), start `extra_args` appended
@@ -61,6 +67,9 @@ struct LaunchResult {
   std::string failed;  ///< name of the process that failed, if any
   std::string message;
   bool outputs_written = false;  ///< the stream ended early but every region finished
+  // A run ended by a death or an interrupt: the newest frame every region has a recovery
+  // checkpoint of (their states at one frame, for map.pb); nullopt if there is none.
+  std::optional<std::uint64_t> map_frame;
 };
 
 LaunchResult Launch(const Graph& graph, const LaunchOptions& options);

@@ -4,9 +4,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -64,6 +66,57 @@ int SwapCommand(const std::string& run, const std::string& region, const std::st
   return 1;
 }
 
+// The options of `cogmap run` (also read back from a run's folder by --resume).
+void AddRunOptions(CLI::App* cmd, RunArgs* run) {
+  cmd->add_option("--dataset", run->dataset, "KITTI odometry folder (required)");
+  cmd->add_option("--out", run->out, "output folder (required)");
+  cmd->add_option("--frames", run->frames, "number of frames (default: all)");
+  cmd->add_option("--start", run->start, "first frame");
+  cmd->add_option("--config", run->config, "system YAML (default config/default.yaml)");
+  cmd->add_flag("--realtime", run->realtime, "free-running at the dataset's rate");
+  cmd->add_option("--rate", run->rate, "free-running speed factor");
+  cmd->add_option("--odometry", run->odometry, "vo or oracle (from poses.txt)")
+      ->check(CLI::IsMember({"vo", "oracle"}));
+  cmd->add_option("--oracle-v-noise", run->oracle_v_noise, "oracle speed noise, m/s");
+  cmd->add_option("--oracle-omega-noise", run->oracle_omega_noise, "oracle yaw-rate noise");
+  cmd->add_option("--load-map", run->load_map, "continue from a saved map.pb");
+  cmd->add_flag("--localise", run->localise, "with --load-map: localise only, learn nothing");
+  cmd->add_option("--dg-impl", run->dg_impl, "learned or flyhash")
+      ->check(CLI::IsMember({"learned", "flyhash"}));
+  cmd->add_option("--domain", run->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--timeout", run->timeout_s, "lockstep timeout per frame, s");
+  cmd->add_option("--window", run->window,
+                  "lockstep frames in flight (default 3; outputs do not depend on it)")
+      ->check(CLI::Range(1, 8));
+  cmd->add_flag("--no-report", run->no_report, "skip metrics.json and report/");
+}
+
+// `cogmap run --resume OUT`: the options OUT's run was started with (OUT/state/run_args.txt);
+// nullopt after printing why not.
+std::optional<RunArgs> ResumedRun(const std::string& out) {
+  const std::string path = out + "/state/" + kRunArgsFile;
+  std::ifstream in(path);
+  if (!in) {
+    std::cerr << "cogmap run: --resume: " << path << " not found (no run to continue there)\n";
+    return std::nullopt;
+  }
+  std::vector<std::string> args;
+  for (std::string line; std::getline(in, line);) args.push_back(line);
+  std::reverse(args.begin(), args.end());  // (CLI11 takes a vector last argument first)
+  RunArgs run;
+  CLI::App app{"cogmap run"};
+  AddRunOptions(&app, &run);
+  try {
+    app.parse(args);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "cogmap run: --resume: " << path << ": " << e.what() << "\n";
+    return std::nullopt;
+  }
+  run.out = out;
+  run.resume = true;
+  return run;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -79,28 +132,11 @@ int main(int argc, char** argv) {
 
   RunArgs run;
   auto* run_cmd = app.add_subcommand("run", "run every region as its own process on a dataset");
-  run_cmd->add_option("--dataset", run.dataset, "KITTI odometry folder")->required();
-  run_cmd->add_option("--out", run.out, "output folder")->required();
-  run_cmd->add_option("--frames", run.frames, "number of frames (default: all)");
-  run_cmd->add_option("--start", run.start, "first frame");
-  run_cmd->add_option("--config", run.config, "system YAML (default config/default.yaml)");
-  run_cmd->add_flag("--realtime", run.realtime, "free-running at the dataset's rate");
-  run_cmd->add_option("--rate", run.rate, "free-running speed factor");
-  run_cmd->add_option("--odometry", run.odometry, "vo or oracle (from poses.txt)")
-      ->check(CLI::IsMember({"vo", "oracle"}));
-  run_cmd->add_option("--oracle-v-noise", run.oracle_v_noise, "oracle speed noise, m/s");
-  run_cmd->add_option("--oracle-omega-noise", run.oracle_omega_noise, "oracle yaw-rate noise");
-  run_cmd->add_option("--load-map", run.load_map, "continue from a saved map.pb");
-  run_cmd->add_flag("--localise", run.localise, "with --load-map: localise only, learn nothing");
-  run_cmd->add_option("--dg-impl", run.dg_impl, "learned or flyhash")
-      ->check(CLI::IsMember({"learned", "flyhash"}));
-  run_cmd->add_option("--domain", run.domain, "DDS domain id")->check(CLI::Range(0, 232));
-  run_cmd->add_option("--timeout", run.timeout_s, "lockstep timeout per frame, s");
-  run_cmd
-      ->add_option("--window", run.window,
-                   "lockstep frames in flight (default 3; outputs do not depend on it)")
-      ->check(CLI::Range(1, 8));
-  run_cmd->add_flag("--no-report", run.no_report, "skip metrics.json and report/");
+  AddRunOptions(run_cmd, &run);
+  std::string resume;
+  run_cmd->add_option("--resume", resume,
+                      "continue the run in this --out folder (its launcher was killed) with its "
+                      "own options, from the newest checkpoint of every region");
 
   int domain = 0, count = -1;
   double wait_s = 2.0, timeout_s = 0;
@@ -134,7 +170,18 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   if (*swap_cmd) return SwapCommand(swap_run, swap_region, swap_impl);
-  if (*run_cmd) return Run(run);
+  if (*run_cmd) {
+    if (!resume.empty()) {
+      const auto resumed = ResumedRun(resume);
+      return resumed ? Run(*resumed) : 2;
+    }
+    if (run.dataset.empty() || run.out.empty()) {
+      std::cerr << "cogmap run: --dataset and --out are required (or --resume OUT)\n";
+      return 2;
+    }
+    run.command_line.assign(argv + 2, argv + argc);
+    return Run(run);
+  }
   if (*topics_cmd) return Topics(domain, wait_s, all_topics);
   if (*echo_cmd) {
     return Echo(domain, echo_topics, count, json ? Format::kJson : Format::kHuman, full, timeout_s);

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 using namespace cogmap;
 
@@ -14,11 +15,18 @@ namespace {
 
 constexpr char kInfoPart[] = "info";
 
-// Every region part of every checkpoint in `dir`; the experience map's is required.
-state::Container Assemble(const std::string& dir, const std::string& out) {
+// Every region part of every checkpoint in `dir` (with `frame`: of every recovery checkpoint
+// taken after that frame, dir/recovery/PART.FRAME.ckpt); the experience map's is required.
+state::Container Assemble(const std::string& dir, const std::string& out,
+                          std::optional<std::uint64_t> frame) {
   state::Container map(out);
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (entry.path().extension() != ".ckpt") continue;
+  const std::string suffix = frame ? "." + std::to_string(*frame) + ".ckpt" : ".ckpt";
+  for (const auto& entry : std::filesystem::directory_iterator(frame ? dir + "/recovery" : dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
     const state::Container ckpt = state::Load(entry.path().string());
     for (const auto& [part, bytes] : ckpt.parts()) {
       if (part == services::kLastFramePart || part == services::kRunPart) continue;
@@ -29,7 +37,8 @@ state::Container Assemble(const std::string& dir, const std::string& out) {
     }
   }
   if (!map.Has("expmap")) {
-    throw state::StateError(dir + ": no checkpoint of the experience map (expmap.ckpt)");
+    throw state::StateError(dir + ": no checkpoint of the experience map (" +
+                            (frame ? "recovery/expmap" : "expmap") + suffix + ")");
   }
   return map;
 }
@@ -50,11 +59,16 @@ void PrintInfo(const std::string& path) {
 
 int main(int argc, char** argv) {
   std::string state_dir, out, info_file, note;
+  std::int64_t frame = -1;
   CLI::App app{"cogmap-mapfile: assemble or inspect map.pb"};
   app.add_option("--state-dir", state_dir, "run's state folder (OUT/state)");
   app.add_option("--out", out, "map.pb to write");
   app.add_option("--info", info_file, "print the parts of this map.pb and exit");
   app.add_option("--note", note, "free text stored in the map (dataset, odometry source)");
+  app.add_option("--recovery-frame", frame,
+                 "assemble the recovery checkpoints taken after this frame (a run that stopped "
+                 "on a death: every region's state at one frame)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     if (!info_file.empty()) {
@@ -65,7 +79,8 @@ int main(int argc, char** argv) {
       std::cerr << "cogmap-mapfile: --state-dir and --out are required (or --info FILE)\n";
       return 2;
     }
-    state::Container map = Assemble(state_dir, out);
+    state::Container map =
+        Assemble(state_dir, out, frame >= 0 ? std::optional<std::uint64_t>(frame) : std::nullopt);
     map.Put(kInfoPart, note);
     state::Save(out, map);
     return 0;

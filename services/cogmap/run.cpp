@@ -11,6 +11,9 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "graph.h"
 #include "launcher.h"
@@ -54,14 +57,17 @@ class RunMonitor {
     }
     bar_.Update(frames_done_);
   }
-  // Seconds since the last Health of `source` (published every second by its own thread);
-  // 0 before the first one. After a restart a process gets kStartupGrace more: the killed
-  // instance's last samples may still be read after it, and a new process needs a while to
-  // join the domain (without the grace recovery_test saw a restarted player "stalled").
+  // Seconds since the last Health of `source` (published every second by its own thread).
+  // After a (re)start a process gets kStartupGrace more: the killed instance's last samples may
+  // still be read after it, and a new process needs a while to join the domain (without the
+  // grace recovery_test saw a restarted player "stalled"). One not heard from since its start
+  // is silent from then on, after kJoinGrace: this reader may discover a restarted process
+  // seconds after the others do (3-4 s measured under load), and a process stopped before that
+  // (recovery_test's SIGSTOP, 4 s after a restart) was never named and the run timed out.
   double SilentFor(const std::string& source) const {
     const auto it = seen_.find(source);
-    if (it == seen_.end()) return 0;
-    const auto from = std::max(it->second, restarted_ + kStartupGrace);
+    const auto from = it == seen_.end() ? restarted_ + kJoinGrace
+                                        : std::max(it->second, restarted_ + kStartupGrace);
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - from).count();
   }
   void ForgetSeen() {  // every process was started again
@@ -85,8 +91,9 @@ class RunMonitor {
   std::uint64_t frames_done_ = 0, last_done_ = 0;
   std::map<std::string, msg::Health> health_by_source_;
   std::map<std::string, std::chrono::steady_clock::time_point> seen_;
-  std::chrono::steady_clock::time_point restarted_{};
+  std::chrono::steady_clock::time_point restarted_ = std::chrono::steady_clock::now();
   static constexpr std::chrono::seconds kStartupGrace{5};
+  static constexpr std::chrono::seconds kJoinGrace{10};
 };
 
 // The monitor counts FrameDone as it arrives; a short run can finish before its reader has
@@ -147,11 +154,21 @@ bool DomainInUse(int domain, const Graph& g) {
   return true;
 }
 
-bool AssembleMap(const RunArgs& a) {
-  if (RunTool({"cogmap-mapfile", "--state-dir", a.out + "/state", "--out", a.out + "/map.pb",
-               "--note", "dataset " + a.dataset + ", odometry " + a.odometry}) == 0) {
-    return true;
+// map.pb from the regions' checkpoints at their stop, or (recovery_frame) from the recovery
+// checkpoints of that frame.
+bool AssembleMap(const RunArgs& a, std::optional<std::uint64_t> recovery_frame = std::nullopt) {
+  std::vector<std::string> argv{"cogmap-mapfile",
+                                "--state-dir",
+                                a.out + "/state",
+                                "--out",
+                                a.out + "/map.pb",
+                                "--note",
+                                "dataset " + a.dataset + ", odometry " + a.odometry};
+  if (recovery_frame) {
+    argv.back() += ", after frame " + std::to_string(*recovery_frame) + " (the run stopped early)";
+    argv.insert(argv.end(), {"--recovery-frame", std::to_string(*recovery_frame)});
   }
+  if (RunTool(argv) == 0) return true;
   std::cerr << "cogmap run: could not assemble " << a.out << "/map.pb\n";
   return false;
 }
@@ -191,6 +208,23 @@ std::string PrepareOut(const std::string& out) {
   return "";
 }
 
+// A run to continue: its checkpoints are there and nothing is removed.
+std::string CheckResumeOut(const std::string& out) {
+  if (!fs::is_directory(out + "/state/recovery")) {
+    return out + "/state/recovery not found: no checkpoint to continue from";
+  }
+  std::error_code ec;
+  fs::create_directories(out + "/logs", ec);
+  return ec ? "cannot write to " + out + ": " + ec.message() : "";
+}
+
+// The run's own options, for `cogmap run --resume OUT` (one per line).
+void WriteRunArgs(const RunArgs& a) {
+  std::ofstream f(a.out + "/state/" + kRunArgsFile);
+  for (const auto& arg : a.command_line) f << arg << "\n";
+  if (!f) std::cerr << "cogmap run: cannot write " << a.out << "/state/" << kRunArgsFile << "\n";
+}
+
 }  // namespace
 
 int Run(const RunArgs& a) {
@@ -221,10 +255,11 @@ int Run(const RunArgs& a) {
     return 2;
   }
   if (MissingExecutables(graph) || !CheckConfigs(graph) || DomainInUse(a.domain, graph)) return 2;
-  if (const std::string err = PrepareOut(a.out); !err.empty()) {
-    std::cerr << "cogmap run: --out: " << err << "\n";
+  if (const std::string err = a.resume ? CheckResumeOut(a.out) : PrepareOut(a.out); !err.empty()) {
+    std::cerr << "cogmap run: " << (a.resume ? "--resume: " : "--out: ") << err << "\n";
     return 2;
   }
+  if (!a.resume) WriteRunArgs(a);
 
   const auto t0 = std::chrono::steady_clock::now();
   RunMonitor monitor(a.domain, total);
@@ -239,6 +274,7 @@ int Run(const RunArgs& a) {
   o.silent_for = [&](const std::string& name) { return monitor.SilentFor(name); };
   o.on_restart = [&] { monitor.ForgetSeen(); };
   o.stall_timeout_s = graph.stall_timeout_s;
+  o.resume = a.resume;
   const LaunchResult r = Launch(graph, o);
   monitor.Tick();
   monitor.Finish();
@@ -248,6 +284,14 @@ int Run(const RunArgs& a) {
   WriteRunInfo(a, frames, secs);
   if (r.exit_code != 0 && !r.outputs_written) {
     std::cerr << "cogmap run: " << r.message << "\n";
+    // The map built so far is kept: every region's state at the newest frame all have.
+    if (r.map_frame && AssembleMap(a, r.map_frame)) {
+      std::cerr << "cogmap run: " << a.out << "/map.pb holds the map after frame " << *r.map_frame
+                << " (the newest checkpoint of every region)\n";
+    } else if (!r.map_frame) {
+      std::cerr << "cogmap run: no map.pb: the run stopped before the first checkpoint of every "
+                   "region\n";
+    }
     return r.exit_code;
   }
   if (r.exit_code != 0) {

@@ -1,5 +1,6 @@
 #pragma once
 #include <string>
+#include <vector>
 
 namespace cogmap::cli {
 
@@ -21,7 +22,14 @@ struct RunArgs {
   double timeout_s = 60.0;
   int window = 0;  ///< lockstep frames in flight; 0: the player's default
   bool no_report = false;
+  // --resume: continue the run in `out` from the newest checkpoint of every region, nothing
+  // removed first.
+  bool resume = false;
+  std::vector<std::string> command_line;  ///< the options after `run`, kept for --resume
 };
+
+// Where a run keeps its options for --resume (in OUT/state, with the checkpoints).
+inline constexpr char kRunArgsFile[] = "run_args.txt";
 
 int Run(const RunArgs& args);
 

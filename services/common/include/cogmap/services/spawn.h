@@ -1,7 +1,7 @@
 #pragma once
 // The one way cogmap starts programs (cogmap run/launch, the multi-process tests): an argv
-// vector handed to posix_spawn, never a shell string, so no path or argument is ever re-parsed
-// (a quote or a space in a path is just a character).
+// vector handed to posix_spawn (or fork + exec), never a shell string, so no path or argument is
+// ever re-parsed (a quote or a space in a path is just a character).
 #include <sys/types.h>
 
 #include <string>
@@ -10,8 +10,11 @@
 namespace cogmap::services {
 
 // Starts argv[0] (a path) with stdout and stderr into `log` (truncated; empty: inherited).
-// Throws std::runtime_error naming the program when it cannot be started.
-pid_t Spawn(const std::vector<std::string>& argv, const std::string& log = "");
+// Throws std::runtime_error naming the program when it cannot be started. die_with_parent: the
+// child gets SIGKILL when the calling thread's process dies (Linux PR_SET_PDEATHSIG; call it from
+// a thread that lives as long as the child should, e.g. the main thread).
+pid_t Spawn(const std::vector<std::string>& argv, const std::string& log = "",
+            bool die_with_parent = false);
 
 // Exit code of a waitpid status; 128 + signal when killed.
 int ExitCode(int status);
