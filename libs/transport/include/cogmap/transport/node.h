@@ -123,7 +123,11 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   }
 
  private:
+  // A BEST_EFFORT topic (Health) accepts losing samples by its QoS: only reliable ones warn.
   static void WarnFull(eprosima::fastdds::dds::DataReader* reader, std::size_t depth) {
+    if (reader->get_qos().reliability().kind != eprosima::fastdds::dds::RELIABLE_RELIABILITY_QOS) {
+      return;
+    }
     std::cerr << "warning: reader of " << reader->get_topicdescription()->get_name() << " fell "
               << depth << " samples behind (its history depth): dropping the oldest\n";
   }
