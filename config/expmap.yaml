@@ -130,8 +130,12 @@ loop_loss_scale: 3.0
 # once; otherwise bvc_confirm_matches consecutive matches must agree within bvc_confirm_m /
 # bvc_confirm_yaw_rad on the correction they apply to the map. Sessions in a stored map
 # (--load-map) ignore them (their codes name frames of the stored session).
-bvc_closures: true         # replays: city 1.049 -> 1.037 m, synthetic 06 0.587 -> 0.577 m,
-                           # synthetic 00 unchanged (its BVC matches agree with the map)
+# Off: BVC matches are not yet reliable where they would matter. Replays (cogmap-expmap-replay)
+# with them on: city 1.049 -> 1.037 m, synthetic 06 0.587 -> 0.577 m, synthetic 00 unchanged
+# (its matches agree with the map); but on an out-and-back route (scripts/make_outback_route.py,
+# 1465 frames) three consecutive matches agreed on a correction 2 m wrong (a street is a
+# corridor: its registration slides along it) and closed a link 2.0 m off the ground truth.
+bvc_closures: false
 bvc_confirm_matches: 2
 bvc_confirm_m: 1.0
 bvc_confirm_yaw_rad: 0.02

@@ -208,14 +208,8 @@ TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewAc
   row.view_sigma_yaw = m.sigma_yaw;
   row.hd_calibrated = hd.calibrated;
   for (const GridState& g : grids) row.grid_calibrated += g.calibrated ? 1 : 0;
-  if (boundary.matched) {
-    row.bvc_matched = true;
-    row.bvc_frame = boundary.match_frame_seq;
-    row.bvc_x = boundary.x;
-    row.bvc_y = boundary.y;
-    row.bvc_yaw = boundary.yaw;
-    row.bvc_dz = boundary.dz;
-  }
+  if (boundary.matched) row.bvc = boundary;
+  row.bvc.frame_seq = result.frame_seq;
   return row;
 }
 
@@ -229,9 +223,9 @@ std::string FormatTraceRow(const TraceRow& r) {
                 r.grid_px[2], r.grid_py[2], r.dg_active, static_cast<long long>(r.vertex),
                 r.view_verified ? 1 : 0, static_cast<unsigned long long>(r.view_frame),
                 r.view_inliers, r.view_x, r.view_y, r.view_yaw, r.view_dz, r.view_sigma_xy,
-                r.view_sigma_yaw, r.hd_calibrated ? 1 : 0, r.grid_calibrated, r.bvc_matched ? 1 : 0,
-                static_cast<unsigned long long>(r.bvc_frame), r.bvc_x, r.bvc_y, r.bvc_yaw,
-                r.bvc_dz);
+                r.view_sigma_yaw, r.hd_calibrated ? 1 : 0, r.grid_calibrated, r.bvc.matched ? 1 : 0,
+                static_cast<unsigned long long>(r.bvc.match_frame_seq), r.bvc.x, r.bvc.y, r.bvc.yaw,
+                r.bvc.dz);
   return buf;
 }
 
@@ -265,15 +259,8 @@ PlanarViewMeasurement MeasurementFromTraceRow(const TraceRow& r) {
 }
 
 BoundaryMatch BoundaryFromTraceRow(const TraceRow& r) {
-  BoundaryMatch b;
+  BoundaryMatch b = r.bvc;
   b.frame_seq = r.frame;
-  if (!r.bvc_matched) return b;
-  b.matched = true;
-  b.match_frame_seq = r.bvc_frame;
-  b.x = r.bvc_x;
-  b.y = r.bvc_y;
-  b.yaw = r.bvc_yaw;
-  b.dz = r.bvc_dz;
   return b;
 }
 
@@ -315,12 +302,13 @@ std::vector<TraceRow> ReadTraceCsv(const std::string& path) {
               r.grid_calibrated = static_cast<int>(n(23));
             }
             if (version == 0) {
-              r.bvc_matched = n(24) != 0;
-              r.bvc_frame = static_cast<std::uint64_t>(n(25));
-              r.bvc_x = d(26);
-              r.bvc_y = d(27);
-              r.bvc_yaw = d(28);
-              r.bvc_dz = d(29);
+              r.bvc.frame_seq = r.frame;
+              r.bvc.matched = n(24) != 0;
+              r.bvc.match_frame_seq = static_cast<std::uint64_t>(n(25));
+              r.bvc.x = d(26);
+              r.bvc.y = d(27);
+              r.bvc.yaw = d(28);
+              r.bvc.dz = d(29);
             }
             rows.push_back(r);
           });

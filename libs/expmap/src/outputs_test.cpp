@@ -172,7 +172,7 @@ TEST_F(OutputsTest, OlderRunFilesStillRead) {
   ASSERT_EQ(view_rows.size(), 1u);
   EXPECT_TRUE(view_rows[0].view_verified);
   EXPECT_EQ(view_rows[0].grid_calibrated, 3);
-  EXPECT_FALSE(view_rows[0].bvc_matched);
+  EXPECT_FALSE(view_rows[0].bvc.matched);
 }
 
 TEST_F(OutputsTest, ALoopOfAnUnknownSourceIsAnError) {

@@ -59,10 +59,8 @@ struct TraceRow {
   double view_sigma_xy = 0.0, view_sigma_yaw = 0.0;
   bool hd_calibrated = false;
   int grid_calibrated = 0;  ///< grid modules that were calibrated on this frame
-  // The BVC region's recognition of the frame (BoundaryMatch), all digits, for the replay.
-  bool bvc_matched = false;
-  std::uint64_t bvc_frame = 0;
-  double bvc_x = 0.0, bvc_y = 0.0, bvc_yaw = 0.0, bvc_dz = 0.0;
+  /// The BVC region's recognition of the frame (columns bvc_*; all digits, for the replay).
+  BoundaryMatch bvc;
 };
 // A row from one frame's inputs and result; `grids` in module order (missing modules give 0).
 TraceRow MakeTraceRow(const FrameResult& result, const HdState& hd, const ViewActivation& view,
