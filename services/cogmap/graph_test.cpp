@@ -215,9 +215,14 @@ TEST(Launch, RestartsEveryProcessAfterADeath) {
   LaunchOptions o;
   o.log_dir = dir + "/logs";
   o.state_dir = dir + "/state";
+  services::Checkpoint old;  // of the steady one only: the restart is from the first frame
+  old.last_frame = 9;
+  services::WriteRecoveryCheckpoint(o.state_dir, "steady", old);
   const LaunchResult r = Launch(g, o);
   EXPECT_EQ(r.exit_code, 0) << r.message;
   EXPECT_EQ(Slurp(dir + "/steady"), "started\nstarted\n");
+  // Its checkpoint belongs to the run before the restart (whose outputs start anew): dropped.
+  EXPECT_TRUE(services::RecoveryFrames(o.state_dir, "steady").empty());
   EXPECT_TRUE(std::filesystem::exists(o.log_dir + "/flaky.1.log"));
 
   Graph dying;

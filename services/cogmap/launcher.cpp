@@ -192,6 +192,23 @@ void SetResumeArgs(Child* c, std::optional<std::uint64_t> frame) {
   }
 }
 
+// Recovery checkpoints after the frame every process goes back to (all of them when it goes
+// back to the start) belong to the run it leaves: the outputs they point into are rewritten from
+// that frame on, so a later restart from one of them would find its files shorter (bvc.csv
+// "holds 0 bytes, its checkpoint 170" after a restart from the start, then one from frame 9).
+// The new processes write them again, the same.
+void DropNewerCheckpoints(const std::vector<Child>& children, std::optional<std::uint64_t> frame,
+                          const std::string& state_dir) {
+  for (const auto& c : children) {
+    if (c.spec.state_part.empty()) continue;
+    for (const std::uint64_t f : services::RecoveryFrames(state_dir, c.spec.state_part)) {
+      std::error_code ec;
+      if (!frame || f > *frame)
+        fs::remove(services::RecoveryPath(state_dir, c.spec.state_part, f), ec);
+    }
+  }
+}
+
 void RestartAll(std::vector<Child>& children, std::optional<std::uint64_t> frame,
                 const LaunchOptions& o) {
   for (auto& c : children) {
@@ -201,6 +218,7 @@ void RestartAll(std::vector<Child>& children, std::optional<std::uint64_t> frame
       c.exited = true;
     }
   }
+  if (!o.state_dir.empty()) DropNewerCheckpoints(children, frame, o.state_dir);
   for (auto& c : children) {
     SetResumeArgs(&c, frame);
     c.generation++;
@@ -392,6 +410,7 @@ LaunchResult Launch(const Graph& graph, const LaunchOptions& o) {
     }
     std::fprintf(stderr, "cogmap: resuming every process from the checkpoint after frame %llu\n",
                  static_cast<unsigned long long>(*frame));
+    DropNewerCheckpoints(children, frame, o.state_dir);
     for (auto& c : children) {
       SetResumeArgs(&c, frame);
       while (fs::exists(LogPath(c, o))) c.generation++;  // the earlier launcher's logs stay

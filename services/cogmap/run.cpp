@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,11 +38,9 @@ std::string DefaultConfig() {
 // Watches FrameDone for the progress bar and keeps the last Health of every region.
 class RunMonitor {
  public:
-  RunMonitor(int domain, std::uint64_t total)
-      : node_(domain, "cogmap-run"),
-        done_(node_.CreateReader<msg::FrameDone>()),
-        health_(node_.CreateReader<msg::Health>()),
-        bar_("cogmap run", total) {}
+  RunMonitor(int domain, std::uint64_t total) : domain_(domain), bar_("cogmap run", total) {
+    Join();
+  }
   void Tick() {
     msg::FrameDone d;
     while (done_->Take(&d, 0ms)) {
@@ -73,8 +72,20 @@ class RunMonitor {
   void ForgetSeen() {  // every process was started again
     seen_.clear();
     restarted_ = std::chrono::steady_clock::now();
+    Join();
   }
   void Finish() { bar_.Finish(); }
+  // A participant of its own, joined anew after every restart, as every process of the run is:
+  // a long-lived one sometimes did not hear a restarted process for over 13 s while the others
+  // did (recovery_test: vo named stalled while the run went on).
+  void Join() {
+    done_ = nullptr;
+    health_ = nullptr;
+    node_.reset();
+    node_ = std::make_unique<transport::Node>(domain_, "cogmap-run");
+    done_ = node_->CreateReader<msg::FrameDone>();
+    health_ = node_->CreateReader<msg::Health>();
+  }
   std::uint64_t frames_done() const { return frames_done_; }
   std::uint64_t last_done() const { return last_done_; }
   void WriteHealth(const std::string& path) const {
@@ -84,9 +95,10 @@ class RunMonitor {
   }
 
  private:
-  transport::Node node_;
-  transport::Reader<msg::FrameDone>* done_;
-  transport::Reader<msg::Health>* health_;
+  int domain_;
+  std::unique_ptr<transport::Node> node_;
+  transport::Reader<msg::FrameDone>* done_ = nullptr;
+  transport::Reader<msg::Health>* health_ = nullptr;
   services::ProgressBar bar_;
   std::uint64_t frames_done_ = 0, last_done_ = 0;
   std::map<std::string, msg::Health> health_by_source_;
