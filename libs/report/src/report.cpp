@@ -776,8 +776,8 @@ eval::Json WriteRunReport(const std::string& run_dir, const std::string& gt_path
     if (fs::exists(dir / "bvc_codes.csv")) {
       const auto bvc_codes = bvc::ReadBvcCodesCsv((dir / "bvc_codes.csv").string());
       if (!bvc_codes.empty()) {
-        BvcRateFigures(save("rate_bvc_cells.png"), save("rate_bvc_place_cells.png"), bvc_codes,
-                       gt2, o.bvc);
+        BvcRateFigures(save("rate_bvc_cells.png"), save("rate_bvc_place_cells.png"), bvc_codes, gt2,
+                       o.bvc);
       }
     }
     j["figures"] = figs;
