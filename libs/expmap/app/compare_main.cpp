@@ -41,7 +41,7 @@ void WriteRun(const std::string& dir, const ExperienceMap& map,
       grids[m].phase_x = std::fmod(2 * M_PI * route.gt[i].x / period, 2 * M_PI);
       grids[m].phase_y = std::fmod(2 * M_PI * route.gt[i].y / period, 2 * M_PI);
     }
-    trace.push_back(ex::MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], grids));
+    trace.push_back(ex::MakeTraceRow(r, route.hd[i], route.views[i], route.codes[i], grids, {}));
     codes.push_back({i, route.codes[i].ids});
   }
   ex::WriteMapPoses(dir + "/map_poses.txt", map);
