@@ -40,6 +40,9 @@ services:
   dg:
     volumes: *security
     environment: {FASTRTPS_DEFAULT_PROFILES_FILE: /etc/cogmap/security/dg/profiles.xml}
+  bvc:
+    volumes: *security
+    environment: {FASTRTPS_DEFAULT_PROFILES_FILE: /etc/cogmap/security/bvc/profiles.xml}
   expmap:
     volumes: *security
     environment: {FASTRTPS_DEFAULT_PROFILES_FILE: /etc/cogmap/security/expmap/profiles.xml}

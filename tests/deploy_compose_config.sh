@@ -18,7 +18,7 @@ compose -f "$D/compose.yaml" -f "$D/compose.secure.yaml" config -q ||
   deploy_fail "compose.yaml + compose.secure.yaml do not validate"
 
 services="$(compose -f "$D/compose.yaml" config --services | sort | tr '\n' ' ')"
-for s in player vo oracle localview hd grid0 grid1 grid2 dg expmap viewer; do
+for s in player vo oracle localview hd grid0 grid1 grid2 dg bvc expmap viewer; do
   [[ " $services " == *" $s "* ]] || deploy_fail "no service $s (have: $services)"
 done
 cfg="$(compose -f "$D/compose.yaml" config)"

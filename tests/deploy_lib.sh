@@ -183,7 +183,7 @@ deploy_local_run() {
 # ---- the whole pipeline, region by region (as `cogmap run` starts it) ----
 
 DEPLOY_OUTPUTS=(trace.csv codes.csv loops.csv map_poses.txt vo_poses.txt)
-DEPLOY_REGIONS=(vo localview hd grid0 grid1 grid2 dg expmap)
+DEPLOY_REGIONS=(vo localview hd grid0 grid1 grid2 dg bvc expmap)
 
 # Hooks a test may redefine: the namespace a process runs in ("" = this host) and its DDS
 # profiles file ("" = FASTRTPS_DEFAULT_PROFILES_FILE as exported).
@@ -235,6 +235,7 @@ deploy_pipeline() {
     case "$name" in
       grid*) exe=cogmap-grid; extra=(--module "${name#grid}") ;;
       dg) extra=(--impl learned) ;;
+      bvc) extra=(--out "$out") ;;
       expmap) extra=(--out "$out" --odometry-source vo) ;;
     esac
     deploy_cmd_for "$name" "$COGMAP_BIN_DIR/$exe" --config "$config" --domain "$domain" \

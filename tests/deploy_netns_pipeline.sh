@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Several machines, the whole pipeline: the regions split over three "hosts" (network
 # namespaces; DDS over UDPv4 only) — h1: player, vo, localview; h2: hd, grid0..2 (the
-# networks); h3: dg, expmap — give byte-identical outputs to `cogmap run` on one host,
+# networks); h3: dg, bvc, expmap — give byte-identical outputs to `cogmap run` on one host,
 # (a) with multicast discovery on one LAN, (b) in three subnets behind a router (no multicast)
 # through a `fastdds discovery` server on h3. Needs root; skips (77) otherwise.
 set -euo pipefail
@@ -20,7 +20,7 @@ deploy_host_of() {
   case "$1" in
     player | vo | localview) echo "$PREFIX-h1" ;;
     hd | grid*) echo "$PREFIX-h2" ;;
-    dg | expmap) echo "$PREFIX-h3" ;;
+    dg | bvc | expmap) echo "$PREFIX-h3" ;;
   esac
 }
 

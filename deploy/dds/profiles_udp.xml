@@ -49,9 +49,11 @@
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_reader>
 
-    <!-- Stereo frames are ~1 MB: a shorter history. -->
+    <!-- Stereo frames are ~1 MB: a shorter history. The writer's depth bounds the player's
+         lockstep window (at most 8 frames in flight); a reader keeps twice that, as slack for a
+         region that no FrameDone waits for. -->
     <data_writer profile_name="cogmap_frames_writer">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -59,7 +61,7 @@
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="cogmap_frames_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>

@@ -21,7 +21,7 @@
 set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-DEFAULT_REGIONS="player vo oracle localview hd grid0 grid1 grid2 dg expmap viz echo monitor"
+DEFAULT_REGIONS="player vo oracle localview hd grid0 grid1 grid2 dg bvc expmap viz echo monitor"
 
 # Topics (docs/architecture.md §2 and libs/transport/include/cogmap/transport/topics.h).
 T_FRAMES=cogmap/frames/stereo
@@ -30,6 +30,7 @@ T_VIEW=cogmap/localview/activation
 T_HD=cogmap/hd/state
 T_GRID=cogmap/grid/state
 T_CODE=cogmap/dg/code
+T_BVC=cogmap/bvc/activation
 T_MAP=cogmap/map/update
 T_DONE=cogmap/control/frame_done
 T_CONTROL=cogmap/control/command
@@ -48,6 +49,7 @@ publish_of() {
     hd) echo "$T_HD" ;;
     grid*) echo "$T_GRID" ;;
     dg) echo "$T_CODE" ;;
+    bvc) echo "$T_BVC" ;;
     expmap) echo "$T_MAP $T_DONE" ;;
     viz | echo | monitor) echo "" ;;        # observers publish only their health
     sink) echo "$T_DONE" ;;                 # tests/frame_sink: test-only identity
@@ -61,7 +63,8 @@ subscribe_of() {
     hd) echo "$T_ODOM $T_VIEW" ;;
     grid*) echo "$T_ODOM $T_HD $T_VIEW" ;;
     dg) echo "$T_GRID" ;;
-    expmap) echo "$T_ODOM $T_CODE $T_VIEW $T_HD $T_GRID" ;;
+    bvc) echo "$T_FRAMES $T_ODOM $T_HD" ;;
+    expmap) echo "$T_ODOM $T_CODE $T_VIEW $T_HD $T_GRID $T_BVC" ;;
     viz | echo) echo "cogmap/*" ;;          # read-only tools see every topic
     monitor) echo "$T_DONE $T_HEALTH" ;;    # the supervisor of `cogmap run`
     sink) echo "$T_FRAMES" ;;

@@ -133,6 +133,8 @@ if command -v python3 > /dev/null; then
 import json, sys
 path, n_nu, n_theta, n_cells = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 for line in open(path):
+    if not line.startswith("{"):
+        continue  # stderr shares the log: a reader echo no longer drains warns there
     m = json.loads(line)
     if m["topic"] == "cogmap/hd/state":
         assert m["activity"]["shape"] == [n_nu, n_theta], m["activity"]
