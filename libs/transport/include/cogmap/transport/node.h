@@ -66,9 +66,11 @@ class Writer {
   eprosima::fastdds::dds::DataWriter* writer_;
 };
 
-// Queues the received samples, at most the reader's history depth (its QoS profile), as
-// KEEP_LAST would: when full the oldest goes (counted, warned once). Take() pops in arrival
-// order and wakes on data: the listener notifies a condition variable, nothing polls.
+// Queues the received samples, at most the reader's history depth (its QoS profile) per
+// matched writer, as KEEP_LAST would: when full the oldest goes (counted, warned once). Per
+// writer, because a reader that joins late (a swapped region) gets every writer's
+// transient-local history at once: the three grid modules' GridStates into one dg. Take() pops in
+// arrival order and wakes on data: the listener notifies a condition variable, nothing polls.
 template <typename T>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
@@ -104,7 +106,7 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       bool first_drop = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        if (queue_.size() >= depth) {
+        if (queue_.size() >= depth * static_cast<std::size_t>(std::max(1, matched_))) {
           queue_.pop_front();
           first_drop = dropped_++ == 0;
         }
