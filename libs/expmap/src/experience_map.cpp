@@ -243,8 +243,8 @@ bool ExperienceMap::Confirmed(std::uint32_t vertex) {
   return streak_ >= options_.loop_confirm_frames;
 }
 
-std::optional<ExperienceMap::Recognition> ExperienceMap::FromView(
-    const Match& m, const ViewActivation& view, const PlanarViewMeasurement& measured) const {
+ExperienceMap::Recognition ExperienceMap::FromView(const Match& m, const ViewActivation& view,
+                                                   const PlanarViewMeasurement& measured) const {
   // The frame in the view's home H is the view's frame in H (+) the measured frame in the
   // view's frame. The first part is odometry within one vertex (a few metres), so the link
   // keeps the measurement's standard deviations.
@@ -434,7 +434,7 @@ void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
   }
   if (m.vertex != kNoVertex) {
     const bool confirmed = Confirmed(m.vertex);  // keeps the streak going either way
-    const Recognition rec = *FromView(m, view, measured);
+    const Recognition rec = FromView(m, view, measured);
     const bool agrees = !confirmed && AgreesWithMap(rec, pose);
     if ((confirmed || agrees) && m.vertex != current_ && CloseLoop(rec, agrees, r)) return;
   }

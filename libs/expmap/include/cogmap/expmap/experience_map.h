@@ -262,8 +262,8 @@ class ExperienceMap {
     double sigma_xy = 0.0, sigma_yaw = 0.0;
     LoopEvent event;  ///< source, overlap, view_frame and inliers filled in
   };
-  std::optional<Recognition> FromView(const Match& m, const ViewActivation& view,
-                                      const PlanarViewMeasurement& measured) const;
+  Recognition FromView(const Match& m, const ViewActivation& view,
+                       const PlanarViewMeasurement& measured) const;
   std::optional<Recognition> FromBoundary(const BoundaryMatch& b) const;
   // The recognition puts the frame within loop_agree_m / loop_agree_yaw_rad of `pose`.
   bool AgreesWithMap(const Recognition& rec, const Pose2& pose) const;
