@@ -1,36 +1,42 @@
 #!/usr/bin/env bash
-# Two runs on one DDS domain must never mix (each used to take the other's frames): a second
-# `cogmap run` on a domain where a run is going refuses with one line naming the domain, and
-# the first run's outputs stay byte-identical to a run alone.
+# Two runs on one DDS domain must never mix (each used to take the other's frames): two
+# `cogmap run` at once on one domain, over different frames of one clip, each in its own DDS
+# partition (a run id), both byte-identical to the same run alone.
 set -euo pipefail
 source "$(dirname "$0")/deploy_lib.sh"
 
 FRAMES="${COGMAP_DEPLOY_FRAMES:-51}"
-DOMAIN=66
+SECOND_START=20
+DOMAIN="${COGMAP_DOMAIN:-66}"
 deploy_require_pipeline
 deploy_tmpdir busy_domain
 WORK="$DEPLOY_TMP"
 
-deploy_log "reference: one run alone ($FRAMES frames)"
-deploy_reference_run "$WORK/alone" "$FRAMES" "$DOMAIN"
-
-deploy_log "the same run, and a second one started on the same domain while it goes"
-run_args=(--dataset "$(deploy_clip)" --frames "$FRAMES" --domain "$DOMAIN"
+run_args=(--dataset "$(deploy_clip)" --domain "$DOMAIN"
   --config "$COGMAP_SOURCE_DIR/config/default.yaml" --no-report)
-deploy_bg "$WORK/first.log" "$COGMAP_BIN_DIR/cogmap" run "${run_args[@]}" --out "$WORK/first"
-first=$DEPLOY_PID
-for _ in $(seq 300); do  # until the first run has started its regions
-  [[ -e "$WORK/first/logs/player.log" ]] && break
-  sleep 0.1
+first=(--frames "$FRAMES")
+second=(--start "$SECOND_START" --frames $((FRAMES - SECOND_START)))
+
+deploy_log "references: each run alone"
+for r in first second; do
+  declare -n range="$r"
+  "$COGMAP_BIN_DIR/cogmap" run "${run_args[@]}" "${range[@]}" --out "$WORK/alone_$r" \
+    > "$WORK/alone_$r.log" 2>&1 || deploy_fail "$r alone: $(tail -3 "$WORK/alone_$r.log")"
 done
-rc=0
-"$COGMAP_BIN_DIR/cogmap" run "${run_args[@]}" --out "$WORK/second" > "$WORK/second.log" 2>&1 || rc=$?
-[[ $rc -eq 2 ]] || deploy_fail "second run on a busy domain: exit $rc, expected 2: $(tail -3 "$WORK/second.log")"
-grep -q "domain $DOMAIN is in use" "$WORK/second.log" ||
-  deploy_fail "the refusal does not name the domain: $(tail -3 "$WORK/second.log")"
-deploy_wait "$first" 300
-[[ $DEPLOY_RC -eq 0 ]] || deploy_fail "the first run: exit $DEPLOY_RC: $(tail -3 "$WORK/first.log")"
-for f in "${DEPLOY_OUTPUTS[@]}"; do
-  cmp -s "$WORK/alone/$f" "$WORK/first/$f" || deploy_fail "$f of the first run differs from a run alone"
+
+deploy_log "both at once on domain $DOMAIN"
+deploy_bg "$WORK/first.log" "$COGMAP_BIN_DIR/cogmap" run "${run_args[@]}" "${first[@]}" --out "$WORK/first"
+first_pid=$DEPLOY_PID
+deploy_bg "$WORK/second.log" "$COGMAP_BIN_DIR/cogmap" run "${run_args[@]}" "${second[@]}" --out "$WORK/second"
+second_pid=$DEPLOY_PID
+for r in first second; do
+  pid_var="${r}_pid"
+  deploy_wait "${!pid_var}" 300
+  [[ $DEPLOY_RC -eq 0 ]] || deploy_fail "the $r run: exit $DEPLOY_RC: $(tail -3 "$WORK/$r.log")"
+  for f in "${DEPLOY_OUTPUTS[@]}"; do
+    cmp -s "$WORK/alone_$r/$f" "$WORK/$r/$f" || deploy_fail "$f of the $r run differs from it alone"
+  done
+  id=$(sed -n 's/.*"run_id": *"\([^"]*\)".*/\1/p' "$WORK/$r/run_info.json")
+  [[ -n "$id" ]] || deploy_fail "the $r run's run_info.json names no run_id"
 done
-deploy_log "PASS: the second run refused ($(grep -m1 'in use' "$WORK/second.log")); the first is byte-identical"
+deploy_log "PASS: two runs at once on domain $DOMAIN, each byte-identical to it alone"

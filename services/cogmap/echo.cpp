@@ -423,7 +423,7 @@ int Echo(int domain, const std::vector<std::string>& topics, int count, Format f
     }
   }
   // One participant for every topic (each extra participant costs discovery traffic).
-  transport::Node node(domain, "cogmap-echo");
+  transport::Node node(domain, "cogmap-echo", nullptr, transport::Scope::kEveryRun);
   std::vector<PollFn> polls;
   for (const Entry* e : chosen) polls.push_back(e->subscribe(node, format, full));
   std::vector<int> printed(polls.size(), 0);

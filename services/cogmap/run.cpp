@@ -5,7 +5,10 @@
 #include <cogmap/services/spawn.h>
 #include <cogmap/transport/node.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -13,6 +16,8 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -148,22 +153,13 @@ bool CheckConfigs(const Graph& g) {
   return ok;
 }
 
-// Two runs on one domain would each take the other's frames: refuse a domain on which this
-// run's launcher or any of its processes already announce themselves (outside tools such as
-// `cogmap echo` or the viewer do not count).
-bool DomainInUse(int domain, const Graph& g) {
-  std::vector<std::string> ours{"cogmap-run"};
-  for (const auto& p : g.processes) ours.push_back(p.name);
-  std::vector<std::string> busy;
-  for (const auto& peer : transport::PeersOnDomain(domain, 1000ms)) {
-    if (std::find(ours.begin(), ours.end(), peer) != ours.end()) busy.push_back(peer);
-  }
-  if (busy.empty()) return false;
-  std::string names;
-  for (const auto& b : busy) names += (names.empty() ? "" : ", ") + b;
-  std::cerr << "cogmap run: DDS domain " << domain << " is in use by another run (" << names
-            << "); wait for it or choose another with --domain\n";
-  return true;
+// A fresh id for this run: its processes publish and subscribe only in its own DDS partition
+// (transport::kRunEnv), so that two runs on one domain never take each other's samples.
+std::string NewRunId() {
+  std::random_device rd;
+  std::ostringstream id;
+  id << std::hex << std::setw(8) << std::setfill('0') << rd() << "-" << std::dec << getpid();
+  return id.str();
 }
 
 // map.pb from the regions' checkpoints at their stop, or (recovery_frame) from the recovery
@@ -185,9 +181,11 @@ bool AssembleMap(const RunArgs& a, std::optional<std::uint64_t> recovery_frame =
   return false;
 }
 
-void WriteRunInfo(const RunArgs& a, std::uint64_t frames, double secs) {
+void WriteRunInfo(const RunArgs& a, const std::string& run_id, std::uint64_t frames, double secs) {
   const std::string path = a.out + "/run_info.json";
-  if (!WriteJsonFile(path, RunInfoJson(a, frames, secs))) {
+  eval::Json j = RunInfoJson(a, frames, secs);
+  j["run_id"] = run_id;  // COGMAP_RUN=<run_id> cogmap echo ... watches this run only
+  if (!WriteJsonFile(path, j)) {
     std::cerr << "cogmap run: cannot write " << path << "\n";
   }
 }
@@ -266,13 +264,16 @@ int Run(const RunArgs& a) {
     std::cerr << "cogmap run: invalid configuration:\n" << e.what() << "\n";
     return 2;
   }
-  if (MissingExecutables(graph) || !CheckConfigs(graph) || DomainInUse(a.domain, graph)) return 2;
+  if (MissingExecutables(graph) || !CheckConfigs(graph)) return 2;
   if (const std::string err = a.resume ? CheckResumeOut(a.out) : PrepareOut(a.out); !err.empty()) {
     std::cerr << "cogmap run: " << (a.resume ? "--resume: " : "--out: ") << err << "\n";
     return 2;
   }
   if (!a.resume) WriteRunArgs(a);
 
+  // Before the monitor's participant and every process (they inherit it): this run's partition.
+  const std::string run_id = NewRunId();
+  setenv(transport::kRunEnv, run_id.c_str(), 1);
   const auto t0 = std::chrono::steady_clock::now();
   RunMonitor monitor(a.domain, total);
   LaunchOptions o;
@@ -293,7 +294,7 @@ int Run(const RunArgs& a) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   monitor.WriteHealth(a.out + "/health.json");
   const std::uint64_t frames = FramesDone(monitor, a.out);
-  WriteRunInfo(a, frames, secs);
+  WriteRunInfo(a, run_id, frames, secs);
   if (r.exit_code != 0 && !r.outputs_written) {
     std::cerr << "cogmap run: " << r.message << "\n";
     // The map built so far is kept: every region's state at the newest frame all have.

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
     spdlog::warn("cannot lower the viewer's priority");
   try {
     transport::InstallSignalHandlers();
-    transport::Node node(args.domain, args.name);
+    transport::Node node(args.domain, args.name, nullptr, transport::Scope::kEveryRun);
     viz::LiveState state;
     viz::Subscription subscription(&node, &state);
     viz::VizServer http(&state, server);

@@ -11,9 +11,6 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
-#include <set>
-#include <thread>
 
 namespace edds = eprosima::fastdds::dds;
 namespace fs = std::filesystem;
@@ -100,7 +97,13 @@ void DropShmIfTooSmall(edds::DomainParticipantQos* qos) {
 
 }  // namespace
 
-Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListener* listener)
+std::string RunPartition() {
+  const char* id = std::getenv(kRunEnv);
+  return id && *id ? std::string("cogmap-run-") + id : "";
+}
+
+Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListener* listener,
+           Scope scope)
     : name_(name) {
   auto* factory = edds::DomainParticipantFactory::get_instance();
   const std::string profiles = ProfilesFile();
@@ -115,8 +118,17 @@ Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListen
   participant_ = factory->create_participant(domain_id, qos, listener);
   if (!participant_)
     throw TransportError("cannot create DDS participant on domain " + std::to_string(domain_id));
-  publisher_ = participant_->create_publisher(edds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(edds::SUBSCRIBER_QOS_DEFAULT);
+  edds::PublisherQos pub_qos = edds::PUBLISHER_QOS_DEFAULT;
+  edds::SubscriberQos sub_qos = edds::SUBSCRIBER_QOS_DEFAULT;
+  if (const std::string run = RunPartition(); !run.empty()) {
+    pub_qos.partition().push_back(run.c_str());
+    sub_qos.partition().push_back(run.c_str());
+  } else if (scope == Scope::kEveryRun) {
+    sub_qos.partition().push_back("*");  // every run's partition
+    sub_qos.partition().push_back("");   // and the default one ("*" alone does not match it)
+  }
+  publisher_ = participant_->create_publisher(pub_qos);
+  subscriber_ = participant_->create_subscriber(sub_qos);
   if (!publisher_ || !subscriber_) throw TransportError("cannot create publisher/subscriber");
 }
 
@@ -125,41 +137,6 @@ Node::~Node() {
     participant_->delete_contained_entities();
     edds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
-}
-
-namespace {
-
-// Collects the names of the participants that announce themselves on the domain.
-class PeerNames : public edds::DomainParticipantListener {
- public:
-  void on_participant_discovery(
-      edds::DomainParticipant*,
-      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
-    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
-      return;
-    }
-    std::lock_guard<std::mutex> lock(mutex_);
-    names_.insert(info.info.m_participantName.to_string());
-  }
-  std::vector<std::string> Names() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return {names_.begin(), names_.end()};
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::set<std::string> names_;
-};
-
-}  // namespace
-
-std::vector<std::string> PeersOnDomain(int domain_id, std::chrono::milliseconds wait) {
-  PeerNames peers;
-  {
-    Node probe(domain_id, "cogmap-probe", &peers);
-    std::this_thread::sleep_for(wait);
-  }
-  return peers.Names();
 }
 
 edds::Topic* Node::GetTopic(const std::string& name, edds::TopicDataType* type) {

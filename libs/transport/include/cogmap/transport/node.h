@@ -141,12 +141,24 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   std::function<void()> notify_;
 };
 
+// Runs that share a domain never mix: `cogmap run` sets $COGMAP_RUN (a fresh id) for itself and
+// every process it starts, and their publishers and subscribers use the DDS partition
+// "cogmap-run-<id>", which another run's endpoints never match. Unset (a region started by hand
+// or by compose), the default partition. An observer (`cogmap echo`, the viewer) subscribes to
+// "*" and "" instead (every run, and the default partition, which "*" does not match in Fast DDS
+// 2.9), unless $COGMAP_RUN names one run.
+inline constexpr char kRunEnv[] = "COGMAP_RUN";
+enum class Scope { kOwnRun, kEveryRun };
+// The partition of $COGMAP_RUN, "" when it is unset or empty.
+std::string RunPartition();
+
 class Node {
  public:
   // Loads the XML profiles first (or the default QoS would silently ignore them).
   // `listener` (may be null) must outlive the node.
   Node(int domain_id, const std::string& name,
-       eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr);
+       eprosima::fastdds::dds::DomainParticipantListener* listener = nullptr,
+       Scope scope = Scope::kOwnRun);
   ~Node();
   Node(const Node&) = delete;
   Node& operator=(const Node&) = delete;
@@ -169,10 +181,6 @@ class Node {
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
   std::vector<std::shared_ptr<eprosima::fastdds::dds::DataReaderListener>> listeners_;
 };
-
-// Names of the other participants that announce themselves on the domain within `wait` (a
-// launcher uses it to refuse a domain that another run is using).
-std::vector<std::string> PeersOnDomain(int domain_id, std::chrono::milliseconds wait);
 
 // ---- templates ----
 template <typename T>
