@@ -275,8 +275,15 @@ hd:
   # KITTI numbers: oracle odometry from poses/00.txt, frames 0-999, no noise, no calibration.
 
   tau: 0.010          # s, the paper's 10 ms
-  n_theta: 256        # [sensitivity] the theta grid pins a slow bump: speed/V at V = 0.005 rad/s is
-                      # 0.72 with 128, 0.92 with 192, 1.002 with 256 units
+  n_theta: 768        # [sensitivity] the theta grid pins a slow bump: speed/V at V = 0.005 rad/s is
+                      # 0.72 with 128, 0.92 with 192, 1.002 with 256 units. VO odometry is noisier:
+                      # its small per-frame turns (~0.05 deg) pin a 256-unit ring, and the bump
+                      # drifts off the integrated yaw. [kitti] with --poses OUT/vo_poses.txt of the
+                      # city (3551 frames, no calibration): heading RMS vs integrated VO yaw 0.424 /
+                      # 0.237 / 0.171 / 0.119 / 0.117 deg with 256 / 384 / 512 / 768 / 1024 units
+                      # (0.011 deg at 768 with the 12 ms lag compensated: no drift left); synthetic
+                      # 00 VO (4541 frames) 0.219 deg at 256, 0.144 at 768. Cost: bench_hd
+                      # 0.33 ms (256) / 0.72 ms (768) per frame
   n_nu: 41            # nu = linspace(-L_r, L_r, 41): a 2e-3 step, ~3.5 samples per sigma_r
   L_r: 0.04           # nu range: |V| <= tan(L_r)/tau = 4.0 rad/s, 2.7 x arctan(tau * 1.5 rad/s);
                       # KITTI 00 peaks at 0.667 rad/s in the first 1000 frames [kitti]
@@ -289,9 +296,9 @@ hd:
   J1: 12.0            # interaction strength; bump contrast |m_1|/m_0 = 0.75 (hd_test)
   I_r: 1.0            # only scales the activity (peak unit ~1.06, peak of sum over nu 10.7 [calib])
   eps_r: 0.8          # velocity tuning strength
-  sigma_r: 0.007      # velocity tuning width. With eps_r: speed law speed/V within 0.28 % for
+  sigma_r: 0.007      # velocity tuning width. With eps_r: speed law speed/V within 0.31 % for
                       # 0.005 <= |V| <= 1.5 rad/s, readout tan(phi)/tau within 0.6 % [speed];
-                      # heading RMS error 0.158 deg, max 0.542 deg vs integrated yaw [kitti]
+                      # heading RMS error 0.145 deg, max 0.464 deg vs integrated yaw [kitti]
   max_substep: 0.005  # s, forward Euler (exponential Euler would scale the speed by
                       # (1-e^-h/tau)/(h/tau)). [sensitivity] 20/20 random starts form a bump for
                       # h <= 0.72 tau, 0/20 at 0.75, 0.83, 1.0 tau (hence the 0.71 tau limit).

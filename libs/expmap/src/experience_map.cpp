@@ -208,13 +208,10 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   if (!view.valid || view.novel || !view.verified) return best;
   const auto home = view_home_.find(view.view_id);
   if (home == view_home_.end()) return best;
-  const std::size_t n = vertices_.size();
-  const std::size_t recent =
-      std::min<std::size_t>(n, static_cast<std::size_t>(options_.loop_exclude_recent));
   const auto window = static_cast<std::int64_t>(options_.loop_view_window);
   const std::int64_t first = std::max<std::int64_t>(0, home->second.vertex - window);
-  const std::int64_t last = std::min<std::int64_t>(static_cast<std::int64_t>(n - recent) - 1,
-                                                   home->second.vertex + window);
+  const std::int64_t last = std::min<std::int64_t>(
+      static_cast<std::int64_t>(LoopCandidateEnd()) - 1, home->second.vertex + window);
   double best_dist = 0.0;
   for (std::int64_t v = first; v <= last; ++v) {
     const Vertex& vx = vertices_[static_cast<std::size_t>(v)];
@@ -230,6 +227,11 @@ ExperienceMap::Match ExperienceMap::FindMatch(const PlaceCode& code, const ViewA
   }
   if (best.overlap < options_.loop_overlap) best.vertex = kNoVertex;
   return best;
+}
+
+std::size_t ExperienceMap::LoopCandidateEnd() const {
+  const std::size_t n = vertices_.size();
+  return n - std::min<std::size_t>(n, static_cast<std::size_t>(options_.loop_exclude_recent));
 }
 
 bool ExperienceMap::Confirmed(std::uint32_t vertex) {
@@ -275,9 +277,7 @@ std::optional<ExperienceMap::Recognition> ExperienceMap::FromBoundary(
       std::lower_bound(frames_.begin(), frames_.end(), b.match_frame_seq,
                        [](const FrameRecord& r, std::uint64_t seq) { return r.frame_seq < seq; });
   if (f == frames_.end() || f->frame_seq != b.match_frame_seq) return std::nullopt;
-  const std::size_t recent = std::min<std::size_t>(
-      vertices_.size(), static_cast<std::size_t>(options_.loop_exclude_recent));
-  if (f->vertex >= vertices_.size() - recent) return std::nullopt;
+  if (f->vertex >= LoopCandidateEnd()) return std::nullopt;
   // The BVC measure in the level planar frames the map's records use.
   const Pose2 measured{b.x, b.y, b.yaw};
   Recognition rec;
@@ -622,18 +622,18 @@ std::vector<std::array<double, 4>> ExperienceMap::FramePath() const {
   return path;
 }
 
+std::vector<ExperienceMap::FramePlacement> ExperienceMap::FramePlacements() const {
+  std::vector<FramePlacement> placements;
+  placements.reserve(frames_.size());
+  for (const auto& p : FramePath()) placements.push_back({{p[0], p[1], WrapAngle(p[2])}, p[3]});
+  return placements;
+}
+
 std::vector<Pose2> ExperienceMap::FramePoses() const {
   std::vector<Pose2> poses;
   poses.reserve(frames_.size());
-  for (const auto& p : FramePath()) poses.push_back({p[0], p[1], WrapAngle(p[2])});
+  for (const FramePlacement& p : FramePlacements()) poses.push_back(p.pose);
   return poses;
-}
-
-std::vector<double> ExperienceMap::FrameHeights() const {
-  std::vector<double> z;
-  z.reserve(frames_.size());
-  for (const auto& p : FramePath()) z.push_back(p[3]);
-  return z;
 }
 
 void ExperienceMap::BeginSession() {

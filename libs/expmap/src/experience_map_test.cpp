@@ -364,7 +364,7 @@ TEST(ExperienceMap, SmoothedFramesMoveAsTheirOdometrySaysAndStayOnTheMap) {
       eval::AbsoluteTrajectoryError(gt, ToCamera(smoothed.FramePoses()), eval::AlignMode::kSe3)
           .rmse;
   EXPECT_LT(smooth_ate, 1.05 * raw_ate) << raw_ate << " m -> " << smooth_ate << " m";
-  EXPECT_EQ(smoothed.FrameHeights().size(), route.gt.size());
+  EXPECT_EQ(smoothed.FramePlacements().size(), route.gt.size());
 }
 
 TEST(ExperienceMap, VelocityOdometryStillMaps) {

@@ -108,12 +108,11 @@ std::ofstream OpenOut(const std::string& path) {
 }  // namespace
 
 std::vector<Eigen::Isometry3d> MapPosesCamera(const ExperienceMap& map) {
-  const std::vector<Pose2> poses = map.FramePoses();
-  const std::vector<double> heights = map.FrameHeights();
+  const std::vector<ExperienceMap::FramePlacement> placements = map.FramePlacements();
   std::vector<Eigen::Isometry3d> out;
-  out.reserve(poses.size());
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    out.push_back(CameraPose(poses[i], heights[i], map.frames()[i].tilt));
+  out.reserve(placements.size());
+  for (std::size_t i = 0; i < placements.size(); ++i) {
+    out.push_back(CameraPose(placements[i].pose, placements[i].z, map.frames()[i].tilt));
   }
   return out;
 }

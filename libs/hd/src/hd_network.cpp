@@ -142,20 +142,32 @@ void HdNetwork::Integrate(double duration, double V, const std::vector<float>* i
   const float rate = static_cast<float>(duration / n / options_.tau);
   std::vector<float> input_nu;
   VelocityInput(V, &input_nu);
-  for (int i = 0; i < n; ++i) Substep(rate, input_nu, injection);
+  RowModes modes = ComputeRowModes();
+  for (int i = 0; i < n; ++i) Substep(rate, input_nu, injection, &modes);
+}
+
+HdNetwork::RowModes HdNetwork::ComputeRowModes() const {
+  RowModes modes{std::vector<float>(nn_), std::vector<float>(nn_), std::vector<float>(nn_)};
+  const Eigen::Map<const Eigen::ArrayXf> ct(cos_theta_.data(), nt_), st(sin_theta_.data(), nt_);
+  for (int k = 0; k < nn_; ++k) {
+    const Eigen::Map<const Eigen::ArrayXf> row(&m_[k * nt_], nt_);
+    modes.sum[k] = row.sum();
+    modes.cos[k] = (row * ct).sum();
+    modes.sin[k] = (row * st).sum();
+  }
+  return modes;
 }
 
 void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
-                        const std::vector<float>* inject) {
+                        const std::vector<float>* inject, RowModes* modes) {
   // Recurrent input, exactly: sum_{theta',nu'} J m / (N_theta N_nu) =
   //   J0 <m> + J1 [cos(theta) P(nu) + sin(theta) Q(nu)], with per-row mode-1 sums rotated by
   //   nu' and mixed over nu by cos(lambda (nu - nu')) = cos(l nu) cos(l nu') + sin sin.
   double total = 0.0, pc = 0.0, ps = 0.0, qc = 0.0, qs = 0.0;
   for (int k = 0; k < nn_; ++k) {
-    const float* row = &m_[k * nt_];
-    total += Eigen::Map<const Eigen::VectorXf>(row, nt_).sum();
-    const double a = Dot(row, cos_theta_.data(), nt_) / nt_;
-    const double b = Dot(row, sin_theta_.data(), nt_) / nt_;
+    total += modes->sum[k];
+    const double a = static_cast<double>(modes->cos[k]) / nt_;
+    const double b = static_cast<double>(modes->sin[k]) / nt_;
     const double c = a * cos_nu_[k] - b * sin_nu_[k];  // sum m cos(theta' + nu')
     const double s = a * sin_nu_[k] + b * cos_nu_[k];  // sum m sin(theta' + nu')
     pc += cos_lnu_[k] * c;
@@ -165,25 +177,21 @@ void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
   }
   const double j1 = options_.J1 / nn_;
   const double inhibition = options_.J0 * total / (static_cast<double>(nt_) * nn_);
+  const Eigen::Map<const Eigen::ArrayXf> ct(cos_theta_.data(), nt_), st(sin_theta_.data(), nt_);
   for (int k = 0; k < nn_; ++k) {
     const float p = static_cast<float>(j1 * (cos_lnu_[k] * pc + sin_lnu_[k] * ps));
     const float q = static_cast<float>(j1 * (cos_lnu_[k] * qc + sin_lnu_[k] * qs));
     const float base = static_cast<float>(inhibition) + input_nu[k];
-    float* row = &m_[k * nt_];
-    const float* ct = cos_theta_.data();
-    const float* st = sin_theta_.data();
+    Eigen::Map<Eigen::ArrayXf> row(&m_[k * nt_], nt_);
     if (inject == nullptr) {
-      for (int j = 0; j < nt_; ++j) {
-        const float h = std::max(0.f, base + p * ct[j] + q * st[j]);
-        row[j] += rate * (h - row[j]);
-      }
+      row += rate * ((base + p * ct + q * st).max(0.f) - row);
     } else {
-      const float* in = inject->data();
-      for (int j = 0; j < nt_; ++j) {
-        const float h = std::max(0.f, base + p * ct[j] + q * st[j] + in[j]);
-        row[j] += rate * (h - row[j]);
-      }
+      const Eigen::Map<const Eigen::ArrayXf> in(inject->data(), nt_);
+      row += rate * ((base + p * ct + q * st + in).max(0.f) - row);
     }
+    modes->sum[k] = row.sum();
+    modes->cos[k] = (row * ct).sum();
+    modes->sin[k] = (row * st).sum();
   }
 }
 

@@ -1,5 +1,5 @@
 // Time per 100 ms frame of the HD-by-velocity network at the paper's size (256 x 41 units,
-// 20 substeps of 5 ms), one core.
+// 20 substeps of 5 ms), one core; n_theta 512 and 768 for the heading-resolution trade-off.
 #include "cogmap/hd/hd_network.h"
 
 #include <benchmark/benchmark.h>
@@ -11,6 +11,7 @@ namespace {
 void BM_HdStep(benchmark::State& state) {
   cogmap::hd::HdOptions o;
   o.max_substep = static_cast<double>(state.range(0)) * 1e-4;
+  o.n_theta = static_cast<int>(state.range(1));
   cogmap::hd::HdNetwork net(o);
   cogmap::Odometry odo;
   odo.dt = 0.1;
@@ -22,7 +23,10 @@ void BM_HdStep(benchmark::State& state) {
   }
   state.counters["substeps"] = std::ceil(0.1 / o.max_substep - 1e-9);
 }
-BENCHMARK(BM_HdStep)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HdStep)
+    ->ArgsProduct({{50, 25}, {256, 512, 768}})
+    ->ArgNames({"substep_1e-4s", "n_theta"})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_HdStepWithInjection(benchmark::State& state) {
   cogmap::hd::HdOptions o;

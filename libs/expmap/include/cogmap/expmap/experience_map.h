@@ -209,11 +209,15 @@ class ExperienceMap {
   // Returns the final cost.
   double Optimize(int max_iterations);
 
-  // Each frame's pose in the current map: its vertex's pose (+) its offset, smoothed with the
-  // frames' steps (ExpMapOptions::frame_smoothing_frames).
-  std::vector<Pose2> FramePoses() const;
-  // Each frame's height in the current map: its vertex's height + its offset (smoothed alike).
-  std::vector<double> FrameHeights() const;
+  // Each frame's pose in the current map: its vertex's pose (+) its offset, and its height: its
+  // vertex's height + its offset; both smoothed with the frames' steps
+  // (ExpMapOptions::frame_smoothing_frames) in one solve.
+  struct FramePlacement {
+    Pose2 pose;
+    double z = 0.0;
+  };
+  std::vector<FramePlacement> FramePlacements() const;
+  std::vector<Pose2> FramePoses() const;  // the poses of FramePlacements()
 
   const ExpMapOptions& options() const { return options_; }
   const std::vector<Vertex>& vertices() const { return vertices_; }
@@ -245,6 +249,8 @@ class ExperienceMap {
   };
   Match FindMatch(const PlaceCode& code, const ViewActivation& view, const Pose2& pose) const;
   bool Linked(std::uint32_t a, std::uint32_t b) const;
+  // Vertices at or after this index are the newest loop_exclude_recent: never loop candidates.
+  std::size_t LoopCandidateEnd() const;
   // `start` and the vertices at most `max_hops` links from it (all connected ones when
   // max_hops < 0), in breadth-first order.
   std::vector<std::uint32_t> Reachable(std::uint32_t start, int max_hops) const;

@@ -25,7 +25,7 @@ namespace cogmap::hd {
 
 struct HdOptions {
   double tau = 0.010;             ///< s, unit time constant (paper: 10 ms)
-  int n_theta = 256;              ///< heading units N_theta
+  int n_theta = 768;              ///< heading units N_theta (config/hd.yaml: why 768)
   int n_nu = 41;                  ///< velocity units N_nu, nu = linspace(-L_r, L_r, N_nu)
   double L_r = 0.04;              ///< half-range of the nu axis
   double lambda = 39.27;          ///< velocity-tuning spread lambda of J (pi / (2 L_r))
@@ -86,7 +86,15 @@ class HdNetwork {
   void Integrate(double duration, double V, const std::vector<float>* injection, int substeps = 0);
   void SetActivity(const std::vector<float>& activity);  // [nu][theta]; throws on size
   void InitialiseActivity();
-  void Substep(float rate, const std::vector<float>& input_nu, const std::vector<float>* inject);
+  // Per nu row: sum of m, sum of m cos(theta), sum of m sin(theta).
+  struct RowModes {
+    std::vector<float> sum, cos, sin;
+  };
+  RowModes ComputeRowModes() const;
+  // One Euler substep; `modes` are those of m_ on entry and are updated to the new m_ row by
+  // row while each row is in cache (one pass over the sheet per substep instead of two).
+  void Substep(float rate, const std::vector<float>& input_nu, const std::vector<float>* inject,
+               RowModes* modes);
   void VelocityInput(double V, std::vector<float>* input_nu) const;
   // Starts an injection when `view` is an accepted recurrence of a stored view.
   void StartInjection(const ViewActivation* view);
