@@ -37,6 +37,7 @@ if(TARGET cogmap AND TARGET cogmap-vo AND TARGET cogmap-localview AND TARGET cog
   cogmap_deploy_test(bad_frame_test bad_frame.sh 300 "deploy;multiprocess")
   cogmap_deploy_test(recovery_test recovery.sh 480 "deploy;multiprocess")
   cogmap_deploy_test(swap_test swap.sh 300 "deploy;multiprocess")
+  cogmap_deploy_test(bench_pipeline_test bench.sh 600 "deploy;multiprocess")
   cogmap_deploy_test(deploy_security_pipeline_test deploy_security_pipeline.sh 300 "deploy;multiprocess;security")
   # Opt-in (COGMAP_DOCKER_TEST=1, after scripts/deploy_docker_setup.sh): builds an image.
   cogmap_deploy_test(deploy_docker_test deploy_docker.sh 5400 "deploy;docker")

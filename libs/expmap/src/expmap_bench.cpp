@@ -5,7 +5,8 @@
 // candidate search but closes nothing. BM_WholeMapCodeSearch is the search the map made before
 // (shared-unit counts through an inverted index of every vertex's code, then the view check),
 // the baseline the frame cost is compared with. BM_ExpMapClosureOptimisation times the
-// optimisation a closure triggers on a map of that size.
+// optimisation a closure triggers on a map of that size. COGMAP_BENCH_PLACES sets other sizes
+// (core/bench_places.h).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "cogmap/core/bench_places.h"
 #include "cogmap/expmap/experience_map.h"
 #include "cogmap/expmap/synthetic_route.h"
 
@@ -78,9 +80,7 @@ void BM_ExpMapFrame(benchmark::State& state) {
 }
 // A fixed number of frames, so the map stays at its size (5000 frames add 5 %).
 BENCHMARK(BM_ExpMapFrame)
-    ->Arg(10000)
-    ->Arg(50000)
-    ->Arg(100000)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Iterations(5000)
     ->Unit(benchmark::kMillisecond);
 
@@ -107,9 +107,7 @@ void BM_WholeMapCodeSearch(benchmark::State& state) {
   state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
 }
 BENCHMARK(BM_WholeMapCodeSearch)
-    ->Arg(10000)
-    ->Arg(50000)
-    ->Arg(100000)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Unit(benchmark::kMillisecond);
 
 void BM_ExpMapClosureOptimisation(benchmark::State& state) {
@@ -120,9 +118,7 @@ void BM_ExpMapClosureOptimisation(benchmark::State& state) {
   state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
 }
 BENCHMARK(BM_ExpMapClosureOptimisation)
-    ->Arg(10000)
-    ->Arg(50000)
-    ->Arg(100000)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

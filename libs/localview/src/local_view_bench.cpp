@@ -5,6 +5,10 @@
 //    the query is a further noisy real frame after 9 others (the sequence test runs on their
 //    history). Skipped when ../shared/data is absent.
 //  BM_NoPruning/N: the same real cells, early termination disabled (brute-force reference).
+//  BM_ScalingStep/N, BM_ScalingExhaustive/N: one novel frame against N random-texture cells at
+//    the map sizes of core/bench_places.h (10k, 50k, 100k; `cogmap bench`), the matching as the
+//    region runs it and the naive baseline (every cell's whole shift search, no pruning); both
+//    make the query's template.
 //  BM_ExtractFeatures/new: ORB keypoints + stereo depth of one real 1226x370 KITTI 06 pair
 //    (what a view cell that keeps keypoints costs: every third new cell).
 //  BM_Register/k: the registration part of a verification: the view stored at frame 9
@@ -13,6 +17,7 @@
 //    of frame 9 + k, then BM_Register's work). new:0 are the settings before issue 16's speed
 //    work (every corner refined, FAST threshold 12, EPnP in RANSAC), new:1 the defaults.
 #include <benchmark/benchmark.h>
+#include <cogmap/core/bench_places.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/localview/local_view_cells.h>
 #include <cogmap/localview/view_geometry.h>
@@ -70,6 +75,48 @@ void BM_StepSynthetic(benchmark::State& state) {
   }
   state.SetLabel("synthetic random textures");
 }
+
+// N random-texture cells (another place each), made once and kept for the larger sizes.
+const std::vector<ViewTemplate>& SyntheticTemplates(int n) {
+  static std::vector<ViewTemplate> cache;
+  const LocalViewOptions o = BenchOptions();
+  while (static_cast<int>(cache.size()) < n) {
+    cache.push_back(MakeTemplate(RandomScene(static_cast<int>(cache.size()), {320, 96}), o));
+  }
+  return cache;
+}
+
+void RunScaling(benchmark::State& state, bool exhaustive) {
+  const LocalViewOptions o = BenchOptions();
+  const int n = static_cast<int>(state.range(0));
+  const std::vector<ViewTemplate>& templates = SyntheticTemplates(n);
+  LocalViewCells cells(o);
+  for (int i = 0; i < n; ++i) LocalViewCellsAccess::AddCell(&cells, i, templates[i]);
+  const cv::Mat query = RandomScene(123456, {1241, 376});
+  for (auto _ : state) {
+    if (!exhaustive) {
+      benchmark::DoNotOptimize(LocalViewCellsAccess::Peek(cells, n, 0, query));
+      continue;
+    }
+    const ViewTemplate q = MakeTemplate(query, o);  // as Peek does
+    double best = 2.0;
+    for (const ViewCell& c : cells.cells()) {
+      const ShiftMatch m = MatchShifted(q, c.view, o.max_shift, o.shift_step, 2.0, o.max_vshift);
+      best = std::min(best, m.score);
+    }
+    benchmark::DoNotOptimize(best);
+  }
+  state.counters["templates"] = n;
+}
+void BM_ScalingStep(benchmark::State& state) { RunScaling(state, false); }
+void BM_ScalingExhaustive(benchmark::State& state) { RunScaling(state, true); }
+BENCHMARK(BM_ScalingStep)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScalingExhaustive)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
 
 // Real-derived cells, built once per size.
 const std::vector<ViewTemplate>* RealTemplates(int n, std::vector<cv::Mat>* frames) {
