@@ -257,7 +257,7 @@ localview:
     max_hamming_guided: 80
     ransac_reprojection_px: 2.0
     ransac_iterations: 200
-    ransac_solver: ap3p      # ap3p | epnp
+    ransac_solver: prosac    # prosac | ap3p | epnp
     min_inliers: 30
     min_inlier_ratio: 0.25
     max_rms_px: 1.5

@@ -110,6 +110,8 @@ max_dark_fraction: 0.6       # fraction of crop pixels <= dark_level
 # ransac_solver: epnp) on the real KITTI 06 clip / synthetic 00 (287 verified re-activations of
 # a full run, every second one): verified 106/138 / 287/287, error median 0.042 / 0.030 m;
 # these: 106/138 / 287/287, 0.035 / 0.032 m, and the unit tests' bounds hold with both.
+# ransac_solver prosac (before: ap3p): real 06 verified 111 (112) of 144, median 0.034 (0.035)
+# m; synthetic 00 285/285, 0.029 (0.030) m; verification p50 ~0.1-0.3 ms faster (README).
 geometry:
   verify: true
   max_features: 1000
@@ -129,7 +131,10 @@ geometry:
   max_hamming_guided: 80
   ransac_reprojection_px: 2.0
   ransac_iterations: 200
-  ransac_solver: ap3p      # ap3p | epnp
+  # prosac: AP3P in our own loop, samples drawn from the best descriptor matches first (PROSAC),
+  # inliers counted without OpenCV's per-hypothesis overhead, the standard 0.999 stop;
+  # ap3p / epnp: cv::solvePnPRansac (ap3p was the default before, epnp the first one).
+  ransac_solver: prosac    # prosac | ap3p | epnp
   min_inliers: 30
   min_inlier_ratio: 0.25
   max_rms_px: 1.5

@@ -11,11 +11,13 @@
 //    make the query's template.
 //  BM_ExtractFeatures/new: ORB keypoints + stereo depth of one real 1226x370 KITTI 06 pair
 //    (what a view cell that keeps keypoints costs: every third new cell).
-//  BM_Register/k: the registration part of a verification: the view stored at frame 9
-//    registered to frame 9 + k (1.2 m per frame), descriptor matching + PnP RANSAC + refinement.
+//  BM_Register/k/new: the registration part of a verification: the view stored at frame 9
+//    registered to frame 9 + k (1.2 m per frame), descriptor matching + PnP RANSAC + refinement
+//    (new: as for BM_Verify).
 //  BM_Verify/k/new: one whole verification of a re-activation at full resolution (ORB keypoints
 //    of frame 9 + k, then BM_Register's work). new:0 are the settings before issue 16's speed
-//    work (every corner refined, FAST threshold 12, EPnP in RANSAC), new:1 the defaults.
+//    work (every corner refined, FAST threshold 12, EPnP in cv::solvePnPRansac), new:1 those
+//    before the PROSAC loop (AP3P in cv::solvePnPRansac), new:2 the defaults.
 #include <benchmark/benchmark.h>
 #include <cogmap/core/bench_places.h>
 #include <cogmap/io/kitti.h>
@@ -197,10 +199,13 @@ const RealPairs& Pairs() {
   return r;
 }
 
-// The geometry settings before issue 16's speed work (0) or the current ones (1).
-GeometryOptions Geometry(std::int64_t current) {
+// The geometry settings before issue 16's speed work (0), before the PROSAC loop (1) or the
+// current ones (2).
+GeometryOptions Geometry(std::int64_t version) {
   GeometryOptions o = BenchOptions().geometry;
-  if (current) return o;
+  if (version >= 2) return o;
+  o.ransac_solver = RansacSolver::kAp3p;
+  if (version == 1) return o;
   o.refine_corners = CornerRefinement::kAll;
   o.fast_threshold = 12;
   o.ransac_solver = RansacSolver::kEpnp;
@@ -237,7 +242,7 @@ void BM_Verify(benchmark::State& state) {
 
 void BM_Register(benchmark::State& state) {
   if (Pairs().pairs.empty()) return state.SkipWithError("../shared/data absent");
-  const GeometryOptions o = BenchOptions().geometry;
+  const GeometryOptions o = Geometry(state.range(1));
   const auto& [pairs, cam] = Pairs();
   const ViewFeatures stored =
       StoredFeatures(ExtractFeatures(pairs[9].left, o), pairs[9].left, pairs[9].right, cam, o);
@@ -275,11 +280,14 @@ void BM_ExtractFeaturesHalf(benchmark::State& state) {
   state.SetLabel(state.range(0) ? "detect + stereo depth" : "detect only");
 }
 BENCHMARK(BM_ExtractFeaturesHalf)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ExtractFeatures)->ArgName("new")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Register)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExtractFeatures)->ArgName("new")->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Register)
+    ->ArgNames({"k", "new"})
+    ->ArgsProduct({{1, 3}, {1, 2}})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Verify)
     ->ArgNames({"k", "new"})
-    ->ArgsProduct({{1, 3}, {0, 1}})
+    ->ArgsProduct({{1, 3}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace cogmap::localview

@@ -38,7 +38,9 @@ void ReadOptions(config::Reader& r, GeometryOptions* o) {
   r.Get("ransac_reprojection_px", &o->ransac_reprojection_px, 0.1, 50.0);
   r.Get("ransac_iterations", &o->ransac_iterations, 10, 100000);
   r.GetEnum("ransac_solver", &o->ransac_solver,
-            {{"ap3p", RansacSolver::kAp3p}, {"epnp", RansacSolver::kEpnp}});
+            {{"ap3p", RansacSolver::kAp3p},
+             {"epnp", RansacSolver::kEpnp},
+             {"prosac", RansacSolver::kProsac}});
   r.Get("min_inliers", &o->min_inliers, 6, 100000);
   r.Get("min_inlier_ratio", &o->min_inlier_ratio, 0.0, 1.0);
   r.Get("max_rms_px", &o->max_rms_px, 0.01, 50.0);
@@ -239,10 +241,12 @@ void BestTwo(const cv::Mat& stored, const cv::Mat& current, std::vector<cv::Vec4
   }
 }
 
-// Stored index -> current index pairs passing the ratio test and the distance cap.
+// Stored index -> current index pairs passing the ratio test and the distance cap, with their
+// descriptor distances in `distances`.
 std::vector<std::pair<int, int>> MatchDescriptors(const ViewFeatures& stored,
                                                   const ViewFeatures& current,
-                                                  const GeometryOptions& o) {
+                                                  const GeometryOptions& o,
+                                                  std::vector<int>* distances) {
   std::vector<std::pair<int, int>> out;
   if (stored.descriptors.empty() || current.descriptors.rows < 2) return out;
   std::vector<cv::Vec4i> best;
@@ -254,6 +258,7 @@ std::vector<std::pair<int, int>> MatchDescriptors(const ViewFeatures& stored,
     if (used[m[0]] >= 0) continue;  // one current keypoint serves one stored point
     used[m[0]] = i;
     out.emplace_back(i, m[0]);
+    distances->push_back(m[1]);
   }
   return out;
 }
@@ -372,6 +377,9 @@ std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
 void RefineOnInliers(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
                      const io::StereoCalib& cam, double threshold, cv::Vec3d* rvec, cv::Vec3d* tvec,
                      std::vector<cv::Point3f>* obj_in, std::vector<cv::Point2f>* img_in) {
+  obj_in->clear();
+  img_in->clear();
+  if (obj.empty()) return;  // no guided match: nothing to refine (the caller refuses)
   for (int round = 0; round < 2; ++round) {
     std::vector<cv::Point2f> proj;
     cv::projectPoints(obj, *rvec, *tvec, CameraMatrix(cam), cv::noArray(), proj);
@@ -385,6 +393,88 @@ void RefineOnInliers(const std::vector<cv::Point3f>& obj, const std::vector<cv::
     if (obj_in->size() < 6) return;
     cv::solvePnPRefineLM(*obj_in, *img_in, CameraMatrix(cam), cv::noArray(), *rvec, *tvec);
   }
+}
+
+// Squared reprojection errors below thr2 (points in front of the camera) under x_cur = R X + t.
+int CountInliers(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
+                 const cv::Matx33d& R, const cv::Vec3d& t, const io::StereoCalib& cam, double thr2,
+                 std::vector<int>* inliers) {
+  if (inliers) inliers->clear();
+  int n = 0;
+  for (std::size_t i = 0; i < obj.size(); ++i) {
+    const cv::Vec3d X(obj[i].x, obj[i].y, obj[i].z);
+    const cv::Vec3d x = R * X + t;
+    if (!(x[2] > 0.1)) continue;  // written so that a NaN pose counts nothing
+    const double du = cam.fx * x[0] / x[2] + cam.cx - img[i].x;
+    const double dv = cam.fy * x[1] / x[2] + cam.cy - img[i].y;
+    if (!(du * du + dv * dv <= thr2)) continue;
+    ++n;
+    if (inliers) inliers->push_back(static_cast<int>(i));
+  }
+  return n;
+}
+
+// RANSAC over AP3P hypotheses (3 points, up to 4 poses each, every pose scored on all
+// correspondences) whose samples come from the best matches in `order` first (PROSAC): the
+// pool starts at the 8 best and grows by one correspondence per hypothesis, so a view that
+// registers is usually found within a few dozen hypotheses, and after |obj| - 8 of them
+// sampling is uniform, as in plain RANSAC.
+// Stops when another hypothesis is unlikely to find more inliers (confidence 0.999). A fixed
+// LCG seed: a replay draws the same samples.
+bool ProsacPnp(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img,
+               const std::vector<int>& order, const io::StereoCalib& cam, const GeometryOptions& o,
+               cv::Vec3d* rvec, cv::Vec3d* tvec, std::vector<int>* inliers) {
+  const int n = static_cast<int>(obj.size());
+  if (n < 4) return false;
+  const double thr2 = o.ransac_reprojection_px * o.ransac_reprojection_px;
+  cv::RNG rng(0x5eed);
+  int best = 0, pool = std::min(n, 8);
+  std::vector<cv::Point3f> o3(3);
+  std::vector<cv::Point2f> i3(3);
+  std::vector<cv::Mat> rvecs, tvecs;
+  for (int it = 0; it < o.ransac_iterations; ++it) {
+    if (best > 0) {  // the standard stop, on the overall inlier ratio
+      const double w = static_cast<double>(best) / n;
+      const double miss = 1.0 - w * w * w;
+      if (miss <= 0.0 || it >= std::log(1e-3) / std::log(miss)) break;
+    }
+    int s[3];
+    for (int k = 0; k < 3; ++k) {
+      do {
+        s[k] = static_cast<int>(rng.uniform(0, pool));
+      } while ((k > 0 && s[k] == s[0]) || (k > 1 && s[k] == s[1]));
+      o3[k] = obj[order[s[k]]];
+      i3[k] = img[order[s[k]]];
+    }
+    const int solutions =
+        cv::solveP3P(o3, i3, CameraMatrix(cam), cv::noArray(), rvecs, tvecs, cv::SOLVEPNP_AP3P);
+    for (int k = 0; k < solutions; ++k) {
+      cv::Mat r64, t64;
+      rvecs[k].convertTo(r64, CV_64F);
+      tvecs[k].convertTo(t64, CV_64F);
+      const cv::Vec3d r(r64.ptr<double>()), t(t64.ptr<double>());
+      cv::Matx33d R;
+      cv::Rodrigues(r, R);
+      const int count = CountInliers(obj, img, R, t, cam, thr2, nullptr);
+      if (count > best) best = count, *rvec = r, *tvec = t;
+    }
+    if (pool < n) ++pool;
+  }
+  if (best < 6) return false;
+  cv::Matx33d R;
+  cv::Rodrigues(*rvec, R);
+  CountInliers(obj, img, R, *tvec, cam, thr2, inliers);
+  // A pose from three points is only as good as they are: refined on the inliers (as
+  // solvePnPRansac does) before it guides the matching, and the inliers counted again.
+  std::vector<cv::Point3f> obj_in;
+  std::vector<cv::Point2f> img_in;
+  for (const int i : *inliers) obj_in.push_back(obj[i]), img_in.push_back(img[i]);
+  cv::Vec3d r = *rvec, t = *tvec;
+  cv::solvePnPRefineLM(obj_in, img_in, CameraMatrix(cam), cv::noArray(), r, t);
+  if (cv::checkRange(r) && cv::checkRange(t)) *rvec = r, *tvec = t;
+  cv::Rodrigues(*rvec, R);
+  CountInliers(obj, img, R, *tvec, cam, thr2, inliers);
+  return true;
 }
 
 // Reasons a registered transform cannot be a vehicle's relative pose.
@@ -405,7 +495,8 @@ std::string Implausible(const Eigen::Isometry3d& T, const GeometryOptions& o) {
 Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
                       const io::StereoCalib& cam, const GeometryOptions& o) {
   Registration reg;
-  const auto pairs = MatchDescriptors(stored, current, o);
+  std::vector<int> distances;
+  const auto pairs = MatchDescriptors(stored, current, o, &distances);
   reg.matches = static_cast<int>(pairs.size());
   if (reg.matches < o.min_inliers) {
     reg.reason = "too few matches";
@@ -419,11 +510,21 @@ Registration Register(const ViewFeatures& stored, const ViewFeatures& current,
   }
   cv::Vec3d rvec, tvec;
   std::vector<int> inl;
-  cv::setRNGSeed(1);  // RANSAC's sampling, so a replay draws the same hypotheses
-  const bool found = cv::solvePnPRansac(
-      obj, img, CameraMatrix(cam), cv::noArray(), rvec, tvec, false, o.ransac_iterations,
-      o.ransac_reprojection_px, 0.999, inl,
-      o.ransac_solver == RansacSolver::kAp3p ? cv::SOLVEPNP_AP3P : cv::SOLVEPNP_EPNP);
+  bool found = false;
+  if (o.ransac_solver == RansacSolver::kProsac) {
+    // Best descriptor distance first; stable, so ties keep the stored order.
+    std::vector<int> order(pairs.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return distances[a] < distances[b]; });
+    found = ProsacPnp(obj, img, order, cam, o, &rvec, &tvec, &inl);
+  } else {
+    cv::setRNGSeed(1);  // RANSAC's sampling, so a replay draws the same hypotheses
+    found = cv::solvePnPRansac(
+        obj, img, CameraMatrix(cam), cv::noArray(), rvec, tvec, false, o.ransac_iterations,
+        o.ransac_reprojection_px, 0.999, inl,
+        o.ransac_solver == RansacSolver::kAp3p ? cv::SOLVEPNP_AP3P : cv::SOLVEPNP_EPNP);
+  }
   reg.inliers = static_cast<int>(inl.size());
   if (!found || reg.inliers < o.min_inliers ||
       reg.inliers < o.min_inlier_ratio * static_cast<double>(reg.matches)) {

@@ -23,8 +23,11 @@ namespace cogmap::localview {
 // the current frame's matches before the final refinement); or none.
 enum class CornerRefinement { kAll, kUsed, kNone };
 // The PnP solver inside RANSAC: EPnP on 5 points or AP3P on 4 (fewer hypotheses to find an
-// all-inlier sample, each cheaper); the pose is refined on the guided matches either way.
-enum class RansacSolver { kEpnp, kAp3p };
+// all-inlier sample, each cheaper), both in cv::solvePnPRansac; or AP3P on 3 points in our own
+// loop that draws its samples from the best descriptor matches first (PROSAC, Chum & Matas
+// 2005) and scores every solution without OpenCV's per-hypothesis overhead. The pose is refined
+// on the guided matches either way.
+enum class RansacSolver { kEpnp, kAp3p, kProsac };
 
 struct GeometryOptions {
   bool verify = true;       ///< false: template matching only (re-activations unverified)
@@ -47,9 +50,9 @@ struct GeometryOptions {
   int max_hamming_guided = 80;     ///< ... and the descriptor distance accepted there
   double ransac_reprojection_px = 2.0;  ///< RANSAC inlier threshold
   int ransac_iterations = 200;          ///< RANSAC hypotheses (at most; fewer when confident)
-  RansacSolver ransac_solver = RansacSolver::kAp3p;  ///< old default: kEpnp
-  int min_inliers = 30;                              ///< fewer inliers: not verified
-  double min_inlier_ratio = 0.25;                    ///< inliers / matches below this: not verified
+  RansacSolver ransac_solver = RansacSolver::kProsac;  ///< before: kAp3p, first: kEpnp
+  int min_inliers = 30;                                ///< fewer inliers: not verified
+  double min_inlier_ratio = 0.25;   ///< inliers / matches below this: not verified
   double max_rms_px = 1.5;          ///< reprojection RMS of the inliers above this: refused
   double max_translation_m = 20.0;  ///< a larger measured displacement is implausible
   double max_height_m = 2.0;        ///< |vertical displacement| above this is implausible
