@@ -636,7 +636,12 @@ bvc:
     max_vo_distance_m: 25.0  # candidates within 25 m by VO: the key alone does not find the
                              # street driven on its other side (bvc_test: 0 of 59 returns had the
                              # outbound place among 30 key-nearest, all were return-pass places)
-    candidates: 3            # key-nearest candidates registered (~10 ms CPU each, bench_bvc)
+    candidates: 3            # candidates registered per stored frame (~10 ms CPU each, bench_bvc)
+    rank_by_vo: true         # candidates: the stored places nearest by VO (false: nearest by the
+                             # rotation-invariant key). With the key, the candidates of every
+                             # opposite pass lay 13-25 m from the query, out of the +-10 m search
+                             # (synthetic 00 1383-1421, outback route); by VO 3-10 m (bvc_test:
+                             # outbound place within reach for all returns, by key far fewer)
     max_heading_error_rad: 0.35
     min_code_similarity: 0.0 # off: 7 m sideways the true place's code cosine is ~0.2 (bvc_test)
     min_points: 150
@@ -648,6 +653,20 @@ bvc:
     min_fitness: 0.55        # bvc_test street: true matches 0.86-0.97
     min_margin: 0.1          # a pose 2 m away must fit clearly worse (corridor test refuses)
     ambiguity_m: 2.0
+    # Registration uncertainty (published with the match: along_yaw, sigma_along_m,
+    # sigma_across_m): translations within +-8 inlier distances of the registered pose scoring
+    # within plateau_share of the best are poses the maps cannot tell apart; their spread along
+    # its principal axis (a street's direction) and across it. bvc_test: a corridor > 1.5 m
+    # along its axis, < 0.5 m across; a street with trees and side walls < 0.5 m both ways.
+    plateau_share: 0.05
+    max_sigma_along_m: 0.0    # refuse matches with a larger sigma_along (0: none refused). Off:
+                             # at 0.75-2 m it refused nothing wrong (cogmap-evidence-bvc, synthetic
+                             # 00 / city / synthetic 06 / outback: the wrong ones had 0.62, 0.72 m)
+    max_relative_yaw_rad: 1.5708 # refuse opposite-direction matches (> 90 deg): registered and
+                             # listed in bvc.csv, not published; 0 of 6 accepted on the outback
+                             # route were correct, and of 1108 on the city's opposite passes 72
+                             # (fitness and margin do not tell them apart; across the street and
+                             # in yaw they are mostly right, along it off by -1.2..2.9 m)
 
 run:
   # cogmap run itself: crash recovery. Every region writes a recovery checkpoint after frames

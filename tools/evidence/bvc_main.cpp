@@ -47,6 +47,7 @@ int Run(const Args& a) {
   std::vector<double> ms;
   std::vector<std::pair<std::size_t, double>> stored;  // frame, path (ground truth)
   int matches = 0, correct = 0, revisits = 0, revisits_matched = 0;
+  int opposite_matches = 0, opposite_correct = 0;  // relative yaw over 90 degrees
   double path = 0.0;
   std::ofstream rows, codes;
   if (!a.out.empty()) {
@@ -99,12 +100,17 @@ int Run(const Args& a) {
     const bool ok = et <= a.max_error_m && ey <= a.max_error_deg;
     correct += ok;
     revisits_matched += ok && revisit;
+    const bool opposite = std::fabs(truth.yaw) > M_PI / 2;
+    opposite_matches += opposite;
+    opposite_correct += opposite && ok;
     std::printf(
         "match frame %zu -> %lu: measured (%.2f, %.2f, %.2f deg) true (%.2f, %.2f, %.2f deg) "
-        "error %.2f m %.2f deg fitness %.2f margin %.3f %s\n",
+        "error %.2f m %.2f deg fitness %.2f margin %.3f sigma along %.2f m (axis %.0f deg) "
+        "across %.2f m%s %s\n",
         k, static_cast<unsigned long>(act.match_frame_seq), act.pose.x, act.pose.y,
         act.pose.yaw * 180 / M_PI, truth.x, truth.y, truth.yaw * 180 / M_PI, et, ey, act.fitness,
-        act.margin, ok ? "correct" : "WRONG");
+        act.margin, act.sigma_along_m, act.along_yaw * 180 / M_PI, act.sigma_across_m,
+        opposite ? " opposite" : "", ok ? "correct" : "WRONG");
   }
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
@@ -112,12 +118,14 @@ int Run(const Args& a) {
     return sorted.empty() ? 0.0 : sorted[static_cast<std::size_t>(q * (sorted.size() - 1))];
   };
   std::printf(
-      "frames %zu-%zu: %zu stored, %d matches, %d correct, %d wrong (precision %.1f %%); stored "
-      "frames on a revisit (GT within %.0f m of an older place) %d, matched correctly %d (recall "
-      "%.1f %%); step (depth + Step, wall ms) p50 %.2f p90 %.2f max %.2f\n",
+      "frames %zu-%zu: %zu stored, %d matches, %d correct, %d wrong (precision %.1f %%); "
+      "opposite-direction matches %d, correct %d; stored frames on a revisit (GT within %.0f m "
+      "of an older place) %d, matched correctly %d (recall %.1f %%); step (depth + Step, wall "
+      "ms) p50 %.2f p90 %.2f max %.2f\n",
       a.first, last - 1, stored.size(), matches, correct, matches - correct,
-      matches ? 100.0 * correct / matches : 100.0, a.revisit_m, revisits, revisits_matched,
-      revisits ? 100.0 * revisits_matched / revisits : 0.0, pct(0.5), pct(0.9), pct(1.0));
+      matches ? 100.0 * correct / matches : 100.0, opposite_matches, opposite_correct, a.revisit_m,
+      revisits, revisits_matched, revisits ? 100.0 * revisits_matched / revisits : 0.0, pct(0.5),
+      pct(0.9), pct(1.0));
   return 0;
 }
 

@@ -47,6 +47,7 @@ void ReadOptions(config::Reader& r, MatchOptions* o) {
   r.Get("exclude_recent_m", &o->exclude_recent_m, 0.0, 10000.0);
   r.Get("max_vo_distance_m", &o->max_vo_distance_m, 0.0, 10000.0);
   r.Get("candidates", &o->candidates, 1, 100);
+  r.Get("rank_by_vo", &o->rank_by_vo);
   r.Get("max_heading_error_rad", &o->max_heading_error_rad, 0.0, M_PI);
   r.Get("min_code_similarity", &o->min_code_similarity, -1.0, 1.0);
   r.Get("min_points", &o->min_points, 1, 100000);
@@ -58,6 +59,9 @@ void ReadOptions(config::Reader& r, MatchOptions* o) {
   r.Get("min_fitness", &o->min_fitness, 0.0, 1.0);
   r.Get("min_margin", &o->min_margin, 0.0, 1.0);
   r.Get("ambiguity_m", &o->ambiguity_m, 0.0, 100.0);
+  r.Get("plateau_share", &o->plateau_share, 0.0, 1.0);
+  r.Get("max_sigma_along_m", &o->max_sigma_along_m, 0.0, 100.0);
+  r.Get("max_relative_yaw_rad", &o->max_relative_yaw_rad, 0.0, M_PI);
 }
 
 void ReadOptions(config::Reader& r, BvcOptions* o) {

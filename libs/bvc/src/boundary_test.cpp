@@ -95,16 +95,49 @@ TEST(Register, RefusesACorridorThatFitsAnywhereAlongIt) {
       Register(Rotate(corridor, 0.0, 2.0, 0.0), corridor, 0.0, MatchOptions{}, 30.0);
   EXPECT_GT(r.fitness, 0.6);  // it fits well ...
   EXPECT_FALSE(r.ok);         // ... but as well a few metres further: no measurement
+  // ... and says so: the poses that fit as well spread along the corridor (x), not across.
+  EXPECT_NEAR(std::fabs(std::cos(r.along_yaw)), 1.0, 0.01);
+  EXPECT_GT(r.sigma_along_m, 1.5);
+  EXPECT_LT(r.sigma_across_m, 0.5);
+}
+
+TEST(Register, ReportsTheCorridorsAxisWhateverItsDirectionAndRefusesItWithoutAMargin) {
+  Points2 corridor;
+  for (double x = -30.0; x <= 30.0; x += 0.2) {
+    corridor.emplace_back(x, 8.0);
+    corridor.emplace_back(x, -8.0);
+  }
+  const Points2 turned = Rotate(corridor, 0.6);  // a street 34 degrees off the x axis
+  MatchOptions o;
+  o.min_margin = 0.0;
+  const Registration loose = Register(Rotate(turned, 0.0, 1.0, 1.0), turned, 0.0, o, 30.0);
+  EXPECT_TRUE(loose.ok);  // with neither check a corridor passes ...
+  EXPECT_NEAR(WrapAngle(2.0 * (loose.along_yaw - 0.6)), 0.0, 0.1);  // (an axis: modulo pi)
+  o.max_sigma_along_m = 1.0;
+  EXPECT_FALSE(Register(Rotate(turned, 0.0, 1.0, 1.0), turned, 0.0, o, 30.0).ok);  // ... not so
+}
+
+TEST(Register, AStreetWithTreesAndSideWallsIsDeterminedAlongItToo) {
+  const Points2 stored = LocalStreet(5);
+  MatchOptions o;
+  o.max_sigma_along_m = 1.0;
+  const Registration r = Register(Rotate(stored, 0.0, -2.0, 0.5), stored, 0.0, o, 28.0);
+  EXPECT_TRUE(r.ok);
+  EXPECT_NEAR(r.x, 2.0, 0.05);
+  EXPECT_LT(r.sigma_along_m, 0.5);
+  EXPECT_LT(r.sigma_across_m, 0.5);
 }
 
 TEST(BvcOptions, ReadsEverySectionAndRejectsInconsistentValues) {
   const auto o = config::ParseString<BvcOptions>(
       "depth: {downscale: 3}\nmap: {trail_m: 50}\ncode: {n_directions: 36}\n"
-      "match: {min_fitness: 0.7}\n");
+      "match: {min_fitness: 0.7, rank_by_vo: false, max_sigma_along_m: 1.5}\n");
   EXPECT_EQ(o.depth.downscale, 3);
   EXPECT_EQ(o.map.trail_m, 50.0);
   EXPECT_EQ(o.code.n_directions, 36);
   EXPECT_EQ(o.match.min_fitness, 0.7);
+  EXPECT_FALSE(o.match.rank_by_vo);
+  EXPECT_EQ(o.match.max_sigma_along_m, 1.5);
   EXPECT_THROW(config::ParseString<BvcOptions>("depth: {num_disparities: 40}"),
                config::ConfigError);
   EXPECT_THROW(config::ParseString<BvcOptions>("code: {d_min_m: 5, d_max_m: 4}"),

@@ -15,6 +15,14 @@ std::int64_t CellKey(double x, double y, double cell) {
   return (ix << 32) ^ (iy & 0xffffffffLL);
 }
 
+// An axis (direction modulo pi) in (-pi/2, pi/2].
+double WrapAxis(double a) {
+  a = WrapAngle(a);
+  if (a > M_PI / 2) a -= M_PI;
+  if (a <= -M_PI / 2) a += M_PI;
+  return a;
+}
+
 double KeyDistance(const std::vector<float>& a, const std::vector<float>& b) {
   double s = 0.0;
   for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
@@ -72,14 +80,15 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     // The key alone does not find a street driven on its other side: a few metres sideways
     // change every distance (measured on the synthetic street, bvc_test). VO says which
     // stored places can be near; the key orders them.
-    if (o_.match.max_vo_distance_m > 0.0 &&
-        std::hypot(p.x - query.x, p.y - query.y) > o_.match.max_vo_distance_m) {
-      continue;
-    }
-    ranked.emplace_back(KeyDistance(query.key, places_[k].key), k);
+    const double vo_distance = std::hypot(p.x - query.x, p.y - query.y);
+    if (o_.match.max_vo_distance_m > 0.0 && vo_distance > o_.match.max_vo_distance_m) continue;
+    ranked.emplace_back(o_.match.rank_by_vo ? vo_distance : KeyDistance(query.key, p.key), k);
   }
   const std::size_t n = std::min<std::size_t>(ranked.size(), o_.match.candidates);
   std::partial_sort(ranked.begin(), ranked.begin() + n, ranked.end());
+  for (std::size_t r = 0; r < n; ++r) {  // the attempts list the key distance either way
+    ranked[r].first = KeyDistance(query.key, places_[ranked[r].second].key);
+  }
   Registration best;
   for (std::size_t r = 0; r < n; ++r) {
     const StoredPlace& cand = places_[ranked[r].second];
@@ -101,14 +110,18 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     const double c = std::cos(cand.heading), s = std::sin(cand.heading);
     const Pose2 pose{c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
                      WrapAngle(query.heading + reg.yaw - cand.heading)};
-    a->attempts.push_back(
-        {cand.frame_seq, pose, reg.fitness, reg.margin, reg.rms_m, ranked[r].first, sim});
+    a->attempts.push_back({cand.frame_seq, pose, reg.fitness, reg.margin, reg.rms_m,
+                           ranked[r].first, sim, WrapAxis(reg.along_yaw - cand.heading),
+                           reg.sigma_along_m, reg.sigma_across_m});
     if (!a->matched && reg.fitness > a->fitness) {  // the best attempt, for the evidence
       a->fitness = reg.fitness;
       a->margin = reg.margin;
       a->match_frame_seq = cand.frame_seq;
     }
-    if (!reg.ok || (best.ok && reg.fitness <= best.fitness)) continue;
+    if (!reg.ok || std::fabs(pose.yaw) > o_.match.max_relative_yaw_rad ||
+        (best.ok && reg.fitness <= best.fitness)) {
+      continue;
+    }
     best = reg;
     for (auto& t : a->attempts) t.accepted = false;
     a->attempts.back().accepted = true;
@@ -121,6 +134,9 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     a->margin = reg.margin;
     a->key_distance = ranked[r].first;
     a->similarity = sim;
+    a->along_yaw = a->attempts.back().along_yaw;
+    a->sigma_along_m = reg.sigma_along_m;
+    a->sigma_across_m = reg.sigma_across_m;
   }
 }
 

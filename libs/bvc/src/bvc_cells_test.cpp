@@ -37,6 +37,7 @@ Eigen::Isometry3d CameraPose(const Pose2& p) { return CameraFromPlanar(p); }
 TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
   const Points2 street = testing::SyntheticStreet(300.0, 3);
   BvcOptions o;
+  o.match.max_relative_yaw_rad = M_PI;  // opposite-direction matches published
   BvcCells cells(o);
   const Drive d = OutAndBack();
   int matched = 0, returns = 0;
@@ -72,6 +73,53 @@ TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
   }
   EXPECT_GT(returns, 50);
   EXPECT_GT(matched, returns * 8 / 10);
+}
+
+// By default an opposite-direction registration is listed (bvc.csv) but not published.
+TEST(BvcCells, OppositeDirectionMatchesAreRegisteredButNotPublishedByDefault) {
+  const Points2 street = testing::SyntheticStreet(300.0, 3);
+  BvcCells cells{BvcOptions{}};
+  const Drive d = OutAndBack();
+  int returns = 0, passing = 0, matched = 0;
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    const auto a =
+        cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
+    if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
+    ++returns;
+    matched += a.matched;
+    passing += std::any_of(a.attempts.begin(), a.attempts.end(), [](const BvcAttempt& t) {
+      return t.fitness >= MatchOptions{}.min_fitness && std::fabs(t.pose.yaw) > 3.0;
+    });
+  }
+  EXPECT_GT(passing, returns / 2);
+  EXPECT_EQ(matched, 0);
+}
+
+// The share of return-pass queries that register an outbound place within reach (at most
+// 1.5 m along the street from the query by the truth; the passes are 7 m apart).
+double ReachableShare(bool rank_by_vo) {
+  const Points2 street = testing::SyntheticStreet(300.0, 3);
+  BvcOptions o;
+  o.match.rank_by_vo = rank_by_vo;
+  BvcCells cells(o);
+  const Drive d = OutAndBack();
+  int returns = 0, reachable = 0;
+  for (std::size_t k = 0; k < d.truth.size(); ++k) {
+    const auto a =
+        cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
+    if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
+    ++returns;
+    reachable += std::any_of(a.attempts.begin(), a.attempts.end(), [&](const BvcAttempt& t) {
+      return t.frame_seq < 301 && std::fabs(d.truth[t.frame_seq].x - d.truth[k].x) <= 1.5;
+    });
+  }
+  return returns ? static_cast<double>(reachable) / returns : 0.0;
+}
+
+TEST(BvcCells, CandidatesNearestByVoReachTheOtherSideOfTheStreetWhereTheKeysDoNot) {
+  const double by_vo = ReachableShare(true), by_key = ReachableShare(false);
+  EXPECT_GT(by_vo, 0.95);
+  EXPECT_LT(by_key, by_vo - 0.2) << by_key;
 }
 
 TEST(BvcCells, ARestoredModelContinuesIdentically) {

@@ -12,13 +12,18 @@ namespace {
   throw std::runtime_error(path + ":" + std::to_string(line) + ": " + why);
 }
 
-// Calls row(fields, line) for every line after the header, which must be `header`.
+// Calls row(fields, line) for every line after the header, which must be `header` (or
+// `older`, a header with the first `older_columns` columns only).
 template <typename F>
-void ReadCsv(const std::string& path, const std::string& header, std::size_t columns, F row) {
+void ReadCsv(const std::string& path, const std::string& header, std::size_t columns, F row,
+             const std::string& older = "", std::size_t older_columns = 0) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
   std::string s;
-  if (!std::getline(in, s) || s != header) Fail(path, 1, "expected the header '" + header + "'");
+  if (!std::getline(in, s) || (s != header && (older.empty() || s != older))) {
+    Fail(path, 1, "expected the header '" + header + "'");
+  }
+  if (s != header) columns = older_columns;
   for (int line = 2; std::getline(in, s); ++line) {
     std::vector<std::string> f;
     std::stringstream ss(s);
@@ -55,12 +60,13 @@ std::string FormatBvcRow(const BvcRow& r) {
   return std::to_string(r.frame) + "," + std::to_string(r.candidate) + "," + Num(t.key_distance) +
          "," + Num(t.similarity) + "," + Num(t.fitness) + "," + Num(t.margin) + "," + Num(t.rms_m) +
          "," + Num(t.pose.x) + "," + Num(t.pose.y) + "," + Num(t.pose.yaw) + "," +
-         (t.accepted ? "1" : "0");
+         (t.accepted ? "1" : "0") + "," + Num(t.along_yaw) + "," + Num(t.sigma_along_m) + "," +
+         Num(t.sigma_across_m);
 }
 
 std::vector<BvcRow> ReadBvcCsv(const std::string& path) {
   std::vector<BvcRow> rows;
-  ReadCsv(path, kBvcHeader, 11, [&](const std::vector<std::string>& f, int) {
+  const auto read = [&](const std::vector<std::string>& f, int) {
     BvcRow r;
     r.frame = std::stoull(f[0]);
     r.candidate = std::stoll(f[1]);
@@ -73,8 +79,14 @@ std::vector<BvcRow> ReadBvcCsv(const std::string& path) {
     t.rms_m = std::stod(f[6]);
     t.pose = {std::stod(f[7]), std::stod(f[8]), std::stod(f[9])};
     t.accepted = f[10] == "1";
+    if (f.size() > 11) {
+      t.along_yaw = std::stod(f[11]);
+      t.sigma_along_m = std::stod(f[12]);
+      t.sigma_across_m = std::stod(f[13]);
+    }
     rows.push_back(r);
-  });
+  };
+  ReadCsv(path, kBvcHeader, 14, read, kBvcHeaderV1, 11);
   return rows;
 }
 

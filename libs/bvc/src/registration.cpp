@@ -18,6 +18,9 @@ namespace {
 constexpr double kCellsPerInlier = 2.5;
 // Cells scored per pose of the coarse search (the refinement uses all of them).
 constexpr std::size_t kCoarsePoints = 400;
+// Half-width of the uncertainty's translation grid, in inlier distances (+-4 m by default):
+// farther rivals are the margin's business.
+constexpr int kPlateauSteps = 8;
 
 class DistanceField {
  public:
@@ -191,6 +194,36 @@ double Rival(const SearchGrid& g, double distance) {
   return rival;
 }
 
+// How far the fit slides: the translations within +-kPlateauSteps inlier distances of `p` (its
+// yaw) on the field's pixels, scored as the fine search; those within `share` of the best are
+// poses the maps cannot tell apart. Their second moment about the best gives the weak axis and
+// the sigmas (with the pixel's quantisation). (A normal matrix of the field's gradient would be
+// cheaper, but the gradient is ill-defined on a rasterised boundary, where the registered cells
+// lie: on a diagonal corridor its weak axis pointed anywhere; so would a few 1-D profiles, which
+// leave the corridor unless they follow it exactly.)
+void Plateau(const DistanceField& f, const Points2& pts, const Pose& p, double inlier, double share,
+             Registration* out) {
+  const int n = static_cast<int>(std::lround(kPlateauSteps * inlier / f.res()));
+  const SearchGrid g = Search(f, pts, p, n, f.res(), 0, 0.0, inlier);
+  const double floor = (1.0 - share) * g.score[g.Best()];
+  const Pose best = g.At(g.Best());
+  Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
+  int count = 0;
+  for (std::size_t c = 0; c < g.score.size(); ++c) {
+    if (g.score[c] < floor) continue;
+    const Pose q = g.At(c);
+    const Eigen::Vector2d d(q.x - best.x, q.y - best.y);
+    m += d * d.transpose();
+    ++count;
+  }
+  m /= std::max(1, count);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(m);  // ascending eigenvalues
+  const double quantum = g.step * g.step / 12.0;
+  out->along_yaw = std::atan2(es.eigenvectors()(1, 1), es.eigenvectors()(0, 1));
+  out->sigma_along_m = std::sqrt(std::max(0.0, es.eigenvalues()(1)) + quantum);
+  out->sigma_across_m = std::sqrt(std::max(0.0, es.eigenvalues()(0)) + quantum);
+}
+
 }  // namespace
 
 Registration Register(const Points2& current, const Points2& stored, double yaw0,
@@ -213,6 +246,7 @@ Registration Register(const Points2& current, const Points2& stored, double yaw0
   const SearchGrid fine = Search(field, coarse, wide.At(wide.Best()), 4, o.search_step_m / 4.0, 2,
                                  o.search_yaw_step_rad / 2.0, inlier);
   const Pose p = Refine(field, current, fine.At(fine.Best()), inlier);
+  Plateau(field, coarse, p, inlier, o.plateau_share, &out);
   out.x = p.x;
   out.y = p.y;
   out.yaw = WrapAngle(p.yaw);
@@ -227,7 +261,8 @@ Registration Register(const Points2& current, const Points2& stored, double yaw0
   }
   out.fitness = static_cast<double>(inliers) / static_cast<double>(current.size());
   out.rms_m = inliers ? std::sqrt(sq / static_cast<double>(inliers)) : 0.0;
-  out.ok = out.fitness >= o.min_fitness && out.margin >= o.min_margin;
+  out.ok = out.fitness >= o.min_fitness && out.margin >= o.min_margin &&
+           (o.max_sigma_along_m <= 0.0 || out.sigma_along_m <= o.max_sigma_along_m);
   return out;
 }
 

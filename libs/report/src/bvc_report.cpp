@@ -21,6 +21,7 @@ constexpr double kDegPerRad = 180.0 / M_PI;
 struct Scored {
   double fitness = 0.0, margin = 0.0;
   bool accepted = false, correct = false, correct_loose = false;
+  bool consistent = false;  ///< correct within its own sigmas (BvcScore::consistent)
   double error_m = 0.0, error_deg = 0.0, gt_distance_m = 0.0;
   double gt_yaw_deg = 0.0;  ///< |relative yaw| of the two frames
   std::uint64_t candidate = 0;
@@ -65,6 +66,12 @@ std::vector<Query> Queries(const std::vector<bvc::BvcRow>& rows, const std::vect
     s.gt_yaw_deg = std::abs(truth.yaw) * kDegPerRad;
     s.correct = s.error_m <= o.correct_m && s.error_deg <= o.correct_deg;
     s.correct_loose = s.error_m <= o.loose_m && s.error_deg <= o.loose_deg;
+    const double ex = r.attempt.pose.x - truth.x, ey = r.attempt.pose.y - truth.y;
+    const double ca = std::cos(r.attempt.along_yaw), sa = std::sin(r.attempt.along_yaw);
+    s.consistent =
+        s.error_deg <= o.correct_deg &&
+        std::abs(ca * ex + sa * ey) <= std::max(o.correct_m, 2.0 * r.attempt.sigma_along_m) &&
+        std::abs(-sa * ex + ca * ey) <= std::max(o.correct_m, 2.0 * r.attempt.sigma_across_m);
     queries.back().attempts.push_back(s);
   }
   *opposite = 0;
@@ -225,6 +232,9 @@ BvcScore ScoreBvc(const std::vector<bvc::BvcRow>& rows, const std::vector<Pose2>
     err_m.push_back(a->error_m);
     err_deg.push_back(a->error_deg);
     s.opposite_correct += a->correct && a->gt_yaw_deg > 90.0;
+    s.opposite_accepted += a->gt_yaw_deg > 90.0;
+    s.consistent += a->consistent;
+    s.opposite_consistent += a->consistent && a->gt_yaw_deg > 90.0;
     if (!a->correct) {
       s.wrong.push_back({q.frame, a->candidate, a->error_m, a->error_deg, a->gt_distance_m});
     }
@@ -263,6 +273,9 @@ eval::Json BvcJson(const BvcScore& s, const BvcReportOptions& o) {
   j["precision"] = p.precision;
   j["recall"] = p.recall;
   j["opposite_direction_correct"] = s.opposite_correct;
+  j["opposite_direction_accepted"] = s.opposite_accepted;
+  j["consistent_within_own_sigma"] = s.consistent;
+  j["opposite_direction_consistent"] = s.opposite_consistent;
   j["precision_loose"] = Ratio(s.correct_loose, p.accepted, 1.0);
   j["loose_within_m"] = o.loose_m;
   j["loose_within_deg"] = o.loose_deg;

@@ -52,6 +52,8 @@ TEST(BvcReport, PrecisionAndRecallFollowTheThresholdAndTheGroundTruth) {
   EXPECT_DOUBLE_EQ(s.operating.precision, 1.0);
   EXPECT_DOUBLE_EQ(s.operating.recall, 0.5);
   EXPECT_EQ(s.opposite_correct, 2);
+  EXPECT_EQ(s.opposite_accepted, 2);
+  EXPECT_EQ(s.consistent, 2);
   EXPECT_DOUBLE_EQ(s.operating.min_fitness, 0.6);
   ASSERT_EQ(s.curve.size(), 101u);
   const BvcPrPoint& t45 = s.curve[45];  // 310 joins, correct; 320 keeps its margin-passing one
@@ -89,6 +91,28 @@ TEST(BvcReport, PrecisionAndRecallFollowTheThresholdAndTheGroundTruth) {
   EXPECT_EQ(w.wrong[0].frame, 320u);
   EXPECT_NEAR(w.wrong[0].error_m, 1.0, 1e-9);
   EXPECT_DOUBLE_EQ(w.operating.precision, 0.5);
+}
+
+// A street's match: 2 m off along the street (x), exact across it and in yaw. Strictly wrong;
+// within its own uncertainty only when its sigma along the street's axis says 2 m is possible.
+TEST(BvcReport, AMatchOffAlongTheStreetIsConsistentOnlyWhenItsSigmaSaysSo) {
+  const std::vector<Pose2> gt = OutAndBack();
+  const auto row = [&](double along_yaw, double sigma_along) {
+    Pose2 p = expmap::Between(gt[100], gt[300]);
+    p.x += 2.0;
+    bvc::BvcRow r = Row(300, 100, p, 0.9, 0.3, true);
+    r.attempt.along_yaw = along_yaw;
+    r.attempt.sigma_along_m = sigma_along;
+    r.attempt.sigma_across_m = 0.2;
+    return r;
+  };
+  const BvcReportOptions o;
+  const auto score = [&](const bvc::BvcRow& r) { return ScoreBvc({r}, gt, o); };
+  EXPECT_EQ(score(row(0.0, 1.2)).consistent, 1);         // 2 m <= 2 x 1.2 along the axis
+  EXPECT_EQ(score(row(0.0, 1.2)).operating.correct, 0);  // but not within 0.5 m
+  EXPECT_EQ(score(row(0.0, 1.2)).opposite_consistent, 1);
+  EXPECT_EQ(score(row(0.0, 0.5)).consistent, 0);       // its sigma does not cover 2 m
+  EXPECT_EQ(score(row(M_PI / 2, 1.2)).consistent, 0);  // the weak axis is across: 2 m along
 }
 
 }  // namespace

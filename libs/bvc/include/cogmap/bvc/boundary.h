@@ -54,7 +54,12 @@ struct MatchOptions {
   double store_every_m = 3.0;       ///< a code is stored every this much travel
   double exclude_recent_m = 80.0;   ///< codes stored within this much travel are not candidates
   double max_vo_distance_m = 25.0;  ///< candidates lie this near by VO (0: any stored place)
-  int candidates = 3;               ///< nearest rotation-invariant keys that are registered
+  int candidates = 3;               ///< stored places registered per query
+  /// Candidates: the stored places nearest by VO (true), or nearest by the rotation-invariant
+  /// key among those within max_vo_distance_m (false). The key does not find the other side of
+  /// the street: it picked places 13-25 m from the query on every opposite pass, out of reach of
+  /// the +-search_xy_m registration.
+  bool rank_by_vo = true;
   /// Codes are allocentric: two of one place differ by the heading's error only. A street looks
   /// much the same turned by 180 degrees, so the shift search stays within this.
   double max_heading_error_rad = 0.35;
@@ -68,6 +73,16 @@ struct MatchOptions {
   double min_fitness = 0.55;  ///< inlier share of the current map, to accept a match
   double min_margin = 0.1;    ///< the fitness must beat any pose farther than
   double ambiguity_m = 2.0;   ///< this from the best by this margin (no corridor aliasing)
+  /// Uncertainty of the translation: of the translations within +-8 inlier distances of the
+  /// registered pose (its yaw, on the distance field's pixels, scored as the fine search), those
+  /// within plateau_share of the best are poses the maps cannot tell apart; their spread about
+  /// the best along its principal axis is sigma_along (a street: along it), across it
+  /// sigma_across.
+  double plateau_share = 0.05;
+  double max_sigma_along_m = 0.0;  ///< refuse a match whose sigma_along exceeds this (0: off)
+  /// Refuse a match whose registered relative yaw exceeds this (pi/2: opposite-direction passes
+  /// are registered and listed, not published; none was correct on any route measured).
+  double max_relative_yaw_rad = M_PI / 2;
 };
 
 struct BvcOptions {
@@ -118,6 +133,11 @@ struct Registration {
   double fitness = 0.0;                ///< inlier share of the current points
   double rms_m = 0.0;                  ///< of the inliers' distances
   double margin = 0.0;                 ///< fitness minus the best farther than ambiguity_m
+  /// The least-determined translation axis (stored map's axes, rad; a street's direction) and
+  /// the RMS offset of the poses that fit as well along and across it, m (a field pixel /
+  /// sqrt(12) when none does; the axis is then arbitrary).
+  double along_yaw = 0.0;
+  double sigma_along_m = 0.0, sigma_across_m = 0.0;
 };
 Registration Register(const Points2& current, const Points2& stored, double yaw0,
                       const MatchOptions& o, double radius_m);

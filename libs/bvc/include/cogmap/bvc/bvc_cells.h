@@ -22,6 +22,9 @@ struct BvcAttempt {
   Pose2 pose;                   ///< this frame in the candidate's planar frame, as registered
   double fitness = 0.0, margin = 0.0, rms_m = 0.0;
   double key_distance = 0.0, similarity = 0.0;
+  /// The registration's uncertainty (Registration::along_yaw, sigma_*), the axis in the
+  /// candidate's planar frame, in (-pi/2, pi/2].
+  double along_yaw = 0.0, sigma_along_m = 0.0, sigma_across_m = 0.0;
   bool accepted = false;  ///< the published match
 };
 
@@ -40,8 +43,12 @@ struct BvcActivation {
   double fitness = 0.0;  ///< inlier share of the registration
   double rms_m = 0.0;
   double margin = 0.0;
-  double key_distance = 0.0;   ///< of the matched candidate
-  double similarity = 0.0;     ///< best-shift cosine of the codes
+  double key_distance = 0.0;  ///< of the matched candidate
+  double similarity = 0.0;    ///< best-shift cosine of the codes
+  /// Of the match: the least-determined axis of its translation (in match_frame_seq's planar
+  /// frame, rad, in (-pi/2, pi/2]; along a street, the street's direction) and the spread of
+  /// the registration poses that fit about as well along and across it (m, 1-sigma-like).
+  double along_yaw = 0.0, sigma_along_m = 0.0, sigma_across_m = 0.0;
   std::uint32_t n_points = 0;  ///< cells of the current local map
   int n_directions = 0, n_distances = 0;
   std::vector<float> code;  ///< the population ([dir][dist]); empty unless stored

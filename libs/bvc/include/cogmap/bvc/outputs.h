@@ -14,6 +14,10 @@ namespace cogmap::bvc {
 // ---- bvc.csv: one row per registration of a stored frame; a stored frame without a candidate
 // has one row with candidate -1 (a query the retrieval had nothing for) ----
 inline constexpr const char* kBvcHeader =
+    "frame,candidate,key_distance,similarity,fitness,margin,rms_m,x,y,yaw,accepted,along_yaw,"
+    "sigma_along_m,sigma_across_m";
+/// The header of files written before the registration's uncertainty (still read; 0 there).
+inline constexpr const char* kBvcHeaderV1 =
     "frame,candidate,key_distance,similarity,fitness,margin,rms_m,x,y,yaw,accepted";
 struct BvcRow {
   std::uint64_t frame = 0;

@@ -54,6 +54,12 @@ struct BvcScore {
   BvcPrPoint operating;       ///< the run's accepts (min_fitness/margin: the lowest accepted)
   int correct_loose = 0;      ///< of the run's accepts, within loose_m and loose_deg
   int opposite_correct = 0;   ///< correct accepts with a relative yaw over 90 deg
+  int opposite_accepted = 0;  ///< accepts with a relative yaw over 90 deg
+  /// Accepts correct within their own uncertainty: yaw within correct_deg, and the translation
+  /// error within max(correct_m, 2 sigma) along the registration's weak axis and across it
+  /// (a street's match measures across it and its yaw; along it, only as well as it says).
+  int consistent = 0;
+  int opposite_consistent = 0;
   struct Wrong {
     std::uint64_t frame = 0, candidate = 0;
     double error_m = 0.0, error_deg = 0.0, gt_distance_m = 0.0;
