@@ -1,6 +1,8 @@
 # Multi-process, DDS and deployment tests (unit tests live next to their code).
 cogmap_executable(NAME frame_sink SOURCES frame_sink.cpp DEPS cogmap_services_common CLI11::CLI11)
 set_target_properties(frame_sink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+cogmap_executable(NAME inject_sample SOURCES inject_sample.cpp DEPS cogmap_services_common CLI11::CLI11)
+set_target_properties(inject_sample PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 cogmap_test(NAME transport_multiprocess_test SOURCES transport_test.cpp
   DEPS cogmap_services_common LABELS multiprocess TIMEOUT 400)
 
@@ -34,6 +36,7 @@ if(TARGET cogmap AND TARGET cogmap-vo AND TARGET cogmap-localview AND TARGET cog
   cogmap_deploy_test(deploy_netns_pipeline_test deploy_netns_pipeline.sh 300 "deploy;multiprocess;netns")
   cogmap_deploy_test(small_shm_test small_shm.sh 300 "deploy;multiprocess")
   cogmap_deploy_test(busy_domain_test busy_domain.sh 300 "deploy;multiprocess")
+  cogmap_deploy_test(bad_samples_test bad_samples.sh 600 "deploy;multiprocess")
   cogmap_deploy_test(bad_frame_test bad_frame.sh 300 "deploy;multiprocess")
   cogmap_deploy_test(recovery_test recovery.sh 480 "deploy;multiprocess")
   cogmap_deploy_test(swap_test swap.sh 300 "deploy;multiprocess")

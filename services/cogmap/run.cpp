@@ -272,7 +272,9 @@ int Run(const RunArgs& a) {
   if (!a.resume) WriteRunArgs(a);
 
   // Before the monitor's participant and every process (they inherit it): this run's partition.
-  const std::string run_id = NewRunId();
+  // A run id given in $COGMAP_RUN is kept (an observer with the same one watches this run).
+  const char* given = std::getenv(transport::kRunEnv);
+  const std::string run_id = given && *given ? given : NewRunId();
   setenv(transport::kRunEnv, run_id.c_str(), 1);
   const auto t0 = std::chrono::steady_clock::now();
   RunMonitor monitor(a.domain, total);

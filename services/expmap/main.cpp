@@ -167,6 +167,7 @@ int main(int argc, char** argv) {
   int map_every = 10;
   int snapshot_every = 500;
   std::size_t grid_modules = 0;
+  std::size_t grid_units = 0;
   std::optional<MapService> service;
   expmap::FrameResult last;
   std::int64_t last_t = 0;
@@ -183,6 +184,7 @@ int main(int argc, char** argv) {
   };
   r.build = [&](services::ServiceArgs& args, expmap::ExpMapOptions& o) {
     grid_modules = services::GridModuleCount(args.config);
+    grid_units = services::GridSheetUnits(args.config);
     if (args.check_config) {
       const expmap::ExperienceMap validate(o);
       return;
@@ -197,6 +199,11 @@ int main(int argc, char** argv) {
     services::AddSlot<msg::HdState>(host.region, &Inputs::hd);
     services::AddSlot<msg::BvcActivation>(host.region, &Inputs::bvc);
     host.region.Input<msg::GridState>([&](const msg::GridState& m, Inputs* in) {
+      if (m.sheet().size() != grid_units) {
+        return services::FillResult::Malformed(
+            "GridState: sheet of " + std::to_string(m.sheet().size()) +
+            " units, grid.n_theta^2 is " + std::to_string(grid_units));
+      }
       return services::FillModule(m, grid_modules, &in->grid);
     });
     auto done = host.node.CreateWriter<msg::FrameDone>();

@@ -50,8 +50,9 @@ struct RegionHealth {
 
 class Player {
  public:
-  Player(const PlayerArgs& args, transport::Node* node)
+  Player(const PlayerArgs& args, transport::Node* node, transport::HealthReporter* health)
       : args_(args),
+        health_reporter_(health),
         dataset_(args.dataset),
         frames_(node->CreateWriter<msg::StereoFrame>()),
         control_(node->CreateWriter<msg::Control>()),
@@ -62,6 +63,7 @@ class Player {
     std::uint64_t first = static_cast<std::uint64_t>(args_.start);
     std::uint64_t last = dataset_.size();
     if (args_.frames >= 0) last = std::min<std::uint64_t>(last, first + args_.frames);
+    end_ = last;
     // The run's last frame stays where --start and --frames put it.
     if (args_.resume_after >= 0) first = std::max<std::uint64_t>(first, args_.resume_after + 1);
     if (first >= last && args_.resume_after < 0) {
@@ -144,7 +146,14 @@ class Player {
     while (std::chrono::steady_clock::now() < deadline) {
       DrainHealth();
       if (transport::ShutdownRequested()) return false;
-      if (done_->Take(&done, 20ms) && done.header().frame_seq() >= k) return true;
+      if (!done_->Take(&done, 20ms)) continue;
+      if (done.header().frame_seq() >= end_) {  // not of this run's frames: dropped, counted
+        health_reporter_->AddBad();
+        spdlog::warn("dropped FrameDone for frame {} from {}: the run ends before frame {}",
+                     done.header().frame_seq(), done.header().source(), end_);
+        continue;
+      }
+      if (done.header().frame_seq() >= k) return true;
     }
     return false;
   }
@@ -216,10 +225,12 @@ class Player {
   }
 
   PlayerArgs args_;
+  transport::HealthReporter* health_reporter_;
   io::KittiDataset dataset_;
   Writer<msg::StereoFrame> frames_;
   Writer<msg::Control> control_;
   Reader<msg::FrameDone>* done_;
+  std::uint64_t end_ = 0;  ///< one past the run's last frame
   Reader<msg::Health>* health_;
   std::map<std::string, RegionHealth> health_by_source_;
 };
@@ -256,7 +267,7 @@ int main(int argc, char** argv) {
   try {
     transport::Node node(args.common.domain, args.common.name);
     transport::HealthReporter health(&node, args.common.name);
-    Player player(args, &node);
+    Player player(args, &node, &health);
     if (args.common.check_config) return 0;
     health.SetState(msg::RUNNING);
     const int rc = player.Run();

@@ -19,8 +19,9 @@ Eigen::Isometry3d PoseFromArray(const std::array<double, 12>& a) {
   return T;
 }
 
-bool AllFinite(const std::vector<float>& v) {
-  for (float x : v)
+template <typename Container>
+bool AllFinite(const Container& v) {
+  for (auto x : v)
     if (!std::isfinite(x)) return false;
   return true;
 }
@@ -33,6 +34,13 @@ void CopyImage(const cv::Mat& img, std::vector<uint8_t>* out) {
     for (int r = 0; r < img.rows; ++r)
       std::memcpy(out->data() + r * img.cols, img.ptr(r), img.cols);
   }
+}
+
+template <typename Container>
+bool AnyNan(const Container& v) {
+  for (auto x : v)
+    if (std::isnan(x)) return true;
+  return false;
 }
 
 }  // namespace
@@ -133,6 +141,9 @@ std::string FromMsg(const msg::Odometry& m, Odometry* o) {
     return "Odometry: non-finite or negative values";
   }
   if (m.status() > static_cast<uint8_t>(OdometryStatus::kBadInput)) return "Odometry: bad status";
+  if (!AllFinite(m.T_prev_cur()) || !std::isfinite(m.quality())) {
+    return "Odometry: non-finite T_prev_cur or quality";
+  }
   o->frame_seq = m.header().frame_seq();
   o->t_ns = m.header().stamp_ns();
   o->dt = m.dt();
@@ -162,6 +173,11 @@ msg::ViewActivation ToMsg(const ViewActivation& v, const std::string& source) {
 }
 
 std::string FromMsg(const msg::ViewActivation& m, ViewActivation* v) {
+  // NaN only: a score of +inf ("no competitor") is a value the local view cells may send.
+  if (std::isnan(m.score()) || std::isnan(m.second_score()) || AnyNan(m.T_view_cur()) ||
+      AnyNan(m.covariance())) {
+    return "ViewActivation: NaN score, pose or covariance";
+  }
   v->frame_seq = m.header().frame_seq();
   v->t_ns = m.header().stamp_ns();
   v->view_id = m.view_id();
@@ -242,7 +258,9 @@ std::string FromMsg(const msg::HdState& m, HdState* s) {
   if (m.activity().size() != static_cast<std::size_t>(m.n_theta()) * m.n_nu()) {
     return "HdState: activity size does not match its shape";
   }
-  if (!std::isfinite(m.heading()) || !AllFinite(m.activity())) return "HdState: non-finite values";
+  if (!std::isfinite(m.heading()) || !std::isfinite(m.omega()) || !AllFinite(m.activity())) {
+    return "HdState: non-finite values";
+  }
   s->frame_seq = m.header().frame_seq();
   s->t_ns = m.header().stamp_ns();
   s->heading = m.heading();
@@ -303,6 +321,7 @@ msg::PlaceCode ToMsg(const PlaceCode& c, const std::string& impl, const std::str
 
 std::string FromMsg(const msg::PlaceCode& m, PlaceCode* c) {
   if (m.ids().size() != m.rates().size()) return "PlaceCode: ids and rates differ in length";
+  if (!AllFinite(m.rates())) return "PlaceCode: non-finite rates";
   for (std::size_t i = 0; i < m.ids().size(); ++i) {
     if (m.ids()[i] >= m.n_cells() || (i && m.ids()[i] <= m.ids()[i - 1])) {
       return "PlaceCode: ids must be ascending and below n_cells";

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 namespace cogmap::services {
@@ -62,6 +64,13 @@ TEST(Convert, OdometryRoundTrip) {
   auto bad = ToMsg(o, "vo");
   bad.v(std::nan(""));
   EXPECT_NE(FromMsg(bad, &b), "");
+  // A NaN in the motion itself used to reach every pose written after it (vo_poses.txt).
+  bad = ToMsg(o, "vo");
+  bad.T_prev_cur()[3] = std::nan("");
+  EXPECT_NE(FromMsg(bad, &b), "");
+  bad = ToMsg(o, "vo");
+  bad.quality(std::numeric_limits<double>::infinity());
+  EXPECT_NE(FromMsg(bad, &b), "");
 }
 
 TEST(Convert, NeuralStatesRoundTripAndShapeCheck) {
@@ -106,6 +115,21 @@ TEST(Convert, NeuralStatesRoundTripAndShapeCheck) {
   ViewActivation vb;
   ASSERT_EQ(FromMsg(ToMsg(v, "lv"), &vb), "");
   EXPECT_EQ(vb.view_id, 42u);
+  auto vm = ToMsg(v, "lv");
+  vm.second_score(std::numeric_limits<double>::infinity());  // "no competitor": kept
+  EXPECT_EQ(FromMsg(vm, &vb), "");
+  vm.score(std::nan(""));
+  EXPECT_NE(FromMsg(vm, &vb), "");
+  vm = ToMsg(v, "lv");
+  vm.covariance()[7] = std::nan("");
+  EXPECT_NE(FromMsg(vm, &vb), "");
+
+  hm = ToMsg(h, "hd");
+  hm.omega(std::nan(""));
+  EXPECT_NE(FromMsg(hm, &hb), "");
+  cm = ToMsg(c, "learned", "dg");
+  cm.rates()[2] = std::nan("");
+  EXPECT_NE(FromMsg(cm, &cb), "");
 }
 
 TEST(Convert, BvcActivationRoundTripAndShapeCheck) {

@@ -79,6 +79,7 @@ class FrameJoiner {
   std::optional<std::uint64_t> next() const { return next_; }
   const JoinCounters& counters() const { return counters_; }
   std::size_t pending() const { return pending_.size(); }
+  std::size_t capacity() const { return capacity_; }
 
  private:
   std::size_t capacity_;

@@ -39,15 +39,17 @@ class Region {
       bool any = false;
       while (reader->Take(&m, std::chrono::milliseconds(0))) {
         any = true;
+        if (const std::string why = OutOfWindow(m.header().frame_seq()); !why.empty()) {
+          Bad(m.header(), why);
+          continue;
+        }
         Set* slot = joiner_.Slot(m.header().frame_seq());
         if (!slot) continue;
         const FillResult r = fill(m, slot);
         if (r.kind == FillResult::Kind::kDuplicate) {
           joiner_.CountDuplicate();
         } else if (r.kind == FillResult::Kind::kMalformed) {
-          health_->AddBad();
-          spdlog::warn("dropped malformed sample from {} (frame {}): {}", m.header().source(),
-                       m.header().frame_seq(), r.why);
+          Bad(m.header(), r.why);
         }
       }
       return any;
@@ -84,6 +86,19 @@ class Region {
   }
 
  private:
+  void Bad(const msg::Header& h, const std::string& why) {
+    health_->AddBad();
+    spdlog::warn("dropped malformed sample from {} (frame {}): {}", h.source(), h.frame_seq(), why);
+  }
+  // Lockstep keeps every input within the player's window of the next frame to step (the window
+  // is below the joiner's capacity): a frame_seq far beyond it is not from this run's stream, and
+  // held in the joiner it would evict the frames the region waits for (a stall).
+  std::string OutOfWindow(std::uint64_t seq) const {
+    const auto next = joiner_.next();
+    if (args_.realtime || !next || seq < *next + joiner_.capacity()) return "";
+    return "frame_seq " + std::to_string(seq) + " is far ahead of the next frame " +
+           std::to_string(*next);
+  }
   void Wake() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
