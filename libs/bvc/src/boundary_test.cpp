@@ -27,6 +27,16 @@ Points2 LocalStreet(unsigned seed) {
   return local;
 }
 
+// Two straight walls 16 m apart along x, 60 m long: a street without anything else.
+Points2 Corridor() {
+  Points2 corridor;
+  for (double x = -30.0; x <= 30.0; x += 0.2) {
+    corridor.emplace_back(x, 8.0);
+    corridor.emplace_back(x, -8.0);
+  }
+  return corridor;
+}
+
 TEST(BvcEncoder, TurningTheWorldByWholeBinsShiftsTheCodeAndKeepsTheKey) {
   const BvcEncoder enc{CodeOptions{}};
   const Points2 local = LocalStreet(1);
@@ -86,11 +96,7 @@ TEST(Register, RecoversAKnownTransformOfAStreet) {
 }
 
 TEST(Register, RefusesACorridorThatFitsAnywhereAlongIt) {
-  Points2 corridor;
-  for (double x = -30.0; x <= 30.0; x += 0.2) {
-    corridor.emplace_back(x, 8.0);
-    corridor.emplace_back(x, -8.0);
-  }
+  const Points2 corridor = Corridor();
   const Registration r =
       Register(Rotate(corridor, 0.0, 2.0, 0.0), corridor, 0.0, MatchOptions{}, 30.0);
   EXPECT_GT(r.fitness, 0.6);  // it fits well ...
@@ -102,11 +108,7 @@ TEST(Register, RefusesACorridorThatFitsAnywhereAlongIt) {
 }
 
 TEST(Register, ReportsTheCorridorsAxisWhateverItsDirectionAndRefusesItWithoutAMargin) {
-  Points2 corridor;
-  for (double x = -30.0; x <= 30.0; x += 0.2) {
-    corridor.emplace_back(x, 8.0);
-    corridor.emplace_back(x, -8.0);
-  }
+  const Points2 corridor = Corridor();
   const Points2 turned = Rotate(corridor, 0.6);  // a street 34 degrees off the x axis
   MatchOptions o;
   o.min_margin = 0.0;

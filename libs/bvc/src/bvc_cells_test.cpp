@@ -34,24 +34,36 @@ Drive OutAndBack() {
 
 Eigen::Isometry3d CameraPose(const Pose2& p) { return CameraFromPlanar(p); }
 
-TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
-  const Points2 street = testing::SyntheticStreet(300.0, 3);
-  BvcOptions o;
-  o.match.max_relative_yaw_rad = M_PI;  // opposite-direction matches published
+// Drives OutAndBack along SyntheticStreet(300 m, seed) and calls on_return(k, activation, drive)
+// for each stored frame of the return pass along the street's middle (x 40-260); returns their
+// number.
+template <typename F>
+int DriveBack(const BvcOptions& o, unsigned seed, F on_return) {
+  const Points2 street = testing::SyntheticStreet(300.0, seed);
   BvcCells cells(o);
   const Drive d = OutAndBack();
-  int matched = 0, returns = 0;
+  int returns = 0;
   for (std::size_t k = 0; k < d.truth.size(); ++k) {
     const auto a =
         cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
     if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
     ++returns;
+    on_return(k, a, d);
+  }
+  return returns;
+}
+
+TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
+  BvcOptions o;
+  o.match.max_relative_yaw_rad = M_PI;  // opposite-direction matches published
+  int matched = 0;
+  const int returns = DriveBack(o, 3, [&](std::size_t k, const BvcActivation& a, const Drive& d) {
     // Every registration is listed; the match is the one accepted, with the published pose.
     ASSERT_EQ(static_cast<int>(a.attempts.size()), a.tried) << k;
     const auto accepted = std::count_if(a.attempts.begin(), a.attempts.end(),
                                         [](const BvcAttempt& t) { return t.accepted; });
     ASSERT_EQ(accepted, a.matched ? 1 : 0) << k;
-    if (!a.matched) continue;
+    if (!a.matched) return;
     ++matched;
     const auto& t = *std::find_if(a.attempts.begin(), a.attempts.end(),
                                   [](const BvcAttempt& t) { return t.accepted; });
@@ -70,27 +82,20 @@ TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
     EXPECT_NEAR(a.pose.x, truth.x, 0.25) << k;
     EXPECT_NEAR(a.pose.y, truth.y, 0.25) << k;
     EXPECT_NEAR(WrapAngle(a.pose.yaw - truth.yaw), 0.0, 0.01) << k;
-  }
+  });
   EXPECT_GT(returns, 50);
   EXPECT_GT(matched, returns * 8 / 10);
 }
 
 // By default an opposite-direction registration is listed (bvc.csv) but not published.
 TEST(BvcCells, OppositeDirectionMatchesAreRegisteredButNotPublishedByDefault) {
-  const Points2 street = testing::SyntheticStreet(300.0, 3);
-  BvcCells cells{BvcOptions{}};
-  const Drive d = OutAndBack();
-  int returns = 0, passing = 0, matched = 0;
-  for (std::size_t k = 0; k < d.truth.size(); ++k) {
-    const auto a =
-        cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
-    if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
-    ++returns;
+  int passing = 0, matched = 0;
+  const int returns = DriveBack(BvcOptions{}, 3, [&](std::size_t, const BvcActivation& a, auto&) {
     matched += a.matched;
     passing += std::any_of(a.attempts.begin(), a.attempts.end(), [](const BvcAttempt& t) {
       return t.fitness >= MatchOptions{}.min_fitness && std::fabs(t.pose.yaw) > 3.0;
     });
-  }
+  });
   EXPECT_GT(passing, returns / 2);
   EXPECT_EQ(matched, 0);
 }
@@ -98,21 +103,14 @@ TEST(BvcCells, OppositeDirectionMatchesAreRegisteredButNotPublishedByDefault) {
 // The share of return-pass queries that register an outbound place within reach (at most
 // 1.5 m along the street from the query by the truth; the passes are 7 m apart).
 double ReachableShare(bool rank_by_vo) {
-  const Points2 street = testing::SyntheticStreet(300.0, 3);
   BvcOptions o;
   o.match.rank_by_vo = rank_by_vo;
-  BvcCells cells(o);
-  const Drive d = OutAndBack();
-  int returns = 0, reachable = 0;
-  for (std::size_t k = 0; k < d.truth.size(); ++k) {
-    const auto a =
-        cells.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
-    if (!a.stored || k < 332 || d.truth[k].x < 40.0 || d.truth[k].x > 260.0) continue;
-    ++returns;
+  int reachable = 0;
+  const int returns = DriveBack(o, 3, [&](std::size_t k, const BvcActivation& a, const Drive& d) {
     reachable += std::any_of(a.attempts.begin(), a.attempts.end(), [&](const BvcAttempt& t) {
       return t.frame_seq < 301 && std::fabs(d.truth[t.frame_seq].x - d.truth[k].x) <= 1.5;
     });
-  }
+  });
   return returns ? static_cast<double>(reachable) / returns : 0.0;
 }
 
