@@ -58,3 +58,9 @@ cogmap_executable(NAME bench_transport SOURCES bench_transport.cpp DEPS cogmap_s
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cyclone/CMakeLists.txt)
   add_subdirectory(cyclone)
 endif()
+
+# libFuzzer targets (tests/fuzz/CMakeLists.txt says how): only when asked, with clang.
+option(COGMAP_FUZZ "build the libFuzzer targets of the dataset and config parsers (clang)" OFF)
+if(COGMAP_FUZZ)
+  add_subdirectory(fuzz)
+endif()
