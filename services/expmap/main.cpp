@@ -77,6 +77,9 @@ BoundaryMatch ToBoundaryMatch(const bvc::BvcActivation& a) {
   b.y = a.pose.y;
   b.yaw = a.pose.yaw;
   b.dz = a.dz;
+  b.along_yaw = a.along_yaw;
+  b.sigma_along_m = a.sigma_along_m;
+  b.sigma_across_m = a.sigma_across_m;
   return b;
 }
 

@@ -214,6 +214,9 @@ msg::BvcActivation ToMsg(const bvc::BvcActivation& a, const std::string& source)
   m.n_directions(static_cast<std::uint32_t>(a.n_directions));
   m.n_distances(static_cast<std::uint32_t>(a.n_distances));
   m.code(a.code);
+  m.along_yaw(a.along_yaw);
+  m.sigma_along_m(a.sigma_along_m);
+  m.sigma_across_m(a.sigma_across_m);
   return m;
 }
 
@@ -221,6 +224,10 @@ std::string FromMsg(const msg::BvcActivation& m, bvc::BvcActivation* a) {
   if (!m.code().empty() &&
       m.code().size() != static_cast<std::size_t>(m.n_directions()) * m.n_distances()) {
     return "BvcActivation code size does not match n_directions x n_distances";
+  }
+  if (std::isnan(m.along_yaw()) || std::isnan(m.sigma_along_m()) ||
+      std::isnan(m.sigma_across_m())) {
+    return "BvcActivation: NaN uncertainty";
   }
   a->frame_seq = m.header().frame_seq();
   a->t_ns = m.header().stamp_ns();
@@ -239,6 +246,9 @@ std::string FromMsg(const msg::BvcActivation& m, bvc::BvcActivation* a) {
   a->n_directions = static_cast<int>(m.n_directions());
   a->n_distances = static_cast<int>(m.n_distances());
   a->code = m.code();
+  a->along_yaw = m.along_yaw();
+  a->sigma_along_m = m.sigma_along_m();
+  a->sigma_across_m = m.sigma_across_m();
   return "";
 }
 

@@ -142,8 +142,14 @@ TEST(Convert, BvcActivationRoundTripAndShapeCheck) {
   a.n_directions = 2;
   a.n_distances = 3;
   a.code = {1, 2, 3, 4, 5, 6};
+  a.along_yaw = 0.25;
+  a.sigma_along_m = 1.5;
+  a.sigma_across_m = 0.125;
   bvc::BvcActivation b;
   ASSERT_EQ(FromMsg(ToMsg(a, "bvc"), &b), "");
+  EXPECT_EQ(b.along_yaw, 0.25);
+  EXPECT_EQ(b.sigma_along_m, 1.5);
+  EXPECT_EQ(b.sigma_across_m, 0.125);
   EXPECT_EQ(b.frame_seq, 7u);
   EXPECT_TRUE(b.matched);
   EXPECT_EQ(b.match_frame_seq, 3u);
@@ -151,6 +157,9 @@ TEST(Convert, BvcActivationRoundTripAndShapeCheck) {
   EXPECT_EQ(b.pose.yaw, 3.0);
   EXPECT_EQ(b.code, a.code);
   a.code.pop_back();
+  EXPECT_NE(FromMsg(ToMsg(a, "bvc"), &b), "");
+  a.code.push_back(6);
+  a.sigma_along_m = std::nan("");
   EXPECT_NE(FromMsg(ToMsg(a, "bvc"), &b), "");
 }
 

@@ -63,13 +63,21 @@ struct PlanarViewMeasurement {
 
 // A place recognised by its boundaries (the BVC region, cogmap-bvc): where this frame stands
 // in the level planar frame of an earlier frame of the same session, from a registration of
-// the two boundary maps (no covariance: the map gives such links fixed standard deviations).
+// the two boundary maps.
 struct BoundaryMatch {
   std::uint64_t frame_seq = 0;
   bool matched = false;
   std::uint64_t match_frame_seq = 0;   ///< the earlier frame whose boundary code matched
   double x = 0.0, y = 0.0, yaw = 0.0;  ///< this frame in match_frame_seq's planar frame
   double dz = 0.0;                     ///< height gain from that frame (VO), m (up)
+  /// The translation's uncertainty as the registration measured it: its least-determined
+  /// axis, as an angle in match_frame_seq's planar frame (rad, in (-pi/2, pi/2]; on a street,
+  /// the street's direction), and the spread of the poses that fit about as well along that
+  /// axis and across it (m; a floor of ~0.06 m, the field pixel / sqrt(12), when none does).
+  /// Not a calibrated covariance: same-direction matches on synthetic 00 / city / synthetic 06
+  /// were all within max(0.5 m, 2 sigma) on both axes (cogmap-report consistent_within_own_sigma).
+  double along_yaw = 0.0;
+  double sigma_along_m = 0.0, sigma_across_m = 0.0;
 };
 
 struct HdState {
