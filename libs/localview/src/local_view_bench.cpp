@@ -30,6 +30,7 @@
 #include <memory>
 
 #include "local_view_cells_internal.h"
+#include "template_index.h"
 #include "test_images.h"
 
 namespace cogmap::localview {
@@ -120,6 +121,95 @@ BENCHMARK(BM_ScalingExhaustive)
     ->Iterations(3)
     ->Unit(benchmark::kMillisecond);
 
+// Coarse index (template_index.h) in front of the exact search, at the scaling sizes. The time
+// is that of BM_ScalingStep's novel frame: its template, the index's candidates, the exact
+// search of LocalViewCells::FindBest (pass 1 pruned at score_cap, then the vertical cascade) on
+// the candidates only. Counters: candidates per frame; recall: over 100 revisits (stored cells'
+// scenes moved up to +-6 template columns, sensor noise), the share whose best candidate is the
+// best template of the same search over every cell; score_recall: the share within 2 % of its
+// score. BM_IndexedStep: the random-texture cells of BM_ScalingStep; BM_IndexedStepReal: the
+// real-derived cells of BM_StepRealKitti (51 frames, each stored many times shifted and noisy:
+// near-duplicates, the hard case for an index).
+struct Best {
+  long id = -1;
+  double score = 2.0;
+};
+
+Best BestOf(const ViewTemplate& q, const std::vector<ViewTemplate>& stored,
+            const std::vector<std::uint32_t>& ids, const LocalViewOptions& o) {
+  std::vector<ShiftMatch> m(ids.size());
+  Best best;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    m[i] = MatchShifted(q, stored[ids[i]], o.max_shift, o.shift_step,
+                        std::max(o.score_cap, best.score));
+    if (m[i].exact && m[i].score < best.score) best = {static_cast<long>(ids[i]), m[i].score};
+  }
+  std::vector<std::size_t> order(ids.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const std::size_t k = std::min(order.size(), static_cast<std::size_t>(o.vshift_candidates));
+  std::partial_sort(order.begin(), order.begin() + k, order.end(),
+                    [&](std::size_t x, std::size_t y) { return m[x].score < m[y].score; });
+  for (std::size_t n = 0; n < k; ++n) {
+    const std::size_t i = order[n];
+    const ShiftMatch v =
+        MatchShifted(q, stored[ids[i]], o.max_shift, o.shift_step, 2.0, o.max_vshift);
+    if (v.score < best.score || (v.score == best.score && static_cast<long>(ids[i]) < best.id))
+      best = {static_cast<long>(ids[i]), v.score};
+  }
+  return best;
+}
+
+void RunIndexed(benchmark::State& state, const std::vector<ViewTemplate>& stored,
+                const std::vector<cv::Mat>& scenes, double max_shift_px) {
+  const LocalViewOptions o = BenchOptions();
+  TemplateIndexOptions io;
+  io.max_shift = o.max_shift;
+  if (const char* k = std::getenv("COGMAP_INDEX_NEIGHBOURS")) io.neighbours = std::atoi(k);
+  if (const char* e = std::getenv("COGMAP_INDEX_EF")) io.ef_search = std::atoi(e);
+  TemplateIndex index(o.template_width, o.template_height, io);
+  const int n = static_cast<int>(state.range(0));
+  for (int i = 0; i < n; ++i) index.Add(stored[i]);
+  std::vector<std::uint32_t> all(n);
+  for (int i = 0; i < n; ++i) all[i] = static_cast<std::uint32_t>(i);
+  cv::RNG rng(11);
+  int hits = 0, score_hits = 0;
+  const int queries = 100;
+  for (int q = 0; q < queries; ++q) {
+    const int j = static_cast<int>((q * 104729LL) % static_cast<long long>(scenes.size()));
+    const int dx = rng.uniform(-static_cast<int>(max_shift_px), static_cast<int>(max_shift_px) + 1);
+    const ViewTemplate t = MakeTemplate(Perturb(ShiftRight(scenes[j], dx), 7000 + q, 3.0), o);
+    const Best truth = BestOf(t, stored, all, o);
+    const Best got = BestOf(t, stored, index.Candidates(t), o);
+    hits += got.id == truth.id ? 1 : 0;
+    score_hits += got.score <= truth.score * 1.02 ? 1 : 0;
+  }
+  const cv::Mat query = RandomScene(123456, {1241, 376});
+  std::size_t candidates = 0;
+  for (auto _ : state) {
+    const ViewTemplate t = MakeTemplate(query, o);
+    const std::vector<std::uint32_t> ids = index.Candidates(t);
+    candidates = ids.size();
+    benchmark::DoNotOptimize(BestOf(t, stored, ids, o));
+  }
+  state.counters["templates"] = n;
+  state.counters["candidates"] = static_cast<double>(candidates);
+  state.counters["recall"] = static_cast<double>(hits) / queries;
+  state.counters["score_recall"] = static_cast<double>(score_hits) / queries;
+}
+
+void BM_IndexedStep(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::vector<cv::Mat> scenes;
+  for (int q = 0; q < 100; ++q) {
+    scenes.push_back(RandomScene(static_cast<int>((q * 7919LL) % n), {320, 96}));
+  }
+  // Revisits of cells (q * 7919) % n: the scene of cell i is RandomScene(i), 5 px per column.
+  RunIndexed(state, SyntheticTemplates(n), scenes, 30.0);
+}
+BENCHMARK(BM_IndexedStep)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Unit(benchmark::kMillisecond);
+
 // Real-derived cells, built once per size.
 const std::vector<ViewTemplate>* RealTemplates(int n, std::vector<cv::Mat>* frames) {
   static std::vector<cv::Mat> cache_frames;
@@ -177,6 +267,16 @@ void RunReal(benchmark::State& state, bool pruning) {
 void BM_StepRealKitti(benchmark::State& state) { RunReal(state, true); }
 void BM_NoPruning(benchmark::State& state) { RunReal(state, false); }
 
+void BM_IndexedStepReal(benchmark::State& state) {
+  std::vector<cv::Mat> frames;
+  const std::vector<ViewTemplate>* templates =
+      RealTemplates(static_cast<int>(state.range(0)), &frames);
+  if (!templates) return state.SkipWithError("../shared/data absent");
+  RunIndexed(state, *templates, frames, 60.0);  // 1226 px wide: 19 px per column, +-3 columns
+}
+BENCHMARK(BM_IndexedStepReal)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeTemplate)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepSynthetic)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepRealKitti)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
