@@ -258,7 +258,10 @@ localview:
     ransac_reprojection_px: 2.0
     ransac_iterations: 200
     ransac_solver: prosac    # prosac | ap3p | epnp
-    min_inliers: 30
+    min_inliers: 24    # 30 before: approaching a stored path at a small angle (synthetic 00 frames
+                        # 1573-1595, 0.6-1.5 m off it, 1.7-14 deg turned) registered with 14-29
+                        # inliers, so the closure waited for frame 1596; with 24 it closes at 1583
+                        # (link 0.02 m off), revisit frames on a first-pass vertex 696 -> 704 of 912
     min_inlier_ratio: 0.25
     max_rms_px: 1.5
     max_translation_m: 20.0

@@ -135,7 +135,10 @@ geometry:
   # inliers counted without OpenCV's per-hypothesis overhead, the standard 0.999 stop;
   # ap3p / epnp: cv::solvePnPRansac (ap3p was the default before, epnp the first one).
   ransac_solver: prosac    # prosac | ap3p | epnp
-  min_inliers: 30
+  min_inliers: 24    # 30 before: approaching a stored path at a small angle (synthetic 00 frames
+                      # 1573-1595, 0.6-1.5 m off it, 1.7-14 deg turned) registered with 14-29
+                      # inliers, so the closure waited for frame 1596; with 24 it closes at 1583
+                      # (link 0.02 m off), revisit frames on a first-pass vertex 696 -> 704 of 912
   min_inlier_ratio: 0.25
   max_rms_px: 1.5
   max_translation_m: 20.0

@@ -51,7 +51,7 @@ struct GeometryOptions {
   double ransac_reprojection_px = 2.0;  ///< RANSAC inlier threshold
   int ransac_iterations = 200;          ///< RANSAC hypotheses (at most; fewer when confident)
   RansacSolver ransac_solver = RansacSolver::kProsac;  ///< before: kAp3p, first: kEpnp
-  int min_inliers = 30;                                ///< fewer inliers: not verified
+  int min_inliers = 24;                                ///< fewer inliers: not verified
   double min_inlier_ratio = 0.25;   ///< inliers / matches below this: not verified
   double max_rms_px = 1.5;          ///< reprojection RMS of the inliers above this: refused
   double max_translation_m = 20.0;  ///< a larger measured displacement is implausible
