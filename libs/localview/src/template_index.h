@@ -24,7 +24,7 @@ namespace cogmap::localview {
 
 struct TemplateIndexOptions {
   int max_shift = 6;    ///< template columns, as LocalViewOptions::max_shift
-  int neighbours = 32;  ///< candidates per coarse shift
+  int neighbours = 64;  ///< candidates per coarse shift (bench_localview BM_IndexedStep)
   int ef_search = 64;   ///< HNSW search breadth (>= neighbours)
   int ef_construction = 100;
   int links = 16;  ///< HNSW M

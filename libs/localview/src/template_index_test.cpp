@@ -29,7 +29,7 @@ TEST(TemplateIndexTest, FindsShiftedNoisyRevisitsAmongManyPlaces) {
     const std::vector<std::uint32_t> c = index.Candidates(t);
     EXPECT_TRUE(std::is_sorted(c.begin(), c.end()));
     EXPECT_EQ(std::adjacent_find(c.begin(), c.end()), c.end());
-    EXPECT_LE(c.size(), 7u * 32u);
+    EXPECT_LE(c.size(), 7u * 64u);
     found += std::binary_search(c.begin(), c.end(), static_cast<std::uint32_t>(id)) ? 1 : 0;
   }
   EXPECT_EQ(found, 40);
