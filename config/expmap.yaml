@@ -130,12 +130,14 @@ loop_loss_scale: 3.0
 # once; otherwise bvc_confirm_matches consecutive matches must agree within bvc_confirm_m /
 # bvc_confirm_yaw_rad on the correction they apply to the map. Sessions in a stored map
 # (--load-map) ignore them (their codes name frames of the stored session).
-# Off: BVC matches are not yet reliable where they would matter. Replays (cogmap-expmap-replay)
-# with them on: city 1.049 -> 1.037 m, synthetic 06 0.587 -> 0.577 m, synthetic 00 unchanged
-# (its matches agree with the map); but on an out-and-back route (scripts/make_outback_route.py,
-# 1465 frames) three consecutive matches agreed on a correction 2 m wrong (a street is a
-# corridor: its registration slides along it) and closed a link 2.0 m off the ground truth.
-bvc_closures: false
+# On since the BVC region refuses opposite-direction registrations and ranks candidates by VO
+# (their along-street error is a bias of 1-3 m; before, three of them closed a link 2.0 m off
+# the ground truth on the out-and-back route of scripts/make_outback_route.py). Replays
+# (cogmap-expmap-replay) of the recorded runs, off -> on: synthetic 00 map ATE 0.313 -> 0.312
+# m (links 4 -> 7), city 1.036 -> 1.027 m (4 -> 7), held-out synthetic 06 0.590 -> 0.581 m
+# (3 -> 5), held-out out-and-back 20.73 m either way (no BVC link); every link within 0.13 m
+# and 0.18 deg of the ground truth.
+bvc_closures: true
 bvc_confirm_matches: 2
 bvc_confirm_m: 1.0
 bvc_confirm_yaw_rad: 0.02

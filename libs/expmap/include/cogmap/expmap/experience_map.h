@@ -89,7 +89,7 @@ struct ExpMapOptions {
   double loop_loss_scale = 3.0;             ///< loss scale in standard deviations
   // Closures from boundary vector cells (BoundaryMatch): recognised whatever the direction of
   // travel, measured by registering two boundary maps.
-  bool bvc_closures = false;          ///< accept them (off: the map ignores the BVC region)
+  bool bvc_closures = true;           ///< accept them (off: the map ignores the BVC region)
   int bvc_confirm_matches = 2;        ///< consecutive matches that must agree before a closure
   double bvc_confirm_m = 1.0;         ///< ... on where they put the frame in the map, m
   double bvc_confirm_yaw_rad = 0.02;  ///< ... and on its heading
