@@ -313,7 +313,7 @@ static void on_sample(Topic* t, const void* sample, const Expect* e) {
   }
 }
 
-static dds_entity_t make_reader(dds_entity_t participant, Topic* t) {
+static dds_entity_t make_reader(dds_entity_t participant, dds_entity_t subscriber, Topic* t) {
   dds_entity_t topic = dds_create_topic(participant, t->desc, t->name, NULL, NULL);
   if (topic < 0) return topic;
   dds_qos_t* qos = dds_create_qos();
@@ -331,7 +331,7 @@ static dds_entity_t make_reader(dds_entity_t participant, Topic* t) {
   dds_data_representation_id_t reprs[] = {DDS_DATA_REPRESENTATION_XCDR1,
                                           DDS_DATA_REPRESENTATION_XCDR2};
   dds_qset_data_representation(qos, 2, reprs);
-  dds_entity_t reader = dds_create_reader(participant, topic, qos, NULL);
+  dds_entity_t reader = dds_create_reader(subscriber, topic, qos, NULL);
   dds_delete_qos(qos);
   return reader;
 }
@@ -417,9 +417,20 @@ int main(int argc, char** argv) {
     fprintf(stderr, "dds_create_participant: %s\n", dds_strretcode(participant));
     return 2;
   }
+  /* A `cogmap run` publishes in the DDS partition cogmap-run-<id> of its run id; a region started
+   * by hand, in the default one. Watch both, as `cogmap echo` does. */
+  const char* partitions[] = {"*", ""};
+  dds_qos_t* sub_qos = dds_create_qos();
+  dds_qset_partition(sub_qos, 2, partitions);
+  const dds_entity_t subscriber = dds_create_subscriber(participant, sub_qos, NULL);
+  dds_delete_qos(sub_qos);
+  if (subscriber < 0) {
+    fprintf(stderr, "dds_create_subscriber: %s\n", dds_strretcode(subscriber));
+    return 2;
+  }
   const dds_entity_t waitset = dds_create_waitset(participant);
   for (int i = 0; i < N_TOPICS; ++i) {
-    topics[i].reader = make_reader(participant, &topics[i]);
+    topics[i].reader = make_reader(participant, subscriber, &topics[i]);
     if (topics[i].reader < 0) {
       fprintf(stderr, "reader for %s: %s\n", topics[i].name, dds_strretcode(topics[i].reader));
       return 2;

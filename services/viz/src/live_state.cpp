@@ -91,7 +91,9 @@ struct Subscription::Impl {
 
 Subscription::Subscription(transport::Node* node, LiveState* state) : impl_(new Impl) {
   impl_->participant = node->participant();
-  impl_->subscriber = impl_->participant->create_subscriber(edds::SUBSCRIBER_QOS_DEFAULT);
+  // The node's partitions (every run, or $COGMAP_RUN's): a default subscriber would only see
+  // regions started by hand.
+  impl_->subscriber = impl_->participant->create_subscriber(node->subscriber()->get_qos());
   if (!impl_->subscriber) throw transport::TransportError("cannot create the viewer's subscriber");
   // Depth: the listener takes at once, so 1 would do; a little more rides out a busy moment.
   // The keyless grid and health topics carry several sources each.

@@ -170,6 +170,8 @@ class Node {
   Reader<T>* CreateReader();
   const std::string& name() const { return name_; }
   eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
+  // The subscriber this node reads through (its QoS holds the run's partitions).
+  eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
 
  private:
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name,
