@@ -148,14 +148,16 @@ void HdNetwork::Integrate(double duration, double V, const std::vector<float>* i
 
 HdNetwork::RowModes HdNetwork::ComputeRowModes() const {
   RowModes modes{std::vector<float>(nn_), std::vector<float>(nn_), std::vector<float>(nn_)};
-  const Eigen::Map<const Eigen::ArrayXf> ct(cos_theta_.data(), nt_), st(sin_theta_.data(), nt_);
-  for (int k = 0; k < nn_; ++k) {
-    const Eigen::Map<const Eigen::ArrayXf> row(&m_[k * nt_], nt_);
-    modes.sum[k] = row.sum();
-    modes.cos[k] = (row * ct).sum();
-    modes.sin[k] = (row * st).sum();
-  }
+  for (int k = 0; k < nn_; ++k) UpdateRowModes(k, &modes);
   return modes;
+}
+
+void HdNetwork::UpdateRowModes(int k, RowModes* modes) const {
+  const Eigen::Map<const Eigen::ArrayXf> row(&m_[k * nt_], nt_);
+  const Eigen::Map<const Eigen::ArrayXf> ct(cos_theta_.data(), nt_), st(sin_theta_.data(), nt_);
+  modes->sum[k] = row.sum();
+  modes->cos[k] = (row * ct).sum();
+  modes->sin[k] = (row * st).sum();
 }
 
 void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
@@ -189,9 +191,7 @@ void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
       const Eigen::Map<const Eigen::ArrayXf> in(inject->data(), nt_);
       row += rate * ((base + p * ct + q * st + in).max(0.f) - row);
     }
-    modes->sum[k] = row.sum();
-    modes->cos[k] = (row * ct).sum();
-    modes->sin[k] = (row * st).sum();
+    UpdateRowModes(k, modes);  // while the row is in cache
   }
 }
 

@@ -1,5 +1,5 @@
-// Time per 100 ms frame of the HD-by-velocity network at the paper's size (256 x 41 units,
-// 20 substeps of 5 ms), one core; n_theta 512 and 768 for the heading-resolution trade-off.
+// Time per 100 ms frame of the HD-by-velocity network (shipped size 768 x 41 units, 20 substeps
+// of 5 ms), one core; n_theta 256 and 512 for the heading-resolution trade-off.
 #include "cogmap/hd/hd_network.h"
 
 #include <benchmark/benchmark.h>

@@ -91,6 +91,7 @@ class HdNetwork {
     std::vector<float> sum, cos, sin;
   };
   RowModes ComputeRowModes() const;
+  void UpdateRowModes(int k, RowModes* modes) const;  // row k's three sums from m_
   // One Euler substep; `modes` are those of m_ on entry and are updated to the new m_ row by
   // row while each row is in cache (one pass over the sheet per substep instead of two).
   void Substep(float rate, const std::vector<float>& input_nu, const std::vector<float>* inject,
