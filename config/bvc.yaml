@@ -16,6 +16,14 @@ map:
   cell_m: 0.25             # one boundary point per 25 cm cell
   trail_m: 40.0            # what was seen over the last 40 m of travel stays in the map
   radius_m: 30.0           # a code's local map: cells within 30 m of the agent
+  lag_m: 0.0               # > 0: a frame's code is made lag_m of travel later, of the map centred
+                           # on the frame, so that what lies ahead of it was seen from near too
+                           # (the opposite passes' along-street bias: the map ahead of the agent is
+                           # seen from afar only). Off: with lag 20, radius 25, trail 50 and
+                           # max_depth 12, the city's opposite passes gave 10 correct matches,
+                           # 0 wrong (VO, 0.5 m / 1 deg), but 2 wrong same-direction on the city,
+                           # 6 on synthetic 00, 9 on held-out synthetic 06 (yaw 1-1.8 deg) and 10
+                           # wrong on the held-out out-and-back route (cogmap-evidence-bvc)
 code:
   n_directions: 60         # 6-degree allocentric direction bins
   n_distances: 12          # preferred distances 2 .. 30 m, geometric

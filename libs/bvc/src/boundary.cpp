@@ -29,6 +29,7 @@ void ReadOptions(config::Reader& r, MapOptions* o) {
   r.Get("cell_m", &o->cell_m, 0.05, 2.0);
   r.Get("trail_m", &o->trail_m, 1.0, 500.0);
   r.Get("radius_m", &o->radius_m, 1.0, 200.0);
+  r.Get("lag_m", &o->lag_m, 0.0, 200.0);
 }
 
 void ReadOptions(config::Reader& r, CodeOptions* o) {

@@ -23,6 +23,17 @@ double WrapAxis(double a) {
   return a;
 }
 
+// Pose b in the frame of pose a, and its inverse: pose b of a in a's frame.
+Pose2 Between(const Pose2& a, const Pose2& b) {
+  const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+  return {c * (b.x - a.x) + s * (b.y - a.y), -s * (b.x - a.x) + c * (b.y - a.y),
+          WrapAngle(b.yaw - a.yaw)};
+}
+Pose2 Compose(const Pose2& a, const Pose2& b) {
+  const double c = std::cos(a.yaw), s = std::sin(a.yaw);
+  return {a.x + c * b.x - s * b.y, a.y + s * b.x + c * b.y, WrapAngle(a.yaw + b.yaw)};
+}
+
 double KeyDistance(const std::vector<float>& a, const std::vector<float>& b) {
   double s = 0.0;
   for (std::size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
@@ -32,7 +43,7 @@ double KeyDistance(const std::vector<float>& a, const std::vector<float>& b) {
 }  // namespace
 
 BvcCells::BvcCells(const BvcOptions& o) : o_(o), encoder_(o.code) {
-  if (o.map.radius_m > o.map.trail_m + o.depth.max_depth_m) {
+  if (o.map.radius_m + o.map.lag_m > o.map.trail_m + o.depth.max_depth_m) {
     throw std::invalid_argument("bvc.map.radius_m exceeds what the trail can have seen");
   }
 }
@@ -52,14 +63,16 @@ void BvcCells::Forget() {
   }
 }
 
-Points2 BvcCells::LocalMap() const {
+Points2 BvcCells::LocalMap() const { return LocalMapAround(pose_, heading_offset_); }
+
+Points2 BvcCells::LocalMapAround(const Pose2& pose, double heading_offset) const {
   // Sorted by cell so that the order (which the registration subsamples) does not depend on the
   // hash table's history: a restored model gives the same points.
   std::vector<std::pair<std::int64_t, Eigen::Vector2f>> near;
-  const double c = std::cos(heading_offset_), s = std::sin(heading_offset_);
+  const double c = std::cos(heading_offset), s = std::sin(heading_offset);
   const double r2 = o_.map.radius_m * o_.map.radius_m;
   for (const auto& [key, cell] : cells_) {
-    const double dx = cell.x - pose_.x, dy = cell.y - pose_.y;
+    const double dx = cell.x - pose.x, dy = cell.y - pose.y;
     if (dx * dx + dy * dy > r2) continue;
     near.emplace_back(key, Eigen::Vector2f(static_cast<float>(c * dx - s * dy),
                                            static_cast<float>(s * dx + c * dy)));
@@ -153,25 +166,39 @@ BvcActivation BvcCells::Step(std::uint64_t frame_seq, std::int64_t t_ns, const P
   a.t_ns = t_ns;
   a.n_directions = o_.code.n_directions;
   a.n_distances = o_.code.n_distances;
-  if (path_m_ - last_store_m_ < o_.match.store_every_m) return a;
+  const double z = -T_w_c.translation().y();
+  const bool lagged = o_.map.lag_m > 0.0;
+  if (path_m_ - last_store_m_ >= o_.match.store_every_m) {
+    pending_.push_back({frame_seq, path_m_, heading, heading_offset_, z, pose});
+    if (lagged) last_store_m_ = path_m_;  // else: when stored (a sparse map retries next frame)
+  }
+  if (pending_.empty() || path_m_ - pending_.front().path_m < o_.map.lag_m) return a;
+  const Pending key = pending_.front();
+  pending_.pop_front();
   Forget();
   StoredPlace q;
-  q.frame_seq = frame_seq;
-  q.path_m = path_m_;
-  q.heading = heading;
-  q.z = -T_w_c.translation().y();
-  q.x = pose.x;
-  q.y = pose.y;
-  q.points = LocalMap();
+  q.frame_seq = key.frame_seq;
+  q.path_m = key.path_m;
+  q.heading = key.heading;
+  q.z = key.z;
+  q.x = key.pose.x;
+  q.y = key.pose.y;
+  q.points = LocalMapAround(key.pose, key.heading_offset);
   a.n_points = static_cast<std::uint32_t>(q.points.size());
-  if (static_cast<int>(q.points.size()) < o_.match.min_points) return a;  // retry next frame
+  if (static_cast<int>(q.points.size()) < o_.match.min_points) return a;
   q.code = encoder_.Encode(q.points);
   q.key = encoder_.Key(q.code);
   Match(q, &a);
+  if (lagged) {  // the registrations are of the key frame: carry them to this frame by VO
+    const Pose2 motion = Between(key.pose, pose);
+    for (auto& t : a.attempts) t.pose = Compose(t.pose, motion);
+    if (a.matched) a.pose = Compose(a.pose, motion);
+    a.dz += z - key.z;
+  }
   a.stored = true;
   a.code = q.code;
   places_.push_back(std::move(q));
-  last_store_m_ = path_m_;
+  if (!lagged) last_store_m_ = path_m_;
   return a;
 }
 
@@ -182,6 +209,7 @@ BvcActivation BvcCells::Step(const Points2& points, const Odometry& odo, double 
 
 void BvcCells::BeginSession() {
   cells_.clear();
+  pending_.clear();  // their maps are gone
   T_w_c_ = Eigen::Isometry3d::Identity();
   started_ = false;
   // Travel keeps counting, so every stored place is older than exclude_recent_m.
@@ -217,6 +245,17 @@ std::string BvcCells::SerializeState() const {
       q->add_points(pt.x());
       q->add_points(pt.y());
     }
+  }
+  for (const Pending& p : pending_) {
+    pb::Pending* q = m.add_pending();
+    q->set_frame_seq(p.frame_seq);
+    q->set_path_m(p.path_m);
+    q->set_heading(p.heading);
+    q->set_heading_offset(p.heading_offset);
+    q->set_z(p.z);
+    q->set_x(p.pose.x);
+    q->set_y(p.pose.y);
+    q->set_yaw(p.pose.yaw);
   }
   m.set_x(pose_.x);
   m.set_y(pose_.y);
@@ -269,8 +308,18 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   for (int k = 0; k < n_cells; ++k) {
     cells[m.cell_keys(k)] = {m.cell_xy(2 * k), m.cell_xy(2 * k + 1), m.cell_seen_m(k)};
   }
+  std::deque<Pending> pending;
+  for (const pb::Pending& q : m.pending()) {
+    pending.push_back({q.frame_seq(),
+                       q.path_m(),
+                       q.heading(),
+                       q.heading_offset(),
+                       q.z(),
+                       {q.x(), q.y(), q.yaw()}});
+  }
   cells_ = std::move(cells);
   places_ = std::move(places);
+  pending_ = std::move(pending);
   pose_ = {m.x(), m.y(), m.yaw()};
   heading_offset_ = m.heading_offset();
   path_m_ = m.path_m();

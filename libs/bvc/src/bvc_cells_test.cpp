@@ -53,9 +53,10 @@ int DriveBack(const BvcOptions& o, unsigned seed, F on_return) {
   return returns;
 }
 
-TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
-  BvcOptions o;
-  o.match.max_relative_yaw_rad = M_PI;  // opposite-direction matches published
+// The return pass registered to the outbound one: every published match is of an outbound
+// frame and within 0.25 m / 0.01 rad of the truth (this frame in the matched frame's planar
+// frame); returns the matches and the return-pass queries.
+std::pair<int, int> CheckReturnMatches(const BvcOptions& o) {
   int matched = 0;
   const int returns = DriveBack(o, 3, [&](std::size_t k, const BvcActivation& a, const Drive& d) {
     // Every registration is listed; the match is the one accepted, with the published pose.
@@ -83,6 +84,26 @@ TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
     EXPECT_NEAR(a.pose.y, truth.y, 0.25) << k;
     EXPECT_NEAR(WrapAngle(a.pose.yaw - truth.yaw), 0.0, 0.01) << k;
   });
+  return {matched, returns};
+}
+
+TEST(BvcCells, RecognisesTheStreetDrivenTheOtherWayAndMeasuresWhereTheAgentIs) {
+  BvcOptions o;
+  o.match.max_relative_yaw_rad = M_PI;  // opposite-direction matches published
+  const auto [matched, returns] = CheckReturnMatches(o);
+  EXPECT_GT(returns, 50);
+  EXPECT_GT(matched, returns * 8 / 10);
+}
+
+// lag_m: a frame's code is made 15 m later, of the map centred on the frame; the match is of
+// that frame, carried by VO to the frame that publishes it (CheckReturnMatches compares it
+// with the truth of the publishing frame).
+TEST(BvcCells, ALaggedCodeIsMatchedAndCarriedToTheFrameThatPublishesIt) {
+  BvcOptions o;
+  o.match.max_relative_yaw_rad = M_PI;
+  o.map.lag_m = 15.0;
+  o.map.radius_m = 20.0;
+  const auto [matched, returns] = CheckReturnMatches(o);
   EXPECT_GT(returns, 50);
   EXPECT_GT(matched, returns * 8 / 10);
 }
@@ -120,9 +141,14 @@ TEST(BvcCells, CandidatesNearestByVoReachTheOtherSideOfTheStreetWhereTheKeysDoNo
   EXPECT_LT(by_key, by_vo - 0.2) << by_key;
 }
 
-TEST(BvcCells, ARestoredModelContinuesIdentically) {
+class RestoredModel : public ::testing::TestWithParam<double> {};
+
+// With lag_m, the restored state includes the frames waiting for their codes.
+TEST_P(RestoredModel, ContinuesIdentically) {
   const Points2 street = testing::SyntheticStreet(300.0, 4);
   BvcOptions o;
+  o.map.lag_m = GetParam();
+  if (o.map.lag_m > 0.0) o.map.radius_m = 20.0;
   BvcCells a(o), b(o);
   const Drive d = OutAndBack();
   const auto step = [&](BvcCells& m, std::size_t k) {
@@ -140,6 +166,7 @@ TEST(BvcCells, ARestoredModelContinuesIdentically) {
   }
   EXPECT_THROW(b.DeserializeState("not a state"), std::runtime_error);
 }
+INSTANTIATE_TEST_SUITE_P(Lag, RestoredModel, ::testing::Values(0.0, 15.0));
 
 }  // namespace
 }  // namespace cogmap::bvc

@@ -38,6 +38,13 @@ struct MapOptions {
   double cell_m = 0.25;    ///< 2-D cell of the boundary map (one point per cell)
   double trail_m = 40.0;   ///< cells last seen more than this far back along the path are gone
   double radius_m = 30.0;  ///< the local map of a code: cells within this distance
+  /// A frame's code is made this much travel after the frame, of the map centred on the frame
+  /// (0: at the frame, of the map around the agent). Around the agent, what lies ahead was seen
+  /// from afar only (with the depth's error, and sparse), what lies behind from near too; driven
+  /// the other way the two halves swap, so the maps of the two passes differ and the
+  /// registration slides along the street. Centred lag_m behind the agent, both halves were
+  /// seen from near. The match is of the frame lag_m back, carried to the current frame by VO.
+  double lag_m = 0.0;
 };
 
 struct CodeOptions {

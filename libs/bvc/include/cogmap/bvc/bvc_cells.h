@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <deque>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -96,14 +97,22 @@ class BvcCells {
     float x = 0.0f, y = 0.0f;  ///< world planar position of the last point in it
     double seen_m = 0.0;       ///< path length when last seen
   };
+  // A frame whose code is made lag_m of travel later (MapOptions::lag_m).
+  struct Pending {
+    std::uint64_t frame_seq = 0;
+    double path_m = 0.0, heading = 0.0, heading_offset = 0.0, z = 0.0;
+    Pose2 pose;  ///< VO planar pose
+  };
   void AddPoints(const Points2& points, const Pose2& pose);
   void Forget();
+  Points2 LocalMapAround(const Pose2& pose, double heading_offset) const;
   void Match(const StoredPlace& query, BvcActivation* a) const;
 
   BvcOptions o_;
   BvcEncoder encoder_;
   std::unordered_map<std::int64_t, Cell> cells_;  ///< key: packed cell indices
   std::vector<StoredPlace> places_;
+  std::deque<Pending> pending_;  ///< frames waiting for their code, oldest first
   Pose2 pose_;                   ///< VO planar pose of the last frame
   double heading_offset_ = 0.0;  ///< allocentric heading minus VO yaw, last frame
   double path_m_ = 0.0;
