@@ -7,11 +7,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  static const std::string path = "/tmp/fuzz_kitti." + std::to_string(getpid()) + ".txt";
+  static const std::string path =
+      (std::filesystem::temp_directory_path() / ("fuzz_kitti." + std::to_string(getpid()) + ".txt"))
+          .string();
   if (std::FILE* f = std::fopen(path.c_str(), "wb")) {
     std::fwrite(data + 1, 1, size - 1, f);
     std::fclose(f);

@@ -2,9 +2,11 @@
 
 #include "cogmap/transport/node.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <memory>
 #include <thread>
+#include <vector>
 
 namespace cogmap::transport {
 namespace {
@@ -77,6 +79,62 @@ TEST(Partition, RunsOnOneDomainStayApartAndObserversSeeEvery) {
   EXPECT_EQ(b_reads->Pending(), 0u);
   EXPECT_EQ(none_reads->Matched(), 1);
   EXPECT_EQ(a_reads->Matched(), 1);
+}
+
+// The serialised bytes of an Odometry sample, as a writer sends them (encapsulation first).
+std::vector<unsigned char> OdometryPayload() {
+  msg::Odometry m;
+  m.header().frame_seq(5);
+  m.dt(0.1);
+  Topic<msg::Odometry>::PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&m)());
+  EXPECT_TRUE(type.serialize(&m, &payload));
+  return {payload.data, payload.data + payload.length};
+}
+
+// Whether the registered type decodes `bytes`, and what it noted for the taker.
+bool Decodes(const std::vector<unsigned char>& bytes, msg::Odometry* out, bool* noted) {
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::copy(bytes.begin(), bytes.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  Topic<msg::Odometry>::PubSub type;
+  ClearUndecodable();
+  const bool ok = type.deserialize(&payload, out);
+  *noted = WasUndecodable();
+  return ok;
+}
+
+TEST(CheckedType, DecodesAPlainCdrPayload) {
+  msg::Odometry m;
+  bool noted = true;
+  EXPECT_TRUE(Decodes(OdometryPayload(), &m, &noted));
+  EXPECT_FALSE(noted);
+  EXPECT_EQ(m.header().frame_seq(), 5u);
+  EXPECT_DOUBLE_EQ(m.dt(), 0.1);
+}
+
+// Fast CDR throws on an encapsulation that is not CDR; thrown inside take_next_sample in a
+// listener it would end the region. The checked type refuses the payload instead.
+TEST(CheckedType, RefusesAnotherEncapsulationWithoutThrowing) {
+  for (const unsigned char kind : {0x02, 0x06, 0x07, 0x10, 0xff}) {  // PL_CDR, XCDR2, junk
+    auto bytes = OdometryPayload();
+    bytes[1] = kind;
+    msg::Odometry m;
+    bool noted = false;
+    bool ok = true;
+    EXPECT_NO_THROW(ok = Decodes(bytes, &m, &noted)) << "encapsulation " << int{kind};
+    EXPECT_FALSE(ok);
+    EXPECT_TRUE(noted);
+  }
+}
+
+TEST(CheckedType, NotesATruncatedPayload) {
+  auto bytes = OdometryPayload();
+  bytes.resize(bytes.size() / 2);
+  msg::Odometry m;
+  bool noted = false;
+  EXPECT_FALSE(Decodes(bytes, &m, &noted));
+  EXPECT_TRUE(noted);
 }
 
 }  // namespace

@@ -94,6 +94,11 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return dropped_;
   }
+  // Payloads that could not be decoded (not CDR, truncated): dropped, warned once.
+  std::uint64_t Undecodable() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return undecodable_;
+  }
   // Called (from the DDS thread) after each queued sample; set before samples can arrive.
   void SetNotify(std::function<void()> notify) { notify_ = std::move(notify); }
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
@@ -101,8 +106,13 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     eprosima::fastdds::dds::SampleInfo info;
     while (true) {
       T sample;  // deserialised here once, then moved (a stereo frame is ~1 MB)
+      ClearUndecodable();
       if (reader->take_next_sample(&sample, &info) != ReturnCode_t::RETCODE_OK) break;
       if (!info.valid_data) continue;
+      if (WasUndecodable()) {
+        NoteUndecodable(reader);
+        continue;
+      }
       bool first_drop = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -133,10 +143,22 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     std::cerr << "warning: reader of " << reader->get_topicdescription()->get_name() << " fell "
               << depth << " samples behind (its history depth): dropping the oldest\n";
   }
+  void NoteUndecodable(eprosima::fastdds::dds::DataReader* reader) {
+    std::uint64_t n = 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      n = ++undecodable_;
+    }
+    if (n == 1) {
+      std::cerr << "warning: reader of " << reader->get_topicdescription()->get_name()
+                << " got a payload it cannot decode (not CDR, or truncated): dropped\n";
+    }
+  }
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<T> queue_;
   std::uint64_t dropped_ = 0;
+  std::uint64_t undecodable_ = 0;
   int matched_ = 0;
   std::function<void()> notify_;
 };

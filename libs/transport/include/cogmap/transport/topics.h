@@ -3,7 +3,37 @@
 #include <cogmap.h>
 #include <cogmapPubSubTypes.h>
 
+#include <exception>
+
 namespace cogmap::transport {
+
+namespace detail {
+inline thread_local bool undecodable_payload = false;
+}  // namespace detail
+
+// The generated PubSubType::deserialize lets Fast CDR's BadParamException (a payload whose
+// encapsulation is not plain CDR, e.g. another vendor's XCDR2) escape; Fast DDS deserialises
+// inside take_next_sample, so in a reader's listener that would end the region (found by
+// tests/fuzz/fuzz_msg). This type refuses such a payload instead and notes the failure (also a
+// truncated payload's, which Fast DDS would deliver half-filled) for the taker in the same thread.
+template <typename Generated>
+class CheckedPubSubType : public Generated {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    try {
+      ok = Generated::deserialize(payload, data);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) detail::undecodable_payload = true;
+    return ok;
+  }
+};
+
+// Call before take_next_sample; true after it when the payload taken could not be decoded.
+inline void ClearUndecodable() { detail::undecodable_payload = false; }
+inline bool WasUndecodable() { return detail::undecodable_payload; }
 
 template <typename T>
 struct Topic;
@@ -11,7 +41,7 @@ struct Topic;
 #define COGMAP_TOPIC(Type, topic_name, writer_profile, reader_profile) \
   template <>                                                          \
   struct Topic<msg::Type> {                                            \
-    using PubSub = msg::Type##PubSubType;                              \
+    using PubSub = CheckedPubSubType<msg::Type##PubSubType>;           \
     static constexpr const char* kName = topic_name;                   \
     static constexpr const char* kWriterProfile = writer_profile;      \
     static constexpr const char* kReaderProfile = reader_profile;      \
