@@ -334,6 +334,18 @@ void ExperienceMap::MergeComponent(std::uint32_t home, const Pose2& T_home_cur, 
   MoveComponent(component, frame_there * frame_now.inverse());
 }
 
+void ExperienceMap::MoveStep(const FrameRecord& previous, const Eigen::Isometry3d& T_there_now,
+                             const std::vector<Vertex>& before, FrameRecord* frame) {
+  const Vertex& v = before[previous.vertex];
+  const Pose2 from = Compose(v.pose, previous.offset);
+  const double from_z = v.z + previous.dz;
+  const Eigen::Isometry3d T_from = T_there_now * CameraPose(from, from_z, previous.tilt);
+  const Eigen::Isometry3d T_to =
+      T_there_now * CameraPose(Compose(from, frame->step), from_z + frame->step_dz, frame->tilt);
+  frame->step = Between(PlanarFromCamera(T_from), PlanarFromCamera(T_to));
+  frame->step_dz = HeightOf(T_to) - HeightOf(T_from);
+}
+
 void ExperienceMap::MoveComponent(const std::vector<std::uint32_t>& component,
                                   const Eigen::Isometry3d& T_there_now) {
   std::vector<bool> moved(vertices_.size(), false);
@@ -356,6 +368,12 @@ void ExperienceMap::MoveComponent(const std::vector<std::uint32_t>& component,
     *dz = HeightOf(T) - vertices_[v].z;
     *tilt = TiltOf(T);
   };
+  // A frame's own VO step is moved too: the smoothing of FramePath() holds each frame to it, and
+  // a step left in the session's tilted frame bends the levelled path (0.41 -> 1.23 m in height
+  // on a --load-map session of synthetic 00).
+  for (std::size_t i = frames_.size(); i-- > 1;) {
+    if (moved[frames_[i].vertex]) MoveStep(frames_[i - 1], T_there_now, before, &frames_[i]);
+  }
   for (FrameRecord& f : frames_) {
     if (moved[f.vertex]) rebase(f.vertex, &f.offset, &f.dz, &f.tilt);
   }

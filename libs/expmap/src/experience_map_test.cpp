@@ -430,13 +430,14 @@ std::size_t SecondSessionStart(const SyntheticRoute& route) {
 }
 
 // The map of the route's frames before `start` (minus a few), loaded into a new session.
-ExperienceMap StoredMapNewSession(const SyntheticRoute& route, std::size_t start) {
-  ExperienceMap stored;
+ExperienceMap StoredMapNewSession(const SyntheticRoute& route, std::size_t start,
+                                  const ExpMapOptions& o = {}) {
+  ExperienceMap stored(o);
   for (std::size_t i = 0; i + 5 < start; ++i) {
     stored.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
   }
   stored.Finish();
-  ExperienceMap map;
+  ExperienceMap map(o);
   map.DeserializeState(stored.SerializeState());
   map.BeginSession();
   return map;
@@ -497,36 +498,46 @@ std::vector<Eigen::Isometry3d> OnHillside(SyntheticRoute* route) {
 TEST(ExperienceMap, NewSessionOnAHillsideIsLevelledIntoTheStoredMap) {
   // The stored session starts on the flat, the new one on the slope facing uphill: their camera
   // frames differ by ~3 degrees in pitch, which over the new session's 300 m would put its
-  // frames metres off in height if the merge moved it in the plane only.
-  SyntheticRoute route = TwoLaps();
-  const std::vector<Eigen::Isometry3d> T_w_c = OnHillside(&route);
-  const std::size_t lap = SecondSessionStart(route);
-  ASSERT_GT(lap, 0u);
-  ExperienceMap map = StoredMapNewSession(route, lap);
-  route.odometry[lap].T_prev_cur = Eigen::Isometry3d::Identity();  // a session's first frame
-  bool closed = false;
-  for (std::size_t i = lap; i < route.gt.size(); ++i) {
-    closed |=
-        map.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]).loop.has_value();
+  // frames metres off in height if the merge moved it in the plane only. With the frame
+  // smoothing on, the frames' own VO steps must be levelled too, or they bend the path back.
+  for (const double smoothing_frames : {0.0, 40.0}) {
+    SCOPED_TRACE("frame_smoothing_frames " + std::to_string(smoothing_frames));
+    ExpMapOptions o;
+    o.frame_smoothing_frames = smoothing_frames;
+    SyntheticRoute route = TwoLaps();
+    const std::vector<Eigen::Isometry3d> T_w_c = OnHillside(&route);
+    const std::size_t lap = SecondSessionStart(route);
+    ASSERT_GT(lap, 0u);
+    ExperienceMap map = StoredMapNewSession(route, lap, o);
+    route.odometry[lap].T_prev_cur = Eigen::Isometry3d::Identity();  // a session's first frame
+    // No view verifies over the session's first 120 frames, which it drives in its own frame.
+    for (std::size_t i = lap; i < lap + 120 && i < route.views.size(); ++i) {
+      route.views[i].verified = false;
+    }
+    bool closed = false;
+    for (std::size_t i = lap; i < route.gt.size(); ++i) {
+      closed |=
+          map.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]).loop.has_value();
+    }
+    ASSERT_TRUE(closed) << "the second session never closed into the stored map";
+    // Ground truth in the stored map's frame: the first session's first camera frame.
+    const std::vector<Eigen::Isometry3d> poses = MapPosesCamera(map);
+    double worst_height = 0.0, worst_horizontal = 0.0, worst_tilt_deg = 0.0;
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      const Eigen::Isometry3d gt = T_w_c[0].inverse() * T_w_c[lap + k];
+      const Eigen::Vector3d d = poses[k].translation() - gt.translation();
+      worst_height = std::max(worst_height, std::fabs(d.y()));
+      worst_horizontal = std::max(worst_horizontal, std::hypot(d.x(), d.z()));
+      const Eigen::AngleAxisd r(gt.linear().transpose() * poses[k].linear());
+      worst_tilt_deg = std::max(worst_tilt_deg, r.angle() * 180.0 / M_PI);
+    }
+    // Measured: 0 m, 0 m, 0 degrees, exact odometry and views. Before, moved in the plane only:
+    // 0.28 m and 2.5 degrees (the later closures bending the heights back); smoothed with the
+    // steps left unlevelled: 1.24 m in height.
+    EXPECT_LT(worst_height, 0.15);
+    EXPECT_LT(worst_horizontal, 0.1);
+    EXPECT_LT(worst_tilt_deg, 0.5);
   }
-  ASSERT_TRUE(closed) << "the second session never closed into the stored map";
-  // Ground truth in the stored map's frame: the first session's first camera frame.
-  const std::vector<Eigen::Isometry3d> poses = MapPosesCamera(map);
-  double worst_height = 0.0, worst_horizontal = 0.0, worst_tilt_deg = 0.0;
-  for (std::size_t k = 0; k < poses.size(); ++k) {
-    const Eigen::Isometry3d gt = T_w_c[0].inverse() * T_w_c[lap + k];
-    const Eigen::Vector3d d = poses[k].translation() - gt.translation();
-    worst_height = std::max(worst_height, std::fabs(d.y()));
-    worst_horizontal = std::max(worst_horizontal, std::hypot(d.x(), d.z()));
-    const Eigen::AngleAxisd r(gt.linear().transpose() * poses[k].linear());
-    worst_tilt_deg = std::max(worst_tilt_deg, r.angle() * 180.0 / M_PI);
-  }
-  // Measured: 0.04 m, 0.001 m, 0.27 degrees (the pitch changes along the view's few metres);
-  // moved in the plane only it was 0.28 m and 2.5 degrees, the later closures bending the
-  // heights back.
-  EXPECT_LT(worst_height, 0.15);
-  EXPECT_LT(worst_horizontal, 0.1);
-  EXPECT_LT(worst_tilt_deg, 0.5);
 }
 
 // First frame of the second lap that stands on a first-lap vertex (exact odometry, so the map

@@ -299,6 +299,9 @@ class ExperienceMap {
   void ReadGraph(const pb::ExperienceMap& m);
   void ReadFrames(const pb::ExperienceMap& m);
   void ReadViewHomes(const pb::ExperienceMap& m);
+  // Turns `frame`'s VO step (from `previous`, both on the vertices `before` the move) by the move.
+  static void MoveStep(const FrameRecord& previous, const Eigen::Isometry3d& T_there_now,
+                       const std::vector<Vertex>& before, FrameRecord* frame);
 
   ExpMapOptions options_;
   std::vector<Vertex> vertices_;
