@@ -12,7 +12,10 @@ namespace {
 std::int64_t CellKey(double x, double y, double cell) {
   const auto ix = static_cast<std::int64_t>(std::floor(x / cell));
   const auto iy = static_cast<std::int64_t>(std::floor(y / cell));
-  return (ix << 32) ^ (iy & 0xffffffffLL);
+  // Shifted as unsigned: a left shift of a negative signed value is undefined before C++20
+  // (UBSan in scripts/sanitize.sh); the keys are the same bits.
+  return static_cast<std::int64_t>((static_cast<std::uint64_t>(ix) << 32) ^
+                                   (static_cast<std::uint64_t>(iy) & 0xffffffffULL));
 }
 
 // An axis (direction modulo pi) in (-pi/2, pi/2].
