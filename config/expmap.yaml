@@ -102,6 +102,14 @@ relax_iterations_final: 2000
 
 # Ceres iterations per optimisation.
 ceres_max_iterations: 100
+# Bounded closure cost (issue "Performance", item 5): at a closure only the ceres_local_vertices
+# vertices nearest in links to the loop link's two ends are optimised (breadth-first from both),
+# the vertices linked to them held; Finish() optimises the whole map. 0 = the whole map at every
+# closure (the cost grows with the map). bench_expmap, one core, 15k / 55k / 105k vertices: a
+# closure 20 / 22 / 22 ms (whole map: 278 / 726 / 1204 ms); replay of the recorded inputs
+# (cogmap-expmap-replay): synthetic 00 full res map ATE 0.312 m with 0 (whole map), 1000 and
+# 500, 0.314 m with 300, 0.316 m with 200; city 1.027 m (1.028 with 500); held-out 06 0.581 m.
+ceres_local_vertices: 1000
 # Link standard deviations (both optimisers). Odometric link: min + per_m * length. VO drifts
 # ~0.1 % of the distance, but mostly systematically (scale, heading bias), which a random-walk
 # model underestimates over a loop of ~100 links by ~sqrt(100): 1 % per metre keeps the chain

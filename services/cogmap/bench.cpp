@@ -200,17 +200,19 @@ eval::Json Scaling(const BenchArgs& a) {
   std::vector<int> places;
   std::stringstream in(a.places);
   for (std::string s; std::getline(in, s, ',');) places.push_back(std::stoi(s));
-  const auto em = RunBenchmark(a, "bench_expmap",
-                               "BM_ExpMapFrame|BM_WholeMapCodeSearch|BM_ExpMapClosureOptimisation");
+  const auto em =
+      RunBenchmark(a, "bench_expmap", "BM_ExpMapFrame|BM_WholeMapCodeSearch|BM_ExpMapClosure");
   const auto lv = RunBenchmark(a, "bench_localview", "BM_Scaling");
   eval::Json j;
   j["places"] = places;
   j["expmap"] = {{"frame_ms", Curve(em, "BM_ExpMapFrame", places)},
                  {"baseline_ms", Curve(em, "BM_WholeMapCodeSearch", places)},
                  {"baseline", "whole-map code search (inverted index of every vertex)"},
-                 {"closure_optimisation_ms", Curve(em, "BM_ExpMapClosureOptimisation", places)}};
+                 {"closure_optimisation_ms", Curve(em, "BM_ExpMapClosureOptimisation", places)},
+                 {"closure_local_ms", Curve(em, "BM_ExpMapClosureLocal", places)}};
   j["localview"] = {{"frame_ms", Curve(lv, "BM_ScalingStep", places)},
                     {"baseline_ms", Curve(lv, "BM_ScalingExhaustive", places)},
+                    {"no_index_ms", Curve(lv, "BM_ScalingNoIndex", places)},
                     {"baseline", "exhaustive shift search of every template, no pruning"}};
   return j;
 }
@@ -368,8 +370,10 @@ std::string BenchTable(const eval::Json& b) {
     };
     row("expmap frame", s["expmap"]["frame_ms"]);
     row("expmap baseline (whole-map search)", s["expmap"]["baseline_ms"]);
-    row("expmap closure optimisation", s["expmap"]["closure_optimisation_ms"]);
-    row("localview frame", s["localview"]["frame_ms"]);
+    row("expmap closure (bounded)", s["expmap"]["closure_local_ms"]);
+    row("expmap closure baseline (whole map)", s["expmap"]["closure_optimisation_ms"]);
+    row("localview frame (index)", s["localview"]["frame_ms"]);
+    row("localview pruned search, no index", s["localview"]["no_index_ms"]);
     row("localview baseline (exhaustive)", s["localview"]["baseline_ms"]);
   }
   return t.str();
@@ -402,10 +406,12 @@ void WriteBenchPlots(const eval::Json& b, const std::string& dir) {
          {{"frame (windowed loop search)", &s["expmap"]["frame_ms"]},
           {"baseline: whole-map code search", &s["expmap"]["baseline_ms"]}});
   figure("Experience map: optimisation a closure starts", "scaling_expmap_closure.png",
-         {{"closure optimisation (Ceres)", &s["expmap"]["closure_optimisation_ms"]}});
+         {{"closure: bounded optimisation (Ceres)", &s["expmap"]["closure_local_ms"]},
+          {"baseline: whole-map optimisation", &s["expmap"]["closure_optimisation_ms"]}});
   figure("Local view cells: matching one frame as the map grows", "scaling_localview.png",
-         {{"frame (pruned shift search)", &s["localview"]["frame_ms"]},
-          {"baseline: exhaustive shift search", &s["localview"]["baseline_ms"]}});
+         {{"frame (coarse index + pruned shift search)", &s["localview"]["frame_ms"]},
+          {"baseline: exhaustive shift search", &s["localview"]["baseline_ms"]},
+          {"pruned shift search, no index", &s["localview"]["no_index_ms"]}});
 }
 
 int Bench(const BenchArgs& a) {

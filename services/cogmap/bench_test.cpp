@@ -92,12 +92,14 @@ TEST(BenchTest, TableAndPlots) {
      "outputs_identical": true, "speedup": 2.0},
     "scaling": {"places": [100, 200],
       "expmap": {"frame_ms": [0.003, 0.004], "baseline_ms": [3.5, 7.0],
-                 "closure_optimisation_ms": [10, 20]},
-      "localview": {"frame_ms": [1, null], "baseline_ms": [2, 4]}}})");
+                 "closure_optimisation_ms": [10, 20], "closure_local_ms": [5, 5]},
+      "localview": {"frame_ms": [1, null], "baseline_ms": [2, 4], "no_index_ms": [1.5, 3]}}})");
   const std::string t = BenchTable(b);
   EXPECT_NE(t.find("17.50"), std::string::npos) << t;
   EXPECT_NE(t.find("speedup 2.00x, outputs byte-identical"), std::string::npos) << t;
   EXPECT_NE(t.find("      3.500     7.000"), std::string::npos) << t;
+  EXPECT_NE(t.find("expmap closure (bounded)                 5.000     5.000"), std::string::npos)
+      << t;
   const fs::path dir = fs::temp_directory_path() / ("bench_plots_" + std::to_string(getpid()));
   fs::create_directories(dir);
   WriteBenchPlots(b, dir);

@@ -27,6 +27,7 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("relax_iterations_per_frame", &o->relax_iterations_per_frame, 0, 100000);
   r.Get("relax_iterations_final", &o->relax_iterations_final, 0, 10000000);
   r.Get("ceres_max_iterations", &o->ceres_max_iterations, 1, 100000);
+  r.Get("ceres_local_vertices", &o->ceres_local_vertices, 0, 100000000);
   r.Get("odom_sigma_xy_min", &o->odom_sigma_xy_min, 1e-6, 1000.0);
   r.Get("odom_sigma_xy_per_m", &o->odom_sigma_xy_per_m, 0.0, 10.0);
   r.Get("odom_sigma_yaw_min", &o->odom_sigma_yaw_min, 1e-6, 10.0);
@@ -529,7 +530,10 @@ FrameResult ExperienceMap::Step(const Odometry& odo, const PlaceCode& code,
     view_home_[view.view_id] = {current_, offset_, offset_dz_, tilt};
   }
   if (options_.optimizer == Optimizer::kCeres) {
-    if (r.loop) Optimize(options_.ceres_max_iterations);
+    if (r.loop) {
+      OptimizeAround(r.loop->vertex, r.loop->matched_vertex, options_.ceres_local_vertices,
+                     options_.ceres_max_iterations);
+    }
   } else {
     Relax(options_.relax_iterations_per_frame);
   }

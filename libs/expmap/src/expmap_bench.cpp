@@ -5,7 +5,8 @@
 // candidate search but closes nothing. BM_WholeMapCodeSearch is the search the map made before
 // (shared-unit counts through an inverted index of every vertex's code, then the view check),
 // the baseline the frame cost is compared with. BM_ExpMapClosureOptimisation times the
-// optimisation a closure triggers on a map of that size. COGMAP_BENCH_PLACES sets other sizes
+// optimisation of the whole map a closure triggered before (and Finish() still runs), and
+// BM_ExpMapClosureLocal the bounded one a closure runs now. COGMAP_BENCH_PLACES sets other sizes
 // (core/bench_places.h).
 #include <benchmark/benchmark.h>
 
@@ -120,6 +121,23 @@ void BM_ExpMapClosureOptimisation(benchmark::State& state) {
 BENCHMARK(BM_ExpMapClosureOptimisation)
     ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
+// What a closure costs with the bounded optimisation (ExpMapOptions::ceres_local_vertices, the
+// default): the vertices nearest the newest vertex and one a street back, on the same map.
+void BM_ExpMapClosureLocal(benchmark::State& state) {
+  Fixture& f = MapOf(static_cast<int>(state.range(0)));
+  const auto newest = static_cast<std::uint32_t>(f.map->vertices().size() - 1);
+  const int k = f.map->options().ceres_local_vertices;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        f.map->OptimizeAround(newest, newest - 1000, k, f.map->options().ceres_max_iterations));
+  }
+  state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
+  state.counters["free"] = k;
+}
+BENCHMARK(BM_ExpMapClosureLocal)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

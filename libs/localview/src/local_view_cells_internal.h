@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 namespace cogmap::localview {
 
@@ -33,6 +34,19 @@ struct LocalViewCellsAccess {
     LocalViewCells::Decision d;
     cells.Evaluate(frame_seq, t_ns, left, &current, &quality, &d);
     return d.out;
+  }
+  // Best single-frame candidate for `current` on frame_seq (cell id or -1, its score) as Step
+  // would find it, without storing anything (brings the coarse index up to date).
+  static std::pair<long, double> Best(const LocalViewCells& cells, std::uint64_t frame_seq,
+                                      const ViewTemplate& current) {
+    const LocalViewCells::Decision d = cells.Decide(frame_seq, 0, current);
+    return {d.best_id, d.out.score};
+  }
+  // The cells the exact search would compare on frame_seq (the index's candidates above
+  // index.min_templates cells).
+  static std::vector<std::uint32_t> SearchSet(const LocalViewCells& cells, std::uint64_t frame_seq,
+                                              const ViewTemplate& current) {
+    return cells.SearchSet(current, frame_seq);
   }
   // Appends a cell directly (id = size()).
   static void AddCell(LocalViewCells* cells, std::uint64_t frame_seq, ViewTemplate view) {

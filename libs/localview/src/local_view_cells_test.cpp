@@ -59,6 +59,12 @@ TEST(LocalViewOptions, DefaultConfigFileParsesAndEqualsTheDefaults) {
   EXPECT_EQ(f.sequence_max_ratio, d.sequence_max_ratio);
   EXPECT_EQ(f.sequence_speeds, d.sequence_speeds);
   EXPECT_EQ(f.score_cap, d.score_cap);
+  EXPECT_EQ(f.index.min_templates, d.index.min_templates);
+  EXPECT_EQ(f.index.neighbours, d.index.neighbours);
+  EXPECT_EQ(f.index.ef_search, d.index.ef_search);
+  EXPECT_EQ(f.index.ef_construction, d.index.ef_construction);
+  EXPECT_EQ(f.index.links, d.index.links);
+  EXPECT_EQ(f.index.seed, d.index.seed);
   const GeometryOptions& fg = f.geometry;
   const GeometryOptions& dg = d.geometry;
   EXPECT_EQ(fg.verify, dg.verify);
@@ -274,6 +280,46 @@ TEST(LocalViewCells, DeterministicAndStateRoundTrip) {
   const ViewActivation y = restored.Step(20, 0, next);
   EXPECT_EQ(x.view_id, y.view_id);
   EXPECT_EQ(x.score, y.score);
+}
+
+// Above index.min_templates cells only the coarse index's candidates are searched: revisits
+// (shifted, noisy) find the same cell as the search over every cell, a cell younger than
+// min_rematch_frames is still no candidate, and a restart from the state (the index rebuilt
+// from the templates) continues exactly as the running cells do.
+TEST(LocalViewCells, CoarseIndexFindsWhatTheFullSearchFindsAndSurvivesARestart) {
+  const std::string common = "min_rematch_frames: 20\nsequence_length: 1\n";
+  LocalViewCells indexed(Options(common + "index:\n  min_templates: 100\n"));
+  LocalViewCells full(Options(common + "index:\n  min_templates: 0\n"));
+  std::uint64_t seq = 0;
+  for (int i = 0; i < 300; ++i, ++seq) {
+    const cv::Mat img = RandomScene(5000 + i, {320, 96});
+    ASSERT_TRUE(indexed.Step(seq, 0, img).novel);
+    ASSERT_TRUE(full.Step(seq, 0, img).novel);
+  }
+  LocalViewCells restored(indexed.options());
+  restored.DeserializeState(indexed.SerializeState());
+  for (int q = 0; q < 30; ++q, ++seq) {
+    // First five frames: the last cells again, too young to be candidates (1 + 2q frames old).
+    const bool young = q < 5;
+    const int id = young ? 299 - q : (q * 37) % 280;
+    const int dx = (q % 13 - 6) * 5;  // -6 .. +6 template columns
+    const cv::Mat img = Perturb(ShiftRight(RandomScene(5000 + id, {320, 96}), dx), q, 3.0);
+    const ViewActivation a = indexed.Step(seq, 0, img);
+    const ViewActivation b = full.Step(seq, 0, img);
+    const ViewActivation c = restored.Step(seq, 0, img);
+    EXPECT_EQ(a.novel, young) << q;
+    if (!young) {
+      EXPECT_EQ(a.view_id, static_cast<std::uint32_t>(id)) << q;
+    }
+    EXPECT_EQ(a.view_id, b.view_id) << q;
+    if (!young) {  // a novel frame's best may be another cell
+      EXPECT_EQ(a.score, b.score) << q;
+    }
+    EXPECT_EQ(a.view_id, c.view_id) << q;
+    EXPECT_EQ(a.score, c.score) << q;
+    EXPECT_EQ(a.second_score, c.second_score) << q;
+  }
+  EXPECT_EQ(indexed.SerializeState(), restored.SerializeState());
 }
 
 TEST(LocalViewCells, CorruptOrMismatchedStateIsRefusedWithoutChange) {

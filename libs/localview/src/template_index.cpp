@@ -7,16 +7,17 @@
 
 namespace cogmap::localview {
 
-TemplateIndex::TemplateIndex(int template_width, int template_height, TemplateIndexOptions o)
+TemplateIndex::TemplateIndex(int template_width, int template_height, int max_shift,
+                             TemplateIndexOptions o)
     : width_(template_width), height_(template_height), options_(o) {
-  margin_ = (o.max_shift + 1) / 2;
+  margin_ = (max_shift + 1) / 2;
   const int cols = width_ / 2 - 2 * margin_;
   if (cols < 1 || height_ < 2) throw std::invalid_argument("TemplateIndex: template too small");
   space_ = std::make_unique<hnswlib::L2Space>(static_cast<std::size_t>(cols * (height_ / 2)));
   capacity_ = 1024;
   hnsw_ = std::make_unique<hnswlib::HierarchicalNSW<float>>(
       space_.get(), capacity_, static_cast<std::size_t>(o.links),
-      static_cast<std::size_t>(o.ef_construction));
+      static_cast<std::size_t>(o.ef_construction), static_cast<std::size_t>(o.seed));
   hnsw_->setEf(static_cast<std::size_t>(std::max(o.ef_search, o.neighbours)));
 }
 

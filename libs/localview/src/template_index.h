@@ -5,9 +5,10 @@
 // The descriptor is the template 2x2-averaged (64x16 -> 32x8) without a margin of
 // ceil(max_shift / 2) coarse columns on either side; a query is looked up once per coarse
 // shift (the margin moved left or right), so a revisit seen up to max_shift template columns
-// to the side still finds its template. Deterministic (one thread, fixed seed, insertion order).
-// Not yet used by LocalViewCells: bench_localview BM_Indexed* measures its cost and its recall
-// of the exhaustive search's best template first.
+// to the side still finds its template. Deterministic (one thread, the seed of the options,
+// insertion order). LocalViewCells uses it above index.min_templates cells; bench_localview
+// BM_Indexed* measures its cost and its recall of the exhaustive search's best template.
+#include <cogmap/localview/local_view_cells.h>
 #include <cogmap/localview/view_template.h>
 
 #include <cstdint>
@@ -22,17 +23,10 @@ class HierarchicalNSW;
 
 namespace cogmap::localview {
 
-struct TemplateIndexOptions {
-  int max_shift = 6;    ///< template columns, as LocalViewOptions::max_shift
-  int neighbours = 64;  ///< candidates per coarse shift (bench_localview BM_IndexedStep)
-  int ef_search = 64;   ///< HNSW search breadth (>= neighbours)
-  int ef_construction = 100;
-  int links = 16;  ///< HNSW M
-};
-
 class TemplateIndex {
  public:
-  TemplateIndex(int template_width, int template_height, TemplateIndexOptions o);
+  // max_shift: template columns, as LocalViewOptions::max_shift.
+  TemplateIndex(int template_width, int template_height, int max_shift, TemplateIndexOptions o);
   ~TemplateIndex();
   TemplateIndex(const TemplateIndex&) = delete;
   TemplateIndex& operator=(const TemplateIndex&) = delete;

@@ -16,7 +16,7 @@ using testing::ShiftRight;
 
 TEST(TemplateIndexTest, FindsShiftedNoisyRevisitsAmongManyPlaces) {
   const LocalViewOptions o;
-  TemplateIndex index(o.template_width, o.template_height, {});
+  TemplateIndex index(o.template_width, o.template_height, o.max_shift, {});
   const int n = 3000;  // past the first capacity (1024): the graph is resized twice
   for (int i = 0; i < n; ++i) index.Add(MakeTemplate(RandomScene(i, {320, 96}), o));
   ASSERT_EQ(index.size(), static_cast<std::size_t>(n));
@@ -37,14 +37,14 @@ TEST(TemplateIndexTest, FindsShiftedNoisyRevisitsAmongManyPlaces) {
 
 TEST(TemplateIndexTest, RefusesOtherSizesAndAnswersEmpty) {
   const LocalViewOptions o;
-  TemplateIndex index(o.template_width, o.template_height, {});
+  TemplateIndex index(o.template_width, o.template_height, o.max_shift, {});
   EXPECT_TRUE(index.Candidates(MakeTemplate(RandomScene(1, {320, 96}), o)).empty());
   ViewTemplate small;
   small.width = 32;
   small.height = 8;
   small.pixels.assign(32 * 8 + 16, 0);
   EXPECT_THROW(index.Add(small), std::invalid_argument);
-  EXPECT_THROW(TemplateIndex(8, 16, {}), std::invalid_argument);
+  EXPECT_THROW(TemplateIndex(8, 16, 6, {}), std::invalid_argument);
 }
 
 }  // namespace

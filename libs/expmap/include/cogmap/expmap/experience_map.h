@@ -95,6 +95,9 @@ struct ExpMapOptions {
   double bvc_confirm_yaw_rad = 0.02;  ///< ... and on its heading
   double bvc_sigma_xy = 0.3;          ///< m, std-dev of a BVC loop link's translation
   double bvc_sigma_yaw = 0.01;        ///< rad, std-dev of its rotation
+  // At a closure, optimise only this many vertices nearest (in links) to its two ends, the rest
+  // held (0 = the whole map at every closure); Finish() optimises the whole map.
+  int ceres_local_vertices = 1000;
   /// The frames' poses in the final map are their vertices' (+) their offsets, smoothed with
   /// their own odometry over about this many frames (0 = not smoothed): a frame that passes
   /// from one vertex to another of an older pass would otherwise jump by the two passes'
@@ -208,6 +211,10 @@ class ExperienceMap {
   // Ceres SE(2) pose-graph optimisation of all vertices (first vertex of each component fixed).
   // Returns the final cost.
   double Optimize(int max_iterations);
+  // The same on at most max_vertices vertices, those nearest in links to a and b (breadth-first
+  // from both), the vertices linked to them held: a closure's cost that does not grow with the
+  // map (max_vertices <= 0 or >= the map: Optimize).
+  double OptimizeAround(std::uint32_t a, std::uint32_t b, int max_vertices, int max_iterations);
 
   // Each frame's pose in the current map: its vertex's pose (+) its offset, and its height: its
   // vertex's height + its offset; both smoothed with the frames' steps
@@ -293,6 +300,8 @@ class ExperienceMap {
   void MoveComponent(const std::vector<std::uint32_t>& component,
                      const Eigen::Isometry3d& T_there_now);
   void RebuildLinkIndex();
+  // Ceres optimisation of the vertices with free[v] != 0 (the others in the problem held).
+  double Solve(const std::vector<char>& free, int max_iterations);
   // Frame poses (x, y, unwrapped yaw, z) on their vertices, smoothed when so configured.
   std::vector<std::array<double, 4>> FramePath() const;
   // Parts of DeserializeState (into a fresh map; throw on corrupt input).

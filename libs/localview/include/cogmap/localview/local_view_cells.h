@@ -12,10 +12,25 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace cogmap::localview {
+
+class TemplateIndex;
+
+// Coarse index in front of the shift search (issue "Performance", item 5; src/template_index.h):
+// above min_templates stored cells, only the index's candidates get the exact shift search.
+struct TemplateIndexOptions {
+  int min_templates = 5000;   ///< use the index above this many cells (0 = never: exhaustive)
+  int neighbours = 64;        ///< candidates per coarse shift
+  int ef_search = 64;         ///< HNSW search breadth (>= neighbours)
+  int ef_construction = 100;  ///< HNSW build breadth
+  int links = 16;             ///< HNSW M
+  int seed = 100;             ///< HNSW level generator seed
+};
+void ReadOptions(config::Reader& r, TemplateIndexOptions* o);
 
 struct LocalViewOptions {
   double crop_left = 0.0;        ///< crop, fraction of image width where the template starts
@@ -47,8 +62,9 @@ struct LocalViewOptions {
   double sequence_max_ratio = 1.0;    ///< also best < ratio * best other place's sequence (1 = off)
   std::vector<double> sequence_speeds{0.7, 0.85, 1.0, 1.2,
                                       1.4};  ///< first-visit cells per current frame to try
-  double score_cap = 0.15;   ///< scores are exact below this (early termination above it)
-  GeometryOptions geometry;  ///< geometric verification of re-activations (section `geometry`)
+  double score_cap = 0.15;     ///< scores are exact below this (early termination above it)
+  GeometryOptions geometry;    ///< geometric verification of re-activations (section `geometry`)
+  TemplateIndexOptions index;  ///< coarse index above many templates (section `index`)
 };
 void ReadOptions(config::Reader& r, LocalViewOptions* o);
 
@@ -73,6 +89,9 @@ struct StereoView {
 class LocalViewCells {
  public:
   explicit LocalViewCells(const LocalViewOptions& options);
+  ~LocalViewCells();
+  LocalViewCells(LocalViewCells&&) noexcept;
+  LocalViewCells& operator=(LocalViewCells&&) noexcept;
 
   // One frame: `left` is CV_8UC1 of any size (throws std::invalid_argument for another type).
   // Invalid images (empty/uniform/saturated/dark) return valid = false, view_id 0, and change
@@ -157,6 +176,9 @@ class LocalViewCells {
   // frames' cells did).
   bool StoresKeypoints(std::uint64_t frame_seq) const;
   bool Eligible(const ViewCell& c, std::uint64_t frame_seq) const;
+  // The cells that get the exact search on `frame_seq`: every eligible one or, above
+  // index.min_templates cells, the eligible ones among the index's candidates (ascending).
+  std::vector<std::uint32_t> SearchSet(const ViewTemplate& current, std::uint64_t frame_seq) const;
   bool Competes(const ViewCell& c, const ViewCell& best) const;
 
   LocalViewOptions options_;
@@ -170,6 +192,12 @@ class LocalViewCells {
   // Rows of the last sequence_length - 1 valid frames, oldest first (not serialised: after a
   // restart sequence matching resumes once the history has refilled).
   std::vector<Row> history_;
+  // The coarse index holds cells [0, indexed_): a cell joins once it is eligible (young cells,
+  // the current frame's near-duplicates, would crowd out the revisit candidates), in id order,
+  // so the index is a deterministic function of the cells and the frame numbers. It is a cache
+  // of cells_, brought up to date by the const search (mutable); DeserializeState rebuilds it.
+  mutable std::unique_ptr<TemplateIndex> index_;
+  mutable std::size_t indexed_ = 0;
 };
 
 }  // namespace cogmap::localview
