@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <map>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -21,6 +21,9 @@ void ReadOptions(config::Reader& r, GeometryOptions* o) {
   r.Get("max_stored", &o->max_stored, 10, 20000);
   r.Get("fast_threshold", &o->fast_threshold, 1, 100);
   r.Get("orb_levels", &o->orb_levels, 1, 12);
+  r.Get("quick_levels", &o->quick_levels, 0, 12);
+  r.Get("quick_fast_threshold", &o->quick_fast_threshold, 1, 100);
+  r.Get("quick_features", &o->quick_features, 50, 20000);
   r.GetEnum("refine_corners", &o->refine_corners,
             {{"all", CornerRefinement::kAll},
              {"used", CornerRefinement::kUsed},
@@ -177,6 +180,14 @@ ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o) {
   return f;
 }
 
+ViewFeatures ExtractQuickFeatures(const cv::Mat& left, const GeometryOptions& o) {
+  GeometryOptions quick = o;
+  quick.orb_levels = std::max(1, o.quick_levels);
+  quick.fast_threshold = o.quick_fast_threshold;
+  quick.max_features = o.quick_features;
+  return ExtractFeatures(left, quick);
+}
+
 ViewFeatures StoredFeatures(const ViewFeatures& f, const cv::Mat& left, const cv::Mat& right,
                             const io::StereoCalib& cam, const GeometryOptions& o) {
   if (right.type() != CV_8UC1 || left.size() != right.size()) {
@@ -321,6 +332,57 @@ Eigen::Matrix<double, 6, 6> PoseCovariance(const std::vector<cv::Point3f>& obj,
   return D * cov_params * D.transpose();
 }
 
+// Keypoint indices bucketed on a grid of `cell`-sized squares (cell (x / cell, y / cell),
+// truncated), each bucket in ascending index order: a flat table, not a map of buckets.
+class KeypointGrid {
+ public:
+  KeypointGrid(const std::vector<cv::Point2f>& pixels, double cell) : cell_(cell) {
+    std::vector<int> gx(pixels.size()), gy(pixels.size());
+    for (std::size_t j = 0; j < pixels.size(); ++j) {
+      gx[j] = Cell(pixels[j].x), gy[j] = Cell(pixels[j].y);
+      x0_ = std::min(x0_, gx[j]), x1_ = std::max(x1_, gx[j]);
+      y0_ = std::min(y0_, gy[j]), y1_ = std::max(y1_, gy[j]);
+    }
+    if (pixels.empty()) return;
+    width_ = x1_ - x0_ + 1;
+    start_.assign(static_cast<std::size_t>(width_) * (y1_ - y0_ + 1) + 1, 0);
+    for (std::size_t j = 0; j < pixels.size(); ++j) ++start_[Index(gx[j], gy[j]) + 1];
+    for (std::size_t b = 1; b < start_.size(); ++b) start_[b] += start_[b - 1];
+    items_.resize(pixels.size());
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (std::size_t j = 0; j < pixels.size(); ++j) {
+      items_[fill[Index(gx[j], gy[j])]++] = static_cast<int>(j);
+    }
+  }
+  int Cell(float v) const { return static_cast<int>(v / cell_); }
+  // The keypoints of bucket (gx, gy); none outside the occupied range.
+  cv::Range Bucket(int gx, int gy) const {
+    if (width_ == 0 || gx < x0_ || gx > x1_ || gy < y0_ || gy > y1_) return {0, 0};
+    const std::size_t b = Index(gx, gy);
+    return {start_[b], start_[b + 1]};
+  }
+  struct Span {
+    const int* b;
+    const int* e;
+    const int* begin() const { return b; }
+    const int* end() const { return e; }
+  };
+  Span At(int gx, int gy) const {
+    const cv::Range r = Bucket(gx, gy);
+    return {items_.data() + r.start, items_.data() + r.end};
+  }
+
+ private:
+  std::size_t Index(int gx, int gy) const {
+    return static_cast<std::size_t>(gy - y0_) * width_ + (gx - x0_);
+  }
+  double cell_;
+  int x0_ = std::numeric_limits<int>::max(), x1_ = std::numeric_limits<int>::min();
+  int y0_ = std::numeric_limits<int>::max(), y1_ = std::numeric_limits<int>::min();
+  int width_ = 0;
+  std::vector<int> start_, items_;
+};
+
 // Stored index -> current index pairs found by projecting every stored point with the pose
 // (rvec, tvec) and taking the most similar current keypoint within `radius` px: once RANSAC
 // has found the pose, far more points can be matched than the ratio test let through, and the
@@ -333,26 +395,19 @@ std::vector<std::pair<int, int>> GuidedMatches(const ViewFeatures& stored,
   cv::projectPoints(stored.points, rvec, tvec, CameraMatrix(cam), cv::noArray(), proj);
   cv::Matx33d R;
   cv::Rodrigues(rvec, R);
-  // Current keypoints bucketed on a grid of `radius`-sized cells.
-  const double cell = std::max(1.0, radius);
-  std::map<std::pair<int, int>, std::vector<int>> grid;
-  for (std::size_t j = 0; j < current.size(); ++j) {
-    grid[{static_cast<int>(current.pixels[j].x / cell),
-          static_cast<int>(current.pixels[j].y / cell)}]
-        .push_back(static_cast<int>(j));
-  }
+  const KeypointGrid grid(current.pixels, std::max(1.0, radius));
   std::vector<int> owner(current.size(), -1), owner_dist(current.size(), 1 << 30);
   for (std::size_t i = 0; i < stored.size(); ++i) {
     const cv::Point3f& X = stored.points[i];
     const double z = R(2, 0) * X.x + R(2, 1) * X.y + R(2, 2) * X.z + tvec[2];
     if (z <= 0.1) continue;
-    const int cx = static_cast<int>(proj[i].x / cell), cy = static_cast<int>(proj[i].y / cell);
+    // Far outside the image (or NaN): no keypoint is near it.
+    if (!(std::abs(proj[i].x) < 1e6f && std::abs(proj[i].y) < 1e6f)) continue;
+    const int cx = grid.Cell(proj[i].x), cy = grid.Cell(proj[i].y);
     int best = -1, best_dist = max_hamming + 1;
     for (int gy = cy - 1; gy <= cy + 1; ++gy) {
       for (int gx = cx - 1; gx <= cx + 1; ++gx) {
-        const auto it = grid.find({gx, gy});
-        if (it == grid.end()) continue;
-        for (const int j : it->second) {
+        for (const int j : grid.At(gx, gy)) {
           if (cv::norm(current.pixels[j] - proj[i]) > radius) continue;
           const int d =
               cv::hal::normHamming(stored.descriptors.ptr<uchar>(static_cast<int>(i)),

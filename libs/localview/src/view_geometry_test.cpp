@@ -101,6 +101,29 @@ TEST(ViewGeometryKitti06, RefusesAnotherStretchOfTheStreet) {
   }
 }
 
+// The quick keypoints (a verification's first attempt) alone register frames 1.2 m on (measured
+// 0.013-0.033 m off, full set 0.012-0.043 m) and refuse another stretch of the street.
+TEST(ViewGeometryKitti06, QuickKeypointsRegisterTheNextFrameAndRefuseAnotherStretch) {
+  REQUIRE_CLIP();
+  const GeometryOptions o;
+  ASSERT_GT(o.quick_levels, 0);
+  const Clip& c = Kitti06();
+  for (std::size_t i = 0; i + 1 < c.pairs.size(); i += 9) {
+    const ViewFeatures stored = Stored(i, o);
+    const ViewFeatures quick = ExtractQuickFeatures(c.pairs[i + 1].left, o);
+    // About quick_features (ORB keeps the corners that tie with its last one).
+    EXPECT_LE(static_cast<double>(quick.size()), 1.05 * o.quick_features);
+    const Registration r = Register(stored, quick, c.camera, o);
+    ASSERT_TRUE(r.ok) << i << " -> " << i + 1 << ": " << r.reason;
+    const Eigen::Isometry3d err = (c.poses[i].inverse() * c.poses[i + 1]).inverse() * r.T_view_cur;
+    EXPECT_LT(err.translation().norm(), 0.1) << i << " -> " << i + 1;
+    EXPECT_LT(Eigen::AngleAxisd(err.linear()).angle() * 180.0 / M_PI, 0.5) << i << " -> " << i + 1;
+    if (i + 30 >= c.pairs.size()) continue;
+    EXPECT_FALSE(Register(stored, ExtractQuickFeatures(c.pairs[i + 30].left, o), c.camera, o).ok)
+        << i << " -> " << i + 30;
+  }
+}
+
 TEST(ViewGeometry, FeaturesSurviveTheirBytes) {
   REQUIRE_CLIP();
   const GeometryOptions o;

@@ -35,6 +35,12 @@ struct GeometryOptions {
   int max_stored = 300;     ///< keypoints with stereo depth kept per view cell (best first)
   int fast_threshold = 20;  ///< ORB's FAST threshold
   int orb_levels = 4;       ///< ORB pyramid levels (scale 1.2): revisits are metres apart
+  // A verification first registers the current frame's quick keypoints (fewer levels, a higher
+  // FAST threshold, fewer corners: a third of the cost); only a match they do not verify is
+  // registered again with the full set above. quick_levels 0: the full set only.
+  int quick_levels = 2;           ///< ORB pyramid levels of the quick keypoints (0 = off)
+  int quick_fast_threshold = 40;  ///< ... their FAST threshold
+  int quick_features = 600;       ///< ... and how many (as max_features)
   CornerRefinement refine_corners = CornerRefinement::kUsed;  ///< old default: kAll
   int stereo_patch = 9;                                       ///< stereo block size, px (odd)
   double min_depth_m = 3.0;        ///< stereo search range: nearest depth, m
@@ -76,6 +82,9 @@ struct ViewFeatures {
 // only with CornerRefinement::kAll): what a frame needs to be registered to a stored view.
 // Deterministic.
 ViewFeatures ExtractFeatures(const cv::Mat& left, const GeometryOptions& o);
+// The quick keypoints of a left image for a first verification attempt (GeometryOptions::
+// quick_*): as ExtractFeatures, on quick_levels levels.
+ViewFeatures ExtractQuickFeatures(const cv::Mat& left, const GeometryOptions& o);
 // What a new view cell stores: the strongest max_stored keypoints of `f` that get a stereo
 // depth by ZNCC block matching along the row of `right` (with CornerRefinement::kUsed refined
 // to sub-pixel first; kAll refined them on extraction).
