@@ -219,6 +219,26 @@ localview:
   # the cascade need exact scores of near-miss templates. The reported best score stays exact.
   score_cap: 0.15
 
+  # Coarse index in front of the shift search (issue "Performance", item 5): above min_templates
+  # stored cells the exact search runs only on the candidates of an HNSW graph (hnswlib) over
+  # 2x2-averaged templates, looked up once per coarse shift; below it every cell is searched, so
+  # runs with fewer cells are unchanged (the e2e city, synthetic 00 and the city stay under 5000).
+  # A cell joins the index once it is a candidate (min_rematch_frames old), in id order; a loaded
+  # map or a checkpoint rebuilds it from the templates on the first search above min_templates.
+  # bench_localview, one core, machine loaded (load ~7 on 2 cores), 10k / 50k / 100k random-texture
+  # cells, CPU ms per novel frame (MakeTemplate alone 1.2): with the index 3.5 / 5.6 / 6.4, the
+  # pruned search of every cell 14.4 / 39.0 / 70.3, every cell's whole shift search 24 / 110 / 242.
+  # Recall of the full search's best cell over 100 shifted, noisy revisits (BM_IndexedStep*):
+  # random textures 100 % at 10k and 100k; real KITTI 06 near-duplicates 98 % at 10k, 100 % at 100k
+  # (neighbours 128: 100 % at both, twice the cost).
+  index:
+    min_templates: 5000  # 0 = never (exhaustive search at every size)
+    neighbours: 64       # candidates per coarse shift (7 shifts at max_shift 6)
+    ef_search: 64        # HNSW search breadth (>= neighbours)
+    ef_construction: 100
+    links: 16            # HNSW M
+    seed: 100            # HNSW level generator: the graph is a function of seed and insertion order
+
   # Bad input: such images create no view cell and match nothing (valid = false).
   min_image_stddev: 6.0        # grey levels of the crop; below = blank / uniform
   saturated_level: 250
@@ -563,6 +583,14 @@ expmap:
 
   # Ceres iterations per optimisation.
   ceres_max_iterations: 100
+  # Bounded closure cost (issue "Performance", item 5): at a closure only the ceres_local_vertices
+  # vertices nearest in links to the loop link's two ends are optimised (breadth-first from both),
+  # the vertices linked to them held; Finish() optimises the whole map. 0 = the whole map at every
+  # closure (the cost grows with the map). bench_expmap, one core, 15k / 55k / 105k vertices: a
+  # closure 20 / 22 / 22 ms (whole map: 278 / 726 / 1204 ms); replay of the recorded inputs
+  # (cogmap-expmap-replay): synthetic 00 full res map ATE 0.312 m with 0 (whole map), 1000 and
+  # 500, 0.314 m with 300, 0.316 m with 200; city 1.027 m (1.028 with 500); held-out 06 0.581 m.
+  ceres_local_vertices: 1000
   # Link standard deviations (both optimisers). Odometric link: min + per_m * length. VO drifts
   # ~0.1 % of the distance, but mostly systematically (scale, heading bias), which a random-walk
   # model underestimates over a loop of ~100 links by ~sqrt(100): 1 % per metre keeps the chain

@@ -29,10 +29,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdlib>
+#include <map>
 #include <memory>
+#include <tuple>
 
 #include "local_view_cells_internal.h"
-#include "template_index.h"
 #include "test_images.h"
 
 namespace cogmap::localview {
@@ -91,15 +92,32 @@ const std::vector<ViewTemplate>& SyntheticTemplates(int n) {
   return cache;
 }
 
-void RunScaling(benchmark::State& state, bool exhaustive) {
+// LocalViewCells over the first n of `stored` with the coarse index above min_templates cells
+// (0: never), built once per (templates, n, min_templates) and kept: a 100k-cell index takes a
+// while to build, and the search itself brings it up to date.
+LocalViewCells& CellsOf(const std::vector<ViewTemplate>& stored, int n, int min_templates) {
+  static std::map<std::tuple<const void*, int, int>, std::unique_ptr<LocalViewCells>> cache;
+  auto& c = cache[{&stored, n, min_templates}];
+  if (c) return *c;
+  LocalViewOptions o = BenchOptions();
+  o.index.min_templates = min_templates;
+  c = std::make_unique<LocalViewCells>(o);
+  for (int i = 0; i < n; ++i) LocalViewCellsAccess::AddCell(c.get(), i, stored[i]);
+  LocalViewCellsAccess::Best(*c, n, stored[0]);  // builds the index
+  return *c;
+}
+
+// mode 0: as the region runs (the index above the configured index.min_templates); 1: every
+// cell's whole shift search, no pruning (the naive baseline); 2: the region's pruned search of
+// every cell (index off: the matching before the index).
+void RunScaling(benchmark::State& state, int mode) {
   const LocalViewOptions o = BenchOptions();
   const int n = static_cast<int>(state.range(0));
   const std::vector<ViewTemplate>& templates = SyntheticTemplates(n);
-  LocalViewCells cells(o);
-  for (int i = 0; i < n; ++i) LocalViewCellsAccess::AddCell(&cells, i, templates[i]);
+  const LocalViewCells& cells = CellsOf(templates, n, mode == 0 ? o.index.min_templates : 0);
   const cv::Mat query = RandomScene(123456, {1241, 376});
   for (auto _ : state) {
-    if (!exhaustive) {
+    if (mode != 1) {
       benchmark::DoNotOptimize(LocalViewCellsAccess::Peek(cells, n, 0, query));
       continue;
     }
@@ -113,9 +131,13 @@ void RunScaling(benchmark::State& state, bool exhaustive) {
   }
   state.counters["templates"] = n;
 }
-void BM_ScalingStep(benchmark::State& state) { RunScaling(state, false); }
-void BM_ScalingExhaustive(benchmark::State& state) { RunScaling(state, true); }
+void BM_ScalingStep(benchmark::State& state) { RunScaling(state, 0); }
+void BM_ScalingExhaustive(benchmark::State& state) { RunScaling(state, 1); }
+void BM_ScalingNoIndex(benchmark::State& state) { RunScaling(state, 2); }
 BENCHMARK(BM_ScalingStep)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScalingNoIndex)
     ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ScalingExhaustive)
@@ -123,56 +145,29 @@ BENCHMARK(BM_ScalingExhaustive)
     ->Iterations(3)
     ->Unit(benchmark::kMillisecond);
 
-// Coarse index (template_index.h) in front of the exact search, at the scaling sizes. The time
-// is that of BM_ScalingStep's novel frame: its template, the index's candidates, the exact
-// search of LocalViewCells::FindBest (pass 1 pruned at score_cap, then the vertical cascade) on
-// the candidates only. Counters: candidates per frame; recall: over 100 revisits (stored cells'
-// scenes moved up to +-6 template columns, sensor noise), the share whose best candidate is the
-// best template of the same search over every cell; score_recall: the share within 2 % of its
-// score. BM_IndexedStep: the random-texture cells of BM_ScalingStep; BM_IndexedStepReal: the
+// Recall of the coarse index (template_index.h) inside LocalViewCells, at the scaling sizes:
+// over 100 revisits (stored cells' scenes moved up to +-max_shift_px, sensor noise), recall is
+// the share whose best cell with the index (used at every size here) is the best cell of the
+// search over every cell; score_recall the share within 2 % of its score. The time is that of a
+// novel frame with the index, as BM_ScalingStep; candidates: cells the index hands to the exact
+// search. COGMAP_INDEX_NEIGHBOURS / COGMAP_INDEX_EF override index.neighbours / ef_search.
+// BM_IndexedStep: the random-texture cells of BM_ScalingStep; BM_IndexedStepReal: the
 // real-derived cells of BM_StepRealKitti (51 frames, each stored many times shifted and noisy:
 // near-duplicates, the hard case for an index).
-struct Best {
-  long id = -1;
-  double score = 2.0;
-};
-
-Best BestOf(const ViewTemplate& q, const std::vector<ViewTemplate>& stored,
-            const std::vector<std::uint32_t>& ids, const LocalViewOptions& o) {
-  std::vector<ShiftMatch> m(ids.size());
-  Best best;
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    m[i] = MatchShifted(q, stored[ids[i]], o.max_shift, o.shift_step,
-                        std::max(o.score_cap, best.score));
-    if (m[i].exact && m[i].score < best.score) best = {static_cast<long>(ids[i]), m[i].score};
-  }
-  std::vector<std::size_t> order(ids.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  const std::size_t k = std::min(order.size(), static_cast<std::size_t>(o.vshift_candidates));
-  std::partial_sort(order.begin(), order.begin() + k, order.end(),
-                    [&](std::size_t x, std::size_t y) { return m[x].score < m[y].score; });
-  for (std::size_t n = 0; n < k; ++n) {
-    const std::size_t i = order[n];
-    const ShiftMatch v =
-        MatchShifted(q, stored[ids[i]], o.max_shift, o.shift_step, 2.0, o.max_vshift);
-    if (v.score < best.score || (v.score == best.score && static_cast<long>(ids[i]) < best.id))
-      best = {static_cast<long>(ids[i]), v.score};
-  }
-  return best;
-}
-
 void RunIndexed(benchmark::State& state, const std::vector<ViewTemplate>& stored,
                 const std::vector<cv::Mat>& scenes, double max_shift_px) {
-  const LocalViewOptions o = BenchOptions();
-  TemplateIndexOptions io;
-  io.max_shift = o.max_shift;
-  if (const char* k = std::getenv("COGMAP_INDEX_NEIGHBOURS")) io.neighbours = std::atoi(k);
-  if (const char* e = std::getenv("COGMAP_INDEX_EF")) io.ef_search = std::atoi(e);
-  TemplateIndex index(o.template_width, o.template_height, io);
+  LocalViewOptions o = BenchOptions();
+  if (const char* k = std::getenv("COGMAP_INDEX_NEIGHBOURS")) o.index.neighbours = std::atoi(k);
+  if (const char* e = std::getenv("COGMAP_INDEX_EF")) o.index.ef_search = std::atoi(e);
   const int n = static_cast<int>(state.range(0));
-  for (int i = 0; i < n; ++i) index.Add(stored[i]);
-  std::vector<std::uint32_t> all(n);
-  for (int i = 0; i < n; ++i) all[i] = static_cast<std::uint32_t>(i);
+  o.index.min_templates = 1;
+  LocalViewCells indexed(o);
+  o.index.min_templates = 0;
+  LocalViewCells exhaustive(o);
+  for (int i = 0; i < n; ++i) {
+    LocalViewCellsAccess::AddCell(&indexed, i, stored[i]);
+    LocalViewCellsAccess::AddCell(&exhaustive, i, stored[i]);
+  }
   cv::RNG rng(11);
   int hits = 0, score_hits = 0;
   const int queries = 100;
@@ -180,21 +175,17 @@ void RunIndexed(benchmark::State& state, const std::vector<ViewTemplate>& stored
     const int j = static_cast<int>((q * 104729LL) % static_cast<long long>(scenes.size()));
     const int dx = rng.uniform(-static_cast<int>(max_shift_px), static_cast<int>(max_shift_px) + 1);
     const ViewTemplate t = MakeTemplate(Perturb(ShiftRight(scenes[j], dx), 7000 + q, 3.0), o);
-    const Best truth = BestOf(t, stored, all, o);
-    const Best got = BestOf(t, stored, index.Candidates(t), o);
-    hits += got.id == truth.id ? 1 : 0;
-    score_hits += got.score <= truth.score * 1.02 ? 1 : 0;
+    const auto truth = LocalViewCellsAccess::Best(exhaustive, n, t);
+    const auto got = LocalViewCellsAccess::Best(indexed, n, t);
+    hits += got.first == truth.first ? 1 : 0;
+    score_hits += got.second <= truth.second * 1.02 ? 1 : 0;
   }
   const cv::Mat query = RandomScene(123456, {1241, 376});
-  std::size_t candidates = 0;
-  for (auto _ : state) {
-    const ViewTemplate t = MakeTemplate(query, o);
-    const std::vector<std::uint32_t> ids = index.Candidates(t);
-    candidates = ids.size();
-    benchmark::DoNotOptimize(BestOf(t, stored, ids, o));
-  }
+  const ViewTemplate qt = MakeTemplate(query, o);
+  for (auto _ : state) benchmark::DoNotOptimize(LocalViewCellsAccess::Peek(indexed, n, 0, query));
   state.counters["templates"] = n;
-  state.counters["candidates"] = static_cast<double>(candidates);
+  state.counters["candidates"] =
+      static_cast<double>(LocalViewCellsAccess::SearchSet(indexed, n, qt).size());
   state.counters["recall"] = static_cast<double>(hits) / queries;
   state.counters["score_recall"] = static_cast<double>(score_hits) / queries;
 }
@@ -210,6 +201,7 @@ void BM_IndexedStep(benchmark::State& state) {
 }
 BENCHMARK(BM_IndexedStep)
     ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Iterations(20)  // one run: the recall part searches every cell 100 times
     ->Unit(benchmark::kMillisecond);
 
 // Real-derived cells, built once per size.
@@ -278,6 +270,7 @@ void BM_IndexedStepReal(benchmark::State& state) {
 }
 BENCHMARK(BM_IndexedStepReal)
     ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Iterations(20)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeTemplate)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StepSynthetic)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);

@@ -8,7 +8,18 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "template_index.h"
+
 namespace cogmap::localview {
+
+void ReadOptions(config::Reader& r, TemplateIndexOptions* o) {
+  r.Get("min_templates", &o->min_templates, 0, 100000000);
+  r.Get("neighbours", &o->neighbours, 1, 100000);
+  r.Get("ef_search", &o->ef_search, 1, 100000);
+  r.Get("ef_construction", &o->ef_construction, 1, 100000);
+  r.Get("links", &o->links, 2, 1000);
+  r.Get("seed", &o->seed, 0, 1000000000);
+}
 
 void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("crop_left", &o->crop_left, 0.0, 1.0);
@@ -39,6 +50,8 @@ void ReadOptions(config::Reader& r, LocalViewOptions* o) {
   r.Get("score_cap", &o->score_cap, 0.0, 1.0);
   config::Reader geometry = r.Child("geometry");
   ReadOptions(geometry, &o->geometry);
+  config::Reader index = r.Child("index");
+  ReadOptions(index, &o->index);
   for (double v : o->sequence_speeds)
     if (!(v > 0.0 && v <= 10.0)) r.Fail("sequence_speeds", "every speed must be in (0, 10]");
   if (o->sequence_speeds.empty()) r.Fail("sequence_speeds", "needs at least one speed");
@@ -57,6 +70,10 @@ LocalViewCells::LocalViewCells(const LocalViewOptions& options) : options_(optio
   if (options_.sequence_length < 1 || options_.sequence_speeds.empty())
     throw std::invalid_argument("LocalViewOptions: sequence_length >= 1 and a sequence speed");
 }
+
+LocalViewCells::~LocalViewCells() = default;
+LocalViewCells::LocalViewCells(LocalViewCells&&) noexcept = default;
+LocalViewCells& LocalViewCells::operator=(LocalViewCells&&) noexcept = default;
 
 bool LocalViewCells::Eligible(const ViewCell& c, std::uint64_t frame_seq) const {
   if (c.previous_session || frame_seq < c.frame_seq) return true;
@@ -87,21 +104,20 @@ void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_s
   }
   // Pass 1: the best eligible template, pruning every template that is already worse than the
   // best so far (and than the cap). Pruned templates keep a lower bound of their score.
-  std::vector<ShiftMatch> matches(cells_.size());
-  std::vector<std::uint32_t> eligible;
-  eligible.reserve(cells_.size());
-  for (std::uint32_t i = 0; i < cells_.size(); ++i) {
-    if (!Eligible(cells_[i], frame_seq)) continue;
-    eligible.push_back(i);
-    matches[i] = MatchShifted(current, cells_[i].view, options_.max_shift, options_.shift_step,
+  // matches[p] belongs to cell ids[p] (ascending ids).
+  const std::vector<std::uint32_t> ids = SearchSet(current, frame_seq);
+  std::vector<ShiftMatch> matches(ids.size());
+  for (std::size_t p = 0; p < ids.size(); ++p) {
+    matches[p] = MatchShifted(current, cells_[ids[p]].view, options_.max_shift, options_.shift_step,
                               std::max(cap, best->score));
-    if (matches[i].exact && matches[i].score < best->score)
-      *best = {i, matches[i].score, matches[i].shift};
+    if (matches[p].exact && matches[p].score < best->score)
+      *best = {ids[p], matches[p].score, matches[p].shift};
   }
   // Cascade: the vertical shift search (camera pitch and height differ between visits) only for
   // the vshift_candidates cells that scored best without it; the cost stays that of pass 1.
-  if (cascade && !eligible.empty()) {
-    std::vector<std::uint32_t> order = eligible;
+  if (cascade && !ids.empty()) {
+    std::vector<std::uint32_t> order(ids.size());
+    std::iota(order.begin(), order.end(), 0u);
     const std::size_t k =
         std::min(order.size(), static_cast<std::size_t>(options_.vshift_candidates));
     std::partial_sort(order.begin(), order.begin() + k, order.end(),
@@ -111,41 +127,65 @@ void LocalViewCells::FindBest(const ViewTemplate& current, std::uint64_t frame_s
                       });
     std::sort(order.begin(), order.begin() + k);  // in id order: ties go to the lowest id
     for (std::size_t n = 0; n < k; ++n) {
-      const std::uint32_t i = order[n];
-      const ShiftMatch m = MatchShifted(current, cells_[i].view, options_.max_shift,
+      const std::uint32_t p = order[n];
+      const ShiftMatch m = MatchShifted(current, cells_[ids[p]].view, options_.max_shift,
                                         options_.shift_step, 2.0, options_.max_vshift);
-      if (!matches[i].exact || m.score < matches[i].score) matches[i] = m;
+      if (!matches[p].exact || m.score < matches[p].score) matches[p] = m;
     }
-    for (std::uint32_t i : eligible)
-      if (matches[i].exact &&
-          (matches[i].score < best->score || (matches[i].score == best->score && i < best->index)))
-        *best = {i, matches[i].score, matches[i].shift};
+    for (std::size_t p = 0; p < ids.size(); ++p)
+      if (matches[p].exact && (matches[p].score < best->score ||
+                               (matches[p].score == best->score && ids[p] < best->index)))
+        *best = {ids[p], matches[p].score, matches[p].shift};
   }
   if (row)
-    for (std::uint32_t i : eligible)
-      row->scores[i] = static_cast<float>(std::min(matches[i].score, cap));
+    for (std::size_t p = 0; p < ids.size(); ++p)
+      row->scores[ids[p]] = static_cast<float>(std::min(matches[p].score, cap));
   if (best->index == npos) return;
   // Pass 2: the best competitor (another place: created far in time from the best). Exact scores
   // from pass 1 first, then pruned ones in order of their lower bound until none can be better.
   const ViewCell& b = cells_[best->index];
-  std::vector<std::uint32_t> pruned;
-  for (std::uint32_t i : eligible) {
-    if (!Competes(cells_[i], b)) continue;
-    if (matches[i].exact) {
-      if (matches[i].score < second->score) *second = {i, matches[i].score, matches[i].shift};
-    } else if (matches[i].score < second->score) {
-      pruned.push_back(i);
+  std::vector<std::uint32_t> pruned;  // positions in ids
+  for (std::size_t p = 0; p < ids.size(); ++p) {
+    if (!Competes(cells_[ids[p]], b)) continue;
+    if (matches[p].exact) {
+      if (matches[p].score < second->score) *second = {ids[p], matches[p].score, matches[p].shift};
+    } else if (matches[p].score < second->score) {
+      pruned.push_back(static_cast<std::uint32_t>(p));
     }
   }
   std::stable_sort(pruned.begin(), pruned.end(), [&](std::uint32_t x, std::uint32_t y) {
     return matches[x].score < matches[y].score;
   });
-  for (std::uint32_t i : pruned) {
-    if (matches[i].score >= second->score) break;
-    const ShiftMatch m = MatchShifted(current, cells_[i].view, options_.max_shift,
+  for (std::uint32_t p : pruned) {
+    if (matches[p].score >= second->score) break;
+    const ShiftMatch m = MatchShifted(current, cells_[ids[p]].view, options_.max_shift,
                                       options_.shift_step, second->score);
-    if (m.exact && m.score < second->score) *second = {i, m.score, m.shift};
+    if (m.exact && m.score < second->score) *second = {ids[p], m.score, m.shift};
   }
+}
+
+std::vector<std::uint32_t> LocalViewCells::SearchSet(const ViewTemplate& current,
+                                                     std::uint64_t frame_seq) const {
+  std::vector<std::uint32_t> ids;
+  const TemplateIndexOptions& io = options_.index;
+  if (io.min_templates > 0 && cells_.size() > static_cast<std::size_t>(io.min_templates)) {
+    if (!index_) {
+      index_ = std::make_unique<TemplateIndex>(options_.template_width, options_.template_height,
+                                               options_.max_shift, io);
+      indexed_ = 0;
+    }
+    // Cells are stored in creation order, so the eligible ones not yet indexed are a prefix of
+    // the rest (eligibility only grows with the frame number).
+    while (indexed_ < cells_.size() && Eligible(cells_[indexed_], frame_seq))
+      index_->Add(cells_[indexed_++].view);
+    for (std::uint32_t i : index_->Candidates(current))
+      if (Eligible(cells_[i], frame_seq)) ids.push_back(i);
+    return ids;
+  }
+  ids.reserve(cells_.size());
+  for (std::uint32_t i = 0; i < cells_.size(); ++i)
+    if (Eligible(cells_[i], frame_seq)) ids.push_back(i);
+  return ids;
 }
 
 double LocalViewCells::SequenceScore(const Row& row, std::uint32_t j, double v) const {
@@ -442,6 +482,8 @@ void LocalViewCells::DeserializeState(const std::string& bytes, bool new_session
   }
   cells_ = std::move(cells);
   history_.clear();
+  index_.reset();  // rebuilt from the templates, in id order, at the next search that needs it
+  indexed_ = 0;
 }
 
 }  // namespace cogmap::localview
