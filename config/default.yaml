@@ -46,10 +46,26 @@ vo:
     # +0.1 -> 1.00004, +0.15 -> 0.99821, +0.2 -> 0.99663 (window.estimate_disparity_offset reads
     # +0.142 there). Before the window used it too, +-0.3 moved the ratio by < 0.1 %.
     disparity_offset: 0.0
-    # px, known vertical rectification error of the right camera (the right image is resampled by
-    # it). Synthetic highway rendered with a 0.3 px offset: t_err 0.713 % with 0, 0.578 % with
-    # -0.3 (the right sign), 2.834 % with +0.3. Not estimated online (see libs/vo/README.md).
+    # px, vertical rectification error of the right camera (the right image is resampled by it);
+    # the start value when estimated. Synthetic highway rendered with a 0.3 px offset: t_err 0.713 %
+    # with 0, 0.578 % with -0.3 (the right sign), 2.834 % with +0.3.
     vertical_offset: 0.0
+    # Online estimate (EstimateRowOffset: joint Gauss-Newton of one row offset and every match's
+    # disparity over the static-stereo matches of a keyframe, median over the first
+    # vertical_offset_keyframes keyframes, then fixed; applied only beyond the deadband, so exact
+    # rigs are unchanged byte for byte). Real image moved by 0.3 rows, with noise and gain: reads
+    # -0.297 (vo_test). cogmap-vo-run t_err, synthetic highway 620x188, 300 frames, off -> on:
+    # --camera-effects seed 1 (tuning) 0.701 -> 0.655 % (reads -0.168), seed 2 (held out) 0.783 ->
+    # 0.663 % (-0.169); only --right-v-offset 0.3: 0.713 -> 0.728 % (-0.137); clean: 0.250 % both.
+    # Real 06 clip: reads -0.03, synthetic 00 0-999 0.000: inside the deadband, unchanged.
+    estimate_vertical_offset: true
+    vertical_offset_keyframes: 5
+    vertical_offset_deadband: 0.05  # px
+    # px, Gaussian blur of both images before estimating: the renderer point-samples edges (one
+    # ray per pixel), which a fractional offset does not move like the bilinear model; highway
+    # --camera-effects t_err (reading) at sigma 1 / 1.5 / 2: 0.655 (-0.17) / 0.673 (-0.23) / 0.570 %
+    # (-0.25); held-out seed 2: 0.663 / 0.653 / 0.779 %. The VO's t_err scatters by ~0.1 % here.
+    vertical_offset_smoothing: 1.0
 
   tracker:
     iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest

@@ -182,6 +182,8 @@ int main(int argc, char** argv) {
                 cpu_total / n, cpu_sorted[n / 2], cpu_sorted[(95 * n) / 100], cpu_sorted.back());
     std::printf("status ok %d initialising %d degraded %d lost %d bad_input %d\n", status_count[0],
                 status_count[1], status_count[2], status_count[3], status_count[4]);
+    std::printf("rig offsets (px): vertical %.3f  disparity %.3f\n", vo.vertical_offset(),
+                vo.disparity_offset());
     if (data.has_poses() && data.poses().size() >= n) {
       cogmap::io::Poses gt(data.poses().begin(), data.poses().begin() + n);
       const Eigen::Isometry3d T0_inv = gt.front().inverse();

@@ -1,5 +1,7 @@
 #include "cogmap/vo/vo.h"
 
+#include <cogmap/vo/rig_offset.h>
+
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -38,6 +40,10 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("subpixel_iterations", &o->stereo.subpixel_iterations, 1, 20);
     s.Get("disparity_offset", &o->stereo.disparity_offset, -5.0f, 5.0f);
     s.Get("vertical_offset", &o->stereo.vertical_offset, -3.0f, 3.0f);
+    s.Get("estimate_vertical_offset", &o->stereo.estimate_vertical_offset);
+    s.Get("vertical_offset_keyframes", &o->stereo.vertical_offset_keyframes, 1, 100);
+    s.Get("vertical_offset_deadband", &o->stereo.vertical_offset_deadband, 0.0f, 1.0f);
+    s.Get("vertical_offset_smoothing", &o->stereo.vertical_offset_smoothing, 0.0, 5.0);
   }
   {
     config::Reader s = r.Child("tracker");
@@ -152,7 +158,8 @@ StereoVo::StereoVo(const VoOptions& options, const io::StereoCalib& calib)
       calib_(calib),
       camera_(CameraFromCalib(calib)),
       tracker_(options.tracker),
-      optimizer_(options.window, calib.baseline, options.stereo.disparity_offset) {
+      optimizer_(options.window, calib.baseline, options.stereo.disparity_offset),
+      vertical_offset_(options.stereo.vertical_offset) {
   options_.tracker.levels = options_.pyramid_levels;
   tracker_ = FrameTracker(options_.tracker);
 }
@@ -193,7 +200,7 @@ std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyr
   kf->left = std::move(left);
   // A real rig is rectified to a fraction of a pixel only; matching along the wrong row biases
   // the disparity of every oblique edge (0.3 px: synthetic highway t_err 0.25 -> 0.71 %).
-  const float dv = options_.stereo.vertical_offset;
+  const float dv = vertical_offset_;
   const cv::Mat right = dv != 0.0f ? ShiftRows(pair.right, dv) : pair.right;
   kf->right = std::move(BuildPyramid(right, camera_, 1)[0]);
   // The rig's disparity offset as the window uses it (configured, or estimated).
@@ -258,6 +265,40 @@ TrackResult StereoVo::TrackFrame(const Pyramid& left) {
   return best;
 }
 
+std::shared_ptr<Keyframe> StereoVo::CalibrateVerticalOffset(const io::StereoPair& pair,
+                                                            std::shared_ptr<Keyframe> kf) {
+  const StereoOptions& o = options_.stereo;
+  if (!o.estimate_vertical_offset ||
+      static_cast<int>(vertical_offset_samples_.size()) >= o.vertical_offset_keyframes)
+    return kf;
+  // The photometric disparities of the keyframe's matches (without the rig's disparity offset),
+  // searched again on the unshifted right image from the current offset.
+  const double to_disparity = calib_.fx * calib_.baseline;
+  const double disparity_offset = optimizer_.disparity_offset();
+  std::vector<StereoMatch> matches;
+  matches.reserve(kf->points.size());
+  for (const KeyframePoint& p : kf->points) {
+    matches.push_back(
+        {p.u, p.v, static_cast<float>(p.idepth_stereo * to_disparity - disparity_offset)});
+  }
+  RowOffsetOptions row_options;
+  row_options.smoothing = o.vertical_offset_smoothing;
+  const RowOffsetEstimate est =
+      EstimateRowOffset(pair.left, pair.right, matches, vertical_offset_, row_options);
+  if (est.matches < options_.keyframe.min_points) return kf;
+  vertical_offset_samples_.push_back(est.offset);
+  std::vector<double> sorted = vertical_offset_samples_;
+  std::sort(sorted.begin(), sorted.end());
+  const std::size_t n = sorted.size();
+  const double median = n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
+  const float applied = std::abs(median - o.vertical_offset) < o.vertical_offset_deadband
+                            ? o.vertical_offset
+                            : static_cast<float>(median);
+  if (applied == vertical_offset_) return kf;
+  vertical_offset_ = applied;
+  return MakeKeyframe(pair, std::move(kf->left), kf->T_w_c, kf->a, kf->b);
+}
+
 void StereoVo::AddKeyframe(std::shared_ptr<Keyframe> kf) {
   window_.push_back(std::move(kf));
   ++keyframes_created_;
@@ -268,7 +309,7 @@ void StereoVo::AddKeyframe(std::shared_ptr<Keyframe> kf) {
 
 void StereoVo::Reinitialise(const io::StereoPair& pair, Pyramid left, Odometry* odo) {
   window_.clear();
-  auto kf = MakeKeyframe(pair, std::move(left), T_w_last_, 0.0, 0.0);
+  auto kf = CalibrateVerticalOffset(pair, MakeKeyframe(pair, std::move(left), T_w_last_, 0.0, 0.0));
   if (static_cast<int>(kf->points.size()) >= options_.keyframe.min_points)
     AddKeyframe(std::move(kf));
   last_a_ = last_b_ = 0;
@@ -322,7 +363,8 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
       if (new_kf) {
         const double a_abs = ref.a + r.a;
         const double b_abs = r.b + std::exp(r.a) * ref.b;
-        auto kf = MakeKeyframe(pair, std::move(left), T_w_cur, a_abs, b_abs);
+        auto kf = CalibrateVerticalOffset(
+            pair, MakeKeyframe(pair, std::move(left), T_w_cur, a_abs, b_abs));
         if (static_cast<int>(kf->points.size()) >= k.min_points) {
           AddKeyframe(std::move(kf));
           T_w_cur = window_.back()->T_w_c;

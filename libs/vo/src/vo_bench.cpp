@@ -68,6 +68,15 @@ void RunClip(benchmark::State& state, const VoOptions& options) {
 void BM_VoStepFull(benchmark::State& state) { RunClip(state, VoOptions()); }
 BENCHMARK(BM_VoStepFull)->Unit(benchmark::kMillisecond)->Iterations(2);
 
+// The same with the rig taken as rectified: the online vertical offset estimate (first five
+// keyframes) is the difference.
+void BM_VoStepFullFixedRig(benchmark::State& state) {
+  VoOptions options;
+  options.stereo.estimate_vertical_offset = false;
+  RunClip(state, options);
+}
+BENCHMARK(BM_VoStepFullFixedRig)->Unit(benchmark::kMillisecond)->Iterations(2);
+
 // The front end alone (window optimisation off).
 void BM_VoStepFrontEnd(benchmark::State& state) {
   VoOptions o;

@@ -1,5 +1,6 @@
 #include <cogmap/config/reader.h>
 #include <cogmap/io/kitti.h>
+#include <cogmap/vo/rig_offset.h>
 #include <cogmap/vo/vo.h>
 #include <gtest/gtest.h>
 
@@ -131,6 +132,49 @@ TEST(Stereo, RecoversAKnownSubpixelShiftOnRealImage) {
   EXPECT_LT(gross, static_cast<int>(0.01 * matched) + 1);     // few mismatches (> 1 px)
 }
 
+// A rig whose right image is the real left image moved by 12 px and by `rows` rows (bilinear),
+// with a gain, an offset and independent sensor noise (sigma 1.5) on both images: the row
+// offset estimate must read -rows (L(u, v) = R(u - d, v + dv)).
+double EstimateOnShiftedRealImage(float rows) {
+  const cv::Mat& image = RealClip().pairs[0].left;
+  cv::RNG rng(21);
+  auto noisy = [&rng](const cv::Mat& img) {
+    cv::Mat noise(img.size(), CV_32F), out;
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.5);
+    img.convertTo(out, CV_32F);
+    out += noise;
+    out.convertTo(out, CV_8U);
+    return out;
+  };
+  cv::Mat moved(image.size(), CV_8UC1, cv::Scalar(0));
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x + 12 < image.cols; ++x) {
+      moved.at<std::uint8_t>(y, x) =
+          cv::saturate_cast<std::uint8_t>(1.06 * image.at<std::uint8_t>(y, x + 12) + 3.0);
+    }
+  }
+  const cv::Mat left = noisy(image);
+  const cv::Mat right = noisy(ShiftRows(moved, rows));
+  const ImageLevel l0 = BuildPyramid(left, CameraFromCalib(RealClip().data->calib()), 1)[0];
+  std::vector<StereoMatch> matches;
+  for (const auto& px : SelectPoints(l0, SelectionOptions())) {
+    const float d = MatchDisparity(left, right, px.x(), px.y(), StereoOptions());
+    if (d > 0) matches.push_back({static_cast<float>(px.x()), static_cast<float>(px.y()), d});
+  }
+  const RowOffsetEstimate est = EstimateRowOffset(left, right, matches, 0.0, RowOffsetOptions());
+  EXPECT_GT(est.matches, 500);
+  return est.offset;
+}
+
+TEST(Stereo, RowOffsetOfTheRightCameraIsEstimated) {
+  REQUIRE_CLIP();
+  for (const float rows : {0.0f, 0.3f, -0.5f, 0.12f}) {
+    const double est = EstimateOnShiftedRealImage(rows);
+    RecordProperty("estimate_" + std::to_string(rows), std::to_string(est));
+    EXPECT_NEAR(est, -rows, 0.05) << "right image moved by " << rows << " rows";
+  }
+}
+
 // Real 4-view matches of KITTI 00 (l1avgvo): triangulating the previous stereo pair and moving
 // the points by the ground-truth motion must land on the current left and right matches. This
 // checks the stereo conventions (disparity sign, baseline side, inverse depth) the VO uses.
@@ -208,9 +252,10 @@ TEST(Vo, RealKitti06ClipEndPointDriftBelowTwoPercent) {
 }
 
 struct ClipRun {
-  double drift_pct = 0;  // end-point drift, % of the ground-truth path
-  double ratio = 0;      // VO / ground-truth path length
-  double offset_px = 0;  // the VO's disparity offset at the end (configured or estimated)
+  double drift_pct = 0;    // end-point drift, % of the ground-truth path
+  double ratio = 0;        // VO / ground-truth path length
+  double offset_px = 0;    // the VO's disparity offset at the end (configured or estimated)
+  double vertical_px = 0;  // the VO's vertical offset at the end (configured or estimated)
 };
 
 ClipRun RunRealClip(const VoOptions& options) {
@@ -224,6 +269,7 @@ ClipRun RunRealClip(const VoOptions& options) {
   r.drift_pct = 100 * (est.back().translation() - gt.back().translation()).norm() / PathLength(gt);
   r.ratio = PathLength(est) / PathLength(gt);
   r.offset_px = vo.disparity_offset();
+  r.vertical_px = vo.vertical_offset();
   ::testing::Test::RecordProperty("drift_percent", std::to_string(r.drift_pct));
   ::testing::Test::RecordProperty("path_length_ratio", std::to_string(r.ratio));
   return r;
@@ -263,6 +309,18 @@ TEST(Vo, RealKitti06ClipKnownDisparityOffsetSetsTheScale) {
   EXPECT_NEAR(r.ratio, 1.0000, 0.0005);
   EXPECT_NEAR(r.drift_pct, 0.863, 0.03);
   EXPECT_FLOAT_EQ(r.offset_px, 0.1);
+}
+
+// The online vertical offset estimate reads the real rig as rectified (|median of the first five
+// keyframes| < the 0.05 px deadband, -0.03), so the clip's numbers stay those of the default.
+TEST(Vo, RealKitti06ClipVerticalOffsetEstimateLeavesTheRigAlone) {
+  REQUIRE_CLIP();
+  VoOptions options = config::ParseFile<VoOptions>("config/vo.yaml");
+  options.stereo.estimate_vertical_offset = true;
+  const ClipRun r = RunRealClip(options);
+  EXPECT_EQ(r.vertical_px, 0.0);
+  EXPECT_NEAR(r.drift_pct, 0.919, 0.03);
+  EXPECT_NEAR(r.ratio, 1.0032, 0.0005);
 }
 
 TEST(Vo, BadInputIsFlaggedAndTrackingRecovers) {

@@ -36,9 +36,18 @@ struct StereoOptions {
   /// the fraction (the same interpolation smoothing on both sides cancels its bias).
   Subpixel subpixel = Subpixel::kParabola;
   float disparity_offset = 0.0f;  ///< px added to every measured disparity (rig calibration)
-  /// px, known vertical rectification error of the right camera: the right image is resampled
-  /// by it (ShiftRows) before matching and for the window's stereo residuals. Not estimated.
+  /// px, vertical rectification error of the right camera: the right image is resampled by it
+  /// (ShiftRows) before matching and for the window's stereo residuals. The start value of the
+  /// online estimate when estimate_vertical_offset is on.
   float vertical_offset = 0.0f;
+  /// Estimate vertical_offset from the static-stereo matches of the first keyframes
+  /// (EstimateRowOffset, median over vertical_offset_keyframes keyframes, then fixed).
+  bool estimate_vertical_offset = true;
+  int vertical_offset_keyframes = 3;
+  /// px; an estimate closer than this to the configured value is not applied (resampling the
+  /// right image blurs it, and a smaller offset moves no disparity measurably).
+  float vertical_offset_deadband = 0.05f;
+  double vertical_offset_smoothing = 1.0;  ///< px, RowOffsetOptions::smoothing
   int subpixel_iterations = 4;
 };
 

@@ -98,6 +98,8 @@ class StereoVo {
   double right_b() const { return optimizer_.right_b(); }
   // px added to new keyframes' measured disparities (configured, or the window's estimate).
   double disparity_offset() const { return optimizer_.disparity_offset(); }
+  // px, the right image's row offset applied to new keyframes (configured, or estimated).
+  double vertical_offset() const { return vertical_offset_; }
 
  private:
   enum class InputCheck { kOk, kBad };
@@ -107,6 +109,10 @@ class StereoVo {
   bool TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_last_cur, double dt) const;
   TrackResult TrackFrame(const Pyramid& left);
   void AddKeyframe(std::shared_ptr<Keyframe> kf);
+  // Online vertical offset: while estimating, updates vertical_offset_ from kf's matches and
+  // returns kf re-made with it when it changed.
+  std::shared_ptr<Keyframe> CalibrateVerticalOffset(const io::StereoPair& pair,
+                                                    std::shared_ptr<Keyframe> kf);
   void Reinitialise(const io::StereoPair& pair, Pyramid left, Odometry* odo);
 
   VoOptions options_;
@@ -114,6 +120,8 @@ class StereoVo {
   PinholeCamera camera_;
   FrameTracker tracker_;
   WindowOptimizer optimizer_;
+  float vertical_offset_ = 0;                    ///< px, see StereoOptions::vertical_offset
+  std::vector<double> vertical_offset_samples_;  ///< per-keyframe estimates so far
   std::deque<std::shared_ptr<Keyframe>> window_;
 
   bool has_frame_ = false;      ///< a frame has been processed (time and pose are set)
