@@ -730,6 +730,17 @@ bvc:
                              # route were correct, and of 1108 on the city's opposite passes 72
                              # (fitness and margin do not tell them apart; across the street and
                              # in yaw they are mostly right, along it off by -1.2..2.9 m)
+    opposite_lag_m: 0.0      # > 0: opposite-direction places are registered this far after the
+                             # query's frame, on the maps centred on the two frames, of the cells
+                             # seen at most opposite_near_m deep (the along-street bias: ahead of
+                             # the agent the map was seen from afar only). 0: off, all registered
+                             # alike. Off: with lag 20, trail 50, radius 25 the city gave 7 correct
+                             # opposite-direction matches, 1 wrong (VO, 0.5 m / 1 deg; 1 same-
+                             # direction wrong); with the opposite radius above trail - lag (20 m
+                             # behind the frame, 30 ahead) 0 correct: the halves must match
+                             # (cogmap-evidence-bvc)
+    opposite_near_m: 12.0
+    opposite_radius_m: 25.0  # <= trail_m - opposite_lag_m and opposite_lag_m + opposite_near_m
 
 run:
   # cogmap run itself: crash recovery. Every region writes a recovery checkpoint after frames

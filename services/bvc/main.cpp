@@ -31,10 +31,10 @@ class RunFiles {
     if (!out_.empty() && !resuming) Start();
   }
   void Write(const bvc::BvcActivation& a) {
-    if (out_.empty() || !a.stored) return;
+    if (out_.empty() || (!a.stored && a.attempts.empty())) return;
     if (!rows_) Start();
     for (const bvc::BvcRow& r : bvc::RowsOf(a)) rows_->WriteLine(bvc::FormatBvcRow(r));
-    codes_->WriteLine(bvc::FormatBvcCodeRow(a));
+    if (a.stored) codes_->WriteLine(bvc::FormatBvcCodeRow(a));
   }
   std::string Save() {
     if (out_.empty()) return {};

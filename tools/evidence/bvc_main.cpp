@@ -70,21 +70,25 @@ int Run(const Args& a) {
     const auto act = cells.Step(k, 0, points, vo[k], PlanarFromCamera(vo[k]).yaw);
     ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    if (!act.stored) continue;
+    // A frame without a code can still register (match.opposite_lag_m): its rows and match
+    // count, the recall counts stored frames.
+    if (!act.stored && act.attempts.empty()) continue;
     if (rows.is_open()) {
       for (const bvc::BvcRow& r : bvc::RowsOf(act)) rows << bvc::FormatBvcRow(r) << "\n";
-      codes << bvc::FormatBvcCodeRow(act) << "\n";
+      if (act.stored) codes << bvc::FormatBvcCodeRow(act) << "\n";
     }
     bool revisit = false;
-    for (const auto& [f, p] : stored) {
-      const Pose2 o = PlanarFromCamera(data.poses()[f]);
-      if (p < path - options.match.exclude_recent_m &&
-          std::hypot(o.x - gt.x, o.y - gt.y) < a.revisit_m) {
-        revisit = true;
+    if (act.stored) {
+      for (const auto& [f, p] : stored) {
+        const Pose2 o = PlanarFromCamera(data.poses()[f]);
+        if (p < path - options.match.exclude_recent_m &&
+            std::hypot(o.x - gt.x, o.y - gt.y) < a.revisit_m) {
+          revisit = true;
+        }
       }
+      stored.emplace_back(k, path);
+      revisits += revisit;
     }
-    stored.emplace_back(k, path);
-    revisits += revisit;
     if (!act.matched) {
       if (revisit) {
         std::printf("revisit frame %zu unmatched: %d tried, best fitness %.2f margin %.3f (%lu)\n",

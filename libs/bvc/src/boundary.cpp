@@ -63,6 +63,9 @@ void ReadOptions(config::Reader& r, MatchOptions* o) {
   r.Get("plateau_share", &o->plateau_share, 0.0, 1.0);
   r.Get("max_sigma_along_m", &o->max_sigma_along_m, 0.0, 100.0);
   r.Get("max_relative_yaw_rad", &o->max_relative_yaw_rad, 0.0, M_PI);
+  r.Get("opposite_lag_m", &o->opposite_lag_m, 0.0, 200.0);
+  r.Get("opposite_near_m", &o->opposite_near_m, 0.1, 200.0);
+  r.Get("opposite_radius_m", &o->opposite_radius_m, 1.0, 200.0);
 }
 
 void ReadOptions(config::Reader& r, BvcOptions* o) {

@@ -46,17 +46,26 @@ double KeyDistance(const std::vector<float>& a, const std::vector<float>& b) {
 }  // namespace
 
 BvcCells::BvcCells(const BvcOptions& o) : o_(o), encoder_(o.code) {
-  if (o.map.radius_m + o.map.lag_m > o.map.trail_m + o.depth.max_depth_m) {
+  if (o.map.radius_m + o.map.lag_m > o.map.trail_m + o.depth.max_depth_m ||
+      o.match.opposite_radius_m + o.match.opposite_lag_m > o.map.trail_m + o.depth.max_depth_m) {
     throw std::invalid_argument("bvc.map.radius_m exceeds what the trail can have seen");
+  }
+  if (o.map.lag_m > 0.0 && o.match.opposite_lag_m > 0.0) {
+    throw std::invalid_argument("bvc: map.lag_m and match.opposite_lag_m exclude each other");
   }
 }
 
 void BvcCells::AddPoints(const Points2& points, const Pose2& pose) {
   const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  const auto near_depth = static_cast<float>(o_.match.opposite_near_m);
   for (const auto& p : points) {
     const double x = pose.x + c * p.x() - s * p.y();
     const double y = pose.y + s * p.x() + c * p.y();
-    cells_[CellKey(x, y, o_.map.cell_m)] = {static_cast<float>(x), static_cast<float>(y), path_m_};
+    Cell& cell = cells_[CellKey(x, y, o_.map.cell_m)];
+    cell.x = static_cast<float>(x);
+    cell.y = static_cast<float>(y);
+    cell.seen_m = path_m_;
+    cell.near = cell.near || p.x() <= near_depth;  // the depth, as DepthOptions::max_depth_m
   }
 }
 
@@ -66,17 +75,20 @@ void BvcCells::Forget() {
   }
 }
 
-Points2 BvcCells::LocalMap() const { return LocalMapAround(pose_, heading_offset_); }
+Points2 BvcCells::LocalMap() const {
+  return LocalMapAround(pose_, heading_offset_, o_.map.radius_m, false);
+}
 
-Points2 BvcCells::LocalMapAround(const Pose2& pose, double heading_offset) const {
+Points2 BvcCells::LocalMapAround(const Pose2& pose, double heading_offset, double radius,
+                                 bool near_only) const {
   // Sorted by cell so that the order (which the registration subsamples) does not depend on the
   // hash table's history: a restored model gives the same points.
   std::vector<std::pair<std::int64_t, Eigen::Vector2f>> near;
   const double c = std::cos(heading_offset), s = std::sin(heading_offset);
-  const double r2 = o_.map.radius_m * o_.map.radius_m;
+  const double r2 = radius * radius;
   for (const auto& [key, cell] : cells_) {
     const double dx = cell.x - pose.x, dy = cell.y - pose.y;
-    if (dx * dx + dy * dy > r2) continue;
+    if (dx * dx + dy * dy > r2 || (near_only && !cell.near)) continue;
     near.emplace_back(key, Eigen::Vector2f(static_cast<float>(c * dx - s * dy),
                                            static_cast<float>(s * dx + c * dy)));
   }
@@ -88,11 +100,17 @@ Points2 BvcCells::LocalMapAround(const Pose2& pose, double heading_offset) const
   return out;
 }
 
-void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
+void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side side,
+                     const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a) const {
   std::vector<std::pair<double, std::size_t>> ranked;
   for (std::size_t k = 0; k < places_.size(); ++k) {
     const StoredPlace& p = places_[k];
     if (p.path_m > query.path_m - o_.match.exclude_recent_m) break;  // stored in order
+    if (side != Side::kAll &&
+        (std::fabs(WrapAngle(p.heading - query.heading)) > M_PI / 2) != (side == Side::kOpposite)) {
+      continue;
+    }
+    if (side == Side::kOpposite && p.near_points.empty()) continue;
     // The key alone does not find a street driven on its other side: a few metres sideways
     // change every distance (measured on the synthetic street, bvc_test). VO says which
     // stored places can be near; the key orders them.
@@ -105,10 +123,13 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
   for (std::size_t r = 0; r < n; ++r) {  // the attempts list the key distance either way
     ranked[r].first = KeyDistance(query.key, places_[ranked[r].second].key);
   }
-  Registration best;
+  // A lagged query's frame lies behind this one: its registrations are carried here by VO.
+  const bool carry = query.frame_seq != a->frame_seq;
+  const Pose2 motion = Between(key_pose, pose);
   for (std::size_t r = 0; r < n; ++r) {
     const StoredPlace& cand = places_[ranked[r].second];
-    if (static_cast<int>(cand.points.size()) < o_.match.min_points) continue;
+    const Points2& cand_points = side == Side::kOpposite ? cand.near_points : cand.points;
+    if (static_cast<int>(cand_points.size()) < o_.match.min_points) continue;
     const double sim =
         encoder_
             .BestShift(
@@ -119,14 +140,16 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
     // The maps are allocentric, so the registration starts from the same heading; the code's
     // best shift is not used as the start: a few metres sideways it is often a bin or more off
     // (bvc_test's street).
-    const Registration reg = Register(query.points, cand.points, 0.0, o_.match, o_.map.radius_m);
+    const double radius = side == Side::kOpposite ? o_.match.opposite_radius_m : o_.map.radius_m;
+    const Registration reg = Register(query_points, cand_points, 0.0, o_.match, radius);
     ++a->tried;
     // The agent stands at (x, y) of the stored map (allocentric axes there) with heading
     // query.heading + yaw; in the stored frame's planar frame:
     const double c = std::cos(cand.heading), s = std::sin(cand.heading);
-    const Pose2 pose{c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
-                     WrapAngle(query.heading + reg.yaw - cand.heading)};
-    a->attempts.push_back({cand.frame_seq, pose, reg.fitness, reg.margin, reg.rms_m,
+    const Pose2 registered{c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
+                           WrapAngle(query.heading + reg.yaw - cand.heading)};
+    const Pose2 here = carry ? Compose(registered, motion) : registered;
+    a->attempts.push_back({cand.frame_seq, here, reg.fitness, reg.margin, reg.rms_m,
                            ranked[r].first, sim, WrapAxis(reg.along_yaw - cand.heading),
                            reg.sigma_along_m, reg.sigma_across_m});
     if (!a->matched && reg.fitness > a->fitness) {  // the best attempt, for the evidence
@@ -134,17 +157,16 @@ void BvcCells::Match(const StoredPlace& query, BvcActivation* a) const {
       a->margin = reg.margin;
       a->match_frame_seq = cand.frame_seq;
     }
-    if (!reg.ok || std::fabs(pose.yaw) > o_.match.max_relative_yaw_rad ||
-        (best.ok && reg.fitness <= best.fitness)) {
+    if (!reg.ok || std::fabs(here.yaw) > o_.match.max_relative_yaw_rad ||
+        (a->matched && reg.fitness <= a->fitness)) {
       continue;
     }
-    best = reg;
     for (auto& t : a->attempts) t.accepted = false;
     a->attempts.back().accepted = true;
     a->matched = true;
     a->match_frame_seq = cand.frame_seq;
-    a->pose = pose;
-    a->dz = query.z - cand.z;
+    a->pose = here;
+    a->dz = z - cand.z;
     a->fitness = reg.fitness;
     a->rms_m = reg.rms_m;
     a->margin = reg.margin;
@@ -170,14 +192,31 @@ BvcActivation BvcCells::Step(std::uint64_t frame_seq, std::int64_t t_ns, const P
   a.n_directions = o_.code.n_directions;
   a.n_distances = o_.code.n_distances;
   const double z = -T_w_c.translation().y();
-  const bool lagged = o_.map.lag_m > 0.0;
+  const bool lagged = o_.map.lag_m > 0.0, opposite = o_.match.opposite_lag_m > 0.0;
   if (path_m_ - last_store_m_ >= o_.match.store_every_m) {
-    pending_.push_back({frame_seq, path_m_, heading, heading_offset_, z, pose});
-    if (lagged) last_store_m_ = path_m_;  // else: when stored (a sparse map retries next frame)
+    const Pending now{frame_seq, path_m_, heading, heading_offset_, z, pose};
+    if (lagged) {
+      pending_.push_back(now);
+      last_store_m_ = path_m_;
+    } else if (Store(now, pose, z, &a)) {  // else: a sparse map retries on the next frame
+      last_store_m_ = path_m_;
+      if (opposite) pending_.push_back(now);
+    }
   }
-  if (pending_.empty() || path_m_ - pending_.front().path_m < o_.map.lag_m) return a;
-  const Pending key = pending_.front();
-  pending_.pop_front();
+  const double lag = lagged ? o_.map.lag_m : o_.match.opposite_lag_m;
+  if (!pending_.empty() && path_m_ - pending_.front().path_m >= lag) {
+    const Pending key = pending_.front();
+    pending_.pop_front();
+    if (lagged) {
+      Store(key, pose, z, &a);
+    } else {
+      MatchOpposite(key, pose, z, &a);
+    }
+  }
+  return a;
+}
+
+bool BvcCells::Store(const Pending& key, const Pose2& pose, double z, BvcActivation* a) {
   Forget();
   StoredPlace q;
   q.frame_seq = key.frame_seq;
@@ -186,23 +225,31 @@ BvcActivation BvcCells::Step(std::uint64_t frame_seq, std::int64_t t_ns, const P
   q.z = key.z;
   q.x = key.pose.x;
   q.y = key.pose.y;
-  q.points = LocalMapAround(key.pose, key.heading_offset);
-  a.n_points = static_cast<std::uint32_t>(q.points.size());
-  if (static_cast<int>(q.points.size()) < o_.match.min_points) return a;
+  q.points = LocalMapAround(key.pose, key.heading_offset, o_.map.radius_m, false);
+  a->n_points = static_cast<std::uint32_t>(q.points.size());
+  if (static_cast<int>(q.points.size()) < o_.match.min_points) return false;
   q.code = encoder_.Encode(q.points);
   q.key = encoder_.Key(q.code);
-  Match(q, &a);
-  if (lagged) {  // the registrations are of the key frame: carry them to this frame by VO
-    const Pose2 motion = Between(key.pose, pose);
-    for (auto& t : a.attempts) t.pose = Compose(t.pose, motion);
-    if (a.matched) a.pose = Compose(a.pose, motion);
-    a.dz += z - key.z;
-  }
-  a.stored = true;
-  a.code = q.code;
+  const Side side = o_.match.opposite_lag_m > 0.0 ? Side::kSame : Side::kAll;
+  Match(q, q.points, side, key.pose, pose, z, a);
+  a->stored = true;
+  a->code = q.code;
   places_.push_back(std::move(q));
-  if (!lagged) last_store_m_ = path_m_;
-  return a;
+  return true;
+}
+
+void BvcCells::MatchOpposite(const Pending& key, const Pose2& pose, double z, BvcActivation* a) {
+  // Pending frames are those of stored places, in order: the place is near the end.
+  auto it = std::find_if(places_.rbegin(), places_.rend(),
+                         [&](const StoredPlace& p) { return p.frame_seq == key.frame_seq; });
+  if (it == places_.rend()) return;
+  Forget();
+  it->near_points = LocalMapAround(key.pose, key.heading_offset, o_.match.opposite_radius_m, true);
+  if (static_cast<int>(it->near_points.size()) < o_.match.min_points) {
+    it->near_points.clear();
+    return;
+  }
+  Match(*it, it->near_points, Side::kOpposite, key.pose, pose, z, a);
 }
 
 BvcActivation BvcCells::Step(const Points2& points, const Odometry& odo, double heading) {
@@ -233,6 +280,7 @@ std::string BvcCells::SerializeState() const {
     m.add_cell_xy(c.x);
     m.add_cell_xy(c.y);
     m.add_cell_seen_m(c.seen_m);
+    m.add_cell_near(c.near);
   }
   for (const StoredPlace& p : places_) {
     pb::Place* q = m.add_places();
@@ -247,6 +295,10 @@ std::string BvcCells::SerializeState() const {
     for (const auto& pt : p.points) {
       q->add_points(pt.x());
       q->add_points(pt.y());
+    }
+    for (const auto& pt : p.near_points) {
+      q->add_near_points(pt.x());
+      q->add_near_points(pt.y());
     }
   }
   for (const Pending& p : pending_) {
@@ -278,7 +330,8 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   if (!m.ParseFromString(bytes)) fail("corrupt input (not a cogmap.bvc.pb.BvcState)");
   if (m.format_version() != 1) fail("unknown format_version");
   const int n_cells = m.cell_keys_size();
-  if (m.cell_xy_size() != 2 * n_cells || m.cell_seen_m_size() != n_cells) {
+  if (m.cell_xy_size() != 2 * n_cells || m.cell_seen_m_size() != n_cells ||
+      (m.cell_near_size() != 0 && m.cell_near_size() != n_cells)) {
     fail("cell arrays of different lengths");
   }
   const std::size_t code_size = static_cast<std::size_t>(o_.code.n_directions) *
@@ -286,7 +339,7 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   std::vector<StoredPlace> places;
   for (const pb::Place& q : m.places()) {
     if (q.code_size() != static_cast<int>(code_size) || q.key_size() != o_.code.n_distances ||
-        q.points_size() % 2 != 0) {
+        q.points_size() % 2 != 0 || q.near_points_size() % 2 != 0) {
       fail("a stored place does not fit the configured code");
     }
     StoredPlace p{q.frame_seq(),
@@ -297,9 +350,12 @@ void BvcCells::DeserializeState(const std::string& bytes) {
                   q.z(),
                   {q.code().begin(), q.code().end()},
                   {q.key().begin(), q.key().end()},
+                  {},
                   {}};
     for (int k = 0; k < q.points_size(); k += 2)
       p.points.emplace_back(q.points(k), q.points(k + 1));
+    for (int k = 0; k < q.near_points_size(); k += 2)
+      p.near_points.emplace_back(q.near_points(k), q.near_points(k + 1));
     places.push_back(std::move(p));
   }
   if (m.t_w_c_size() != 12) fail("T_w_c is not 12 numbers");
@@ -309,7 +365,8 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   T_w_c.matrix().topRows<3>() = T;
   std::unordered_map<std::int64_t, Cell> cells;
   for (int k = 0; k < n_cells; ++k) {
-    cells[m.cell_keys(k)] = {m.cell_xy(2 * k), m.cell_xy(2 * k + 1), m.cell_seen_m(k)};
+    cells[m.cell_keys(k)] = {m.cell_xy(2 * k), m.cell_xy(2 * k + 1), m.cell_seen_m(k),
+                             m.cell_near_size() != 0 && m.cell_near(k)};
   }
   std::deque<Pending> pending;
   for (const pb::Pending& q : m.pending()) {

@@ -54,9 +54,9 @@ int DriveBack(const BvcOptions& o, unsigned seed, F on_return) {
 }
 
 // The return pass registered to the outbound one: every published match is of an outbound
-// frame and within 0.25 m / 0.01 rad of the truth (this frame in the matched frame's planar
-// frame); returns the matches and the return-pass queries.
-std::pair<int, int> CheckReturnMatches(const BvcOptions& o) {
+// frame and within 0.25 m / max_yaw_error rad of the truth (this frame in the matched frame's
+// planar frame); returns the matches and the return-pass queries.
+std::pair<int, int> CheckReturnMatches(const BvcOptions& o, double max_yaw_error = 0.01) {
   int matched = 0;
   const int returns = DriveBack(o, 3, [&](std::size_t k, const BvcActivation& a, const Drive& d) {
     // Every registration is listed; the match is the one accepted, with the published pose.
@@ -82,7 +82,7 @@ std::pair<int, int> CheckReturnMatches(const BvcOptions& o) {
     EXPECT_LT(a.match_frame_seq, 301u) << k;  // an outbound frame
     EXPECT_NEAR(a.pose.x, truth.x, 0.25) << k;
     EXPECT_NEAR(a.pose.y, truth.y, 0.25) << k;
-    EXPECT_NEAR(WrapAngle(a.pose.yaw - truth.yaw), 0.0, 0.01) << k;
+    EXPECT_NEAR(WrapAngle(a.pose.yaw - truth.yaw), 0.0, max_yaw_error) << k;
   });
   return {matched, returns};
 }
@@ -106,6 +106,25 @@ TEST(BvcCells, ALaggedCodeIsMatchedAndCarriedToTheFrameThatPublishesIt) {
   const auto [matched, returns] = CheckReturnMatches(o);
   EXPECT_GT(returns, 50);
   EXPECT_GT(matched, returns * 8 / 10);
+}
+
+// opposite_lag_m: opposite-direction places are registered 15 m later on the near maps centred
+// on the two frames (the street's facades are seen from within 20 m only), carried by VO to the
+// frame that publishes the match.
+TEST(BvcCells, OppositePlacesAreRegisteredLaterOnNearMapsAndCarriedToTheCurrentFrame) {
+  BvcOptions o;
+  o.match.max_relative_yaw_rad = M_PI;
+  o.match.opposite_lag_m = 15.0;
+  o.match.opposite_radius_m = 20.0;
+  o.match.opposite_near_m = 20.0;
+  o.map.radius_m = 20.0;
+  // The near maps hold fewer and nearer boundaries: they fix the yaw less well (6 of the
+  // matches 0.7-0.9 deg off).
+  const auto [matched, returns] = CheckReturnMatches(o, 0.02);
+  EXPECT_GT(returns, 50);
+  EXPECT_GT(matched, returns * 8 / 10);
+  o.map.lag_m = 10.0;
+  EXPECT_THROW(BvcCells{o}, std::invalid_argument);  // one lag or the other
 }
 
 // By default an opposite-direction registration is listed (bvc.csv) but not published.
@@ -141,14 +160,21 @@ TEST(BvcCells, CandidatesNearestByVoReachTheOtherSideOfTheStreetWhereTheKeysDoNo
   EXPECT_LT(by_key, by_vo - 0.2) << by_key;
 }
 
-class RestoredModel : public ::testing::TestWithParam<double> {};
+// The lag modes: none, map.lag_m, match.opposite_lag_m.
+enum class Lag { kNone, kCode, kOpposite };
+class RestoredModel : public ::testing::TestWithParam<Lag> {};
 
 // With lag_m, the restored state includes the frames waiting for their codes.
 TEST_P(RestoredModel, ContinuesIdentically) {
   const Points2 street = testing::SyntheticStreet(300.0, 4);
   BvcOptions o;
-  o.map.lag_m = GetParam();
-  if (o.map.lag_m > 0.0) o.map.radius_m = 20.0;
+  if (GetParam() != Lag::kNone) o.map.radius_m = 20.0;
+  if (GetParam() == Lag::kCode) o.map.lag_m = 15.0;
+  if (GetParam() == Lag::kOpposite) {
+    o.match.opposite_lag_m = 15.0;
+    o.match.opposite_radius_m = 20.0;
+    o.match.opposite_near_m = 20.0;  // a facade 7-15 m to the side is seen from 11-22 m
+  }
   BvcCells a(o), b(o);
   const Drive d = OutAndBack();
   const auto step = [&](BvcCells& m, std::size_t k) {
@@ -163,10 +189,15 @@ TEST_P(RestoredModel, ContinuesIdentically) {
     ASSERT_EQ(ra.match_frame_seq, rb.match_frame_seq) << k;
     ASSERT_EQ(ra.pose.x, rb.pose.x) << k;
     ASSERT_EQ(ra.code, rb.code) << k;
+    ASSERT_EQ(ra.attempts.size(), rb.attempts.size()) << k;
+    for (std::size_t t = 0; t < ra.attempts.size(); ++t) {
+      ASSERT_EQ(ra.attempts[t].fitness, rb.attempts[t].fitness) << k;
+    }
   }
   EXPECT_THROW(b.DeserializeState("not a state"), std::runtime_error);
 }
-INSTANTIATE_TEST_SUITE_P(Lag, RestoredModel, ::testing::Values(0.0, 15.0));
+INSTANTIATE_TEST_SUITE_P(Lag, RestoredModel,
+                         ::testing::Values(Lag::kNone, Lag::kCode, Lag::kOpposite));
 
 }  // namespace
 }  // namespace cogmap::bvc

@@ -47,7 +47,7 @@ std::string Num(double v) {
 
 std::vector<BvcRow> RowsOf(const BvcActivation& a) {
   std::vector<BvcRow> rows;
-  if (!a.stored) return rows;
+  if (!a.stored && a.attempts.empty()) return rows;  // attempts without a code: opposite_lag_m
   for (const BvcAttempt& t : a.attempts) {
     rows.push_back({a.frame_seq, static_cast<std::int64_t>(t.frame_seq), t});
   }

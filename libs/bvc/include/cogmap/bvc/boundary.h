@@ -90,6 +90,19 @@ struct MatchOptions {
   /// Refuse a match whose registered relative yaw exceeds this (pi/2: opposite-direction passes
   /// are registered and listed, not published; none was correct on any route measured).
   double max_relative_yaw_rad = M_PI / 2;
+  /// Opposite-direction places (allocentric headings more than pi/2 apart) are registered on
+  /// other maps than the rest (0: off, all alike): opposite_lag_m of travel after the query's
+  /// frame, the maps centred on the two frames, of the cells a point at most opposite_near_m
+  /// deep (as max_depth_m) fell in. Around the agent, what lies ahead was seen from afar only
+  /// (depth errors grow as z^2), what lies behind from near too; driven the other way the halves
+  /// swap and the registration slides along the street (cogmap-evidence-bvc on the city). The match
+  /// is of the frame opposite_lag_m back, carried to the current frame by VO. Published only within
+  /// max_relative_yaw_rad.
+  double opposite_lag_m = 0.0;
+  double opposite_near_m = 12.0;
+  /// Radius of those maps: within the trail behind the frame (trail_m - opposite_lag_m) and the
+  /// near cells ahead of it (opposite_lag_m + opposite_near_m), so that both halves are full.
+  double opposite_radius_m = 25.0;
 };
 
 struct BvcOptions {

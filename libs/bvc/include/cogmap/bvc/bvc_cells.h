@@ -67,6 +67,9 @@ struct StoredPlace {
   double z = 0.0;           ///< VO height, m
   std::vector<float> code, key;
   Points2 points;  ///< allocentric, relative to the agent
+  /// MatchOptions::opposite_lag_m: the cells seen from near, centred on the frame, allocentric
+  /// (empty until opposite_lag_m of travel after the frame, or when too few)
+  Points2 near_points;
 };
 
 class BvcCells {
@@ -96,8 +99,10 @@ class BvcCells {
   struct Cell {
     float x = 0.0f, y = 0.0f;  ///< world planar position of the last point in it
     double seen_m = 0.0;       ///< path length when last seen
+    bool near = false;         ///< a point at most MatchOptions::opposite_near_m deep fell in it
   };
-  // A frame whose code is made lag_m of travel later (MapOptions::lag_m).
+  // A frame waiting for a map lag_m (its code, MapOptions::lag_m) or opposite_lag_m (its near
+  // map, MatchOptions) of travel later.
   struct Pending {
     std::uint64_t frame_seq = 0;
     double path_m = 0.0, heading = 0.0, heading_offset = 0.0, z = 0.0;
@@ -105,8 +110,19 @@ class BvcCells {
   };
   void AddPoints(const Points2& points, const Pose2& pose);
   void Forget();
-  Points2 LocalMapAround(const Pose2& pose, double heading_offset) const;
-  void Match(const StoredPlace& query, BvcActivation* a) const;
+  // Cells within `radius` of `pose` (all or the near ones), allocentric, relative to it.
+  Points2 LocalMapAround(const Pose2& pose, double heading_offset, double radius,
+                         bool near_only) const;
+  // Which stored places a query registers to, and on which of their maps.
+  enum class Side { kAll, kSame, kOpposite };
+  // Stores the code of `key` (false: too few cells) and registers it.
+  bool Store(const Pending& key, const Pose2& pose, double z, BvcActivation* a);
+  // Registers the near map of the stored place of `key` to the opposite-direction places.
+  void MatchOpposite(const Pending& key, const Pose2& pose, double z, BvcActivation* a);
+  // Registers `query` (its map query_points) to the candidates of `side`. The attempts are of
+  // the frame at `pose` (VO planar) and height z: key_pose is the query's frame's pose.
+  void Match(const StoredPlace& query, const Points2& query_points, Side side,
+             const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a) const;
 
   BvcOptions o_;
   BvcEncoder encoder_;

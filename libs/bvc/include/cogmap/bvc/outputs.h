@@ -24,7 +24,7 @@ struct BvcRow {
   std::int64_t candidate = -1;  ///< the candidate's frame (-1: none registered)
   BvcAttempt attempt;           ///< frame_seq = candidate (when >= 0)
 };
-// The rows of one activation (none unless a code was stored).
+// The rows of one activation (none unless a code was stored or a registration was tried).
 std::vector<BvcRow> RowsOf(const BvcActivation& a);
 std::string FormatBvcRow(const BvcRow& row);
 // Throws std::runtime_error naming the file and line on unreadable input.
