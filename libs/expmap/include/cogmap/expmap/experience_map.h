@@ -299,6 +299,9 @@ class ExperienceMap {
   // it), by T_there_now; this session's odometry follows.
   void MoveComponent(const std::vector<std::uint32_t>& component,
                      const Eigen::Isometry3d& T_there_now);
+  // Turns `frame`'s VO step (from `previous`, both on the vertices `before` the move) by the move.
+  static void MoveStep(const FrameRecord& previous, const Eigen::Isometry3d& T_there_now,
+                       const std::vector<Vertex>& before, FrameRecord* frame);
   void RebuildLinkIndex();
   // Ceres optimisation of the vertices with free[v] != 0 (the others in the problem held).
   double Solve(const std::vector<char>& free, int max_iterations);
@@ -308,9 +311,6 @@ class ExperienceMap {
   void ReadGraph(const pb::ExperienceMap& m);
   void ReadFrames(const pb::ExperienceMap& m);
   void ReadViewHomes(const pb::ExperienceMap& m);
-  // Turns `frame`'s VO step (from `previous`, both on the vertices `before` the move) by the move.
-  static void MoveStep(const FrameRecord& previous, const Eigen::Isometry3d& T_there_now,
-                       const std::vector<Vertex>& before, FrameRecord* frame);
 
   ExpMapOptions options_;
   std::vector<Vertex> vertices_;
