@@ -15,11 +15,12 @@ BUILD="$ROOT/build-fuzz"
 WHAT="${1:-all}"
 SECONDS_EACH="${COGMAP_FUZZ_SECONDS:-20}"
 UNIT_TESTS=(config_test io_test state_test calib_test hd_test dg_test convert_test
-  checkpoint_test)
-# Not yet here (measured 2026-12-18 in this build): expmap_test (ASan: heap-buffer-overflow,
-# MapPosesCamera reads frames()[i] past the end), localview_test (ASan: heap-buffer-overflow in
-# hnswlib searchBaseLayer from TemplateIndex::Add), grid_test (over its 120 s timeout at -O1),
-# bvc_test (passes, after the CellKey shift fix, but took 570 s on two busy cores).
+  checkpoint_test expmap_test)
+# Not yet here (measured 2026-12-18 in this build): localview_test (ASan: a 4-byte read one past
+# an upper-layer link list in Debian's hnswlib 0.6.2, the _mm_prefetch of the next candidate in
+# searchBaseLayer, hnswalg.h:214, from TemplateIndex::Add; in the library's header, not ours),
+# grid_test (over its 120 s timeout at -O1), bvc_test (passes, after the CellKey shift fix, but
+# took 570 s on two busy cores).
 # In-process DDS and one multi-process test; Fast DDS 2.9's own statistics reader is deleted
 # through a base of another size (new-delete-type-mismatch inside libfastrtps), hence the option.
 MP_TESTS=(transport_node_test transport_multiprocess_test)
