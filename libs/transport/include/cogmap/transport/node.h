@@ -77,7 +77,8 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   bool Take(T* out, std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> lock(mutex_);
     if (!cv_.wait_for(lock, timeout, [&] { return !queue_.empty(); })) return false;
-    *out = std::move(queue_.front());
+    *out = std::move(queue_.front().sample);
+    Forget(queue_.front().writer);
     queue_.pop_front();
     return true;
   }
@@ -116,11 +117,14 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
       bool first_drop = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        if (queue_.size() >= depth * static_cast<std::size_t>(std::max(1, matched_))) {
-          queue_.pop_front();
+        // Only the writer's own oldest sample goes: a writer that floods the topic cannot push
+        // another writer's samples out (a FrameDone flood cost the player the real FrameDone).
+        if (queued_of_[info.publication_handle] >= depth) {
+          DropOldestOf(info.publication_handle);
           first_drop = dropped_++ == 0;
         }
-        queue_.push_back(std::move(sample));
+        ++queued_of_[info.publication_handle];
+        queue_.push_back({info.publication_handle, std::move(sample)});
       }
       if (first_drop) WarnFull(reader, depth);
       cv_.notify_one();
@@ -154,9 +158,25 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
                 << " got a payload it cannot decode (not CDR, or truncated): dropped\n";
     }
   }
+  struct Queued {
+    eprosima::fastrtps::rtps::InstanceHandle_t writer;
+    T sample;
+  };
+  void Forget(const eprosima::fastrtps::rtps::InstanceHandle_t& writer) {
+    const auto it = queued_of_.find(writer);
+    if (it != queued_of_.end() && --it->second == 0) queued_of_.erase(it);
+  }
+  void DropOldestOf(const eprosima::fastrtps::rtps::InstanceHandle_t& writer) {
+    const auto it = std::find_if(queue_.begin(), queue_.end(),
+                                 [&](const Queued& q) { return q.writer == writer; });
+    if (it == queue_.end()) return;
+    Forget(writer);
+    queue_.erase(it);
+  }
   mutable std::mutex mutex_;
   std::condition_variable cv_;
-  std::deque<T> queue_;
+  std::deque<Queued> queue_;
+  std::map<eprosima::fastrtps::rtps::InstanceHandle_t, std::size_t> queued_of_;  // per writer
   std::uint64_t dropped_ = 0;
   std::uint64_t undecodable_ = 0;
   int matched_ = 0;
