@@ -81,6 +81,45 @@ TEST(Partition, RunsOnOneDomainStayApartAndObserversSeeEvery) {
   EXPECT_EQ(a_reads->Matched(), 1);
 }
 
+// A writer that floods a topic drops only its own oldest samples from a reader's full queue: a
+// FrameDone flood once pushed the real FrameDone out and stalled the player.
+TEST(Reader, AFloodingWriterDropsOnlyItsOwnSamples) {
+  constexpr int kDomain = 92;  // (no other test uses it)
+  auto reads_node = NodeOfRun(kDomain, "flood", Scope::kOwnRun);
+  auto honest_node = NodeOfRun(kDomain, "flood", Scope::kOwnRun);
+  auto flood_node = NodeOfRun(kDomain, "flood", Scope::kOwnRun);
+  auto* reads = reads_node->CreateReader<msg::FrameDone>();
+  auto honest = honest_node->CreateWriter<msg::FrameDone>();
+  auto flood = flood_node->CreateWriter<msg::FrameDone>();
+  ASSERT_TRUE(honest.WaitForMatched(1, std::chrono::seconds(10)));
+  ASSERT_TRUE(flood.WaitForMatched(1, std::chrono::seconds(10)));
+  const auto delivered = [&](std::uint64_t n) {  // waits until n samples reached the reader
+    for (int i = 0; i < 500 && reads->Pending() + reads->Dropped() < n; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return reads->Pending() + reads->Dropped() >= n;
+  };
+  msg::FrameDone done;
+  done.header().frame_seq(7);
+  ASSERT_TRUE(honest.Write(done));
+  ASSERT_TRUE(delivered(1));
+  constexpr std::uint64_t kFlood = 200;  // far beyond any topic's history depth
+  for (std::uint64_t i = 0; i < kFlood; ++i) {
+    done.header().frame_seq(1000000 + i);
+    ASSERT_TRUE(flood.Write(done));
+    ASSERT_TRUE(delivered(i + 2)) << "sample " << i << " of the flood never arrived";
+  }
+  EXPECT_GT(reads->Dropped(), 0u);
+  std::vector<std::uint64_t> got;
+  msg::FrameDone sample;
+  while (reads->Take(&sample, std::chrono::milliseconds(100))) {
+    got.push_back(sample.header().frame_seq());
+  }
+  ASSERT_FALSE(got.empty());
+  EXPECT_EQ(got.front(), 7u) << "the honest writer's sample was pushed out by the flood";
+  EXPECT_EQ(got.back(), 1000000 + kFlood - 1);  // the flood keeps its newest
+}
+
 // The serialised bytes of an Odometry sample, as a writer sends them (encapsulation first).
 std::vector<unsigned char> OdometryPayload() {
   msg::Odometry m;
