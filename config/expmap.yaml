@@ -151,6 +151,18 @@ bvc_confirm_m: 1.0
 bvc_confirm_yaw_rad: 0.02
 bvc_sigma_xy: 0.3           # m: twice the median error of a match
 bvc_sigma_yaw: 0.01         # rad
+# The drift gate: a BVC match whose relative yaw exceeds bvc_gate_min_yaw_rad (pi/2: the
+# opposite-direction ones, whose registration can slide along the street by metres with a
+# good fit) must put the frame within bvc_gate_m + bvc_gate_per_m * d of its map pose, d the
+# odometric length of the shortest chain of links to the matched vertex (loop links count
+# 0). VO relative-pose error over revisit pairs (GT within 12 m, VO of the runs
+# out/final4_*): synthetic 00 at most 0.11 % of the path (2.0 m), city 0.35 % (5.7 m), so
+# 0.5 % + 2 m holds them; held-out synthetic 06 drifts 1.5 %, the out-and-back route up to
+# 4.9 %: there it refuses correct matches too (the map's prediction is off by more).
+# Refusals: bvc_gate.csv in the run folder and the expmap log line.
+bvc_gate_m: 2.0             # m, tolerance at d = 0 (1e9: gate off)
+bvc_gate_per_m: 0.005       # 0.5 % of d
+bvc_gate_min_yaw_rad: 1.5708 # rad: gate the opposite-direction matches (0: all)
 # Frame poses in map_poses.txt: their vertex's pose (+) their offset, smoothed with their own
 # VO steps over about this many frames (0: not smoothed). A revisit frame that passes onto the
 # next vertex of the first pass jumps by the two passes' disagreement (0.1-0.3 m on synthetic

@@ -8,6 +8,7 @@
 #include <cogmap/services/grid_modules.h>
 #include <cogmap/services/recipe.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <optional>
@@ -112,6 +113,7 @@ class MapService {
     io::WriteKittiPoses(out_ + "/vo_poses.txt", vo_poses_);
     expmap::WriteMapPoses(out_ + "/map_poses.txt", map_);
     expmap::WriteLoopsCsv(out_ + "/loops.csv", map_.loops());
+    expmap::WriteBoundaryGateCsv(out_ + "/bvc_gate.csv", map_.boundary_gate_checks());
   }
   expmap::ExperienceMap& map() { return map_; }
 
@@ -238,9 +240,14 @@ int main(int argc, char** argv) {
     const auto finish = [&, updates, name]() mutable {
       service->Finish();
       updates.Write(ToMapUpdate(service->map(), last, last.frame_seq, last_t, name));
-      spdlog::info("map: {} vertices, {} links, {} loop closures ({} odometry)",
-                   service->map().vertices().size(), service->map().links().size(),
-                   service->map().loops().size(), odometry_source);
+      const auto& checks = service->map().boundary_gate_checks();
+      spdlog::info(
+          "map: {} vertices, {} links, {} loop closures ({} odometry); BVC drift gate: {} of {} "
+          "checked matches refused",
+          service->map().vertices().size(), service->map().links().size(),
+          service->map().loops().size(), odometry_source,
+          std::count_if(checks.begin(), checks.end(), [](const auto& c) { return c.refused; }),
+          checks.size());
     };
     return services::RegionLoop<Inputs>{step, state, finish};
   };

@@ -11,6 +11,7 @@
 #include <cogmap/io/kitti.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
       std::filesystem::create_directories(out);
       expmap::WriteMapPoses(out + "/map_poses.txt", map);
       expmap::WriteLoopsCsv(out + "/loops.csv", map.loops());
+      expmap::WriteBoundaryGateCsv(out + "/bvc_gate.csv", map.boundary_gate_checks());
       // With the recorded inputs and the replayed vertices the folder is a run that
       // cogmap-report can score (revisits need each frame's vertex).
       expmap::WriteTraceCsv(out + "/trace.csv", replayed);
@@ -88,8 +90,12 @@ int main(int argc, char** argv) {
       ate = eval::AbsoluteTrajectoryError(truth, expmap::MapPosesCamera(map), eval::AlignMode::kSe3)
                 .rmse;
     }
-    std::printf("vertices %zu  loops %zu  wrong %zu  map ATE SE(3) %.3f m\n", map.vertices().size(),
-                map.loops().size(), wrong, ate);
+    const auto& checks = map.boundary_gate_checks();
+    std::printf(
+        "vertices %zu  loops %zu  wrong %zu  map ATE SE(3) %.3f m  BVC gate refused %zd of %zu\n",
+        map.vertices().size(), map.loops().size(), wrong, ate,
+        std::count_if(checks.begin(), checks.end(), [](const auto& c) { return c.refused; }),
+        checks.size());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cogmap-expmap-replay: %s\n", e.what());

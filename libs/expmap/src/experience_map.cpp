@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
 #include <stdexcept>
+#include <utility>
 
 namespace cogmap::expmap {
 
@@ -42,6 +46,9 @@ void ReadOptions(config::Reader& r, ExpMapOptions* o) {
   r.Get("bvc_confirm_yaw_rad", &o->bvc_confirm_yaw_rad, 0.0, M_PI);
   r.Get("bvc_sigma_xy", &o->bvc_sigma_xy, 1e-6, 1000.0);
   r.Get("bvc_sigma_yaw", &o->bvc_sigma_yaw, 1e-6, 10.0);
+  r.Get("bvc_gate_m", &o->bvc_gate_m, 0.0, 1e9);
+  r.Get("bvc_gate_per_m", &o->bvc_gate_per_m, 0.0, 10.0);
+  r.Get("bvc_gate_min_yaw_rad", &o->bvc_gate_min_yaw_rad, 0.0, 4.0);
   r.Get("frame_smoothing_frames", &o->frame_smoothing_frames, 0.0, 1e6);
 }
 
@@ -288,6 +295,7 @@ std::optional<ExperienceMap::Recognition> ExperienceMap::FromBoundary(
   rec.tilt_there = TiltAfterTurn(f->tilt, b.yaw);
   rec.sigma_xy = options_.bvc_sigma_xy;
   rec.sigma_yaw = options_.bvc_sigma_yaw;
+  rec.home_offset_m = std::hypot(f->offset.x, f->offset.y);
   rec.event.view_frame = b.match_frame_seq;
   rec.event.source = LoopSource::kBoundary;
   return rec;
@@ -301,6 +309,52 @@ bool ExperienceMap::AgreesWithMap(const Recognition& rec, const Pose2& pose) con
   const Pose2 there = Compose(vertices_[rec.home].pose, rec.T_home_cur);
   return std::hypot(there.x - pose.x, there.y - pose.y) <= options_.loop_agree_m &&
          std::fabs(WrapAngle(there.yaw - pose.yaw)) <= options_.loop_agree_yaw_rad;
+}
+
+double ExperienceMap::ChainLength(std::uint32_t a, std::uint32_t b) const {
+  std::vector<double> dist(vertices_.size(), std::numeric_limits<double>::infinity());
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  dist[a] = 0.0;
+  open.emplace(0.0, a);
+  while (!open.empty()) {
+    const auto [d, v] = open.top();
+    open.pop();
+    if (v == b) return d;
+    if (d > dist[v]) continue;
+    for (const std::uint32_t l : links_of_[v]) {
+      const Link& link = links_[l];
+      const std::uint32_t other = link.from == v ? link.to : link.from;
+      // A loop link is a measurement, not travel: its error is in bvc_gate_m.
+      const double next = d + (link.loop ? 0.0 : Length(link.delta, link.dz));
+      if (next < dist[other]) {
+        dist[other] = next;
+        open.emplace(next, other);
+      }
+    }
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+bool ExperienceMap::PassesDriftGate(const Recognition& rec, const BoundaryMatch& b,
+                                    const Pose2& pose) {
+  // An opposite-direction registration can slide along the street by metres with a good fit
+  // (README, BVC); the map knows where the frame should be up to the VO drift since the matched
+  // place, so a match far outside that is a wrong place or a slide, whatever its fitness.
+  if (std::fabs(WrapAngle(b.yaw)) <= options_.bvc_gate_min_yaw_rad) return true;
+  BoundaryGateCheck c;
+  c.frame = step_frame_;
+  c.match_frame = b.match_frame_seq;
+  c.relative_yaw = b.yaw;
+  const Pose2 there = Compose(vertices_[rec.home].pose, rec.T_home_cur);
+  c.error_m = std::hypot(there.x - pose.x, there.y - pose.y);
+  c.chain_m =
+      ChainLength(current_, rec.home) + rec.home_offset_m + std::hypot(offset_.x, offset_.y);
+  c.tolerance_m = options_.bvc_gate_m + options_.bvc_gate_per_m * c.chain_m;
+  c.refused = !(c.error_m <= c.tolerance_m);
+  gate_checks_.push_back(c);
+  if (c.refused) boundary_streak_ = 0;  // a refused match confirms nothing, before or after
+  return !c.refused;
 }
 
 bool ExperienceMap::BoundaryConfirmed(const Recognition& rec, const Pose2& pose) {
@@ -457,7 +511,7 @@ void ExperienceMap::Advance(const PlaceCode& code, const ViewActivation& view,
     const bool agrees = !confirmed && AgreesWithMap(rec, pose);
     if ((confirmed || agrees) && m.vertex != current_ && CloseLoop(rec, agrees, r)) return;
   }
-  if (const auto rec = FromBoundary(boundary)) {
+  if (const auto rec = FromBoundary(boundary); rec && PassesDriftGate(*rec, boundary, pose)) {
     // A BVC link is coarser than a view's (0.15 against 0.02 m median on synthetic 00): one
     // that agrees with the map would add error, not information, so it only moves the frame
     // onto the recognised vertex where it is already linked.

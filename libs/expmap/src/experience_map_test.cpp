@@ -672,14 +672,16 @@ TEST(ExperienceMap, DefaultConfigFileParses) {
 
 // Out along a street and back on its other side (3 m over, the opposite heading), with a yaw
 // bias in the odometry: the forward camera sees other views on the way back, so only boundary
-// matches (BVC) recognise the street. `bogus_every` > 0 makes every such match measure 3 m off.
+// matches (BVC) recognise the street. `bogus_every` > 0 makes every such match measure 3 m off;
+// `slide_m` moves every match that far along the street (an opposite-direction registration's
+// bias: consecutive matches agree with each other, not with the map).
 struct OutAndBack {
   std::vector<Pose2> gt, dead_reckoning;
   std::vector<Odometry> odometry;
   std::vector<BoundaryMatch> boundary;
   std::size_t back = 0;  ///< first frame of the way back
 };
-OutAndBack MakeOutAndBack(int bogus_every) {
+OutAndBack MakeOutAndBack(int bogus_every, double slide_m = 0.0) {
   OutAndBack t;
   for (int k = 0; k <= 80; ++k) t.gt.push_back({1.0 * k, 0.0, 0.0});
   for (int j = 1; j < 8; ++j) {  // a U-turn of radius 1.5 m
@@ -704,6 +706,7 @@ OutAndBack MakeOutAndBack(int bogus_every) {
     if (f >= t.back && f % 3 == 0 && outbound < 60) {  // the BVC keeps the last tens of metres
       Pose2 measured = Between(t.gt[outbound], t.gt[f]);
       if (bogus_every > 0 && ++matches % bogus_every == 0) measured.x += 3.0;
+      measured.x += slide_m;
       b = {f, true, outbound, measured.x, measured.y, measured.yaw, 0.0};
     }
     t.boundary.push_back(b);
@@ -711,9 +714,10 @@ OutAndBack MakeOutAndBack(int bogus_every) {
   return t;
 }
 
-ExperienceMap DriveOutAndBack(const OutAndBack& t, bool bvc_closures) {
+ExperienceMap DriveOutAndBack(const OutAndBack& t, bool bvc_closures, double gate_m = 2.0) {
   ExpMapOptions o;
   o.bvc_closures = bvc_closures;
+  o.bvc_gate_m = gate_m;
   o.loop_exclude_recent = 10;
   ExperienceMap map(o);
   for (std::size_t f = 0; f < t.gt.size(); ++f) {
@@ -768,6 +772,30 @@ TEST(ExperienceMap, BoundaryMatchesThatDisagreeDoNotClose) {
   const Pose2 truth = Between(mostly.gt[e.vertex_frame], mostly.gt[e.matched_frame]);
   EXPECT_NEAR(e.link.x, truth.x, 0.1);
   EXPECT_NEAR(e.link.y, truth.y, 0.1);
+}
+
+TEST(ExperienceMap, TheDriftGateRefusesBoundaryMatchesThatSlideAlongTheStreet) {
+  // Every match 6 m along the street: they agree with each other, so without the gate they close
+  // a link 6 m wrong. The map's own prediction is within 2 m + 0.5 % of the ~50-120 m chain.
+  const OutAndBack t = MakeOutAndBack(0, 6.0);
+  const ExperienceMap ungated = DriveOutAndBack(t, true, 1e9);
+  ASSERT_FALSE(ungated.loops().empty());
+  const LoopEvent& bad = ungated.loops().front();
+  const Pose2 truth = Between(t.gt[bad.vertex_frame], t.gt[bad.matched_frame]);
+  EXPECT_GT(std::hypot(bad.link.x - truth.x, bad.link.y - truth.y), 5.0);
+  const ExperienceMap gated = DriveOutAndBack(t, true);
+  EXPECT_TRUE(gated.loops().empty());
+  const auto& checks = gated.boundary_gate_checks();
+  ASSERT_FALSE(checks.empty());
+  for (const BoundaryGateCheck& c : checks) {
+    EXPECT_TRUE(c.refused);
+    EXPECT_GT(c.error_m, c.tolerance_m);
+    EXPECT_GT(c.chain_m, 40.0);  // the way out past the match, the turn, the way back to it
+  }
+  // The true matches pass it and close (BoundaryMatchesCloseTheStreetDrivenTheOtherWay).
+  const ExperienceMap honest = DriveOutAndBack(MakeOutAndBack(0), true);
+  EXPECT_FALSE(honest.loops().empty());
+  for (const BoundaryGateCheck& c : honest.boundary_gate_checks()) EXPECT_FALSE(c.refused);
 }
 
 TEST(ExperienceMap, BoundaryMatchesOfAStoredSessionAreIgnored) {

@@ -148,6 +148,19 @@ void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops)
   }
 }
 
+void WriteBoundaryGateCsv(const std::string& path, const std::vector<BoundaryGateCheck>& checks) {
+  auto out = OpenOut(path);
+  out << kBoundaryGateHeader << "\n";
+  char buf[256];
+  for (const BoundaryGateCheck& c : checks) {
+    std::snprintf(buf, sizeof(buf), "%llu,%llu,%.6f,%.4f,%.2f,%.4f,%d",
+                  static_cast<unsigned long long>(c.frame),
+                  static_cast<unsigned long long>(c.match_frame), c.relative_yaw, c.error_m,
+                  c.chain_m, c.tolerance_m, c.refused ? 1 : 0);
+    out << buf << "\n";
+  }
+}
+
 std::vector<LoopEvent> ReadLoopsCsv(const std::string& path) {
   std::vector<LoopEvent> loops;
   ReadCsv(path, {kLoopsHeader, kViewLoopsHeader, kLegacyLoopsHeader},

@@ -95,6 +95,15 @@ struct ExpMapOptions {
   double bvc_confirm_yaw_rad = 0.02;  ///< ... and on its heading
   double bvc_sigma_xy = 0.3;          ///< m, std-dev of a BVC loop link's translation
   double bvc_sigma_yaw = 0.01;        ///< rad, std-dev of its rotation
+  // The drift gate: a BVC match must put the frame within bvc_gate_m + bvc_gate_per_m * d of
+  // where the map has it, d the odometric length of the shortest chain of links between the
+  // frame's vertex and the matched one (loop links count 0): the map's own prediction of the
+  // relative pose is off by about the VO drift over that chain. Checked on matches whose
+  // relative yaw exceeds bvc_gate_min_yaw_rad (pi/2: opposite-direction ones only; 0: all;
+  // > pi: none).
+  double bvc_gate_m = 2.0;               ///< m, the tolerance at d = 0 (1e9: gate off)
+  double bvc_gate_per_m = 0.005;         ///< ... plus this per metre of d (0.5 %)
+  double bvc_gate_min_yaw_rad = M_PI_2;  ///< rad, matches turned more than this are gated
   // At a closure, optimise only this many vertices nearest (in links) to its two ends, the rest
   // held (0 = the whole map at every closure); Finish() optimises the whole map.
   int ceres_local_vertices = 1000;
@@ -175,6 +184,18 @@ struct LoopEvent {
   LoopSource source = LoopSource::kView;  ///< what recognised the place and measured the link
 };
 
+// A BVC match checked by the drift gate (ExpMapOptions::bvc_gate_m): where it puts the frame
+// against the map's pose for it, and the tolerance it was held to.
+struct BoundaryGateCheck {
+  std::uint64_t frame = 0;
+  std::uint64_t match_frame = 0;
+  double relative_yaw = 0.0;  ///< rad, the match's yaw (this frame in match_frame's frame)
+  double error_m = 0.0;       ///< between the match's and the map's pose of the frame
+  double chain_m = 0.0;       ///< d: odometric length of the shortest chain of links
+  double tolerance_m = 0.0;   ///< bvc_gate_m + bvc_gate_per_m * d
+  bool refused = false;
+};
+
 struct FrameResult {
   std::uint64_t frame_seq = 0;
   std::uint32_t vertex = kNoVertex;
@@ -231,6 +252,9 @@ class ExperienceMap {
   const std::vector<Link>& links() const { return links_; }
   const std::vector<FrameRecord>& frames() const { return frames_; }
   const std::vector<LoopEvent>& loops() const { return loops_; }
+  /// Every BVC match the drift gate checked since this map was made or restored (not stored
+  /// in SerializeState: a diagnostic of the run; refused ones have refused set).
+  const std::vector<BoundaryGateCheck>& boundary_gate_checks() const { return gate_checks_; }
   std::uint32_t current_vertex() const { return current_; }
 
   // For a later run in a stored map (--load-map): keeps the graph, forgets the per-frame
@@ -273,7 +297,8 @@ class ExperienceMap {
     double z_home_cur = 0.0;
     Eigen::Quaterniond tilt_there = Eigen::Quaterniond::Identity();  ///< frame's pitch, roll
     double sigma_xy = 0.0, sigma_yaw = 0.0;
-    LoopEvent event;  ///< source, overlap, view_frame and inliers filled in
+    double home_offset_m = 0.0;  ///< distance of the recognised frame from its vertex home
+    LoopEvent event;             ///< source, overlap, view_frame and inliers filled in
   };
   Recognition FromView(const Match& m, const ViewActivation& view,
                        const PlanarViewMeasurement& measured) const;
@@ -284,6 +309,11 @@ class ExperienceMap {
   // and moves the frame there (or, with keep_pose, onto the home where it stands, when the two
   // are already linked). False (nothing done) when the home is the current vertex.
   bool CloseLoop(const Recognition& rec, bool keep_pose, FrameResult* result);
+  // The drift gate (ExpMapOptions::bvc_gate_m): false when the match is refused. Records it.
+  bool PassesDriftGate(const Recognition& rec, const BoundaryMatch& b, const Pose2& pose);
+  // Odometric length of the shortest chain of links from a to b (loop links count 0; Dijkstra);
+  // infinity when they are not connected.
+  double ChainLength(std::uint32_t a, std::uint32_t b) const;
   // A BVC match closes after bvc_confirm_matches consecutive ones that agree on the frame.
   bool BoundaryConfirmed(const Recognition& rec, const Pose2& pose);
   // One frame after the first: closure, following, new vertex or staying.
@@ -318,6 +348,7 @@ class ExperienceMap {
   std::vector<std::vector<std::uint32_t>> links_of_;  ///< link ids touching each vertex
   std::vector<FrameRecord> frames_;
   std::vector<LoopEvent> loops_;
+  std::vector<BoundaryGateCheck> gate_checks_;
   std::uint32_t current_ = kNoVertex;
   std::map<std::uint32_t, ViewHome> view_home_;  ///< view id -> where it was first seen
   std::uint32_t streak_vertex_ = kNoVertex;      ///< last frame's candidate (sequence check)

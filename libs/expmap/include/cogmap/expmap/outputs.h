@@ -29,6 +29,11 @@ inline constexpr const char* kLoopsHeader =
     "frame,matched_frame,vertex,matched_vertex,vertex_frame,view_frame,link_dx,link_dy,link_dyaw,"
     "link_dz,inliers,source";
 void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops);
+
+// ---- bvc_gate.csv: every BVC match the drift gate checked (ExpMapOptions::bvc_gate_m) ----
+inline constexpr const char* kBoundaryGateHeader =
+    "frame,match_frame,relative_yaw,error_m,chain_m,tolerance_m,refused";
+void WriteBoundaryGateCsv(const std::string& path, const std::vector<BoundaryGateCheck>& checks);
 /// Overlap is not stored. source: view | bvc. Also reads the older files without source (view)
 /// and the oldest frame,matched_frame,vertex,matched_vertex ones.
 std::vector<LoopEvent> ReadLoopsCsv(const std::string& path);
