@@ -133,32 +133,39 @@ void WriteMapPoses(const std::string& path, const ExperienceMap& map) {
   if (!out) throw OutputError(path + ": write failed");
 }
 
-void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops) {
+// A header, then one line per row as `format` prints it into a buffer.
+template <typename Row, typename Format>
+void WriteRowsCsv(const std::string& path, const char* header, const std::vector<Row>& rows,
+                  Format format) {
   auto out = OpenOut(path);
-  out << kLoopsHeader << "\n";
+  out << header << "\n";
   char buf[512];
-  for (const LoopEvent& e : loops) {
-    std::snprintf(buf, sizeof(buf), "%llu,%llu,%u,%u,%llu,%llu,%.17g,%.17g,%.17g,%.17g,%u,%s",
+  for (const Row& row : rows) {
+    format(row, buf, sizeof(buf));
+    out << buf << "\n";
+  }
+  if (!out) throw OutputError(path + ": write failed");
+}
+
+void WriteLoopsCsv(const std::string& path, const std::vector<LoopEvent>& loops) {
+  WriteRowsCsv(path, kLoopsHeader, loops, [](const LoopEvent& e, char* buf, std::size_t n) {
+    std::snprintf(buf, n, "%llu,%llu,%u,%u,%llu,%llu,%.17g,%.17g,%.17g,%.17g,%u,%s",
                   static_cast<unsigned long long>(e.frame),
                   static_cast<unsigned long long>(e.matched_frame), e.vertex, e.matched_vertex,
                   static_cast<unsigned long long>(e.vertex_frame),
                   static_cast<unsigned long long>(e.view_frame), e.link.x, e.link.y, e.link.yaw,
                   e.link_dz, e.inliers, e.source == LoopSource::kBoundary ? "bvc" : "view");
-    out << buf << "\n";
-  }
+  });
 }
 
 void WriteBoundaryGateCsv(const std::string& path, const std::vector<BoundaryGateCheck>& checks) {
-  auto out = OpenOut(path);
-  out << kBoundaryGateHeader << "\n";
-  char buf[256];
-  for (const BoundaryGateCheck& c : checks) {
-    std::snprintf(buf, sizeof(buf), "%llu,%llu,%.6f,%.4f,%.2f,%.4f,%d",
-                  static_cast<unsigned long long>(c.frame),
-                  static_cast<unsigned long long>(c.match_frame), c.relative_yaw, c.error_m,
-                  c.chain_m, c.tolerance_m, c.refused ? 1 : 0);
-    out << buf << "\n";
-  }
+  WriteRowsCsv(path, kBoundaryGateHeader, checks,
+               [](const BoundaryGateCheck& c, char* buf, std::size_t n) {
+                 std::snprintf(buf, n, "%llu,%llu,%.6f,%.4f,%.2f,%.4f,%d",
+                               static_cast<unsigned long long>(c.frame),
+                               static_cast<unsigned long long>(c.match_frame), c.relative_yaw,
+                               c.error_m, c.chain_m, c.tolerance_m, c.refused ? 1 : 0);
+               });
 }
 
 std::vector<LoopEvent> ReadLoopsCsv(const std::string& path) {
