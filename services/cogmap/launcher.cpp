@@ -1,6 +1,7 @@
 #include "launcher.h"
 
 #include <cogmap/services/checkpoint.h>
+#include <cogmap/services/shm_clean.h>
 #include <cogmap/services/spawn.h>
 #include <cogmap/transport/process.h>
 #include <signal.h>
@@ -219,6 +220,8 @@ void RestartAll(std::vector<Child>& children, std::optional<std::uint64_t> frame
     }
   }
   if (!o.state_dir.empty()) DropNewerCheckpoints(children, frame, o.state_dir);
+  // The killed processes' DDS shared memory (held by no one now), before their successors start.
+  services::RemoveDeadShm();
   for (auto& c : children) {
     SetResumeArgs(&c, frame);
     c.generation++;

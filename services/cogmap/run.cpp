@@ -2,6 +2,7 @@
 
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/progress.h>
+#include <cogmap/services/shm_clean.h>
 #include <cogmap/services/spawn.h>
 #include <cogmap/transport/node.h>
 
@@ -235,6 +236,13 @@ void WriteRunArgs(const RunArgs& a) {
   if (!f) std::cerr << "cogmap run: cannot write " << a.out << "/state/" << kRunArgsFile << "\n";
 }
 
+void ReportDeadShm(const char* when) {
+  const services::ShmCleanResult r = services::RemoveDeadShm();
+  if (r.files == 0) return;
+  std::cerr << "cogmap run: removed " << r.files << " shared-memory files of dead DDS processes ("
+            << std::fixed << std::setprecision(1) << r.bytes / 1048576.0 << " MB) " << when << "\n";
+}
+
 }  // namespace
 
 int Run(const RunArgs& a) {
@@ -290,7 +298,11 @@ int Run(const RunArgs& a) {
   o.on_restart = [&] { monitor.ForgetSeen(); };
   o.stall_timeout_s = graph.stall_timeout_s;
   o.resume = a.resume;
+  // Shared memory of DDS processes that died before (this run's own too, e.g. a region killed
+  // with -9): never in use, it fills /dev/shm until DDS fails (SIGBUS in a small one).
+  ReportDeadShm("before the run");
   const LaunchResult r = Launch(graph, o);
+  ReportDeadShm("after the run");
   monitor.Tick();
   monitor.Finish();
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -38,14 +38,16 @@ int main(int argc, char** argv) {
     // Every module's sheet has n_inputs / n_modules units (grid.n_theta^2): one of another size
     // is dropped here, or Step would end the run on it.
     const std::size_t units = dentate->options().n_inputs / modules;
-    host.region.Input<msg::GridState>([modules, units](const msg::GridState& m, Inputs* in) {
-      if (m.sheet().size() != units) {
-        return services::FillResult::Malformed("GridState: sheet of " +
-                                               std::to_string(m.sheet().size()) +
-                                               " units, dg expects " + std::to_string(units));
-      }
-      return services::FillModule(m, modules, &in->grid);
-    });
+    host.region.Input<msg::GridState>(
+        [modules, units](const msg::GridState& m, Inputs* in) {
+          if (m.sheet().size() != units) {
+            return services::FillResult::Malformed("GridState: sheet of " +
+                                                   std::to_string(m.sheet().size()) +
+                                                   " units, dg expects " + std::to_string(units));
+          }
+          return services::FillModule(m, modules, &in->grid);
+        },
+        static_cast<int>(modules));  // ready once every module's writer is matched
     auto writer = host.node.CreateWriter<msg::PlaceCode>();
     const std::string name = host.args.name;
     return services::RegionLoop<Inputs>{

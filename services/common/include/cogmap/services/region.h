@@ -11,6 +11,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace cogmap::services {
@@ -29,11 +30,15 @@ class Region {
   }
 
   // Adds an input topic. fill(msg, set) stores the sample in the frame's set and says whether
-  // it was stored, a duplicate, or malformed (dropped and counted as bad).
+  // it was stored, a duplicate, or malformed (dropped and counted as bad). `writers`: how many
+  // upstream writers the topic has (the grid modules' GridState: one per module); the region
+  // reports ready only once its reader has matched them all.
   template <typename Msg>
-  void Input(std::function<FillResult(const Msg&, Set*)> fill) {
+  void Input(std::function<FillResult(const Msg&, Set*)> fill, int writers = 1) {
     auto* reader = node_->CreateReader<Msg>();
     reader->SetNotify([this] { Wake(); });
+    upstream_.push_back(
+        {transport::Topic<Msg>::kName, writers, [reader] { return reader->Matched(); }});
     pollers_.push_back([this, reader, fill] {
       Msg m;
       bool any = false;
@@ -60,7 +65,8 @@ class Region {
 
   // Runs until the end of the stream or a signal; returns why it stopped.
   StopReason Run(const StepFn& step) {
-    // Ready from here on: the readers exist, so the player may start (see ReportActivity).
+    if (!WaitForUpstream()) return StopReason::kSignal;
+    // Ready from here on: every input is matched, so the player may start (see ReportActivity).
     health_->SetState(msg::WAITING);
     auto idle_since = std::chrono::steady_clock::now();
     std::optional<std::chrono::steady_clock::time_point> last_step;
@@ -86,6 +92,32 @@ class Region {
   }
 
  private:
+  // Until every input reader (and the player's Control) has matched its writers. A reader that
+  // matches late still gets the transient-local history, but with DDS Security a match can take
+  // seconds under load and, in Fast DDS 2.9.1, a sample can be lost when a region starts
+  // stepping before every secured match is complete (1 secured run in 3 lost one): so the region
+  // reports ready, and the player sends frame 0, only after them all. False on a signal.
+  bool WaitForUpstream() {
+    const auto t0 = std::chrono::steady_clock::now();
+    bool warned = false;
+    while (true) {
+      std::string missing;
+      for (const auto& u : upstream_) {
+        if (u.matched() < u.writers) {
+          missing += std::string(missing.empty() ? "" : ", ") + u.topic + " (" +
+                     std::to_string(u.matched()) + " of " + std::to_string(u.writers) + ")";
+        }
+      }
+      if (control_->Matched() < 1) missing += std::string(missing.empty() ? "" : ", ") + "control";
+      if (missing.empty()) return true;
+      if (transport::ShutdownRequested()) return false;
+      if (!warned && std::chrono::steady_clock::now() - t0 > std::chrono::seconds(5)) {
+        spdlog::warn("not ready after 5 s: no writer matched yet for {}", missing);
+        warned = true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
   void Bad(const msg::Header& h, const std::string& why) {
     health_->AddBad();
     spdlog::warn("dropped malformed sample from {} (frame {}): {}", h.source(), h.frame_seq(), why);
@@ -146,6 +178,12 @@ class Region {
   transport::Reader<msg::Control>* control_;
   transport::FrameJoiner<Set> joiner_;
   std::vector<std::function<bool()>> pollers_;
+  struct Upstream {
+    const char* topic;
+    int writers;
+    std::function<int()> matched;
+  };
+  std::vector<Upstream> upstream_;
   std::optional<std::uint64_t> end_frame_;
   std::uint64_t reported_drops_ = 0;
   bool stepping_ = false;
