@@ -753,6 +753,12 @@ bvc:
                              # (cogmap-evidence-bvc)
     opposite_near_m: 12.0
     opposite_radius_m: 25.0  # <= trail_m - opposite_lag_m and opposite_lag_m + opposite_near_m
+    # With the map's drift gate (expmap.bvc_gate_m, bvc_gate_per_m) and the opposite modes on
+    # (max_relative_yaw_rad pi, opposite_lag_m 15, trail 40; whole runs, VO): wrong opposite matches
+    # refused 1/1 city, 1/1 synthetic 06, 8/9 out-and-back 06 (the 9th not confirmed), 14/14 on a
+    # fresh out-and-back along KITTI 00 (without the gate 2 links 15.6 / 17.6 m wrong there), 0 wrong
+    # closures, but no opposite-direction closure either; with lag 20 / trail 50 the city closes
+    # 2653-2662 onto 52 (link 0.506 m / 0.41 deg off) and same-direction matches get worse. Off.
 
 run:
   # cogmap run itself: crash recovery. Every region writes a recovery checkpoint after frames

@@ -9,7 +9,7 @@ Speed: the original frame spacing (10 Hz), capped by braking and accelerating at
 m/s^2 to `--turn-speed` m/s around the block. Orientations between the original poses are
 interpolated (quaternion slerp), positions linearly, both along the driven distance.
 
-  scripts/make_outback_route.py IN OUT [--frames 600] [--lane 3.0]
+  scripts/make_outback_route.py IN OUT [--first 0] [--frames 600] [--lane 3.0]
 """
 import argparse
 import math
@@ -18,10 +18,12 @@ import sys
 DT = 0.1  # s, one frame at 10 Hz
 
 
-def read_poses(path, n):
+def read_poses(path, n, first=0):
     poses = []
     with open(path) as f:
         for k, line in enumerate(f, 1):
+            if k <= first:
+                continue
             v = [float(x) for x in line.split()]
             if len(v) != 12:
                 sys.exit(f"{path}:{k}: expected 12 numbers, got {len(v)}")
@@ -144,12 +146,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("inp")
     ap.add_argument("out")
+    ap.add_argument("--first", type=int, default=0, help="frames of IN skipped before the route")
     ap.add_argument("--frames", type=int, default=600, help="outbound frames of IN used")
     ap.add_argument("--lane", type=float, default=3.0, help="m, the return lane to the left")
     ap.add_argument("--turn-speed", type=float, default=4.0, help="m/s around the block")
     ap.add_argument("--accel", type=float, default=2.0, help="m/s^2, braking and accelerating")
     a = ap.parse_args()
-    keys = keyframes(read_poses(a.inp, a.frames), a.lane, a.turn_speed)
+    keys = keyframes(read_poses(a.inp, a.frames, a.first), a.lane, a.turn_speed)
     # Arc length of every keyframe, and the natural speed of each segment.
     s = [0.0]
     for k in range(1, len(keys)):
