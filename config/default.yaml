@@ -66,6 +66,8 @@ vo:
     # --camera-effects t_err (reading) at sigma 1 / 1.5 / 2: 0.655 (-0.17) / 0.673 (-0.23) / 0.570 %
     # (-0.25); held-out seed 2: 0.663 / 0.653 / 0.779 %. The VO's t_err scatters by ~0.1 % here.
     vertical_offset_smoothing: 1.0
+    far_points: false
+    far_disparity: 0.1
 
   tracker:
     iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest

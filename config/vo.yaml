@@ -61,6 +61,16 @@ stereo:
   # --camera-effects t_err (reading) at sigma 1 / 1.5 / 2: 0.655 (-0.17) / 0.673 (-0.23) / 0.570 %
   # (-0.25); held-out seed 2: 0.663 / 0.653 / 0.779 %. The VO's t_err scatters by ~0.1 % here.
   vertical_offset_smoothing: 1.0
+  # Far points: keep candidates whose unique match lies below min_disparity (clouds ~2 km away,
+  # far hills) with the inverse depth of far_disparity and no stereo depth (the window and the
+  # row-offset estimate leave them out): their flow is rotation only. Off: measured with
+  # cogmap-vo-run t_err (default -> far_points: true), it is not a fix on every route:
+  #   hill route 06, 620x188, 1101 fr (data/hills06_v3_half)   25.48 -> 18.91 %
+  #   out-and-back 06, 620x188, 1465 fr (data/outback06b_half)  4.1  ->  2.14 %
+  #   held-out hill route, seed 17, 620x188, 1101 fr            8.97 -> 27.58 %
+  #   synthetic 00 full res frames 0-999                        0.113 -> 0.118 %
+  far_points: false
+  far_disparity: 0.1    # px, must be below min_disparity
 
 tracker:
   iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest
@@ -75,6 +85,9 @@ keyframe:
   # At 12 m/s DSO's own thresholds (~36/71 px at this size) make every frame a keyframe (51 of
   # 51): drift 0.99 % without and 0.88 % with the window. With these values 26 keyframes are
   # made (visibility decides), drift 0.90 %, at half the CPU time (2.4 s vs 4.2 s for 51 frames).
+  # px at any resolution, so at 620x188 a keyframe waits for twice the turn it does at full res.
+  # Halved for 620x188 (50 / 100) it is no fix either (cogmap-vo-run t_err): hill route 06
+  # (data/hills06_v3_half) 25.48 -> 4.66 %, held-out hill route seed 17: 8.97 -> 19.91 %.
   max_flow_t_px: 100.0
   max_flow_px: 200.0
   max_brightness: 0.25

@@ -72,10 +72,12 @@ void WriteDiagRow(std::FILE* f, std::size_t i, const cogmap::vo::StereoVo& vo,
   } else {
     std::fprintf(f, ",,");
   }
-  std::fprintf(f, "%d,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.5f,%.4f,%.3f,%.3f,%.5f,%.3f,%.4f\n",
-               d.points, 1.0 - window_share, window_share, d.depth_q[0], d.depth_q[1], d.depth_q[2],
-               d.depth_q[3], d.depth_q[4], d.far_fraction, d.refine_ratio, d.disparity_frac, r.rms,
-               r.inlier_fraction, vo.right_a(), vo.right_b(), vo.disparity_offset());
+  const int candidates = vo.last_reference() ? vo.last_reference()->candidates : 0;
+  std::fprintf(
+      f, "%d,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.4f,%.5f,%.4f,%.3f,%.3f,%.5f,%.3f,%.4f,%d,%d\n",
+      d.points, 1.0 - window_share, window_share, d.depth_q[0], d.depth_q[1], d.depth_q[2],
+      d.depth_q[3], d.depth_q[4], d.far_fraction, d.refine_ratio, d.disparity_frac, r.rms,
+      r.inlier_fraction, vo.right_a(), vo.right_b(), vo.disparity_offset(), candidates, d.far);
 }
 
 // Path length ratio VO / GT over consecutive stretches of 10 frames and overall: a scale error
@@ -111,6 +113,10 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_path, "trajectory plot PNG (needs poses.txt)");
   bool verbose = false;
   app.add_flag("--verbose", verbose, "per-frame tracking diagnostics on stderr");
+  bool probe_gt = false;
+  app.add_flag("--probe-gt", probe_gt,
+               "with --verbose: also align every frame from the ground-truth motion and print "
+               "both alignments (wrong basin vs ambiguous image)");
   std::string diag_path;
   app.add_option("--diag", diag_path,
                  "per-frame CSV: depth sources and quantiles of the tracked points, per-frame "
@@ -133,12 +139,15 @@ int main(int argc, char** argv) {
       std::fprintf(diag,
                    "frame,status,keyframe,t_vo,t_gt,scale,points,stereo_share,window_share,"
                    "z10,z25,z50,z75,z90,far40_share,window_idepth_ratio,disp_subpx_frac,rms,"
-                   "inliers,right_a,right_b,disparity_offset\n");
+                   "inliers,right_a,right_b,disparity_offset,candidates,far_points\n");
     }
     for (std::size_t i = 0; i < n; ++i) {
       const cogmap::io::StereoPair pair = data.Load(i);
       const auto t0 = std::chrono::steady_clock::now();
       const std::clock_t c0 = std::clock();
+      cogmap::vo::TrackResult probe;
+      const bool probing = probe_gt && data.has_poses() && i > 0 && i < data.poses().size();
+      if (probing) probe = vo.ProbeAlignment(pair, data.poses()[i - 1].inverse() * data.poses()[i]);
       odometry.push_back(vo.Step(pair));
       cpu_ms.push_back(1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
       ms.push_back(
@@ -156,13 +165,26 @@ int main(int argc, char** argv) {
             stderr,
             "%4zu st %d q %.2f |t| %.3f (gt %.3f) v %.2f w %.4f rms %.2f inl %.2f vis %.2f "
             "flow %.1f flow_t %.1f a %.3f b %.2f res %d kf %zu ms %.1f | ba pts %d tres %d it %d "
-            "%.1f ms cost %.0f->%.0f\n",
+            "%.1f ms cost %.0f->%.0f guess %d yaw_sigma %.4f deg\n",
             i, static_cast<int>(o.status), o.quality, o.T_prev_cur.translation().norm(), gt_step,
             o.v, o.omega, r.rms, r.inlier_fraction, r.visible_fraction, r.flow_rms, r.flow_t_rms,
             r.a, r.b, r.residuals, vo.num_keyframes_created(), ms.back(), w.points,
-            w.temporal_residuals, w.iterations, w.solve_ms, w.initial_cost, w.final_cost);
+            w.temporal_residuals, w.iterations, w.solve_ms, w.initial_cost, w.final_cost,
+            vo.last_guess(), r.yaw_sigma * 180.0 / M_PI);
       }
       if (diag) WriteDiagRow(diag, i, vo, odometry.back(), data);
+      if (probing && verbose) {
+        // The ground-truth guess's alignment beside Step's (scored as TrackFrame scores).
+        const cogmap::vo::TrackResult& r = vo.last_track();
+        const Eigen::Isometry3d d = probe.T_cur_ref * r.T_cur_ref.inverse();
+        std::fprintf(stderr,
+                     "%4zu probe gt: rms %.2f inl %.2f score %.4f | step: rms %.2f inl %.2f "
+                     "score %.4f | apart %.2f deg %.3f m\n",
+                     i, probe.rms, probe.inlier_fraction,
+                     probe.inlier_fraction / std::max(1.0, probe.rms), r.rms, r.inlier_fraction,
+                     r.inlier_fraction / std::max(1.0, r.rms),
+                     Eigen::AngleAxisd(d.linear()).angle() * 180.0 / M_PI, d.translation().norm());
+      }
       if ((i + 1) % 500 == 0) std::fprintf(stderr, "frame %zu / %zu\n", i + 1, n);
     }
     if (diag) std::fclose(diag);

@@ -221,7 +221,9 @@ float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
   }
   if (best > o.uniqueness * second) return -1;
   if (best > n * o.max_rms_error * o.max_rms_error) return -1;
-  if (best_d <= 0 || best_d >= d_max) return -1;  // no bracket for subpixel refinement
+  const float far = o.far_points ? 0.0f : -1.0f;  // a unique match at (nearly) infinity
+  if (best_d == 0) return far;
+  if (best_d >= d_max) return -1;  // no bracket for subpixel refinement
   const float c0 = cost[best_d - 1], c1 = cost[best_d], c2 = cost[best_d + 1];
   const float denom = c0 - 2 * c1 + c2;
   const float offset = denom > 1e-6f ? 0.5f * (c0 - c2) / denom : 0.0f;
@@ -229,7 +231,7 @@ float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
   if (o.subpixel == Subpixel::kAffine)
     disparity = RefineAffine(left, right, u, v, best_d, disparity, o);
   if (disparity > 0) disparity += o.disparity_offset;
-  if (disparity < o.min_disparity) return -1;
+  if (disparity < o.min_disparity) return far;
   return disparity;
 }
 

@@ -179,6 +179,13 @@ TrackResult FrameTracker::Track(const Pyramid& frame, const Eigen::Isometry3d& T
   r.visible_fraction = levels_.empty() || levels_[0].empty()
                            ? 0.0
                            : static_cast<double>(last.visible) / levels_[0].size();
+  if (last.inliers > 8) {
+    Eigen::Matrix<double, 8, 8> A = last.H;
+    A(6, 6) += 1e-3;
+    A(7, 7) += 1e-3;
+    const Eigen::Matrix<double, 8, 8> cov = A.ldlt().solve(Eigen::Matrix<double, 8, 8>::Identity());
+    r.yaw_sigma = cov(4, 4) > 0 ? r.rms * std::sqrt(cov(4, 4)) : 1e9;
+  }
   ComputeFlow(T, &r);
   return r;
 }

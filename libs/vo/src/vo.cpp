@@ -44,6 +44,10 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("vertical_offset_keyframes", &o->stereo.vertical_offset_keyframes, 1, 100);
     s.Get("vertical_offset_deadband", &o->stereo.vertical_offset_deadband, 0.0f, 1.0f);
     s.Get("vertical_offset_smoothing", &o->stereo.vertical_offset_smoothing, 0.0, 5.0);
+    s.Get("far_points", &o->stereo.far_points);
+    s.Get("far_disparity", &o->stereo.far_disparity, 0.0f, 50.0f);
+    if (o->stereo.far_disparity >= o->stereo.min_disparity)
+      s.Fail("far_disparity", "must be below min_disparity");
   }
   {
     config::Reader s = r.Child("tracker");
@@ -129,6 +133,7 @@ DepthDiagnostics DiagnoseDepths(const Keyframe& kf, double fx, double baseline) 
   std::vector<double> depth, ratio;
   double frac_sum = 0;
   for (const KeyframePoint& p : kf.points) {
+    d.far += p.idepth > 0 && !(p.idepth_stereo > 0);
     if (!(p.idepth > 0) || !(p.idepth_stereo > 0)) continue;
     depth.push_back(1.0 / p.idepth);
     if (p.idepth != p.idepth_stereo) ratio.push_back(p.idepth / p.idepth_stereo);
@@ -206,14 +211,20 @@ std::shared_ptr<Keyframe> StereoVo::MakeKeyframe(const io::StereoPair& pair, Pyr
   // The rig's disparity offset as the window uses it (configured, or estimated).
   StereoOptions stereo = options_.stereo;
   stereo.disparity_offset = static_cast<float>(optimizer_.disparity_offset());
-  for (const Eigen::Vector2i& px : SelectPoints(kf->left[0], options_.selection)) {
+  const std::vector<Eigen::Vector2i> candidates = SelectPoints(kf->left[0], options_.selection);
+  kf->candidates = static_cast<int>(candidates.size());
+  for (const Eigen::Vector2i& px : candidates) {
     const float d = MatchDisparity(pair.left, right, px.x(), px.y(), stereo);
-    if (d <= 0) continue;
+    if (d < 0) continue;
     KeyframePoint p;
     p.u = static_cast<float>(px.x());
     p.v = static_cast<float>(px.y());
-    p.idepth = p.idepth_stereo =
-        static_cast<float>(IdepthFromDisparity(d, calib_.fx, calib_.baseline));
+    // A far point (d == 0) has no stereo depth: idepth_stereo stays 0.
+    p.idepth_stereo = static_cast<float>(IdepthFromDisparity(d, calib_.fx, calib_.baseline));
+    p.idepth = d > 0 ? p.idepth_stereo
+                     : static_cast<float>(IdepthFromDisparity(options_.stereo.far_disparity,
+                                                              calib_.fx, calib_.baseline));
+    if (!(p.idepth > 0)) continue;
     kf->points.push_back(p);
   }
   return kf;
@@ -251,18 +262,30 @@ TrackResult StereoVo::TrackFrame(const Pyramid& left) {
   }
   TrackResult best;
   double best_score = -1;
-  for (const Eigen::Isometry3d& motion : motions) {
+  last_guess_ = -1;
+  for (std::size_t g = 0; g < motions.size(); ++g) {
+    const Eigen::Isometry3d& motion = motions[g];
     TrackResult r = tracker_.Track(left, (T_ref_last * motion).inverse(), last_a_, last_b_);
     const double score = r.inlier_fraction / std::max(1.0, r.rms);
     if (score > best_score) {
       best = r;
       best_score = score;
+      last_guess_ = static_cast<int>(g);
     }
     if (has_motion_prior_ && TrackingHealthy(r, motion, 0.0) &&
         r.rms < options_.health.degraded_rms)
       break;
   }
   return best;
+}
+
+TrackResult StereoVo::ProbeAlignment(const io::StereoPair& pair,
+                                     const Eigen::Isometry3d& T_last_cur_guess) const {
+  if (window_.empty() || CheckInput(pair) == InputCheck::kBad) return {};
+  const Pyramid left = BuildPyramid(pair.left, camera_, options_.pyramid_levels);
+  const Eigen::Isometry3d T_ref_cur =
+      window_.back()->T_w_c.inverse() * T_w_last_ * T_last_cur_guess;
+  return tracker_.Track(left, T_ref_cur.inverse(), last_a_, last_b_);
 }
 
 std::shared_ptr<Keyframe> StereoVo::CalibrateVerticalOffset(const io::StereoPair& pair,
@@ -278,6 +301,7 @@ std::shared_ptr<Keyframe> StereoVo::CalibrateVerticalOffset(const io::StereoPair
   std::vector<StereoMatch> matches;
   matches.reserve(kf->points.size());
   for (const KeyframePoint& p : kf->points) {
+    if (!(p.idepth_stereo > 0)) continue;  // far points have no disparity to re-measure
     matches.push_back(
         {p.u, p.v, static_cast<float>(p.idepth_stereo * to_disparity - disparity_offset)});
   }

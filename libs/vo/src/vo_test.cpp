@@ -132,6 +132,34 @@ TEST(Stereo, RecoversAKnownSubpixelShiftOnRealImage) {
   EXPECT_LT(gross, static_cast<int>(0.01 * matched) + 1);     // few mismatches (> 1 px)
 }
 
+// Sky and clouds kilometres away match at disparity 0: dropped by default (no depth), kept as far
+// points (MatchDisparity returns 0) only with stereo.far_points. Near matches are unchanged.
+TEST(Stereo, MatchesAtInfinityAreFarPointsOnlyWhenAsked) {
+  cv::Mat left(120, 200, CV_8UC1);
+  cv::RNG rng(5);
+  rng.fill(left, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(left, left, cv::Size(5, 5), 1.0);
+  cv::Mat near(left.size(), CV_8UC1, cv::Scalar(0));
+  left.colRange(7, left.cols).copyTo(near.colRange(0, left.cols - 7));  // disparity 7
+  StereoOptions keep;
+  keep.far_points = true;
+  int dropped = 0, far = 0, near_same = 0, tried = 0;
+  for (int v = 20; v < 100; v += 9) {
+    for (int u = 60; u < 180; u += 11) {
+      ++tried;
+      dropped += MatchDisparity(left, left, u, v, StereoOptions()) < 0;
+      far += MatchDisparity(left, left, u, v, keep) == 0.0f;
+      near_same += MatchDisparity(left, near, u, v, keep) ==
+                   MatchDisparity(left, near, u, v, StereoOptions());
+    }
+  }
+  EXPECT_EQ(dropped, tried);
+  EXPECT_GT(far, tried * 9 / 10);
+  EXPECT_EQ(near_same, tried);
+  EXPECT_THROW(config::ParseString<VoOptions>("stereo:\n  far_disparity: 0.5\n"),
+               config::ConfigError);
+}
+
 // A rig whose right image is the real left image moved by 12 px and by `rows` rows (bilinear),
 // with a gain, an offset and independent sensor noise (sigma 1.5) on both images: the row
 // offset estimate must read -rows (L(u, v) = R(u - d, v + dv)).
@@ -405,6 +433,28 @@ TEST(Vo, TrackingLossIsReportedAndReinitialisedFromStereo) {
   for (std::size_t k = 2; k < after.size(); ++k) {
     EXPECT_EQ(after[k].status, OdometryStatus::kOk) << "frame " << 7 + k;
     EXPECT_NEAR(after[k].v, 12.0, 1.0);
+  }
+}
+
+// vo_run --probe-gt: aligning from the ground-truth motion changes nothing in the VO, and on
+// good frames it lands where Step's own alignment does.
+TEST(Vo, ProbeAlignmentFromGroundTruthLeavesTheStateAlone) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  StereoVo a(VoOptions(), clip.data->calib()), b(VoOptions(), clip.data->calib());
+  for (std::size_t i = 0; i < 8; ++i) {
+    TrackResult probe;
+    if (i > 0)
+      probe = b.ProbeAlignment(clip.pairs[i],
+                               clip.data->poses()[i - 1].inverse() * clip.data->poses()[i]);
+    const Odometry oa = a.Step(clip.pairs[i]), ob = b.Step(clip.pairs[i]);
+    EXPECT_EQ(oa.T_prev_cur.matrix(), ob.T_prev_cur.matrix()) << "frame " << i;
+    if (i < 2) continue;
+    const Eigen::Isometry3d apart = probe.T_cur_ref * b.last_track().T_cur_ref.inverse();
+    EXPECT_LT(Eigen::AngleAxisd(apart.linear()).angle(), 0.2 * M_PI / 180) << "frame " << i;
+    EXPECT_LT(apart.translation().norm(), 0.1) << "frame " << i;
+    EXPECT_NEAR(probe.rms, b.last_track().rms, 0.5) << "frame " << i;
+    EXPECT_GT(b.last_track().yaw_sigma, 0.0);
   }
 }
 

@@ -242,7 +242,9 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
     const int wanted = std::min(count, options_.points_per_keyframe);
     for (int j = 0; j < wanted; ++j) {
       const int i = static_cast<int>((static_cast<long>(j) * count) / wanted);
-      if (host.points[i].idepth > 0) points.push_back({h, i, host.points[i].idepth});
+      // Far points have no stereo depth to refine (their stereo residual would pin a guess).
+      if (host.points[i].idepth > 0 && host.points[i].idepth_stereo > 0)
+        points.push_back({h, i, host.points[i].idepth});
     }
   }
   points.shrink_to_fit();

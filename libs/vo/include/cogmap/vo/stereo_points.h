@@ -49,10 +49,18 @@ struct StereoOptions {
   float vertical_offset_deadband = 0.05f;
   double vertical_offset_smoothing = 1.0;  ///< px, RowOffsetOptions::smoothing
   int subpixel_iterations = 4;
+  /// Keep points whose unique match lies below min_disparity (sky, far hills) as "far points":
+  /// MatchDisparity returns 0 for them and the keyframe gives them the inverse depth of
+  /// far_disparity. They fix the rotation (their flow is rotation only) where near texture is
+  /// scarce; they carry no stereo depth (idepth_stereo = 0), so the window and the rig-offset
+  /// estimates leave them out.
+  bool far_points = false;
+  float far_disparity = 0.1f;  ///< px
 };
 
 // Disparity (subpixel, px) of left pixel (u, v) in the right image, or a negative value when
-// the match is ambiguous, too weak or out of range. Both images CV_8UC1, rectified.
+// the match is ambiguous, too weak or out of range; 0 for a unique match below min_disparity
+// when o.far_points (else negative). Both images CV_8UC1, rectified.
 float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
                      const StereoOptions& o);
 

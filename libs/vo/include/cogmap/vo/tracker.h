@@ -15,7 +15,7 @@ namespace cogmap::vo {
 struct KeyframePoint {
   float u = 0, v = 0;       ///< host pixel, level 0
   float idepth = 0;         ///< inverse depth, 1/m (refined by the window optimisation)
-  float idepth_stereo = 0;  ///< from static stereo
+  float idepth_stereo = 0;  ///< from static stereo; 0 for a far point (no measurable disparity)
 };
 
 struct Keyframe {
@@ -26,6 +26,7 @@ struct Keyframe {
   Pyramid left;
   ImageLevel right;  ///< level 0 of the right image (static stereo residuals)
   std::vector<KeyframePoint> points;
+  int candidates = 0;  ///< selected pixels before stereo matching (diagnostics)
 };
 
 struct TrackerOptions {
@@ -47,6 +48,9 @@ struct TrackResult {
   double flow_rms = 0;          ///< px, rms optical flow of the points (full motion)
   double flow_t_rms = 0;        ///< px, same with translation only (DSO's keyframe criterion)
   int residuals = 0;            ///< level-0 residuals inside the image
+  /// rad, how well the image fixes the yaw (rotation about the camera's y axis): rms times the
+  /// square root of the yaw entry of the inverse level-0 Hessian (all other parameters free)
+  double yaw_sigma = 0;
 };
 
 class FrameTracker {

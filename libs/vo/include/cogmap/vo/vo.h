@@ -63,7 +63,8 @@ void ReadOptions(config::Reader& r, VoOptions* o);
 // Where the depths of the tracked points come from and how far they are (cogmap-vo-run --diag):
 // the scale of a stereo VO is only as good as the inverse depths it tracks with.
 struct DepthDiagnostics {
-  int points = 0;             ///< points with depth of the reference keyframe
+  int points = 0;             ///< points with stereo depth of the reference keyframe
+  int far = 0;                ///< far points (no stereo depth, StereoOptions::far_points)
   int refined = 0;            ///< of them moved by the window (temporal + stereo residuals)
   double depth_q[5] = {};     ///< m, depth quantiles 10, 25, 50, 75, 90 %
   double far_fraction = 0;    ///< points beyond 40 m (KITTI: disparity < ~9.5 px)
@@ -80,6 +81,12 @@ class StereoVo {
   // they come back with status kBadInput, dt = 0 and zero motion.
   Odometry Step(const io::StereoPair& pair);
 
+  // Diagnostics: aligns the next pair against the current reference from the guess T_last_cur
+  // (e.g. the ground-truth motion), without changing any state: tells a wrong basin (the
+  // guess converges to a better alignment than Step's) from an ambiguous image.
+  TrackResult ProbeAlignment(const io::StereoPair& pair,
+                             const Eigen::Isometry3d& T_last_cur_guess) const;
+
   // Pose of the last processed frame in the VO world frame (camera 0 of the first frame).
   const Eigen::Isometry3d& T_w_c() const { return T_w_last_; }
   std::size_t num_keyframes_created() const { return keyframes_created_; }
@@ -93,6 +100,9 @@ class StereoVo {
   // frame became a keyframe.
   const std::shared_ptr<const Keyframe>& last_reference() const { return last_reference_; }
   bool last_was_keyframe() const { return last_was_keyframe_; }
+  // Which motion guess the last frame's alignment started from (0 = constant velocity or the
+  // first of the init fan, 1 = no motion, ...; -1 before tracking).
+  int last_guess() const { return last_guess_; }
   // Affine brightness of the right camera w.r.t. the left (window estimate).
   double right_a() const { return optimizer_.right_a(); }
   double right_b() const { return optimizer_.right_b(); }
@@ -138,6 +148,7 @@ class StereoVo {
   WindowStats last_window_stats_;
   std::shared_ptr<const Keyframe> last_reference_;
   bool last_was_keyframe_ = false;
+  int last_guess_ = -1;
   std::size_t keyframes_created_ = 0;
 };
 
