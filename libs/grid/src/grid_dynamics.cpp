@@ -23,20 +23,61 @@ double LatticeDistance(double d, int k) {
 
 inline float Relu(float x) { return x > 0.f ? x : 0.f; }
 
-// Forward Euler on one row of units: m += alpha (f(hc + i) - m), f = [.]_+ , hc = h + c.
-void UpdateRow(const float* __restrict hc, const float* __restrict inj, float alpha, int len,
-               float* __restrict m) {
-  if (inj == nullptr) {  // two loops: each vectorises
-    for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(hc[i]) - m[i]);
-    return;
-  }
-  for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(hc[i] + inj[i]) - m[i]);
-}
-
-// The same as UpdateRow(h + c, inj), the loop of GridOperator::kPerNuInverse.
+// Forward Euler on one row of units, m += alpha (f(h + c + i) - m), f = [.]_+: the loop of
+// GridOperator::kPerNuInverse.
 void UpdateRowPlusC(const float* __restrict h, const float* __restrict inj, float c, float alpha,
                     int len, float* __restrict m) {
   for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(h[i] + c + inj[i]) - m[i]);
+}
+
+// kLowRank's substep on one nu sheet: each of the `blocks` blocks of n rows (len units) does
+// m += alpha (f(hb + inj) - m) with the same hb (hb = h + c, forward Euler), and tile = the sum of
+// the updated blocks in block order. Element-wise only (no sum is reordered), so the AVX2 build of
+// it below gives the same floats as the SSE2 one (no FMA: the target adds AVX2 only).
+inline __attribute__((always_inline)) void UpdateBlocksBody(const float* __restrict hb,
+                                                            const float* __restrict inj,
+                                                            float alpha, int len, int blocks,
+                                                            float* __restrict m,
+                                                            float* __restrict tile) {
+  for (int b = 0; b < blocks; ++b) {
+    float* __restrict mb = m + static_cast<std::size_t>(b) * len;
+    if (inj == nullptr) {
+      for (int i = 0; i < len; ++i) mb[i] += alpha * (Relu(hb[i]) - mb[i]);
+    } else {
+      const float* __restrict ib = inj + static_cast<std::size_t>(b) * len;
+      for (int i = 0; i < len; ++i) mb[i] += alpha * (Relu(hb[i] + ib[i]) - mb[i]);
+    }
+    if (b == 0) {
+      for (int i = 0; i < len; ++i) tile[i] = mb[i];
+    } else {
+      for (int i = 0; i < len; ++i) tile[i] += mb[i];
+    }
+  }
+}
+
+void UpdateBlocksDefault(const float* hb, const float* inj, float alpha, int len, int blocks,
+                         float* m, float* tile) {
+  UpdateBlocksBody(hb, inj, alpha, len, blocks, m, tile);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void UpdateBlocksAvx2(const float* hb, const float* inj,
+                                                      float alpha, int len, int blocks, float* m,
+                                                      float* tile) {
+  UpdateBlocksBody(hb, inj, alpha, len, blocks, m, tile);
+}
+#endif
+
+using UpdateBlocksFn = void (*)(const float*, const float*, float, int, int, float*, float*);
+
+UpdateBlocksFn UpdateBlocks() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const UpdateBlocksFn best =
+      __builtin_cpu_supports("avx2") ? UpdateBlocksAvx2 : UpdateBlocksDefault;
+  return best;
+#else
+  return UpdateBlocksDefault;
+#endif
 }
 
 // frow[j] += sum of the row's tiles of length n, in the order of the units.
@@ -395,15 +436,19 @@ void GridDynamics::TiledSheet(int v, float c) {
     return;
   }
   // The first lattice row of tiles, then its copies.
+  TiledBlock(v, c);
+  const std::size_t block = static_cast<std::size_t>(n_) * N_;
+  for (std::size_t b = block; b < cells; b += block) {
+    std::copy(hsheet_.begin(), hsheet_.begin() + block, hsheet_.begin() + b);
+  }
+}
+
+void GridDynamics::TiledBlock(int v, float c) {
   for (int jy = 0; jy < n_; ++jy) {
     const float* h = &hfold_(v, jy * n_);
     for (int a = 0; a < N_; a += n_) {
       for (int j = 0; j < n_; ++j) hsheet_[jy * N_ + a + j] = h[j] + c;
     }
-  }
-  const std::size_t block = static_cast<std::size_t>(n_) * N_;
-  for (std::size_t b = block; b < cells; b += block) {
-    std::copy(hsheet_.begin(), hsheet_.begin() + block, hsheet_.begin() + b);
   }
 }
 
@@ -411,15 +456,13 @@ void GridDynamics::StepLowRank(float alpha, const float* i_view) {
   const std::size_t cells = static_cast<std::size_t>(N_) * N_;
   const std::size_t block = static_cast<std::size_t>(n_) * N_;
   double total = 0.0;  // of the new activity, per nu sheet in float (vectorised)
+  const UpdateBlocksFn update_blocks = UpdateBlocks();
   for (int v = 0; v < V_; ++v) {
     float* mv = &m_[v * cells];
-    TiledSheet(v, bias_ + i_nu_[v]);
-    UpdateRow(hsheet_.data(), i_view, alpha, static_cast<int>(cells), mv);
-    // Fold: the k blocks of n rows, then the k tiles of each row.
-    std::copy(mv, mv + block, tile_.begin());
-    for (std::size_t b = block; b < cells; b += block) {
-      for (std::size_t i = 0; i < block; ++i) tile_[i] += mv[b + i];
-    }
+    // Update, and fold the k blocks of n rows (then below the k tiles of each row).
+    TiledBlock(v, bias_ + i_nu_[v]);
+    update_blocks(hsheet_.data(), i_view, alpha, static_cast<int>(block),
+                  static_cast<int>(cells / block), mv, tile_.data());
     total += Eigen::Map<const Eigen::VectorXf>(tile_.data(), block).sum();
     for (int jy = 0; jy < n_; ++jy) {
       float* frow = &f_(jy * V_ + v, 0);

@@ -51,6 +51,8 @@ class GridDynamics {
   void BinsToColumns(const MatF& spectra);
   // Recurrent input of the nu sheet v plus c, tiled to n_theta x n_theta, into hsheet_.
   void TiledSheet(int v, float c);
+  // The same for the first n rows only (kLowRank; the other row blocks repeat them).
+  void TiledBlock(int v, float c);
   // One Euler substep of every unit from hfold_, then the fold of the new activity into f_.
   void StepLowRank(float alpha, const float* i_view);
   void StepPerNuInverse(float alpha, const float* i_view);  // the previous loops

@@ -27,6 +27,48 @@ float Dot(const float* a, const float* b, int n) {
   return Eigen::Map<const Eigen::VectorXf>(a, n).dot(Eigen::Map<const Eigen::VectorXf>(b, n));
 }
 
+// One ring row's forward Euler, m += rate (max(base + p cos + q sin [+ in], 0) - m), element
+// by element in the order of the Eigen expression it replaced, and max as Eigen's pmax
+// (std::max(x, 0)): the same floats whether built for SSE2 or AVX2 (no FMA in either).
+inline __attribute__((always_inline)) void RingRowBody(const float* __restrict ct,
+                                                       const float* __restrict st,
+                                                       const float* __restrict in, float base,
+                                                       float p, float q, float rate, int n,
+                                                       float* __restrict m) {
+  if (in == nullptr) {
+    for (int i = 0; i < n; ++i) m[i] += rate * (std::max(base + p * ct[i] + q * st[i], 0.f) - m[i]);
+    return;
+  }
+  for (int i = 0; i < n; ++i) {
+    m[i] += rate * (std::max(base + p * ct[i] + q * st[i] + in[i], 0.f) - m[i]);
+  }
+}
+
+void RingRowDefault(const float* ct, const float* st, const float* in, float base, float p, float q,
+                    float rate, int n, float* m) {
+  RingRowBody(ct, st, in, base, p, q, rate, n, m);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void RingRowAvx2(const float* ct, const float* st, const float* in,
+                                                 float base, float p, float q, float rate, int n,
+                                                 float* m) {
+  RingRowBody(ct, st, in, base, p, q, rate, n, m);
+}
+#endif
+
+using RingRowFn = void (*)(const float*, const float*, const float*, float, float, float, float,
+                           int, float*);
+
+RingRowFn RingRow() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const RingRowFn best = __builtin_cpu_supports("avx2") ? RingRowAvx2 : RingRowDefault;
+  return best;
+#else
+  return RingRowDefault;
+#endif
+}
+
 }  // namespace
 
 void ReadOptions(config::Reader& r, HdOptions* o) {
@@ -179,18 +221,13 @@ void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
   }
   const double j1 = options_.J1 / nn_;
   const double inhibition = options_.J0 * total / (static_cast<double>(nt_) * nn_);
-  const Eigen::Map<const Eigen::ArrayXf> ct(cos_theta_.data(), nt_), st(sin_theta_.data(), nt_);
+  const RingRowFn ring_row = RingRow();
   for (int k = 0; k < nn_; ++k) {
     const float p = static_cast<float>(j1 * (cos_lnu_[k] * pc + sin_lnu_[k] * ps));
     const float q = static_cast<float>(j1 * (cos_lnu_[k] * qc + sin_lnu_[k] * qs));
     const float base = static_cast<float>(inhibition) + input_nu[k];
-    Eigen::Map<Eigen::ArrayXf> row(&m_[k * nt_], nt_);
-    if (inject == nullptr) {
-      row += rate * ((base + p * ct + q * st).max(0.f) - row);
-    } else {
-      const Eigen::Map<const Eigen::ArrayXf> in(inject->data(), nt_);
-      row += rate * ((base + p * ct + q * st + in).max(0.f) - row);
-    }
+    ring_row(cos_theta_.data(), sin_theta_.data(), inject ? inject->data() : nullptr, base, p, q,
+             rate, nt_, &m_[k * nt_]);
     UpdateRowModes(k, modes);  // while the row is in cache
   }
 }
