@@ -163,6 +163,16 @@ bvc_sigma_yaw: 0.01         # rad
 bvc_gate_m: 2.0             # m, tolerance at d = 0 (1e9: gate off)
 bvc_gate_per_m: 0.005       # 0.5 % of d
 bvc_gate_min_yaw_rad: 1.5708 # rad: gate the opposite-direction matches (0: all)
+# Why the gated opposite matches of the city (frames 2214-2251, registration 0.33-0.42 m off the
+# ground truth) close nothing: they are within loop_agree_m of the map, and a BVC match that
+# agrees with the map only re-attaches where already linked; the confirmation is never reached.
+# Rules tried by replay (cogmap-expmap-replay, runs with the opposite modes on, lag 20 m, trail
+# 50 m and lag 15 m, trail 40 m; link errors from cogmap report): letting them through the
+# streak closes 2662 (0.51 m) and 2671 (0.61 m) instead (correct opposite matches are 0.22-0.74
+# m off, so some link misses 0.5 m); with the gate as the only confirmation the city gets three
+# links within 0.47 m (map ATE 1.034 -> 0.735 m), but the held-out out-and-back route closes a
+# link 14.6 m off (frame 1301: a wrong match inside the gate's 6.8 m). No stretch more is
+# closed by any of them (3 of 5), so the rule stays and the opposite modes stay off.
 # Frame poses in map_poses.txt: their vertex's pose (+) their offset, smoothed with their own
 # VO steps over about this many frames (0: not smoothed). A revisit frame that passes onto the
 # next vertex of the first pass jumps by the two passes' disagreement (0.1-0.3 m on synthetic
