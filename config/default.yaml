@@ -84,6 +84,7 @@ vo:
     # made (visibility decides), drift 0.90 %, at half the CPU time (2.4 s vs 4.2 s for 51 frames).
     max_flow_t_px: 100.0
     max_flow_px: 200.0
+    flow_reference_width: 1241
     max_brightness: 0.25
     min_visible: 0.6
     min_points: 150

@@ -85,11 +85,15 @@ keyframe:
   # At 12 m/s DSO's own thresholds (~36/71 px at this size) make every frame a keyframe (51 of
   # 51): drift 0.99 % without and 0.88 % with the window. With these values 26 keyframes are
   # made (visibility decides), drift 0.90 %, at half the CPU time (2.4 s vs 4.2 s for 51 frames).
-  # px at any resolution, so at 620x188 a keyframe waits for twice the turn it does at full res.
-  # Halved for 620x188 (50 / 100) it is no fix either (cogmap-vo-run t_err): hill route 06
-  # (data/hills06_v3_half) 25.48 -> 4.66 %, held-out hill route seed 17: 8.97 -> 19.91 %.
   max_flow_t_px: 100.0
   max_flow_px: 200.0
+  # The two flow thresholds hold for 1241x376 (flow_reference_width; 0 = px at any size) and
+  # scale with the width: as px, at 620x188 a keyframe waited
+  # for twice the turn it waits for at 1241x376. Scaled (cogmap-vo-run t_err, ATE
+  # SE(3), yaw RMS): hill route 06 (data/hills06_v3_half) 25.48 -> 19.91 %; held-out hill route
+  # (make_hill_route.py --amplitude 8 --wavelength 600, synth --seed 17) 8.97 -> 4.66 %, yaw RMS
+  # 20.0 -> 8.1 deg.
+  flow_reference_width: 1241
   max_brightness: 0.25
   min_visible: 0.6
   min_points: 150

@@ -67,6 +67,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     config::Reader s = r.Child("keyframe");
     s.Get("max_flow_t_px", &o->keyframe.max_flow_t_px, 0.5, 500.0);
     s.Get("max_flow_px", &o->keyframe.max_flow_px, 0.5, 500.0);
+    s.Get("flow_reference_width", &o->keyframe.flow_reference_width, 0, 8192);
     s.Get("max_brightness", &o->keyframe.max_brightness, 0.01, 5.0);
     s.Get("min_visible", &o->keyframe.min_visible, 0.0, 1.0);
     s.Get("min_points", &o->keyframe.min_points, 10, 100000);
@@ -379,9 +380,12 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
       odo.quality = std::clamp(
           r.inlier_fraction * std::min(1.0, options_.health.degraded_rms / r.rms), 0.0, 1.0);
       const KeyframeOptions& k = options_.keyframe;
-      const bool new_kf = r.flow_t_rms > k.max_flow_t_px || r.flow_rms > k.max_flow_px ||
-                          std::abs(r.a) > k.max_brightness || r.visible_fraction < k.min_visible ||
-                          exposure_jump;
+      const double flow_scale = k.flow_reference_width > 0
+                                    ? static_cast<double>(pair.left.cols) / k.flow_reference_width
+                                    : 1.0;
+      const bool new_kf =
+          r.flow_t_rms > flow_scale * k.max_flow_t_px || r.flow_rms > flow_scale * k.max_flow_px ||
+          std::abs(r.a) > k.max_brightness || r.visible_fraction < k.min_visible || exposure_jump;
       last_a_ = r.a;
       last_b_ = r.b;
       if (new_kf) {

@@ -458,6 +458,39 @@ TEST(Vo, ProbeAlignmentFromGroundTruthLeavesTheStateAlone) {
   }
 }
 
+// keyframe.flow_reference_width: at half resolution the same turn moves the points half as many
+// pixels, so px thresholds made keyframes half as often (the held-out hill routes lost their
+// sharp turns at 620x188); scaled with the width, a half-res run keyframes more often, and a run
+// at the reference width is unchanged.
+TEST(Vo, KeyframeFlowThresholdsScaleWithTheImageWidth) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  io::StereoCalib half = clip.data->calib();
+  half.fx /= 2;
+  half.fy /= 2;
+  half.cx = (half.cx + 0.5) / 2 - 0.5;
+  half.cy = (half.cy + 0.5) / 2 - 0.5;
+  half.width /= 2;
+  half.height /= 2;
+  VoOptions scaled;
+  scaled.keyframe.flow_reference_width = clip.pairs[0].left.cols;
+  StereoVo px_half(VoOptions(), half), scaled_half(scaled, half);
+  StereoVo px_full(VoOptions(), clip.data->calib()), scaled_full(scaled, clip.data->calib());
+  for (std::size_t i = 0; i < 30; ++i) {
+    io::StereoPair p = clip.pairs[i];
+    cv::resize(clip.pairs[i].left, p.left, cv::Size(half.width, half.height), 0, 0, cv::INTER_AREA);
+    cv::resize(clip.pairs[i].right, p.right, cv::Size(half.width, half.height), 0, 0,
+               cv::INTER_AREA);
+    px_half.Step(p);
+    scaled_half.Step(p);
+    if (i < 12) {
+      const Odometry a = px_full.Step(clip.pairs[i]), b = scaled_full.Step(clip.pairs[i]);
+      EXPECT_EQ(a.T_prev_cur.matrix(), b.T_prev_cur.matrix()) << "frame " << i;
+    }
+  }
+  EXPECT_GT(scaled_half.num_keyframes_created(), px_half.num_keyframes_created() + 2);
+}
+
 TEST(Vo, DeterministicForTheSameInput) {
   REQUIRE_CLIP();
   const Clip& clip = RealClip();
