@@ -91,8 +91,11 @@ keyframe:
   # scale with the width: as px, at 620x188 a keyframe waited
   # for twice the turn it waits for at 1241x376. Scaled (cogmap-vo-run t_err, ATE
   # SE(3), yaw RMS): hill route 06 (data/hills06_v3_half) 25.48 -> 19.91 %; held-out hill route
-  # (make_hill_route.py --amplitude 8 --wavelength 600, synth --seed 17) 8.97 -> 4.66 %, yaw RMS
-  # 20.0 -> 8.1 deg.
+  # (make_hill_route.py --amplitude 8 --wavelength 600, synth --seed 17) 8.97 -> 4.66 %, ATE 71.2
+  # -> 33.6 m, yaw RMS 20.0 -> 8.1 deg; out-and-back 06 (data/outback06b_half) 4.12 -> 1.47 %, ATE
+  # 20.7 -> 7.8 m; city_half frames 0-1499 0.391 -> 0.310 %, ATE 1.82 -> 1.21 m. 1241x376 runs are
+  # unchanged byte for byte (synthetic 00 0-999 t_err 0.113 %). More keyframes at 620x188 cost
+  # CPU there (hill route 06: 510 -> ~620 keyframes in 1101 frames).
   flow_reference_width: 1241
   max_brightness: 0.25
   min_visible: 0.6
