@@ -4,8 +4,9 @@
 #                forwards and back as long as needed; R = 10 on a 10 Hz dataset is 100 Hz input);
 #   2. lockstep: one long lockstep run (--lockstep-frames, default the whole dataset);
 #   3. kill:     a lockstep run whose vo is killed with -9 (the launcher restarts the pipeline),
-#                then a run whose launcher and every region are killed with -9 at once; the
-#                /dev/shm entries that appeared and that no live process holds are "left behind".
+#                then a run whose launcher and every region are killed with -9 at once, then a
+#                short run (which removes dead processes' shared memory first); the /dev/shm
+#                entries that appeared and that no live process holds are "left behind".
 # RSS (VmRSS from /proc) of the launcher and every region is sampled every --interval s into
 # OUT/rss.csv; the report gives, per region, the growth after the warm-up per stored place
 # (view) and per 1000 frames. Regions that do not hold the map (player, vo, dg, the launcher)
@@ -36,7 +37,7 @@ while (($#)); do
     --phases) PHASES="$2"; shift 2 ;;
     --config) CONFIG="$2"; shift 2 ;;
     --quick) MINUTES=0.5; LOCK_FRAMES=300; KILL_FRAMES=60; INTERVAL=1; shift ;;
-    -h | --help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "soak: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -144,6 +145,14 @@ if [[ ",$PHASES," == *",kill,"* ]]; then
   fi
   wait "$run" 2> /dev/null || true
   sleep 1
+  # What a pipeline killed at once leaves (nobody was there to remove it) ...
+  python3 "$RSS" shm --before "$OUT/shm_before.txt" > "$OUT/shm_killed.txt"
+  log "kill: right after the kill -9, $(tail -1 "$OUT/shm_killed.txt")"
+  # ... the next `cogmap run` removes before it starts; after it, none may be left.
+  rm -rf "$OUT/next"
+  "$BIN/cogmap" run --dataset "$DATASET" --frames 5 --out "$OUT/next" --domain "$DOMAIN" \
+    --config "$CONFIG" --no-report > "$OUT/next.log" 2>&1 || FAILED=1
+  log "kill: the next run: $(grep -h "shared-memory" "$OUT/next.log" | head -1)"
   python3 "$RSS" shm --before "$OUT/shm_before.txt" | tee "$OUT/shm_report.txt"
   grep -q "^shm: 0 entries" "$OUT/shm_report.txt" || FAILED=1
 fi

@@ -34,6 +34,7 @@ endif()
 if(TARGET cogmap AND TARGET cogmap-vo AND TARGET cogmap-localview AND TARGET cogmap-hd
    AND TARGET cogmap-grid AND TARGET cogmap-dg AND TARGET cogmap-expmap)
   cogmap_deploy_test(deploy_netns_pipeline_test deploy_netns_pipeline.sh 300 "deploy;multiprocess;netns")
+  cogmap_deploy_test(deploy_netns_faults_test deploy_netns_faults.sh 400 "deploy;multiprocess;netns")
   cogmap_deploy_test(small_shm_test small_shm.sh 300 "deploy;multiprocess")
   cogmap_deploy_test(busy_domain_test busy_domain.sh 300 "deploy;multiprocess")
   cogmap_deploy_test(bad_samples_test bad_samples.sh 600 "deploy;multiprocess")

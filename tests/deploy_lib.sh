@@ -184,10 +184,23 @@ deploy_local_run() {
 
 DEPLOY_OUTPUTS=(trace.csv codes.csv loops.csv map_poses.txt vo_poses.txt)
 DEPLOY_REGIONS=(vo localview hd grid0 grid1 grid2 dg bvc expmap)
+# Arguments every region of deploy_pipeline gets besides its own (e.g. --checkpoint-every 5).
+DEPLOY_REGION_ARGS=()
 
 # Hooks a test may redefine: the namespace a process runs in ("" = this host) and its DDS
 # profiles file ("" = FASTRTPS_DEFAULT_PROFILES_FILE as exported).
 deploy_host_of() { echo ""; }
+# The three-host split of the netns tests (hosts $PREFIX-h1..h3): h1 player, vo, localview;
+# h2 hd and the grids (the networks); h3 dg, bvc, expmap.
+deploy_three_hosts() {
+  deploy_host_of() {
+    case "$1" in
+      player | vo | localview) echo "$PREFIX-h1" ;;
+      hd | grid*) echo "$PREFIX-h2" ;;
+      dg | bvc | expmap) echo "$PREFIX-h3" ;;
+    esac
+  }
+}
 deploy_profile_of() { echo ""; }
 
 # deploy_cmd_for NAME CMD...: sets DEPLOY_CMD to CMD run in NAME's namespace with its profile
@@ -239,12 +252,13 @@ deploy_pipeline() {
       expmap) extra=(--out "$out" --odometry-source vo) ;;
     esac
     deploy_cmd_for "$name" "$COGMAP_BIN_DIR/$exe" --config "$config" --domain "$domain" \
-      --name "$name" --state-dir "$out/state" "${extra[@]}"
+      --name "$name" --state-dir "$out/state" "${extra[@]}" "${DEPLOY_REGION_ARGS[@]}"
     deploy_bg "$out/logs/$name.log" "${DEPLOY_CMD[@]}"
     pids[$name]=$DEPLOY_PID
   done
   deploy_cmd_for player "$PLAYER" --dataset "$(deploy_clip)" --domain "$domain" --name player \
-    --frames "$frames" --wait-subscribers 2 --timeout "${DEPLOY_TIMEOUT:-60}" --startup-timeout "${DEPLOY_TIMEOUT:-60}"
+    --frames "$frames" --wait-subscribers 2 --wait-regions "$(IFS=,; echo "${DEPLOY_REGIONS[*]}")" \
+    --timeout "${DEPLOY_TIMEOUT:-60}" --startup-timeout "${DEPLOY_TIMEOUT:-60}"
   "${DEPLOY_CMD[@]}" > "$out/logs/player.log" 2>&1 ||
     { tail -n 3 "$out/logs/player.log"; deploy_fail "$variant: player failed"; }
   for name in "${!pids[@]}"; do

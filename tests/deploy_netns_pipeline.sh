@@ -16,13 +16,7 @@ WORK="$DEPLOY_TMP"
 PREFIX="cogmap-$$"
 T0=$SECONDS
 
-deploy_host_of() {
-  case "$1" in
-    player | vo | localview) echo "$PREFIX-h1" ;;
-    hd | grid*) echo "$PREFIX-h2" ;;
-    dg | bvc | expmap) echo "$PREFIX-h3" ;;
-  esac
-}
+deploy_three_hosts
 
 deploy_log "reference: cogmap run on this host ($FRAMES frames)"
 deploy_reference_run "$WORK/local" "$FRAMES" 60

@@ -12,6 +12,13 @@
 # protection 3/4; without those and data encryption 2/4; UDP-only base profile 3/4; the same
 # pipeline without security 4/4. The two-participant security
 # properties are tested every time by tests/deploy_security.sh.
+# 2026-12-18, with every region ready only once its readers matched their writers (the player
+# waits for that, --wait-regions): the lost match is named by the region that waits for it, e.g.
+# "expmap: not ready after 5 s: no writer matched yet for cogmap/vo/odometry (0 of 1)" while hd
+# and the grids had matched vo's writer; new readers every 5 s never matched either (the pair of
+# participants failed, not the endpoint). Passed 2 of 6 such runs (the others: 2 unmatched, one
+# region matched but never given frame 0, one vo segfault at exit); 2 more failed on the run
+# partition (echo subscribes to "*") until make_certs.sh allowed every partition.
 set -euo pipefail
 source "$(dirname "$0")/deploy_lib.sh"
 
@@ -19,6 +26,7 @@ source "$(dirname "$0")/deploy_lib.sh"
   deploy_skip "secured whole-pipeline run is opt-in (COGMAP_SECURITY_PIPELINE_TEST=1): Fast DDS 2.9.1 loses a secured match in ~1 of 3 runs under load"
 
 FRAMES="${COGMAP_DEPLOY_FRAMES:-20}"
+DOMAIN="${COGMAP_DOMAIN:-73}"
 command -v openssl > /dev/null || deploy_skip "openssl is not installed"
 deploy_require_pipeline
 deploy_tmpdir security_pipeline
@@ -30,17 +38,17 @@ T0=$SECONDS
 deploy_profile_of() { echo "$SEC/$1/profiles.xml"; }
 
 deploy_log "reference: plain cogmap run ($FRAMES frames)"
-deploy_reference_run "$WORK/plain" "$FRAMES" 72
+deploy_reference_run "$WORK/plain" "$FRAMES" "$DOMAIN"
 
 deploy_log "secured pipeline, with a plain and a credentialed observer of cogmap/hd/state"
 ECHO_EXE="$COGMAP_BIN_DIR/cogmap"
 deploy_bg "$WORK/plain_echo.txt" env FASTRTPS_DEFAULT_PROFILES_FILE="$COGMAP_SOURCE_DIR/deploy/dds/profiles.xml" \
-  "$ECHO_EXE" echo cogmap/hd/state --json --domain 73 --count 1 --timeout 60
+  "$ECHO_EXE" echo cogmap/hd/state --json --domain "$DOMAIN" --count 1 --timeout 60
 plain_echo=$DEPLOY_PID
 deploy_bg "$WORK/secure_echo.txt" env FASTRTPS_DEFAULT_PROFILES_FILE="$SEC/echo/profiles.xml" \
-  "$ECHO_EXE" echo cogmap/hd/state --json --domain 73 --count 1 --timeout 60
+  "$ECHO_EXE" echo cogmap/hd/state --json --domain "$DOMAIN" --count 1 --timeout 60
 secure_echo=$DEPLOY_PID
-deploy_pipeline secured "$WORK/secured" 73 "$FRAMES" "$WORK/plain"
+deploy_pipeline secured "$WORK/secured" "$DOMAIN" "$FRAMES" "$WORK/plain"
 deploy_wait "$secure_echo" 10
 [[ "$DEPLOY_RC" == 0 ]] && grep -q '"topic"' "$WORK/secure_echo.txt" ||
   deploy_fail "the echo identity could not read cogmap/hd/state: $(tail -n 3 "$WORK/secure_echo.txt")"

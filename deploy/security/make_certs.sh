@@ -214,7 +214,9 @@ make_permissions() {
   cat > "$tmp" <<XML
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Permissions of cogmap region "$r" (made by deploy/security/make_certs.sh): it may publish
-     only its own outputs and subscribe only to its inputs; everything else is denied. -->
+     only its own outputs and subscribe only to its inputs; everything else is denied. In any
+     DDS partition: a rule without <partitions> allows only the default one, and "cogmap run"
+     uses one per run (cogmap-run-ID), observers ("cogmap echo") subscribe to "*" and "". -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_permissions.xsd">
   <permissions>
@@ -230,11 +232,13 @@ make_permissions() {
           <topics>
 $(topics_xml "${pub[@]}")
           </topics>
+          <partitions><partition>*</partition></partitions>
         </publish>
         <subscribe>
           <topics>
 $(topics_xml "${sub[@]}")
           </topics>
+          <partitions><partition>*</partition></partitions>
         </subscribe>
       </allow_rule>
       <default>DENY</default>

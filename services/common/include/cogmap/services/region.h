@@ -92,11 +92,12 @@ class Region {
   }
 
  private:
-  // Until every input reader (and the player's Control) has matched its writers. A reader that
-  // matches late still gets the transient-local history, but with DDS Security a match can take
-  // seconds under load and, in Fast DDS 2.9.1, a sample can be lost when a region starts
-  // stepping before every secured match is complete (1 secured run in 3 lost one): so the region
-  // reports ready, and the player sends frame 0, only after them all. False on a signal.
+  // Until every input reader (and the player's Control) has matched its writers; then the region
+  // reports ready and the player (--wait-regions) sends frame 0, so a match that never comes is
+  // named by the region that waits for it. With DDS Security (Fast DDS 2.9.1, a loaded machine)
+  // runs lost one: expmap's reader of cogmap/vo/odometry stayed at 0 of 1 for 60 s (hd and the
+  // grids had matched vo's writer), and a new reader every 5 s did not match either: the pair of
+  // participants, not the endpoint, failed. False on a signal.
   bool WaitForUpstream() {
     const auto t0 = std::chrono::steady_clock::now();
     bool warned = false;
