@@ -66,8 +66,16 @@ vo:
     # --camera-effects t_err (reading) at sigma 1 / 1.5 / 2: 0.655 (-0.17) / 0.673 (-0.23) / 0.570 %
     # (-0.25); held-out seed 2: 0.663 / 0.653 / 0.779 %. The VO's t_err scatters by ~0.1 % here.
     vertical_offset_smoothing: 1.0
+    # Far points: keep candidates whose unique match lies below min_disparity (clouds ~2 km away,
+    # far hills) with the inverse depth of far_disparity and no stereo depth (the window and the
+    # row-offset estimate leave them out): their flow is rotation only. Off: measured with
+    # cogmap-vo-run t_err (default -> far_points: true), it is not a fix on every route:
+    #   hill route 06, 620x188, 1101 fr (data/hills06_v3_half)   25.48 -> 18.91 %
+    #   out-and-back 06, 620x188, 1465 fr (data/outback06b_half)  4.1  ->  2.14 %
+    #   held-out hill route, seed 17, 620x188, 1101 fr            8.97 -> 27.58 %
+    #   synthetic 00 full res frames 0-999                        0.113 -> 0.118 %
     far_points: false
-    far_disparity: 0.1
+    far_disparity: 0.1    # px, must be below min_disparity
 
   tracker:
     iterations: [5, 6, 8, 10]   # Gauss-Newton/LM iterations per level, index 0 = finest
@@ -84,6 +92,15 @@ vo:
     # made (visibility decides), drift 0.90 %, at half the CPU time (2.4 s vs 4.2 s for 51 frames).
     max_flow_t_px: 100.0
     max_flow_px: 200.0
+    # The two flow thresholds hold for 1241x376 (flow_reference_width; 0 = px at any size) and
+    # scale with the width: as px, at 620x188 a keyframe waited
+    # for twice the turn it waits for at 1241x376. Scaled (cogmap-vo-run t_err, ATE
+    # SE(3), yaw RMS): hill route 06 (data/hills06_v3_half) 25.48 -> 19.91 %; held-out hill route
+    # (make_hill_route.py --amplitude 8 --wavelength 600, synth --seed 17) 8.97 -> 4.66 %, ATE 71.2
+    # -> 33.6 m, yaw RMS 20.0 -> 8.1 deg; out-and-back 06 (data/outback06b_half) 4.12 -> 1.47 %, ATE
+    # 20.7 -> 7.8 m; city_half frames 0-1499 0.391 -> 0.310 %, ATE 1.82 -> 1.21 m. 1241x376 runs are
+    # unchanged byte for byte (synthetic 00 0-999 t_err 0.113 %). More keyframes at 620x188 cost
+    # CPU there (hill route 06: 510 -> ~620 keyframes in 1101 frames).
     flow_reference_width: 1241
     max_brightness: 0.25
     min_visible: 0.6
@@ -277,6 +294,8 @@ localview:
   # ransac_solver: epnp) on the real KITTI 06 clip / synthetic 00 (287 verified re-activations of
   # a full run, every second one): verified 106/138 / 287/287, error median 0.042 / 0.030 m;
   # these: 106/138 / 287/287, 0.035 / 0.032 m, and the unit tests' bounds hold with both.
+  # ransac_solver prosac (before: ap3p): real 06 verified 111 (112) of 144, median 0.034 (0.035)
+  # m; synthetic 00 285/285, 0.029 (0.030) m; verification p50 ~0.1-0.3 ms faster (README).
   geometry:
     verify: true
     max_features: 1000
@@ -302,6 +321,9 @@ localview:
     max_hamming_guided: 80
     ransac_reprojection_px: 2.0
     ransac_iterations: 200
+    # prosac: AP3P in our own loop, samples drawn from the best descriptor matches first (PROSAC),
+    # inliers counted without OpenCV's per-hypothesis overhead, the standard 0.999 stop;
+    # ap3p / epnp: cv::solvePnPRansac (ap3p was the default before, epnp the first one).
     ransac_solver: prosac    # prosac | ap3p | epnp
     min_inliers: 24    # 30 before: approaching a stored path at a small angle (synthetic 00 frames
                         # 1573-1595, 0.6-1.5 m off it, 1.7-14 deg turned) registered with 14-29
@@ -663,6 +685,16 @@ expmap:
   bvc_gate_m: 2.0             # m, tolerance at d = 0 (1e9: gate off)
   bvc_gate_per_m: 0.005       # 0.5 % of d
   bvc_gate_min_yaw_rad: 1.5708 # rad: gate the opposite-direction matches (0: all)
+  # Why the gated opposite matches of the city (frames 2214-2251, registration 0.33-0.42 m off the
+  # ground truth) close nothing: they are within loop_agree_m of the map, and a BVC match that
+  # agrees with the map only re-attaches where already linked; the confirmation is never reached.
+  # Rules tried by replay (cogmap-expmap-replay, runs with the opposite modes on, lag 20 m, trail
+  # 50 m and lag 15 m, trail 40 m; link errors from cogmap report): letting them through the
+  # streak closes 2662 (0.51 m) and 2671 (0.61 m) instead (correct opposite matches are 0.22-0.74
+  # m off, so some link misses 0.5 m); with the gate as the only confirmation the city gets three
+  # links within 0.47 m (map ATE 1.034 -> 0.735 m), but the held-out out-and-back route closes a
+  # link 14.6 m off (frame 1301: a wrong match inside the gate's 6.8 m). No stretch more is
+  # closed by any of them (3 of 5), so the rule stays and the opposite modes stay off.
   # Frame poses in map_poses.txt: their vertex's pose (+) their offset, smoothed with their own
   # VO steps over about this many frames (0: not smoothed). A revisit frame that passes onto the
   # next vertex of the first pass jumps by the two passes' disagreement (0.1-0.3 m on synthetic
