@@ -95,8 +95,13 @@ keyframe:
   # -> 33.6 m, yaw RMS 20.0 -> 8.1 deg; out-and-back 06 (data/outback06b_half) 4.12 -> 1.47 %, ATE
   # 20.7 -> 7.8 m; city_half frames 0-1499 0.391 -> 0.310 %, ATE 1.82 -> 1.21 m. 1241x376 runs are
   # unchanged byte for byte (synthetic 00 0-999 t_err 0.113 %). More keyframes at 620x188 cost
-  # CPU there (hill route 06: 510 -> ~620 keyframes in 1101 frames).
-  flow_reference_width: 1241
+  # CPU there (hill route 06: 510 -> ~620 keyframes in 1101 frames). Off by default (0): at
+  # 620x188 a keyframe (stereo matching + window) costs 35-70 ms and the scaled thresholds make
+  # one every other frame on the e2e city (150 vs 103 of 300 frames; cogmap-vo-run --verbose
+  # p50 39.7 vs 6.9 ms), so the service's VO p50 goes 13.9 -> 71.9 ms and the e2e run 19.8 ->
+  # 15.7 frames/s; and on the whole city (3551 frames, cogmap run) VO t_err 0.318 -> 0.339 %,
+  # ATE 1.70 -> 1.77 m, map ATE 1.03 -> 1.35 m. 1241 is the setting for the held-out routes.
+  flow_reference_width: 0
   max_brightness: 0.25
   min_visible: 0.6
   min_points: 150
