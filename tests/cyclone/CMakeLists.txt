@@ -40,7 +40,7 @@ if(TARGET cogmap AND TARGET cogmap-synth AND TARGET cogmap-vo AND TARGET cogmap-
    AND TARGET cogmap-player)
   add_test(NAME cyclone_interop_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cyclone_interop.sh
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(cyclone_interop_test PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+  set_tests_properties(cyclone_interop_test PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
     LABELS "multiprocess;interop"
     ENVIRONMENT "COGMAP_SOURCE_DIR=${CMAKE_SOURCE_DIR};COGMAP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;COGMAP_CYCLONE_SUB=$<TARGET_FILE:cogmap-cyclone-sub>")
 endif()

@@ -8,6 +8,20 @@
 # HdState and PlaceCode in human form. Exit 77 = skipped.
 set -euo pipefail
 
+# Cyclone's discovery of a Fast DDS writer can lose the race against a 4-second run on a loaded
+# machine: 2 of 10 clean-clone CI runs saw a whole topic with 0 samples and no writer listed
+# (cogmap/dg/code; once every topic), never a wrong sample. So a failed attempt is repeated
+# once; a real fault fails both and the first attempt's reason stays in the log.
+if [[ -z "${COGMAP_CYCLONE_ATTEMPT:-}" ]]; then
+  rc=0
+  for attempt in 1 2; do
+    COGMAP_CYCLONE_ATTEMPT=$attempt bash "$0" "$@" && exit 0 || rc=$?
+    [[ "$rc" == 77 ]] && exit 77
+    echo "[cyclone] attempt $attempt of 2 failed (exit $rc)"
+  done
+  exit "$rc"
+fi
+
 SRC="${COGMAP_SOURCE_DIR:-$(cd "$(dirname "$0")/../.." && pwd)}"
 BIN="${COGMAP_BIN_DIR:-$SRC/build/bin}"
 SUB="${COGMAP_CYCLONE_SUB:-$BIN/../tests/cogmap-cyclone-sub}"

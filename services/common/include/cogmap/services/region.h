@@ -92,7 +92,8 @@ class Region {
   }
 
  private:
-  // Until every input reader (and the player's Control) has matched its writers; then the region
+  // Until every input reader has matched its writers (not the player's Control: a region fed by
+  // an outside writer, with no player, must still step and count bad samples); then the region
   // reports ready and the player (--wait-regions) sends frame 0, so a match that never comes is
   // named by the region that waits for it. With DDS Security (Fast DDS 2.9.1, a loaded machine)
   // runs lost one: expmap's reader of cogmap/vo/odometry stayed at 0 of 1 for 60 s (hd and the
@@ -109,7 +110,6 @@ class Region {
                      std::to_string(u.matched()) + " of " + std::to_string(u.writers) + ")";
         }
       }
-      if (control_->Matched() < 1) missing += std::string(missing.empty() ? "" : ", ") + "control";
       if (missing.empty()) return true;
       if (transport::ShutdownRequested()) return false;
       if (!warned && std::chrono::steady_clock::now() - t0 > std::chrono::seconds(5)) {
