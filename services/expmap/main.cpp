@@ -8,7 +8,6 @@
 #include <cogmap/services/grid_modules.h>
 #include <cogmap/services/recipe.h>
 
-#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <optional>
@@ -240,14 +239,12 @@ int main(int argc, char** argv) {
     const auto finish = [&, updates, name]() mutable {
       service->Finish();
       updates.Write(ToMapUpdate(service->map(), last, last.frame_seq, last_t, name));
-      const auto& checks = service->map().boundary_gate_checks();
       spdlog::info(
           "map: {} vertices, {} links, {} loop closures ({} odometry); BVC drift gate: {} of {} "
           "checked matches refused",
           service->map().vertices().size(), service->map().links().size(),
-          service->map().loops().size(), odometry_source,
-          std::count_if(checks.begin(), checks.end(), [](const auto& c) { return c.refused; }),
-          checks.size());
+          service->map().loops().size(), odometry_source, service->map().boundary_gate_refusals(),
+          service->map().boundary_gate_checks().size());
     };
     return services::RegionLoop<Inputs>{step, state, finish};
   };

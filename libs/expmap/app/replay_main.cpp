@@ -11,7 +11,6 @@
 #include <cogmap/io/kitti.h>
 
 #include <CLI/CLI.hpp>
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -90,12 +89,10 @@ int main(int argc, char** argv) {
       ate = eval::AbsoluteTrajectoryError(truth, expmap::MapPosesCamera(map), eval::AlignMode::kSe3)
                 .rmse;
     }
-    const auto& checks = map.boundary_gate_checks();
     std::printf(
-        "vertices %zu  loops %zu  wrong %zu  map ATE SE(3) %.3f m  BVC gate refused %zd of %zu\n",
-        map.vertices().size(), map.loops().size(), wrong, ate,
-        std::count_if(checks.begin(), checks.end(), [](const auto& c) { return c.refused; }),
-        checks.size());
+        "vertices %zu  loops %zu  wrong %zu  map ATE SE(3) %.3f m  BVC gate refused %zu of %zu\n",
+        map.vertices().size(), map.loops().size(), wrong, ate, map.boundary_gate_refusals(),
+        map.boundary_gate_checks().size());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cogmap-expmap-replay: %s\n", e.what());

@@ -17,6 +17,7 @@
 #include <cogmap/core/types.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <map>
@@ -255,6 +256,11 @@ class ExperienceMap {
   /// Every BVC match the drift gate checked since this map was made or restored (not stored
   /// in SerializeState: a diagnostic of the run; refused ones have refused set).
   const std::vector<BoundaryGateCheck>& boundary_gate_checks() const { return gate_checks_; }
+  /// How many of those the gate refused.
+  std::size_t boundary_gate_refusals() const {
+    return static_cast<std::size_t>(std::count_if(gate_checks_.begin(), gate_checks_.end(),
+                                                  [](const auto& c) { return c.refused; }));
+  }
   std::uint32_t current_vertex() const { return current_; }
 
   // For a later run in a stored map (--load-map): keeps the graph, forgets the per-frame
