@@ -7,7 +7,11 @@
 #       netem (`tc qdisc ... netem loss 5% delay 10ms 5ms`); without sch_netem the loss is
 #       made with nftables (`numgen random mod 100 < 5 drop`) and there is no jitter.
 # Both must give outputs byte-identical to `cogmap run` on one host. Needs root, ip, and tc with
-# netem or nft; skips (77) otherwise. (b) is opt-in (COGMAP_NETNS_LOSS_TEST=1): not reliable yet.
+# netem or nft; skips (77) otherwise. (b) passed 1 of 2 runs at 1.1 frames/s until the writers'
+# heartbeat period went from Fast DDS's 3 s to 100 ms (deploy/dds/profiles.xml: a lost fragment
+# waited for the next heartbeat) and the player waited for its END_OF_STREAM to be acknowledged
+# (it exited 300 ms after writing it; a grid whose copy was lost never stopped): then 5 of 5 at
+# 13 frames/s, 7-9 s for the 51 frames.
 set -euo pipefail
 source "$(dirname "$0")/deploy_lib.sh"
 
@@ -75,12 +79,6 @@ last="$(sed -nE 's/.*frame ([0-9]+)$/\1/p' "$WORK/cut.txt")"
 ((last < FRAMES - 1)) || deploy_fail "the run had ended before the link came back"
 deploy_cleanup "$DEPLOY_MARK"
 
-if [[ "${COGMAP_NETNS_LOSS_TEST:-0}" != 1 ]]; then
-  deploy_log "(b) skipped: opt-in (COGMAP_NETNS_LOSS_TEST=1); passed 1 of 2 runs: once grid1 never" \
-    "ended (its END_OF_STREAM lost? the player exits without waiting for its acknowledgment)"
-  deploy_log "passed in $((SECONDS - T0)) s"
-  exit 0
-fi
 deploy_log "(b) 5 % loss on every host, the whole clip"
 deploy_mark
 deploy_lan_up "$PREFIX" 3

@@ -38,6 +38,10 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <!-- A lost packet is repaired when the writer's heartbeat shows the reader what it lacks:
+           Fast DDS's default period (3 s) stalled lockstep for seconds per lost fragment under
+           5 % UDP loss (51 frames: 1.1 frames/s); 100 ms keeps a repair within one frame. -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="cogmap_data_reader">
@@ -58,6 +62,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="cogmap_frames_reader">
@@ -76,6 +81,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="cogmap_map_reader">
@@ -94,6 +100,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="cogmap_control_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>

@@ -219,8 +219,12 @@ class Player {
     c.last_frame(next == 0 ? 0 : next - 1);
     control_.Write(c);
     spdlog::info("end of stream ({}), last frame {}", why, c.last_frame());
-    // Give reliable delivery a moment before the participant goes away.
-    std::this_thread::sleep_for(300ms);
+    // Reliable delivery repairs a lost sample only while its writer lives: wait until every
+    // region has acknowledged the end (under 5 % UDP loss a grid once never got it and never
+    // stopped). A region that died does not acknowledge: bounded.
+    if (!control_.WaitForAcknowledged(5s)) {
+      spdlog::warn("end of stream: not acknowledged by every reader within 5 s");
+    }
     return code;
   }
 

@@ -61,6 +61,10 @@ class Writer {
   int Matched() const;
   // Waits until at least n readers are matched; false on timeout.
   bool WaitForMatched(int n, std::chrono::milliseconds timeout) const;
+  // Waits until every matched reliable reader has acknowledged every sample written; false on
+  // timeout. Before a writer goes away: a sample lost on the wire is repaired only while its
+  // writer lives.
+  bool WaitForAcknowledged(std::chrono::milliseconds timeout) const;
 
  private:
   eprosima::fastdds::dds::DataWriter* writer_;
@@ -242,6 +246,14 @@ bool Writer<T>::WaitForMatched(int n, std::chrono::milliseconds timeout) const {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return true;
+}
+
+template <typename T>
+bool Writer<T>::WaitForAcknowledged(std::chrono::milliseconds timeout) const {
+  const auto ms = timeout.count();
+  const eprosima::fastrtps::Duration_t wait(static_cast<std::int32_t>(ms / 1000),
+                                            static_cast<std::uint32_t>(ms % 1000) * 1000000u);
+  return writer_->wait_for_acknowledgments(wait) == ReturnCode_t::RETCODE_OK;
 }
 
 template <typename T>
