@@ -8,7 +8,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libceres-dev libyaml-cpp-dev
   libprotobuf-dev protobuf-compiler libspdlog-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev zlib1g-dev libdeflate-dev libtbb-dev libhnswlib-dev
-  iproute2 openssl nftables
+  iproute2 openssl nftables python3
   libcpp-httplib-dev cyclonedds-dev cyclonedds-tools chromium fonts-dejavu-core
 )
 missing=()

@@ -51,6 +51,8 @@ cogmap_test(NAME e2e_test SOURCES e2e_test.cpp DEPS cogmap_services_common yaml-
 cogmap_test(NAME config_files_test SOURCES config_files_test.cpp
   DEPS cogmap_vo cogmap_oracle cogmap_localview cogmap_hd cogmap_grid cogmap_dg cogmap_expmap
   cogmap_synth cogmap_services_common cogmap_bvc yaml-cpp)
+# The evaluation route generators (scripts/): a hill route is one terrain, whatever the lap.
+add_test(NAME hill_route_test COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/hill_route_test.py)
 cogmap_benchmark(NAME bench_neural_core SOURCES bench_neural_core.cpp
   DEPS cogmap_hd cogmap_grid_internal cogmap_dg cogmap_oracle cogmap_io)
 cogmap_executable(NAME bench_transport SOURCES bench_transport.cpp DEPS cogmap_services_common CLI11::CLI11)
