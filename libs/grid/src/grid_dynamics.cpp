@@ -1,5 +1,7 @@
 #include "grid_dynamics.h"
 
+#include <cogmap/core/simd_dispatch.h>
+
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -32,53 +34,29 @@ void UpdateRowPlusC(const float* __restrict h, const float* __restrict inj, floa
 
 // kLowRank's substep on one nu sheet: each of the `blocks` blocks of n rows (len units) does
 // m += alpha (f(hb + inj) - m) with the same hb (hb = h + c, forward Euler), and tile = the sum of
-// the updated blocks in block order. Element-wise only (no sum is reordered), so the AVX2 build of
-// it below gives the same floats as the SSE2 one (no FMA: the target adds AVX2 only).
-inline __attribute__((always_inline)) void UpdateBlocksBody(const float* __restrict hb,
-                                                            const float* __restrict inj,
-                                                            float alpha, int len, int blocks,
-                                                            float* __restrict m,
-                                                            float* __restrict tile) {
-  for (int b = 0; b < blocks; ++b) {
-    float* __restrict mb = m + static_cast<std::size_t>(b) * len;
-    if (inj == nullptr) {
-      for (int i = 0; i < len; ++i) mb[i] += alpha * (Relu(hb[i]) - mb[i]);
-    } else {
-      const float* __restrict ib = inj + static_cast<std::size_t>(b) * len;
-      for (int i = 0; i < len; ++i) mb[i] += alpha * (Relu(hb[i] + ib[i]) - mb[i]);
-    }
-    if (b == 0) {
-      for (int i = 0; i < len; ++i) tile[i] = mb[i];
-    } else {
-      for (int i = 0; i < len; ++i) tile[i] += mb[i];
+// the updated blocks in block order. Element-wise only (no sum is reordered), so its AVX2 build
+// (simd::Dispatch) gives the same floats as the SSE2 one.
+struct UpdateBlocksKernel {
+  static inline __attribute__((always_inline)) void Run(const float* __restrict hb,
+                                                        const float* __restrict inj, float alpha,
+                                                        int len, int blocks, float* __restrict m,
+                                                        float* __restrict tile) {
+    for (int b = 0; b < blocks; ++b) {
+      float* __restrict mb = m + static_cast<std::size_t>(b) * len;
+      if (inj == nullptr) {
+        for (int i = 0; i < len; ++i) mb[i] += alpha * (Relu(hb[i]) - mb[i]);
+      } else {
+        const float* __restrict ib = inj + static_cast<std::size_t>(b) * len;
+        for (int i = 0; i < len; ++i) mb[i] += alpha * (Relu(hb[i] + ib[i]) - mb[i]);
+      }
+      if (b == 0) {
+        for (int i = 0; i < len; ++i) tile[i] = mb[i];
+      } else {
+        for (int i = 0; i < len; ++i) tile[i] += mb[i];
+      }
     }
   }
-}
-
-void UpdateBlocksDefault(const float* hb, const float* inj, float alpha, int len, int blocks,
-                         float* m, float* tile) {
-  UpdateBlocksBody(hb, inj, alpha, len, blocks, m, tile);
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"))) void UpdateBlocksAvx2(const float* hb, const float* inj,
-                                                      float alpha, int len, int blocks, float* m,
-                                                      float* tile) {
-  UpdateBlocksBody(hb, inj, alpha, len, blocks, m, tile);
-}
-#endif
-
-using UpdateBlocksFn = void (*)(const float*, const float*, float, int, int, float*, float*);
-
-UpdateBlocksFn UpdateBlocks() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  static const UpdateBlocksFn best =
-      __builtin_cpu_supports("avx2") ? UpdateBlocksAvx2 : UpdateBlocksDefault;
-  return best;
-#else
-  return UpdateBlocksDefault;
-#endif
-}
+};
 
 // frow[j] += sum of the row's tiles of length n, in the order of the units.
 void FoldRow(const float* __restrict mrow, int len, int n, float* __restrict frow) {
@@ -456,7 +434,7 @@ void GridDynamics::StepLowRank(float alpha, const float* i_view) {
   const std::size_t cells = static_cast<std::size_t>(N_) * N_;
   const std::size_t block = static_cast<std::size_t>(n_) * N_;
   double total = 0.0;  // of the new activity, per nu sheet in float (vectorised)
-  const UpdateBlocksFn update_blocks = UpdateBlocks();
+  const auto update_blocks = simd::Dispatch<UpdateBlocksKernel>::Best();
   for (int v = 0; v < V_; ++v) {
     float* mv = &m_[v * cells];
     // Update, and fold the k blocks of n rows (then below the k tiles of each row).

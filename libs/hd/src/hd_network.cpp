@@ -2,10 +2,17 @@
 
 #include "proto/hd.pb.h"  // generated (build tree)
 
+#include <cogmap/core/simd_dispatch.h>
+
+#if COGMAP_SIMD_X86
+#include <immintrin.h>
+#endif
+
 #include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <stdexcept>
 
@@ -29,45 +36,80 @@ float Dot(const float* a, const float* b, int n) {
 
 // One ring row's forward Euler, m += rate (max(base + p cos + q sin [+ in], 0) - m), element
 // by element in the order of the Eigen expression it replaced, and max as Eigen's pmax
-// (std::max(x, 0)): the same floats whether built for SSE2 or AVX2 (no FMA in either).
-inline __attribute__((always_inline)) void RingRowBody(const float* __restrict ct,
-                                                       const float* __restrict st,
-                                                       const float* __restrict in, float base,
-                                                       float p, float q, float rate, int n,
-                                                       float* __restrict m) {
-  if (in == nullptr) {
-    for (int i = 0; i < n; ++i) m[i] += rate * (std::max(base + p * ct[i] + q * st[i], 0.f) - m[i]);
-    return;
+// (std::max(x, 0)): the same floats in its SSE2 and AVX2 builds (simd::Dispatch).
+struct RingRowKernel {
+  static inline __attribute__((always_inline)) void Run(const float* __restrict ct,
+                                                        const float* __restrict st,
+                                                        const float* __restrict in, float base,
+                                                        float p, float q, float rate, int n,
+                                                        float* __restrict m) {
+    if (in == nullptr) {
+      for (int i = 0; i < n; ++i) {
+        m[i] += rate * (std::max(base + p * ct[i] + q * st[i], 0.f) - m[i]);
+      }
+      return;
+    }
+    for (int i = 0; i < n; ++i) {
+      m[i] += rate * (std::max(base + p * ct[i] + q * st[i] + in[i], 0.f) - m[i]);
+    }
   }
-  for (int i = 0; i < n; ++i) {
-    m[i] += rate * (std::max(base + p * ct[i] + q * st[i] + in[i], 0.f) - m[i]);
+};
+
+#if COGMAP_SIMD_X86 && !defined(__AVX__)
+#define COGMAP_HD_FUSED_ROW 1
+// Eigen's sum of n >= 8 floats with SSE packets (Redux.h, linear vectorised traversal, from a
+// 16-byte aligned start): lane l of two 4-float accumulators adds x[8i + l] and x[8i + 4 + l];
+// then res0 + res1, the packet x[8(n/8)..] if n % 8 >= 4, predux (a0 + a2) + (a1 + a3), and the
+// remaining values one by one. acc holds [res0 | res1]; tail(i) gives x[i] for i >= 8(n/8).
+template <typename Tail>
+COGMAP_TARGET_AVX2 inline float EigenSseSum(__m256 acc, int n, Tail tail) {
+  __m128 r = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps(acc, 1));
+  const int n8 = n / 8 * 8, n4 = n / 4 * 4;
+  if (n4 > n8) r = _mm_add_ps(r, _mm_setr_ps(tail(n8), tail(n8 + 1), tail(n8 + 2), tail(n8 + 3)));
+  const __m128 t = _mm_add_ps(r, _mm_movehl_ps(r, r));
+  float res = _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
+  for (int i = n4; i < n; ++i) res += tail(i);
+  return res;
+}
+
+// RingRowKernel on one row, then the row's three sums exactly as UpdateRowModes computes them
+// with Eigen (sum m, sum m cos, sum m sin), in one pass while the new values are in registers.
+// The caller checks n >= 8 and a 16-byte aligned row (Eigen's sums start there).
+COGMAP_TARGET_AVX2 void RingRowModesAvx2(const float* __restrict ct, const float* __restrict st,
+                                         const float* __restrict in, float base, float p, float q,
+                                         float rate, int n, float* __restrict m, float* sum,
+                                         float* sum_cos, float* sum_sin) {
+  const __m256 vbase = _mm256_set1_ps(base), vp = _mm256_set1_ps(p), vq = _mm256_set1_ps(q);
+  const __m256 vrate = _mm256_set1_ps(rate), zero = _mm256_setzero_ps();
+  __m256 acc = zero, acc_c = zero, acc_s = zero;
+  const int n8 = n / 8 * 8;
+  for (int i = 0; i < n8; i += 8) {
+    const __m256 c = _mm256_loadu_ps(ct + i), s = _mm256_loadu_ps(st + i);
+    const __m256 x = _mm256_loadu_ps(m + i);
+    __m256 h = _mm256_add_ps(_mm256_add_ps(vbase, _mm256_mul_ps(vp, c)), _mm256_mul_ps(vq, s));
+    if (in != nullptr) h = _mm256_add_ps(h, _mm256_loadu_ps(in + i));
+    // max(0, h) returns h when it is not above 0 either way, as std::max(h, 0.f).
+    const __m256 y =
+        _mm256_add_ps(x, _mm256_mul_ps(vrate, _mm256_sub_ps(_mm256_max_ps(zero, h), x)));
+    _mm256_storeu_ps(m + i, y);
+    if (i == 0) {
+      acc = y;
+      acc_c = _mm256_mul_ps(y, c);
+      acc_s = _mm256_mul_ps(y, s);
+    } else {
+      acc = _mm256_add_ps(acc, y);
+      acc_c = _mm256_add_ps(acc_c, _mm256_mul_ps(y, c));
+      acc_s = _mm256_add_ps(acc_s, _mm256_mul_ps(y, s));
+    }
   }
+  RingRowKernel::Run(ct + n8, st + n8, in ? in + n8 : nullptr, base, p, q, rate, n - n8, m + n8);
+  *sum = EigenSseSum(acc, n, [m](int i) { return m[i]; });
+  *sum_cos = EigenSseSum(acc_c, n, [m, ct](int i) { return m[i] * ct[i]; });
+  *sum_sin = EigenSseSum(acc_s, n, [m, st](int i) { return m[i] * st[i]; });
 }
-
-void RingRowDefault(const float* ct, const float* st, const float* in, float base, float p, float q,
-                    float rate, int n, float* m) {
-  RingRowBody(ct, st, in, base, p, q, rate, n, m);
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"))) void RingRowAvx2(const float* ct, const float* st, const float* in,
-                                                 float base, float p, float q, float rate, int n,
-                                                 float* m) {
-  RingRowBody(ct, st, in, base, p, q, rate, n, m);
-}
-#endif
-
-using RingRowFn = void (*)(const float*, const float*, const float*, float, float, float, float,
-                           int, float*);
-
-RingRowFn RingRow() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  static const RingRowFn best = __builtin_cpu_supports("avx2") ? RingRowAvx2 : RingRowDefault;
-  return best;
 #else
-  return RingRowDefault;
+#define COGMAP_HD_FUSED_ROW 0
 #endif
-}
 
 }  // namespace
 
@@ -221,13 +263,21 @@ void HdNetwork::Substep(float rate, const std::vector<float>& input_nu,
   }
   const double j1 = options_.J1 / nn_;
   const double inhibition = options_.J0 * total / (static_cast<double>(nt_) * nn_);
-  const RingRowFn ring_row = RingRow();
+  const auto ring_row = simd::Dispatch<RingRowKernel>::Best();
+  const float* in = inject ? inject->data() : nullptr;
   for (int k = 0; k < nn_; ++k) {
     const float p = static_cast<float>(j1 * (cos_lnu_[k] * pc + sin_lnu_[k] * ps));
     const float q = static_cast<float>(j1 * (cos_lnu_[k] * qc + sin_lnu_[k] * qs));
     const float base = static_cast<float>(inhibition) + input_nu[k];
-    ring_row(cos_theta_.data(), sin_theta_.data(), inject ? inject->data() : nullptr, base, p, q,
-             rate, nt_, &m_[k * nt_]);
+    float* row = &m_[k * nt_];
+#if COGMAP_HD_FUSED_ROW
+    if (simd::CpuHasAvx2() && nt_ >= 8 && reinterpret_cast<std::uintptr_t>(row) % 16 == 0) {
+      RingRowModesAvx2(cos_theta_.data(), sin_theta_.data(), in, base, p, q, rate, nt_, row,
+                       &modes->sum[k], &modes->cos[k], &modes->sin[k]);
+      continue;
+    }
+#endif
+    ring_row(cos_theta_.data(), sin_theta_.data(), in, base, p, q, rate, nt_, row);
     UpdateRowModes(k, modes);  // while the row is in cache
   }
 }
