@@ -58,6 +58,76 @@ struct UpdateBlocksKernel {
   }
 };
 
+// The sum orders of Eigen 3.4's product kernel with SSE packets (GeneralBlockPanelKernel.h) for
+// dst = lhs * rhs, row-major: Eigen computes dst^T, so its kernel's rows are dst's columns j
+// (blocks of 8, then one of 4, then single ones) and its columns dst's rows i (blocks of 4, then
+// single ones); its row and column blocking keeps those boundaries (multiples of 8 and 4), and the
+// depth here is never split (at most 49 < its L1 depth block). Per element, from acc = 0:
+//  * j in a block of 8, or any j of a single row i: acc += l_ik r_kj, k ascending;
+//  * j in the block of 4 and i in a block of 4: k < depth & ~7 alternately into two sums (even,
+//    odd k), added, then the remaining k;
+//  * single j and i in a block of 4: k < depth & ~3 into four sums by k mod 4, added as
+//    (s0 + s1) + (s2 + s3), then the remaining k.
+// The product is rounded before the sum (no FMA), and dst = 0 + acc = acc.
+struct ProductKernel {
+  static inline __attribute__((always_inline)) void Run(const float* __restrict lhs, int lhs_stride,
+                                                        const float* __restrict rhs, int rhs_stride,
+                                                        int rows, int cols, int depth,
+                                                        float* __restrict dst, int dst_stride) {
+    const int j8 = cols / 8 * 8, j4 = j8 + (cols - j8) / 4 * 4, i4 = rows / 4 * 4;
+    const int k8 = depth & ~7, k4 = depth & ~3;
+    for (int i = 0; i < rows; ++i) {
+      const float* __restrict li = lhs + static_cast<std::size_t>(i) * lhs_stride;
+      float* __restrict di = dst + static_cast<std::size_t>(i) * dst_stride;
+      for (int j = 0; j < j8; j += 8) {
+        float acc[8] = {0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f};
+        for (int k = 0; k < depth; ++k) {
+          const float x = li[k];
+          const float* __restrict rk = rhs + static_cast<std::size_t>(k) * rhs_stride + j;
+          for (int l = 0; l < 8; ++l) acc[l] += x * rk[l];
+        }
+        for (int l = 0; l < 8; ++l) di[j + l] = acc[l];
+      }
+      if (j4 > j8) {
+        float even[4] = {0.f, 0.f, 0.f, 0.f}, odd[4] = {0.f, 0.f, 0.f, 0.f};
+        const int split = i < i4 ? k8 : 0;
+        for (int k = 0; k < split; k += 2) {
+          const float x0 = li[k], x1 = li[k + 1];
+          const float* __restrict r0 = rhs + static_cast<std::size_t>(k) * rhs_stride + j8;
+          const float* __restrict r1 = r0 + rhs_stride;
+          for (int l = 0; l < 4; ++l) even[l] += x0 * r0[l];
+          for (int l = 0; l < 4; ++l) odd[l] += x1 * r1[l];
+        }
+        if (split > 0) {
+          for (int l = 0; l < 4; ++l) even[l] += odd[l];
+        }
+        for (int k = split; k < depth; ++k) {
+          const float x = li[k];
+          const float* __restrict rk = rhs + static_cast<std::size_t>(k) * rhs_stride + j8;
+          for (int l = 0; l < 4; ++l) even[l] += x * rk[l];
+        }
+        for (int l = 0; l < 4; ++l) di[j8 + l] = even[l];
+      }
+      for (int j = j4; j < cols; ++j) {
+        const float* __restrict rj = rhs + j;
+        float acc = 0.f;
+        int k = 0;
+        if (i < i4) {
+          float s[4] = {0.f, 0.f, 0.f, 0.f};
+          for (; k < k4; k += 4) {
+            for (int l = 0; l < 4; ++l) {
+              s[l] += li[k + l] * rj[static_cast<std::size_t>(k + l) * rhs_stride];
+            }
+          }
+          acc = (s[0] + s[1]) + (s[2] + s[3]);
+        }
+        for (; k < depth; ++k) acc += li[k] * rj[static_cast<std::size_t>(k) * rhs_stride];
+        di[j] = acc;
+      }
+    }
+  }
+};
+
 // frow[j] += sum of the row's tiles of length n, in the order of the units.
 void FoldRow(const float* __restrict mrow, int len, int n, float* __restrict frow) {
   for (int a = 0; a < len; a += n) {
@@ -66,6 +136,21 @@ void FoldRow(const float* __restrict mrow, int len, int n, float* __restrict fro
 }
 
 }  // namespace
+
+void ProductInEigenOrder(const float* lhs, int lhs_stride, const float* rhs, int rhs_stride,
+                         int rows, int cols, int depth, float* dst, int dst_stride) {
+  simd::Dispatch<ProductKernel>::Best()(lhs, lhs_stride, rhs, rhs_stride, rows, cols, depth, dst,
+                                        dst_stride);
+}
+
+void ProductInEigenOrder(const MatF& lhs, const MatF& rhs, MatF* dst) {
+  if (lhs.cols() != rhs.rows()) throw std::invalid_argument("grid: product of mismatched sizes");
+  dst->resize(lhs.rows(), rhs.cols());
+  ProductInEigenOrder(lhs.data(), static_cast<int>(lhs.cols()), rhs.data(),
+                      static_cast<int>(rhs.cols()), static_cast<int>(lhs.rows()),
+                      static_cast<int>(rhs.cols()), static_cast<int>(lhs.cols()), dst->data(),
+                      static_cast<int>(rhs.cols()));
+}
 
 GridDynamics::GridDynamics(const GridOptions& o, GridOperator op) : o_(o), op_(op) {
   if (o.k < 1 || o.n_theta % o.k != 0 || o.n_theta / o.k < 2) {
@@ -300,8 +385,8 @@ void GridDynamics::BinsToColumns(const MatF& spectra) {
 void GridDynamics::ApplyLowRank() {
   const int qmax = hx_ - 1, wx = hx_ + qmax, w2 = 2 * hx_;
   // DFT of the folded sheets: x, then y (one GEMM each over all nu).
-  g_.noalias() = f_ * ex_;
-  y_.noalias() = ey_ * Eigen::Map<const MatF>(g_.data(), n_, V_ * wx);
+  ProductInEigenOrder(f_, ex_, &g_);
+  ProductInEigenOrder(ey_.data(), n_, g_.data(), V_ * wx, wx, V_ * wx, n_, y_.data(), V_ * wx);
   // Spectrum M = sum_jy G e^{-i qy jy} with G = Gc - i Gs: from the cos (a, b) and sin (c, d)
   // sums over jy of Gc and Gs, M(+qy) = (a - d) - i (b + c), M(-qy) = (a + d) + i (c - b);
   // then the shift by nu_v and the kernel: A_v = ph_v M_v.
@@ -331,9 +416,9 @@ void GridDynamics::ApplyLowRank() {
   }
   // Projections P_r = lambda_r sum_v u_r(v) A_v, through the inverse DFT (y, then x with the
   // Hermitian weights), and back onto the nu units in space.
-  p_.noalias() = ut_ * a_;
+  ProductInEigenOrder(ut_, a_, &p_);
   BinsToColumns(p_);
-  z_.noalias() = einv_ * hy_;
+  ProductInEigenOrder(einv_, hy_, &z_);
   for (int r = 0; r < rank_; ++r) {
     const int o = r * w2;
     for (int j = 0; j < n_; ++j) {
@@ -346,8 +431,9 @@ void GridDynamics::ApplyLowRank() {
       }
     }
   }
-  r_.noalias() = g2_ * rx_;
-  hfold_.noalias() = u_ * Eigen::Map<const MatF>(r_.data(), rank_, n_ * n_);
+  ProductInEigenOrder(g2_, rx_, &r_);
+  ProductInEigenOrder(u_.data(), rank_, r_.data(), n_ * n_, V_, n_ * n_, rank_, hfold_.data(),
+                      n_ * n_);
 }
 
 void GridDynamics::ApplyPerNuInverse() {

@@ -22,6 +22,13 @@ enum class GridOperator {
   kPerNuInverse,
 };
 
+// dst = lhs * rhs (row-major, dst sized by the caller) with every sum in the order of Eigen 3.4's
+// SSE product kernel (gebp, float: 8 x 4 register blocks, see the .cpp), so its values are
+// Eigen's bit for bit, while the loops run on AVX2 where the CPU has it (simd::Dispatch; no FMA).
+void ProductInEigenOrder(const MatF& lhs, const MatF& rhs, MatF* dst);
+void ProductInEigenOrder(const float* lhs, int lhs_stride, const float* rhs, int rhs_stride,
+                         int rows, int cols, int depth, float* dst, int dst_stride);
+
 class GridDynamics {
  public:
   explicit GridDynamics(const GridOptions& o, GridOperator op = GridOperator::kLowRank);

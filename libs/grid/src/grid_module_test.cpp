@@ -6,6 +6,7 @@
 #include <cogmap/core/planar.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -67,6 +68,43 @@ std::vector<std::pair<int, int>> Peaks(const std::vector<float>& sheet, int n) {
 
 // The baseline operator (kept for the benchmarks) and the one in use evaluate the same input:
 // they differ only in float rounding, also after many substeps of the dynamics.
+// ProductInEigenOrder reproduces Eigen's product bit for bit on the shapes of the kLowRank
+// operator (ranks 8-10) and on shapes that reach every one of its sum orders.
+TEST(GridDynamics, ProductInEigenOrderIsEigensProduct) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> normal(0.f, 1.f);
+  auto random = [&](int rows, int cols) {
+    MatF m(rows, cols);
+    for (int i = 0; i < m.size(); ++i) m.data()[i] = i % 7 == 3 ? 0.f : normal(rng);
+    return m;
+  };
+  std::vector<std::array<int, 3>> shapes;  // rows, depth, cols
+  for (int r = 8; r <= 10; ++r) {
+    for (auto s : {std::array<int, 3>{490, 10, 9},
+                   {9, 10, 441},
+                   {r, 49, 96},
+                   {20, 9, 10 * r},
+                   {10 * r, 10, 10},
+                   {49, r, 100}}) {
+      shapes.push_back(s);
+    }
+  }
+  for (int rows : {5, 8, 13}) {
+    for (int depth : {3, 8, 12, 17}) {
+      for (int cols : {4, 7, 12, 15, 21}) shapes.push_back({rows, depth, cols});
+    }
+  }
+  for (const auto& [rows, depth, cols] : shapes) {
+    if (rows + depth + cols < 20) continue;  // Eigen's coefficient-wise product, not its kernel
+    const MatF a = random(rows, depth), b = random(depth, cols);
+    MatF eigen(rows, cols), ours;
+    eigen.noalias() = a * b;
+    ProductInEigenOrder(a, b, &ours);
+    ASSERT_EQ(0, std::memcmp(eigen.data(), ours.data(), sizeof(float) * eigen.size()))
+        << rows << " x " << depth << " x " << cols;
+  }
+}
+
 TEST(GridDynamics, OperatorsAgree) {
   GridOptions o;
   GridDynamics low_rank(o, GridOperator::kLowRank);
