@@ -4,7 +4,8 @@
 // against ground truth: a match is correct when the measured relative pose is within
 // --max-error-m / --max-error-deg of the true one. Recall counts the stored frames that have
 // a stored place of an earlier pass (older than exclude_recent_m) within --revisit-m by ground
-// truth. Prints one line per match and a summary; the step's CPU time (depth + Step) per frame.
+// truth. Prints one line per match and a summary: the step's CPU time (depth + Step) per frame
+// and the slowest frames, the stored places kept and their memory.
 // With --out DIR, writes DIR/bvc.csv and DIR/bvc_codes.csv as the region does, so that
 // `cogmap report --run DIR --gt GT` draws the precision-recall curve and the firing-rate maps.
 #include <cogmap/bvc/outputs.h>
@@ -15,10 +16,11 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 using namespace cogmap;
 
@@ -29,6 +31,14 @@ struct Args {
   std::size_t first = 0, last = 0;  // last 0: all frames
   double revisit_m = 10.0, max_error_m = 1.0, max_error_deg = 2.0;
 };
+
+// CPU time of this thread: the step's cost without the waits of a loaded machine (wall-clock
+// steps of 250-630 ms were frames that registered nothing, preempted).
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
 
 Pose2 RelativePose(const Pose2& m, const Pose2& c) {
   const double cs = std::cos(m.yaw), sn = std::sin(m.yaw);
@@ -45,7 +55,8 @@ int Run(const Args& a) {
   const std::size_t last = std::min({a.last ? a.last : data.size(), data.size(), vo.size()});
   bvc::BvcCells cells(options);
   std::vector<double> ms;
-  std::vector<std::pair<std::size_t, double>> stored;  // frame, path (ground truth)
+  std::vector<std::tuple<double, std::size_t, int>> slowest;  // CPU ms, frame, registrations
+  std::vector<std::pair<std::size_t, double>> stored;         // frame, path (ground truth)
   int matches = 0, correct = 0, revisits = 0, revisits_matched = 0;
   int opposite_matches = 0, opposite_correct = 0;  // relative yaw over 90 degrees
   double path = 0.0;
@@ -65,11 +76,11 @@ int Run(const Args& a) {
       const Pose2 prev = PlanarFromCamera(data.poses()[k - 1]);
       path += std::hypot(gt.x - prev.x, gt.y - prev.y);
     }
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = ThreadCpuMs();
     const auto points = bvc::BoundaryPoints(pair.left, pair.right, data.calib(), options.depth);
     const auto act = cells.Step(k, 0, points, vo[k], PlanarFromCamera(vo[k]).yaw);
-    ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ms.push_back(ThreadCpuMs() - t0);
+    slowest.emplace_back(ms.back(), k, act.tried);
     // A frame without a code can still register (match.opposite_lag_m): its rows and match
     // count, the recall counts stored frames.
     if (!act.stored && act.attempts.empty()) continue;
@@ -116,6 +127,15 @@ int Run(const Args& a) {
         act.margin, act.sigma_along_m, act.along_yaw * 180 / M_PI, act.sigma_across_m,
         opposite ? " opposite" : "", ok ? "correct" : "WRONG");
   }
+  std::sort(slowest.rbegin(), slowest.rend());
+  std::printf("slowest steps:");
+  for (std::size_t k = 0; k < std::min<std::size_t>(5, slowest.size()); ++k) {
+    const auto& [t, frame, tried] = slowest[k];
+    std::printf(" frame %zu %.1f ms (%d registered);", frame, t, tried);
+  }
+  const std::size_t bytes = cells.PlacesMemoryBytes(), kept = cells.places().size();
+  std::printf("\nstored places kept %zu of %zu codes, %.1f MB (%.1f KB a place)\n", kept,
+              stored.size(), bytes / 1e6, kept ? bytes / 1e3 / kept : 0.0);
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());
   const auto pct = [&](double q) {
@@ -124,12 +144,12 @@ int Run(const Args& a) {
   std::printf(
       "frames %zu-%zu: %zu stored, %d matches, %d correct, %d wrong (precision %.1f %%); "
       "opposite-direction matches %d, correct %d; stored frames on a revisit (GT within %.0f m "
-      "of an older place) %d, matched correctly %d (recall %.1f %%); step (depth + Step, wall "
-      "ms) p50 %.2f p90 %.2f max %.2f\n",
+      "of an older place) %d, matched correctly %d (recall %.1f %%); step (depth + Step, CPU "
+      "ms) p50 %.2f p90 %.2f p99 %.2f max %.2f\n",
       a.first, last - 1, stored.size(), matches, correct, matches - correct,
       matches ? 100.0 * correct / matches : 100.0, opposite_matches, opposite_correct, a.revisit_m,
       revisits, revisits_matched, revisits ? 100.0 * revisits_matched / revisits : 0.0, pct(0.5),
-      pct(0.9), pct(1.0));
+      pct(0.9), pct(0.99), pct(1.0));
   return 0;
 }
 

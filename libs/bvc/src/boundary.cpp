@@ -45,6 +45,8 @@ void ReadOptions(config::Reader& r, CodeOptions* o) {
 
 void ReadOptions(config::Reader& r, MatchOptions* o) {
   r.Get("store_every_m", &o->store_every_m, 0.1, 100.0);
+  r.Get("cover_m", &o->cover_m, 0.0, 100.0);
+  r.Get("cover_fitness", &o->cover_fitness, 0.0, 1.0);
   r.Get("exclude_recent_m", &o->exclude_recent_m, 0.0, 10000.0);
   r.Get("max_vo_distance_m", &o->max_vo_distance_m, 0.0, 10000.0);
   r.Get("candidates", &o->candidates, 1, 100);

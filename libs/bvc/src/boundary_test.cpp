@@ -1,6 +1,7 @@
 #include <cogmap/bvc/boundary.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "synthetic_street.h"
@@ -128,6 +129,40 @@ TEST(Register, AStreetWithTreesAndSideWallsIsDeterminedAlongItToo) {
   EXPECT_NEAR(r.x, 2.0, 0.05);
   EXPECT_LT(r.sigma_along_m, 0.5);
   EXPECT_LT(r.sigma_across_m, 0.5);
+}
+
+// A stored map packed on its field grid: every cell lands on the pixel it would have been
+// rasterised on (within half a pixel of its centre), in 1-2 bytes; the bytes read back, and
+// anything else is refused.
+TEST(PackedMap, KeepsEveryCellsPixelInAFewBytesAndRefusesCorruptBytes) {
+  const Points2 local = LocalStreet(3);
+  const FieldGrid grid = FieldGridFor(MatchOptions{}, 28.0);
+  const PackedMap map(local, grid);
+  EXPECT_EQ(map.cells(), local.size());
+  EXPECT_LE(map.pixels(), map.cells());
+  EXPECT_GT(map.pixels(), map.cells() * 9 / 10);  // cells 0.2 m apart: few share a pixel
+  EXPECT_LT(map.bytes().size(), 2 * map.pixels());
+  const Points2 centres = map.PixelCentres();
+  ASSERT_EQ(centres.size(), map.pixels());
+  const double half_pixel = 0.5 * grid.res_m + 1e-6;
+  for (const auto& p : local) {
+    const bool on_a_pixel = std::any_of(centres.begin(), centres.end(), [&](const auto& c) {
+      return std::fabs(c.x() - p.x()) <= half_pixel && std::fabs(c.y() - p.y()) <= half_pixel;
+    });
+    ASSERT_TRUE(on_a_pixel) << p.transpose();
+  }
+  const PackedMap read(map.bytes(), map.pixels(), map.cells(), grid);
+  EXPECT_EQ(read.Pixels(), map.Pixels());
+  EXPECT_EQ(PackedMap(centres, grid).Pixels(), map.Pixels());  // centres stay on their pixels
+  EXPECT_EQ(map.OnGrid(grid).bytes(), map.bytes());
+  const PackedMap coarser = map.OnGrid(FieldGridFor(MatchOptions{}, 20.0));
+  EXPECT_EQ(coarser.cells(), map.cells());
+  EXPECT_EQ(coarser.pixels(), map.pixels());  // the same pixels, another origin
+  EXPECT_THROW(PackedMap(map.bytes(), map.pixels() + 1, map.cells(), grid), std::invalid_argument);
+  EXPECT_THROW(PackedMap(map.bytes() + "\x80", map.pixels(), map.cells(), grid),
+               std::invalid_argument);
+  EXPECT_THROW(PackedMap(std::string("\x05\x00", 2), 2, 2, grid), std::invalid_argument);
+  EXPECT_THROW(PackedMap(std::string("\xff\xff\x7f", 3), 1, 1, grid), std::invalid_argument);
 }
 
 TEST(BvcOptions, ReadsEverySectionAndRejectsInconsistentValues) {

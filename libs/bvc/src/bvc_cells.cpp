@@ -45,7 +45,16 @@ double KeyDistance(const std::vector<float>& a, const std::vector<float>& b) {
 
 }  // namespace
 
-BvcCells::BvcCells(const BvcOptions& o) : o_(o), encoder_(o.code) {
+std::size_t StoredPlace::MemoryBytes() const {
+  return sizeof(StoredPlace) + sizeof(float) * (code.capacity() + key.capacity()) +
+         map.bytes().capacity() + near_map.bytes().capacity();
+}
+
+BvcCells::BvcCells(const BvcOptions& o)
+    : o_(o),
+      encoder_(o.code),
+      grid_(FieldGridFor(o.match, o.map.radius_m)),
+      near_grid_(FieldGridFor(o.match, o.match.opposite_radius_m)) {
   if (o.map.radius_m + o.map.lag_m > o.map.trail_m + o.depth.max_depth_m ||
       o.match.opposite_radius_m + o.match.opposite_lag_m > o.map.trail_m + o.depth.max_depth_m) {
     throw std::invalid_argument("bvc.map.radius_m exceeds what the trail can have seen");
@@ -100,8 +109,15 @@ Points2 BvcCells::LocalMapAround(const Pose2& pose, double heading_offset, doubl
   return out;
 }
 
+std::size_t BvcCells::PlacesMemoryBytes() const {
+  std::size_t n = sizeof(StoredPlace) * (places_.capacity() - places_.size());
+  for (const StoredPlace& p : places_) n += p.MemoryBytes();
+  return n;
+}
+
 void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side side,
-                     const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a) const {
+                     const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a,
+                     bool* covered) const {
   std::vector<std::pair<double, std::size_t>> ranked;
   for (std::size_t k = 0; k < places_.size(); ++k) {
     const StoredPlace& p = places_[k];
@@ -110,7 +126,7 @@ void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side
         (std::fabs(WrapAngle(p.heading - query.heading)) > M_PI / 2) != (side == Side::kOpposite)) {
       continue;
     }
-    if (side == Side::kOpposite && p.near_points.empty()) continue;
+    if (side == Side::kOpposite && p.near_map.empty()) continue;
     // The key alone does not find a street driven on its other side: a few metres sideways
     // change every distance (measured on the synthetic street, bvc_test). VO says which
     // stored places can be near; the key orders them.
@@ -128,8 +144,8 @@ void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side
   const Pose2 motion = Between(key_pose, pose);
   for (std::size_t r = 0; r < n; ++r) {
     const StoredPlace& cand = places_[ranked[r].second];
-    const Points2& cand_points = side == Side::kOpposite ? cand.near_points : cand.points;
-    if (static_cast<int>(cand_points.size()) < o_.match.min_points) continue;
+    const PackedMap& cand_map = side == Side::kOpposite ? cand.near_map : cand.map;
+    if (static_cast<int>(cand_map.cells()) < o_.match.min_points) continue;
     const double sim =
         encoder_
             .BestShift(
@@ -140,14 +156,17 @@ void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side
     // The maps are allocentric, so the registration starts from the same heading; the code's
     // best shift is not used as the start: a few metres sideways it is often a bin or more off
     // (bvc_test's street).
-    const double radius = side == Side::kOpposite ? o_.match.opposite_radius_m : o_.map.radius_m;
-    const Registration reg = Register(query_points, cand_points, 0.0, o_.match, radius);
+    const Registration reg = Register(query_points, cand_map, 0.0, o_.match);
     ++a->tried;
     // The agent stands at (x, y) of the stored map (allocentric axes there) with heading
     // query.heading + yaw; in the stored frame's planar frame:
     const double c = std::cos(cand.heading), s = std::sin(cand.heading);
     const Pose2 registered{c * reg.x + s * reg.y, -s * reg.x + c * reg.y,
                            WrapAngle(query.heading + reg.yaw - cand.heading)};
+    if (covered && std::fabs(registered.yaw) <= M_PI / 2 && reg.fitness >= o_.match.cover_fitness &&
+        std::hypot(registered.x, registered.y) <= o_.match.cover_m) {
+      *covered = true;
+    }
     const Pose2 here = carry ? Compose(registered, motion) : registered;
     a->attempts.push_back({cand.frame_seq, here, reg.fitness, reg.margin, reg.rms_m,
                            ranked[r].first, sim, WrapAxis(reg.along_yaw - cand.heading),
@@ -225,15 +244,19 @@ bool BvcCells::Store(const Pending& key, const Pose2& pose, double z, BvcActivat
   q.z = key.z;
   q.x = key.pose.x;
   q.y = key.pose.y;
-  q.points = LocalMapAround(key.pose, key.heading_offset, o_.map.radius_m, false);
-  a->n_points = static_cast<std::uint32_t>(q.points.size());
-  if (static_cast<int>(q.points.size()) < o_.match.min_points) return false;
-  q.code = encoder_.Encode(q.points);
+  const Points2 points = LocalMapAround(key.pose, key.heading_offset, o_.map.radius_m, false);
+  a->n_points = static_cast<std::uint32_t>(points.size());
+  if (static_cast<int>(points.size()) < o_.match.min_points) return false;
+  q.code = encoder_.Encode(points);
   q.key = encoder_.Key(q.code);
   const Side side = o_.match.opposite_lag_m > 0.0 ? Side::kSame : Side::kAll;
-  Match(q, q.points, side, key.pose, pose, z, a);
+  bool covered = false;
+  Match(q, points, side, key.pose, pose, z, a, o_.match.cover_m > 0.0 ? &covered : nullptr);
   a->stored = true;
   a->code = q.code;
+  if (covered) return true;  // (nor is its near map made: MatchOpposite finds no place)
+  q.map = PackedMap(points, grid_);
+  a->kept = true;
   places_.push_back(std::move(q));
   return true;
 }
@@ -244,12 +267,11 @@ void BvcCells::MatchOpposite(const Pending& key, const Pose2& pose, double z, Bv
                          [&](const StoredPlace& p) { return p.frame_seq == key.frame_seq; });
   if (it == places_.rend()) return;
   Forget();
-  it->near_points = LocalMapAround(key.pose, key.heading_offset, o_.match.opposite_radius_m, true);
-  if (static_cast<int>(it->near_points.size()) < o_.match.min_points) {
-    it->near_points.clear();
-    return;
-  }
-  Match(*it, it->near_points, Side::kOpposite, key.pose, pose, z, a);
+  const Points2 near =
+      LocalMapAround(key.pose, key.heading_offset, o_.match.opposite_radius_m, true);
+  if (static_cast<int>(near.size()) < o_.match.min_points) return;
+  Match(*it, near, Side::kOpposite, key.pose, pose, z, a);  // (never a candidate of itself)
+  it->near_map = PackedMap(near, near_grid_);
 }
 
 BvcActivation BvcCells::Step(const Points2& points, const Odometry& odo, double heading) {
@@ -270,7 +292,12 @@ void BvcCells::BeginSession() {
 
 std::string BvcCells::SerializeState() const {
   pb::BvcState m;
-  m.set_format_version(1);
+  m.set_format_version(2);
+  m.set_field_res_m(grid_.res_m);
+  m.set_field_half_m(grid_.half_m);
+  m.set_field_size(grid_.size);
+  m.set_near_half_m(near_grid_.half_m);
+  m.set_near_size(near_grid_.size);
   std::vector<std::int64_t> keys;
   for (const auto& kv : cells_) keys.push_back(kv.first);
   std::sort(keys.begin(), keys.end());
@@ -292,14 +319,12 @@ std::string BvcCells::SerializeState() const {
     q->set_z(p.z);
     *q->mutable_code() = {p.code.begin(), p.code.end()};
     *q->mutable_key() = {p.key.begin(), p.key.end()};
-    for (const auto& pt : p.points) {
-      q->add_points(pt.x());
-      q->add_points(pt.y());
-    }
-    for (const auto& pt : p.near_points) {
-      q->add_near_points(pt.x());
-      q->add_near_points(pt.y());
-    }
+    q->set_map_pixels(p.map.bytes());
+    q->set_map_pixel_count(p.map.pixels());
+    q->set_map_cells(p.map.cells());
+    q->set_near_pixels(p.near_map.bytes());
+    q->set_near_pixel_count(p.near_map.pixels());
+    q->set_near_cells(p.near_map.cells());
   }
   for (const Pending& p : pending_) {
     pb::Pending* q = m.add_pending();
@@ -328,7 +353,11 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   pb::BvcState m;
   const auto fail = [](const std::string& why) { throw std::runtime_error("bvc state: " + why); };
   if (!m.ParseFromString(bytes)) fail("corrupt input (not a cogmap.bvc.pb.BvcState)");
-  if (m.format_version() != 1) fail("unknown format_version");
+  // 1: the stored maps as points; 2: packed on the registration's field grids (PackedMap).
+  const std::uint32_t version = m.format_version();
+  if (version != 1 && version != 2) {
+    fail("format_version " + std::to_string(version) + " (this build reads 1 and 2)");
+  }
   const int n_cells = m.cell_keys_size();
   if (m.cell_xy_size() != 2 * n_cells || m.cell_seen_m_size() != n_cells ||
       (m.cell_near_size() != 0 && m.cell_near_size() != n_cells)) {
@@ -336,6 +365,21 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   }
   const std::size_t code_size = static_cast<std::size_t>(o_.code.n_directions) *
                                 static_cast<std::size_t>(o_.code.n_distances);
+  // A state saved with other registration options (--load-map with another configuration):
+  // its maps are repacked on this one's grids.
+  const FieldGrid grid{m.field_res_m(), m.field_half_m(), m.field_size()};
+  const FieldGrid near_grid{m.field_res_m(), m.near_half_m(), m.near_size()};
+  if (version == 2 && (!(grid.res_m > 0.0) || grid.size <= 0 || near_grid.size <= 0)) {
+    fail("no field grid");
+  }
+  const auto map_of = [&](const std::string& pixels, std::uint32_t n_pixels, std::uint32_t n,
+                          const FieldGrid& saved, const FieldGrid& now) {
+    try {
+      return PackedMap(pixels, n_pixels, n, saved).OnGrid(now);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("bvc state: ") + e.what());
+    }
+  };
   std::vector<StoredPlace> places;
   for (const pb::Place& q : m.places()) {
     if (q.code_size() != static_cast<int>(code_size) || q.key_size() != o_.code.n_distances ||
@@ -352,10 +396,19 @@ void BvcCells::DeserializeState(const std::string& bytes) {
                   {q.key().begin(), q.key().end()},
                   {},
                   {}};
-    for (int k = 0; k < q.points_size(); k += 2)
-      p.points.emplace_back(q.points(k), q.points(k + 1));
-    for (int k = 0; k < q.near_points_size(); k += 2)
-      p.near_points.emplace_back(q.near_points(k), q.near_points(k + 1));
+    if (version == 1) {  // packed as they would have been registered: the same fields
+      Points2 points, near;
+      for (int k = 0; k < q.points_size(); k += 2)
+        points.emplace_back(q.points(k), q.points(k + 1));
+      for (int k = 0; k < q.near_points_size(); k += 2)
+        near.emplace_back(q.near_points(k), q.near_points(k + 1));
+      p.map = PackedMap(points, grid_);
+      if (!near.empty()) p.near_map = PackedMap(near, near_grid_);
+    } else {
+      p.map = map_of(q.map_pixels(), q.map_pixel_count(), q.map_cells(), grid, grid_);
+      p.near_map =
+          map_of(q.near_pixels(), q.near_pixel_count(), q.near_cells(), near_grid, near_grid_);
+    }
     places.push_back(std::move(p));
   }
   if (m.t_w_c_size() != 12) fail("T_w_c is not 12 numbers");

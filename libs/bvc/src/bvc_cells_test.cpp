@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "proto/bvc.pb.h"  // generated (build tree)
 #include "synthetic_street.h"
 
 namespace cogmap::bvc {
@@ -158,6 +159,88 @@ TEST(BvcCells, CandidatesNearestByVoReachTheOtherSideOfTheStreetWhereTheKeysDoNo
   const double by_vo = ReachableShare(true), by_key = ReachableShare(false);
   EXPECT_GT(by_vo, 0.95);
   EXPECT_LT(by_key, by_vo - 0.2) << by_key;
+}
+
+// The street driven twice the same way (the second pass 1 m further left, VO a little off):
+// with cover_m, the second pass registers to the first and keeps (almost) none of its codes;
+// without, every code is kept. Returns {codes kept, second-pass codes, of them kept, matched}.
+struct TwoPasses {
+  int kept = 0, second = 0, second_kept = 0, second_matched = 0;
+};
+TwoPasses DriveTwice(const BvcOptions& o) {
+  const Points2 street = testing::SyntheticStreet(300.0, 5);
+  BvcCells cells(o);
+  TwoPasses r;
+  std::uint64_t seq = 0;
+  for (const int pass : {0, 1}) {
+    for (int x = 0; x <= 300; ++x) {
+      const Pose2 truth{double(x), pass ? -1.0 : -2.0, 0.0};
+      const Pose2 vo{truth.x + 0.8 * pass, truth.y, truth.yaw};
+      const auto a = cells.Step(seq++, 0, testing::ViewFrom(street, truth), CameraPose(vo), 0.0);
+      r.kept += a.kept;
+      if (!pass || !a.stored || x < 40 || x > 260) continue;
+      ++r.second;
+      r.second_kept += a.kept;
+      r.second_matched += a.matched;
+    }
+  }
+  EXPECT_EQ(static_cast<int>(cells.places().size()), r.kept);
+  return r;
+}
+
+TEST(BvcCells, ARevisitThatRegistersToAStoredPlaceKeepsNoNewPlace) {
+  BvcOptions o;
+  const TwoPasses all = DriveTwice(o);
+  EXPECT_GT(all.second, 50);
+  EXPECT_EQ(all.second_kept, all.second);
+  EXPECT_GT(all.second_matched, all.second * 8 / 10);
+  o.match.cover_m = 5.0;
+  const TwoPasses covered = DriveTwice(o);
+  EXPECT_EQ(covered.second, all.second);
+  EXPECT_LT(covered.second_kept, covered.second / 10);
+  EXPECT_EQ(covered.second_matched, all.second_matched);  // the first pass is what they match
+  EXPECT_LT(covered.kept, all.kept - covered.second * 8 / 10);
+}
+
+// A checkpoint of format_version 1 (the stored maps as points, before PackedMap) still loads:
+// the model continues as the one that saved it.
+TEST(BvcCells, AStateOfFormatVersion1LoadsAndContinuesIdentically) {
+  const Points2 street = testing::SyntheticStreet(300.0, 4);
+  BvcCells a{BvcOptions{}}, b{BvcOptions{}};
+  const Drive d = OutAndBack();
+  const auto step = [&](BvcCells& m, std::size_t k) {
+    return m.Step(k, 0, testing::ViewFrom(street, d.truth[k]), CameraPose(d.vo[k]), d.vo[k].yaw);
+  };
+  for (std::size_t k = 0; k < 400; ++k) step(a, k);
+  pb::BvcState v1;
+  ASSERT_TRUE(v1.ParseFromString(a.SerializeState()));
+  v1.set_format_version(1);
+  for (std::size_t k = 0; k < a.places().size(); ++k) {
+    pb::Place* q = v1.mutable_places(static_cast<int>(k));
+    q->clear_map_pixels();
+    q->clear_map_pixel_count();
+    q->clear_map_cells();
+    for (const auto& p : a.places()[k].map.PixelCentres()) {
+      q->add_points(p.x());
+      q->add_points(p.y());
+    }
+  }
+  b.DeserializeState(v1.SerializeAsString());
+  ASSERT_EQ(b.places().size(), a.places().size());
+  for (std::size_t k = 0; k < a.places().size(); ++k) {
+    EXPECT_EQ(b.places()[k].map.Pixels(), a.places()[k].map.Pixels()) << k;
+  }
+  std::size_t registered = 0;
+  for (std::size_t k = 400; k < d.truth.size(); ++k) {
+    const auto ra = step(a, k), rb = step(b, k);
+    ASSERT_EQ(ra.matched, rb.matched) << k;
+    ASSERT_EQ(ra.pose.x, rb.pose.x) << k;
+    ASSERT_EQ(ra.attempts.size(), rb.attempts.size()) << k;
+    registered += ra.attempts.size();
+  }
+  EXPECT_GT(registered, 50u);
+  v1.set_format_version(3);
+  EXPECT_THROW(b.DeserializeState(v1.SerializeAsString()), std::runtime_error);
 }
 
 // The lag modes: none, map.lag_m, match.opposite_lag_m.

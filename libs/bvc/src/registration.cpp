@@ -9,6 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
 
 namespace cogmap::bvc {
 namespace {
@@ -24,15 +27,11 @@ constexpr int kPlateauSteps = 8;
 
 class DistanceField {
  public:
-  DistanceField(const Points2& points, double half_extent_m, double res_m)
-      : res_(res_m), half_(half_extent_m) {
-    const int n = static_cast<int>(std::ceil(2.0 * half_extent_m / res_m)) + 1;
-    cv::Mat occupied(n, n, CV_8UC1, cv::Scalar(255));
-    for (const auto& p : points) {
-      const int u = static_cast<int>(std::lround((p.x() + half_) / res_));
-      const int v = static_cast<int>(std::lround((p.y() + half_) / res_));
-      if (u >= 0 && v >= 0 && u < n && v < n) occupied.at<std::uint8_t>(v, u) = 0;
-    }
+  // The field of the grid's pixels that hold a stored cell (sorted indices v size + u).
+  DistanceField(const std::vector<std::uint32_t>& pixels, const FieldGrid& grid)
+      : res_(grid.res_m), half_(grid.half_m) {
+    cv::Mat occupied(grid.size, grid.size, CV_8UC1, cv::Scalar(255));
+    for (const std::uint32_t k : pixels) occupied.data[k] = 0;  // continuous: one row after another
     cv::distanceTransform(occupied, field_, cv::DIST_L2, cv::DIST_MASK_PRECISE);
     field_ *= static_cast<float>(res_);
   }
@@ -75,6 +74,8 @@ struct Pose {
   double x = 0.0, y = 0.0, yaw = 0.0;
 };
 
+int FloorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }  // b > 0
+
 Points2 Transform(const Points2& pts, const Pose& p) {
   const float c = static_cast<float>(std::cos(p.yaw)), s = static_cast<float>(std::sin(p.yaw));
   Points2 out;
@@ -84,17 +85,6 @@ Points2 Transform(const Points2& pts, const Pose& p) {
                      s * q.x() + c * q.y() + static_cast<float>(p.y));
   }
   return out;
-}
-
-// Soft inlier count of points at (tx, ty) + the pixel offsets `pixels` (x, y pixel pairs of the
-// rotated points relative to the origin), on a score image.
-double Score(const cv::Mat& score, const std::vector<int>& pixels, int tu, int tv) {
-  double s = 0.0;
-  for (std::size_t k = 0; k < pixels.size(); k += 2) {
-    const int u = pixels[k] + tu, v = pixels[k + 1] + tv;
-    if (u >= 0 && v >= 0 && u < score.cols && v < score.rows) s += score.at<float>(v, u);
-  }
-  return s;
 }
 
 // Gauss-Newton on the distance field, the cells within two inlier distances taking part.
@@ -148,35 +138,45 @@ struct SearchGrid {
   }
 };
 
-SearchGrid Search(const DistanceField& f, const Points2& pts, const Pose& centre, int n,
-                  double step, int n_yaw, double yaw_step, double tol) {
+// Each translation's score is the sum of the rotated points' scores in point order (as a sum
+// per translation would be; the same doubles), accumulated point by point over the translations
+// in a row of the score image: independent sums, one image row at a time, not a chain of
+// dependent additions scattered over the image.
+SearchGrid Search(const DistanceField& f, const cv::Mat& score, const Points2& pts,
+                  const Pose& centre, int n, double step, int n_yaw, double yaw_step) {
   SearchGrid g{n, step, centre, {}, {}};
   const int side = 2 * n + 1;
   g.score.assign(static_cast<std::size_t>(side * side), 0.0);
   g.yaw.assign(g.score.size(), centre.yaw);
-  const cv::Mat score = f.ScoreImage(tol);
   int u0 = 0, v0 = 0;
   f.Pixel(0.0, 0.0, &u0, &v0);
   const int px_step = std::max(1, static_cast<int>(std::lround(step / f.res())));
   g.step = px_step * f.res();  // the grid is the field's pixels
-  std::vector<int> pixels;
+  std::vector<double> sum(g.score.size());
+  // The translations k with 0 <= p + (k - n) px_step < limit: [*lo, *hi).
+  const auto range = [&](int p, int limit, int* lo, int* hi) {
+    *lo = std::max(0, n - FloorDiv(p, px_step));
+    *hi = std::min(side, n + FloorDiv(limit - 1 - p, px_step) + 1);
+  };
   for (int k = -n_yaw; k <= n_yaw; ++k) {
     const double yaw = centre.yaw + k * yaw_step;
-    pixels.clear();
+    std::fill(sum.begin(), sum.end(), 0.0);
     for (const auto& q : Transform(pts, {centre.x, centre.y, yaw})) {
       int u = 0, v = 0;
       f.Pixel(q.x(), q.y(), &u, &v);
-      pixels.push_back(u - u0);
-      pixels.push_back(v - v0);
+      int a_lo = 0, a_hi = 0, b_lo = 0, b_hi = 0;
+      range(u, score.cols, &a_lo, &a_hi);
+      range(v, score.rows, &b_lo, &b_hi);
+      for (int b = b_lo; b < b_hi; ++b) {
+        const float* row = score.ptr<float>(v + (b - n) * px_step) + u - n * px_step;
+        double* s = &sum[static_cast<std::size_t>(b)];
+        for (int a = a_lo; a < a_hi; ++a) s[a * side] += row[a * px_step];
+      }
     }
-    for (int a = -n; a <= n; ++a) {
-      for (int b = -n; b <= n; ++b) {
-        const double s = Score(score, pixels, u0 + a * px_step, v0 + b * px_step);
-        const std::size_t cell = static_cast<std::size_t>((a + n) * side + (b + n));
-        if (s > g.score[cell]) {
-          g.score[cell] = s;
-          g.yaw[cell] = yaw;
-        }
+    for (std::size_t cell = 0; cell < sum.size(); ++cell) {
+      if (sum[cell] > g.score[cell]) {
+        g.score[cell] = sum[cell];
+        g.yaw[cell] = yaw;
       }
     }
   }
@@ -201,10 +201,10 @@ double Rival(const SearchGrid& g, double distance) {
 // cheaper, but the gradient is ill-defined on a rasterised boundary, where the registered cells
 // lie: on a diagonal corridor its weak axis pointed anywhere; so would a few 1-D profiles, which
 // leave the corridor unless they follow it exactly.)
-void Plateau(const DistanceField& f, const Points2& pts, const Pose& p, double inlier, double share,
-             Registration* out) {
+void Plateau(const DistanceField& f, const cv::Mat& score, const Points2& pts, const Pose& p,
+             double inlier, double share, Registration* out) {
   const int n = static_cast<int>(std::lround(kPlateauSteps * inlier / f.res()));
-  const SearchGrid g = Search(f, pts, p, n, f.res(), 0, 0.0, inlier);
+  const SearchGrid g = Search(f, score, pts, p, n, f.res(), 0, 0.0);
   const double floor = (1.0 - share) * g.score[g.Best()];
   const Pose best = g.At(g.Best());
   Eigen::Matrix2d m = Eigen::Matrix2d::Zero();
@@ -226,27 +226,117 @@ void Plateau(const DistanceField& f, const Points2& pts, const Pose& p, double i
 
 }  // namespace
 
+PackedMap::PackedMap(const Points2& points, const FieldGrid& grid)
+    : grid_(grid), cells_(static_cast<std::uint32_t>(points.size())) {
+  if (static_cast<std::uint64_t>(grid.size) * static_cast<std::uint64_t>(grid.size) > UINT32_MAX) {
+    throw std::invalid_argument("bvc: the registration's field has too many pixels to index");
+  }
+  std::vector<std::uint32_t> pixels;
+  pixels.reserve(points.size());
+  for (const auto& p : points) {  // the pixel the field puts the point on
+    const long u = std::lround((p.x() + grid.half_m) / grid.res_m);
+    const long v = std::lround((p.y() + grid.half_m) / grid.res_m);
+    if (u >= 0 && v >= 0 && u < grid.size && v < grid.size) {
+      pixels.push_back(static_cast<std::uint32_t>(v * grid.size + u));
+    }
+  }
+  std::sort(pixels.begin(), pixels.end());
+  pixels.erase(std::unique(pixels.begin(), pixels.end()), pixels.end());
+  pixels_ = static_cast<std::uint32_t>(pixels.size());
+  std::uint32_t last = 0;
+  for (const std::uint32_t k : pixels) {
+    for (std::uint32_t d = k - last;; d >>= 7) {  // LEB128: 7 bits a byte, low first
+      bytes_.push_back(static_cast<char>(d < 0x80 ? d : (d & 0x7f) | 0x80));
+      if (d < 0x80) break;
+    }
+    last = k;
+  }
+  bytes_.shrink_to_fit();
+}
+
+PackedMap::PackedMap(std::string bytes, std::uint32_t pixels, std::uint32_t cells,
+                     const FieldGrid& grid)
+    : grid_(grid), bytes_(std::move(bytes)), pixels_(pixels), cells_(cells) {
+  const std::vector<std::uint32_t> decoded = Pixels();
+  const auto n = static_cast<std::uint64_t>(grid.size) * static_cast<std::uint64_t>(grid.size);
+  if (decoded.size() != pixels || pixels > cells || (!decoded.empty() && decoded.back() >= n) ||
+      (!bytes_.empty() && (static_cast<std::uint8_t>(bytes_.back()) & 0x80)) ||
+      std::adjacent_find(decoded.begin(), decoded.end(), std::greater_equal<>()) != decoded.end()) {
+    throw std::invalid_argument("packed boundary map: not " + std::to_string(pixels) +
+                                " increasing pixels of its grid");
+  }
+}
+
+std::vector<std::uint32_t> PackedMap::Pixels() const {
+  std::vector<std::uint32_t> out;
+  out.reserve(pixels_);
+  std::uint64_t last = 0, d = 0;
+  int shift = 0;
+  for (const char c : bytes_) {
+    const auto b = static_cast<std::uint8_t>(c);
+    if (shift < 35) d |= static_cast<std::uint64_t>(b & 0x7f) << shift;
+    shift += 7;
+    if (b & 0x80) continue;
+    last += d;
+    out.push_back(static_cast<std::uint32_t>(std::min<std::uint64_t>(last, UINT32_MAX)));
+    d = 0;
+    shift = 0;
+  }
+  return out;
+}
+
+PackedMap PackedMap::OnGrid(const FieldGrid& grid) const {
+  if (grid == grid_) return *this;
+  PackedMap m(PixelCentres(), grid);
+  m.cells_ = std::max(m.pixels_, cells_);
+  return m;
+}
+
+Points2 PackedMap::PixelCentres() const {
+  Points2 out;
+  for (const std::uint32_t k : Pixels()) {
+    const auto u = static_cast<int>(k % static_cast<std::uint32_t>(grid_.size));
+    const auto v = static_cast<int>(k / static_cast<std::uint32_t>(grid_.size));
+    out.emplace_back(static_cast<float>(u * grid_.res_m - grid_.half_m),
+                     static_cast<float>(v * grid_.res_m - grid_.half_m));
+  }
+  return out;
+}
+
 Registration Register(const Points2& current, const Points2& stored, double yaw0,
                       const MatchOptions& o, double radius_m) {
+  return Register(current, PackedMap(stored, FieldGridFor(o, radius_m)), yaw0, o);
+}
+
+FieldGrid FieldGridFor(const MatchOptions& o, double radius_m) {
+  FieldGrid g;
+  g.res_m = o.inlier_m / kCellsPerInlier;
+  g.half_m = radius_m + o.search_xy_m + 2.0 * o.search_step_m;
+  g.size = static_cast<int>(std::ceil(2.0 * g.half_m / g.res_m)) + 1;
+  return g;
+}
+
+Registration Register(const Points2& current, const PackedMap& stored, double yaw0,
+                      const MatchOptions& o) {
   Registration out;
-  if (current.empty() || stored.empty()) return out;
+  if (current.empty() || stored.pixels() == 0) return out;
   const double inlier = o.inlier_m;
-  const DistanceField field(stored, radius_m + o.search_xy_m + 2.0 * o.search_step_m,
-                            inlier / kCellsPerInlier);
+  const DistanceField field(stored.Pixels(), stored.grid());
   const Points2 coarse = Subsample(current, kCoarsePoints);
   const int n_yaw = static_cast<int>(std::floor(o.search_yaw_rad / o.search_yaw_step_rad));
   // Coarse: the whole translation range at search_step_m, scored with a tolerance of one step
   // so that the peak is not missed between grid points; the ambiguity check compares places.
-  const SearchGrid wide =
-      Search(field, coarse, {0.0, 0.0, yaw0}, static_cast<int>(o.search_xy_m / o.search_step_m),
-             o.search_step_m, n_yaw, o.search_yaw_step_rad, o.search_step_m);
+  const SearchGrid wide = Search(field, field.ScoreImage(o.search_step_m), coarse, {0.0, 0.0, yaw0},
+                                 static_cast<int>(o.search_xy_m / o.search_step_m), o.search_step_m,
+                                 n_yaw, o.search_yaw_step_rad);
   out.margin =
       (wide.score[wide.Best()] - Rival(wide, o.ambiguity_m)) / static_cast<double>(coarse.size());
   // Fine: one coarse step around the best at a quarter step, scored with the inlier distance.
-  const SearchGrid fine = Search(field, coarse, wide.At(wide.Best()), 4, o.search_step_m / 4.0, 2,
-                                 o.search_yaw_step_rad / 2.0, inlier);
+  const cv::Mat fine_score = field.ScoreImage(inlier);
+  const SearchGrid fine = Search(field, fine_score, coarse, wide.At(wide.Best()), 4,
+                                 o.search_step_m / 4.0, 2, o.search_yaw_step_rad / 2.0);
   const Pose p = Refine(field, current, fine.At(fine.Best()), inlier);
-  Plateau(field, coarse, p, inlier, o.plateau_share, &out);
+  Plateau(field, fine_score, coarse, p, inlier, o.plateau_share, &out);
   out.x = p.x;
   out.y = p.y;
   out.yaw = WrapAngle(p.yaw);

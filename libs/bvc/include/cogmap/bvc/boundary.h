@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace cogmap::bvc {
@@ -58,7 +59,13 @@ struct CodeOptions {
 };
 
 struct MatchOptions {
-  double store_every_m = 3.0;       ///< a code is stored every this much travel
+  double store_every_m = 3.0;  ///< a code is stored every this much travel
+  /// A code is not kept among the stored places when one of its registrations, same direction
+  /// (relative yaw within pi/2), puts it within cover_m of a stored place at a fitness of at
+  /// least cover_fitness: that place already stands for this one, and a revisit adds nothing
+  /// (0: every code is kept, one per store_every_m of travel, revisits included).
+  double cover_m = 0.0;
+  double cover_fitness = 0.55;
   double exclude_recent_m = 80.0;   ///< codes stored within this much travel are not candidates
   double max_vo_distance_m = 25.0;  ///< candidates lie this near by VO (0: any stored place)
   int candidates = 3;               ///< stored places registered per query
@@ -161,5 +168,47 @@ struct Registration {
 };
 Registration Register(const Points2& current, const Points2& stored, double yaw0,
                       const MatchOptions& o, double radius_m);
+
+// The distance field's pixels that a stored map of `radius_m` is registered on: pixel (u, v)
+// is centred on (u res_m - half_m, v res_m - half_m), u, v in [0, size).
+struct FieldGrid {
+  double res_m = 0.0, half_m = 0.0;
+  int size = 0;
+  bool operator==(const FieldGrid& g) const {
+    return res_m == g.res_m && half_m == g.half_m && size == g.size;
+  }
+};
+FieldGrid FieldGridFor(const MatchOptions& o, double radius_m);
+
+// A stored map as its registration uses it: the pixels of its field grid that hold a cell
+// (the distance field is made of those only, so registering to it is registering to the
+// points), as sorted pixel indices v size + u, delta-coded in LEB128 varints: 1-2 bytes a cell
+// against 8 for its two floats. `cells` keeps the number of map cells it was made of (the
+// min_points check).
+class PackedMap {
+ public:
+  PackedMap() = default;
+  PackedMap(const Points2& points, const FieldGrid& grid);
+  // Throws std::invalid_argument on bytes that do not decode to `pixels` indices in the grid.
+  PackedMap(std::string bytes, std::uint32_t pixels, std::uint32_t cells, const FieldGrid& grid);
+  std::vector<std::uint32_t> Pixels() const;  ///< sorted pixel indices
+  Points2 PixelCentres() const;               ///< to repack on another grid
+  // This map on `grid`: itself when it is its grid, else its pixel centres repacked there (a
+  // stored map read with another configuration; the cells count stays).
+  PackedMap OnGrid(const FieldGrid& grid) const;
+  const FieldGrid& grid() const { return grid_; }
+  const std::string& bytes() const { return bytes_; }
+  std::uint32_t pixels() const { return pixels_; }
+  std::uint32_t cells() const { return cells_; }
+  bool empty() const { return cells_ == 0; }
+
+ private:
+  FieldGrid grid_;
+  std::string bytes_;
+  std::uint32_t pixels_ = 0, cells_ = 0;
+};
+// Register(current, the points `stored` was packed from, ...) on the radius of its grid.
+Registration Register(const Points2& current, const PackedMap& stored, double yaw0,
+                      const MatchOptions& o);
 
 }  // namespace cogmap::bvc

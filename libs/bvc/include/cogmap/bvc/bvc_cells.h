@@ -32,7 +32,11 @@ struct BvcAttempt {
 struct BvcActivation {
   std::uint64_t frame_seq = 0;
   std::int64_t t_ns = 0;
-  bool stored = false;                ///< a code was stored on this frame
+  /// A code was made on this frame and registered (published, in bvc_codes.csv) ...
+  bool stored = false;
+  /// ... and kept among the stored places (false: a stored place already covers it,
+  /// MatchOptions::cover_m).
+  bool kept = false;
   bool matched = false;               ///< a stored code was recognised and registered
   std::uint64_t match_frame_seq = 0;  ///< the frame whose code matched
   /// This frame's planar pose in the planar frame of match_frame_seq (x forward, y left).
@@ -66,10 +70,11 @@ struct StoredPlace {
   double x = 0.0, y = 0.0;  ///< VO planar position, m
   double z = 0.0;           ///< VO height, m
   std::vector<float> code, key;
-  Points2 points;  ///< allocentric, relative to the agent
+  PackedMap map;  ///< the local map (allocentric, relative to the agent), as registered to
   /// MatchOptions::opposite_lag_m: the cells seen from near, centred on the frame, allocentric
   /// (empty until opposite_lag_m of travel after the frame, or when too few)
-  Points2 near_points;
+  PackedMap near_map;
+  std::size_t MemoryBytes() const;  ///< what it holds, heap included
 };
 
 class BvcCells {
@@ -85,6 +90,7 @@ class BvcCells {
   // The local map now: allocentric cells within radius_m, relative to the agent.
   Points2 LocalMap() const;
   const std::vector<StoredPlace>& places() const { return places_; }
+  std::size_t PlacesMemoryBytes() const;  ///< of places()
   const BvcEncoder& encoder() const { return encoder_; }
 
   // For a later run in a stored map (--load-map): keeps the stored places, forgets the boundary
@@ -121,11 +127,14 @@ class BvcCells {
   void MatchOpposite(const Pending& key, const Pose2& pose, double z, BvcActivation* a);
   // Registers `query` (its map query_points) to the candidates of `side`. The attempts are of
   // the frame at `pose` (VO planar) and height z: key_pose is the query's frame's pose.
+  // With `covered`, sets it when a registration covers the query (MatchOptions::cover_m).
   void Match(const StoredPlace& query, const Points2& query_points, Side side,
-             const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a) const;
+             const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a,
+             bool* covered = nullptr) const;
 
   BvcOptions o_;
   BvcEncoder encoder_;
+  FieldGrid grid_, near_grid_;  ///< of the stored maps and near maps (the registration's)
   std::unordered_map<std::int64_t, Cell> cells_;  ///< key: packed cell indices
   std::vector<StoredPlace> places_;
   std::deque<Pending> pending_;  ///< frames waiting for their code, oldest first
