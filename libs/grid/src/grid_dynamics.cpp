@@ -69,6 +69,53 @@ struct UpdateBlocksKernel {
 //  * single j and i in a block of 4: k < depth & ~3 into four sums by k mod 4, added as
 //    (s0 + s1) + (s2 + s3), then the remaining k.
 // The product is rounded before the sum (no FMA), and dst = 0 + acc = acc.
+// GCC vector types: element-wise IEEE operations, compiled to one AVX2 register or two SSE2 ones.
+typedef float V8 __attribute__((vector_size(32)));
+typedef float V4 __attribute__((vector_size(16)));
+
+// Rows x (8 Chunks) elements of dst in the first order (acc += l_ik r_kj, k ascending), as
+// independent sums so that the additions overlap.
+template <int Rows, int Chunks>
+inline __attribute__((always_inline)) void ProductTile(const float* __restrict lhs, int lhs_stride,
+                                                       const float* __restrict rhs, int rhs_stride,
+                                                       int depth, float* __restrict dst,
+                                                       int dst_stride) {
+  V8 acc[Rows][Chunks];
+  for (int r = 0; r < Rows; ++r) {
+    for (int c = 0; c < Chunks; ++c) acc[r][c] = V8{};
+  }
+  for (int k = 0; k < depth; ++k) {
+    V8 b[Chunks];
+    for (int c = 0; c < Chunks; ++c) {
+      __builtin_memcpy(&b[c], rhs + static_cast<std::size_t>(k) * rhs_stride + 8 * c, sizeof(V8));
+    }
+    for (int r = 0; r < Rows; ++r) {
+      const float x = lhs[static_cast<std::size_t>(r) * lhs_stride + k];
+      for (int c = 0; c < Chunks; ++c) acc[r][c] += x * b[c];
+    }
+  }
+  for (int r = 0; r < Rows; ++r) {
+    for (int c = 0; c < Chunks; ++c) {
+      __builtin_memcpy(dst + static_cast<std::size_t>(r) * dst_stride + 8 * c, &acc[r][c],
+                       sizeof(V8));
+    }
+  }
+}
+
+// The blocks of 8 columns j < j8 of `Rows` rows.
+template <int Rows>
+inline __attribute__((always_inline)) void ProductRows(const float* __restrict lhs, int lhs_stride,
+                                                       const float* __restrict rhs, int rhs_stride,
+                                                       int j8, int depth, float* __restrict dst,
+                                                       int dst_stride) {
+  int j = 0;
+  for (; j + 16 <= j8; j += 16) {
+    ProductTile<Rows, 2>(lhs, lhs_stride, rhs + j, rhs_stride, depth, dst + j, dst_stride);
+  }
+  if (j < j8)
+    ProductTile<Rows, 1>(lhs, lhs_stride, rhs + j, rhs_stride, depth, dst + j, dst_stride);
+}
+
 struct ProductKernel {
   static inline __attribute__((always_inline)) void Run(const float* __restrict lhs, int lhs_stride,
                                                         const float* __restrict rhs, int rhs_stride,
@@ -76,58 +123,63 @@ struct ProductKernel {
                                                         float* __restrict dst, int dst_stride) {
     const int j8 = cols / 8 * 8, j4 = j8 + (cols - j8) / 4 * 4, i4 = rows / 4 * 4;
     const int k8 = depth & ~7, k4 = depth & ~3;
-    for (int i = 0; i < rows; ++i) {
-      const float* __restrict li = lhs + static_cast<std::size_t>(i) * lhs_stride;
-      float* __restrict di = dst + static_cast<std::size_t>(i) * dst_stride;
-      for (int j = 0; j < j8; j += 8) {
-        float acc[8] = {0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f};
-        for (int k = 0; k < depth; ++k) {
-          const float x = li[k];
-          const float* __restrict rk = rhs + static_cast<std::size_t>(k) * rhs_stride + j;
-          for (int l = 0; l < 8; ++l) acc[l] += x * rk[l];
-        }
-        for (int l = 0; l < 8; ++l) di[j + l] = acc[l];
-      }
-      if (j4 > j8) {
-        float even[4] = {0.f, 0.f, 0.f, 0.f}, odd[4] = {0.f, 0.f, 0.f, 0.f};
+    int i = 0;
+    for (; i + 4 <= rows; i += 4) {
+      ProductRows<4>(lhs + static_cast<std::size_t>(i) * lhs_stride, lhs_stride, rhs, rhs_stride,
+                     j8, depth, dst + static_cast<std::size_t>(i) * dst_stride, dst_stride);
+    }
+    for (; i < rows; ++i) {
+      ProductRows<1>(lhs + static_cast<std::size_t>(i) * lhs_stride, lhs_stride, rhs, rhs_stride,
+                     j8, depth, dst + static_cast<std::size_t>(i) * dst_stride, dst_stride);
+    }
+    if (j4 > j8) {
+      for (i = 0; i < rows; ++i) {
+        const float* __restrict li = lhs + static_cast<std::size_t>(i) * lhs_stride;
+        V4 even = V4{}, odd = V4{}, b;
         const int split = i < i4 ? k8 : 0;
         for (int k = 0; k < split; k += 2) {
-          const float x0 = li[k], x1 = li[k + 1];
-          const float* __restrict r0 = rhs + static_cast<std::size_t>(k) * rhs_stride + j8;
-          const float* __restrict r1 = r0 + rhs_stride;
-          for (int l = 0; l < 4; ++l) even[l] += x0 * r0[l];
-          for (int l = 0; l < 4; ++l) odd[l] += x1 * r1[l];
+          __builtin_memcpy(&b, rhs + static_cast<std::size_t>(k) * rhs_stride + j8, sizeof(V4));
+          even += li[k] * b;
+          __builtin_memcpy(&b, rhs + static_cast<std::size_t>(k + 1) * rhs_stride + j8, sizeof(V4));
+          odd += li[k + 1] * b;
         }
-        if (split > 0) {
-          for (int l = 0; l < 4; ++l) even[l] += odd[l];
-        }
+        if (split > 0) even += odd;
         for (int k = split; k < depth; ++k) {
-          const float x = li[k];
-          const float* __restrict rk = rhs + static_cast<std::size_t>(k) * rhs_stride + j8;
-          for (int l = 0; l < 4; ++l) even[l] += x * rk[l];
+          __builtin_memcpy(&b, rhs + static_cast<std::size_t>(k) * rhs_stride + j8, sizeof(V4));
+          even += li[k] * b;
         }
-        for (int l = 0; l < 4; ++l) di[j8 + l] = even[l];
+        __builtin_memcpy(dst + static_cast<std::size_t>(i) * dst_stride + j8, &even, sizeof(V4));
       }
-      for (int j = j4; j < cols; ++j) {
-        const float* __restrict rj = rhs + j;
+    }
+    // Single columns: the sums by k mod 4 are the lanes of s, against the column copied once.
+    float column[64];
+    for (int j = j4; j < cols; ++j) {
+      const bool copied = depth <= 64;
+      for (int k = 0; copied && k < depth; ++k) {
+        column[k] = rhs[static_cast<std::size_t>(k) * rhs_stride + j];
+      }
+      for (i = 0; i < rows; ++i) {
+        const float* __restrict li = lhs + static_cast<std::size_t>(i) * lhs_stride;
+        auto rhs_at = [&](int k) {
+          return copied ? column[k] : rhs[static_cast<std::size_t>(k) * rhs_stride + j];
+        };
         float acc = 0.f;
         int k = 0;
         if (i < i4) {
-          float s[4] = {0.f, 0.f, 0.f, 0.f};
+          V4 s = V4{};
           for (; k < k4; k += 4) {
-            for (int l = 0; l < 4; ++l) {
-              s[l] += li[k + l] * rj[static_cast<std::size_t>(k + l) * rhs_stride];
-            }
+            const V4 a = {li[k], li[k + 1], li[k + 2], li[k + 3]};
+            const V4 c = {rhs_at(k), rhs_at(k + 1), rhs_at(k + 2), rhs_at(k + 3)};
+            s += a * c;
           }
           acc = (s[0] + s[1]) + (s[2] + s[3]);
         }
-        for (; k < depth; ++k) acc += li[k] * rj[static_cast<std::size_t>(k) * rhs_stride];
-        di[j] = acc;
+        for (; k < depth; ++k) acc += li[k] * rhs_at(k);
+        dst[static_cast<std::size_t>(i) * dst_stride + j] = acc;
       }
     }
   }
 };
-
 // frow[j] += sum of the row's tiles of length n, in the order of the units.
 void FoldRow(const float* __restrict mrow, int len, int n, float* __restrict frow) {
   for (int a = 0; a < len; a += n) {
