@@ -7,6 +7,7 @@
 #include <limits>
 #include <queue>
 #include <stdexcept>
+#include <unordered_map>
 #include <utility>
 
 namespace cogmap::expmap {
@@ -311,8 +312,11 @@ bool ExperienceMap::AgreesWithMap(const Recognition& rec, const Pose2& pose) con
          std::fabs(WrapAngle(there.yaw - pose.yaw)) <= options_.loop_agree_yaw_rad;
 }
 
-double ExperienceMap::ChainLength(std::uint32_t a, std::uint32_t b) const {
-  std::vector<double> dist(vertices_.size(), std::numeric_limits<double>::infinity());
+double ExperienceMap::ChainLength(std::uint32_t a, std::uint32_t b,
+                                  const std::function<bool(double)>& long_enough) const {
+  // Dijkstra over the vertices it reaches, not an array the size of the map: it ends at b or
+  // at the first distance that is long enough, so its cost is that of the neighbourhood.
+  std::unordered_map<std::uint32_t, double> dist;
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
   dist[a] = 0.0;
@@ -320,15 +324,16 @@ double ExperienceMap::ChainLength(std::uint32_t a, std::uint32_t b) const {
   while (!open.empty()) {
     const auto [d, v] = open.top();
     open.pop();
-    if (v == b) return d;
+    if (v == b || long_enough(d)) return d;
     if (d > dist[v]) continue;
     for (const std::uint32_t l : links_of_[v]) {
       const Link& link = links_[l];
       const std::uint32_t other = link.from == v ? link.to : link.from;
       // A loop link is a measurement, not travel: its error is in bvc_gate_m.
       const double next = d + (link.loop ? 0.0 : Length(link.delta, link.dz));
-      if (next < dist[other]) {
-        dist[other] = next;
+      const auto [it, inserted] = dist.try_emplace(other, next);
+      if (inserted || next < it->second) {
+        it->second = next;
         open.emplace(next, other);
       }
     }
@@ -348,9 +353,16 @@ bool ExperienceMap::PassesDriftGate(const Recognition& rec, const BoundaryMatch&
   c.relative_yaw = b.yaw;
   const Pose2 there = Compose(vertices_[rec.home].pose, rec.T_home_cur);
   c.error_m = std::hypot(there.x - pose.x, there.y - pose.y);
-  c.chain_m =
-      ChainLength(current_, rec.home) + rec.home_offset_m + std::hypot(offset_.x, offset_.y);
-  c.tolerance_m = options_.bvc_gate_m + options_.bvc_gate_per_m * c.chain_m;
+  const double offset_m = std::hypot(offset_.x, offset_.y);
+  const auto chain = [&](double links_m) { return links_m + rec.home_offset_m + offset_m; };
+  const auto tolerance = [&](double chain_m) {
+    return options_.bvc_gate_m + options_.bvc_gate_per_m * chain_m;
+  };
+  // The tolerance only grows with the chain: once a chain this long would admit the match, a
+  // longer one cannot refuse it, so the search stops there (the check records that lower bound).
+  c.chain_m = chain(
+      ChainLength(current_, rec.home, [&](double d) { return c.error_m <= tolerance(chain(d)); }));
+  c.tolerance_m = tolerance(c.chain_m);
   c.refused = !(c.error_m <= c.tolerance_m);
   gate_checks_.push_back(c);
   if (c.refused) boundary_streak_ = 0;  // a refused match confirms nothing, before or after

@@ -6,15 +6,22 @@
 // (shared-unit counts through an inverted index of every vertex's code, then the view check),
 // the baseline the frame cost is compared with. BM_ExpMapClosureOptimisation times the
 // optimisation of the whole map a closure triggered before (and Finish() still runs), and
-// BM_ExpMapClosureLocal the bounded one a closure runs now. COGMAP_BENCH_PLACES sets other sizes
-// (core/bench_places.h).
+// BM_ExpMapClosureLocal the bounded one a closure runs now. BM_ExpMapGatedFrame is a frame
+// with an opposite-direction BVC match that slides 6 m along the street (the drift gate refuses
+// it after a chain search bounded by where the tolerance reaches the error), BM_WholeMapChainLength
+// the search the gate made before (Dijkstra over an array the size of the map, to the matched
+// vertex). COGMAP_BENCH_PLACES sets other sizes (core/bench_places.h).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <functional>
+#include <limits>
 #include <map>
 #include <memory>
+#include <queue>
 #include <unordered_map>
 #include <vector>
 
@@ -108,6 +115,106 @@ void BM_WholeMapCodeSearch(benchmark::State& state) {
   state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
 }
 BENCHMARK(BM_WholeMapCodeSearch)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Unit(benchmark::kMillisecond);
+
+// The BVC match of frame i: the frame matched_back frames earlier, with the relative pose the
+// map has for the two frames (plus the last frame's step: the frame is not stepped yet), slid
+// slide_m along the matched frame's heading and turned by pi (an opposite-direction match).
+// 350 m of travel back: the gate allows 2 m + 0.5 % of it, 3.75 m, and refuses the 6 m slide.
+constexpr std::size_t kMatchedBack = 100;
+BoundaryMatch SlidingMatch(const ExperienceMap& map, std::size_t i, double slide_m) {
+  const auto pose_of = [&](const FrameRecord& r) {
+    return Compose(map.vertices()[r.vertex].pose, r.offset);
+  };
+  const FrameRecord& there = map.frames()[i - kMatchedBack];
+  const Pose2 here = Compose(pose_of(map.frames().back()), map.frames().back().step);
+  const Pose2 rel = Between(pose_of(there), here);
+  BoundaryMatch b;
+  b.frame_seq = i;
+  b.matched = true;
+  b.match_frame_seq = there.frame_seq;
+  b.x = rel.x + slide_m;
+  b.y = rel.y;
+  b.yaw = M_PI;
+  return b;
+}
+
+void BM_ExpMapGatedFrame(benchmark::State& state) {
+  Fixture& f = MapOf(static_cast<int>(state.range(0)));
+  std::size_t refused = 0, checks = f.map->boundary_gate_checks().size();
+  const std::size_t checks_before = checks;
+  double chain_m = 0.0;
+  for (auto _ : state) {
+    if (f.next >= f.route.gt.size()) {
+      state.SkipWithError("route exhausted");
+      break;
+    }
+    const std::size_t i = f.next++;
+    const BoundaryMatch b = SlidingMatch(*f.map, i, 6.0);
+    benchmark::DoNotOptimize(f.map->Step(f.route.odometry[i], f.route.codes[i], f.route.views[i],
+                                         PlanarFromView(f.route.views[i]), b, f.route.hd[i]));
+  }
+  const auto& all = f.map->boundary_gate_checks();
+  for (checks = checks_before; checks < all.size(); ++checks) {
+    refused += all[checks].refused ? 1 : 0;
+    chain_m += all[checks].chain_m;
+  }
+  const double n = static_cast<double>(std::max<std::size_t>(1, all.size() - checks_before));
+  state.counters["vertices"] = static_cast<double>(f.map->vertices().size());
+  state.counters["refused"] = static_cast<double>(refused) / n;
+  state.counters["chain_m"] = chain_m / n;
+}
+BENCHMARK(BM_ExpMapGatedFrame)
+    ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
+    ->Iterations(500)
+    ->Unit(benchmark::kMillisecond);
+
+// The chain search as the gate ran it before: Dijkstra with a distance array the size of the
+// map, until the matched vertex (the newest vertex to the one kMatchedBack frames earlier).
+void BM_WholeMapChainLength(benchmark::State& state) {
+  Fixture& f = MapOf(static_cast<int>(state.range(0)));
+  const ExperienceMap& map = *f.map;
+  std::vector<std::vector<std::uint32_t>> links_of(map.vertices().size());
+  for (std::uint32_t l = 0; l < map.links().size(); ++l) {
+    links_of[map.links()[l].from].push_back(l);
+    links_of[map.links()[l].to].push_back(l);
+  }
+  const std::uint32_t a = map.frames().back().vertex;
+  const std::uint32_t b = map.frames()[map.frames().size() - kMatchedBack].vertex;
+  double length = 0.0;
+  for (auto _ : state) {
+    std::vector<double> dist(map.vertices().size(), std::numeric_limits<double>::infinity());
+    using Item = std::pair<double, std::uint32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+    dist[a] = 0.0;
+    open.emplace(0.0, a);
+    length = std::numeric_limits<double>::infinity();
+    while (!open.empty()) {
+      const auto [d, v] = open.top();
+      open.pop();
+      if (v == b) {
+        length = d;
+        break;
+      }
+      if (d > dist[v]) continue;
+      for (const std::uint32_t l : links_of[v]) {
+        const Link& link = map.links()[l];
+        const std::uint32_t other = link.from == v ? link.to : link.from;
+        const double next =
+            d + (link.loop ? 0.0 : std::hypot(std::hypot(link.delta.x, link.delta.y), link.dz));
+        if (next < dist[other]) {
+          dist[other] = next;
+          open.emplace(next, other);
+        }
+      }
+    }
+    benchmark::DoNotOptimize(length);
+  }
+  state.counters["vertices"] = static_cast<double>(map.vertices().size());
+  state.counters["chain_m"] = length;
+}
+BENCHMARK(BM_WholeMapChainLength)
     ->Apply(ArgsBenchPlaces<benchmark::internal::Benchmark>)
     ->Unit(benchmark::kMillisecond);
 

@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -192,8 +193,10 @@ struct BoundaryGateCheck {
   std::uint64_t match_frame = 0;
   double relative_yaw = 0.0;  ///< rad, the match's yaw (this frame in match_frame's frame)
   double error_m = 0.0;       ///< between the match's and the map's pose of the frame
-  double chain_m = 0.0;       ///< d: odometric length of the shortest chain of links
-  double tolerance_m = 0.0;   ///< bvc_gate_m + bvc_gate_per_m * d
+  /// d: odometric length of the shortest chain of links (exact for a refused match; for an
+  /// admitted one at least the length that admits it: the search stops there)
+  double chain_m = 0.0;
+  double tolerance_m = 0.0;  ///< bvc_gate_m + bvc_gate_per_m * d
   bool refused = false;
 };
 
@@ -318,8 +321,10 @@ class ExperienceMap {
   // The drift gate (ExpMapOptions::bvc_gate_m): false when the match is refused. Records it.
   bool PassesDriftGate(const Recognition& rec, const BoundaryMatch& b, const Pose2& pose);
   // Odometric length of the shortest chain of links from a to b (loop links count 0; Dijkstra);
-  // infinity when they are not connected.
-  double ChainLength(std::uint32_t a, std::uint32_t b) const;
+  // infinity when they are not connected. The search stops at the first distance d with
+  // long_enough(d) (which must stay true for longer ones) and returns d, a lower bound.
+  double ChainLength(std::uint32_t a, std::uint32_t b,
+                     const std::function<bool(double)>& long_enough) const;
   // A BVC match closes after bvc_confirm_matches consecutive ones that agree on the frame.
   bool BoundaryConfirmed(const Recognition& rec, const Pose2& pose);
   // One frame after the first: closure, following, new vertex or staying.
