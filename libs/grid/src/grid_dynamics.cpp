@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <stdexcept>
 
@@ -32,15 +33,25 @@ void UpdateRowPlusC(const float* __restrict h, const float* __restrict inj, floa
   for (int i = 0; i < len; ++i) m[i] += alpha * (Relu(h[i] + c + inj[i]) - m[i]);
 }
 
+// GCC vector types: element-wise IEEE operations, compiled to one AVX2 register or two SSE2 ones.
+typedef float V8 __attribute__((vector_size(32)));
+typedef float V4 __attribute__((vector_size(16)));
+
 // kLowRank's substep on one nu sheet: each of the `blocks` blocks of n rows (len units) does
-// m += alpha (f(hb + inj) - m) with the same hb (hb = h + c, forward Euler), and tile = the sum of
-// the updated blocks in block order. Element-wise only (no sum is reordered), so its AVX2 build
-// (simd::Dispatch) gives the same floats as the SSE2 one.
-struct UpdateBlocksKernel {
-  static inline __attribute__((always_inline)) void Run(const float* __restrict hb,
-                                                        const float* __restrict inj, float alpha,
-                                                        int len, int blocks, float* __restrict m,
-                                                        float* __restrict tile) {
+// m += alpha (f(hb + inj) - m) with the same hb (hb = h + c, forward Euler), tile = the sum of
+// the updated blocks in block order, then the fold of each tile row of N units into its n
+// columns, f[jy * f_stride + j] = t_jy[j] + t_jy[n + j] + ... (in that order). Returns the sum of
+// tile as Eigen sums 16-byte aligned floats with SSE packets (lane l of two 4-float sums takes
+// t[8i + l] and t[8i + 4 + l], then res0 + res1, the packet t[8(len/8)..] if len % 8 >= 4,
+// (r0 + r2) + (r1 + r3), then the remaining values one by one), while tile is in registers.
+// No sum is reordered, so its AVX2 build (simd::Dispatch) gives the same floats as the SSE2 one.
+struct StepSheetKernel {
+  static inline __attribute__((always_inline)) float Run(const float* __restrict hb,
+                                                         const float* __restrict inj, float alpha,
+                                                         int len, int blocks, int n, int N,
+                                                         float* __restrict m,
+                                                         float* __restrict tile,
+                                                         float* __restrict f, int f_stride) {
     for (int b = 0; b < blocks; ++b) {
       float* __restrict mb = m + static_cast<std::size_t>(b) * len;
       if (inj == nullptr) {
@@ -55,6 +66,38 @@ struct UpdateBlocksKernel {
         for (int i = 0; i < len; ++i) tile[i] += mb[i];
       }
     }
+    V8 acc = V8{};
+    const int n8 = len / 8 * 8, n4 = len / 4 * 4;
+    for (int i = 0; i < n8; i += 8) {
+      V8 t;
+      __builtin_memcpy(&t, tile + i, sizeof(V8));
+      acc = i == 0 ? t : acc + t;
+    }
+    V4 r = {acc[0] + acc[4], acc[1] + acc[5], acc[2] + acc[6], acc[3] + acc[7]};
+    if (n4 > n8)
+      r = V4{r[0] + tile[n8], r[1] + tile[n8 + 1], r[2] + tile[n8 + 2], r[3] + tile[n8 + 3]};
+    float sum = (r[0] + r[2]) + (r[1] + r[3]);
+    for (int i = n4; i < len; ++i) sum += tile[i];
+    for (int jy = 0; jy < len / N; ++jy) {
+      const float* __restrict t = tile + static_cast<std::size_t>(jy) * N;
+      float* __restrict frow = f + static_cast<std::size_t>(jy) * f_stride;
+      int j = 0;
+      for (; j + 8 <= n; j += 8) {
+        V8 s, x;
+        __builtin_memcpy(&s, t + j, sizeof(V8));
+        for (int a = n; a < N; a += n) {
+          __builtin_memcpy(&x, t + a + j, sizeof(V8));
+          s += x;
+        }
+        __builtin_memcpy(frow + j, &s, sizeof(V8));
+      }
+      for (; j < n; ++j) {
+        float s = t[j];
+        for (int a = n; a < N; a += n) s += t[a + j];
+        frow[j] = s;
+      }
+    }
+    return sum;
   }
 };
 
@@ -69,10 +112,6 @@ struct UpdateBlocksKernel {
 //  * single j and i in a block of 4: k < depth & ~3 into four sums by k mod 4, added as
 //    (s0 + s1) + (s2 + s3), then the remaining k.
 // The product is rounded before the sum (no FMA), and dst = 0 + acc = acc.
-// GCC vector types: element-wise IEEE operations, compiled to one AVX2 register or two SSE2 ones.
-typedef float V8 __attribute__((vector_size(32)));
-typedef float V4 __attribute__((vector_size(16)));
-
 // Rows x (8 Chunks) elements of dst in the first order (acc += l_ik r_kj, k ascending), as
 // independent sums so that the additions overlap.
 template <int Rows, int Chunks>
@@ -572,22 +611,16 @@ void GridDynamics::StepLowRank(float alpha, const float* i_view) {
   const std::size_t cells = static_cast<std::size_t>(N_) * N_;
   const std::size_t block = static_cast<std::size_t>(n_) * N_;
   double total = 0.0;  // of the new activity, per nu sheet in float (vectorised)
-  const auto update_blocks = simd::Dispatch<UpdateBlocksKernel>::Best();
+  const auto step_sheet = simd::Dispatch<StepSheetKernel>::Best();
+  // The kernel's sum is Eigen's only from a 16-byte aligned start (vectors are, in practice).
+  const bool aligned = reinterpret_cast<std::uintptr_t>(tile_.data()) % 16 == 0;
   for (int v = 0; v < V_; ++v) {
-    float* mv = &m_[v * cells];
-    // Update, and fold the k blocks of n rows (then below the k tiles of each row).
+    // Update, fold the k blocks of n rows into tile_ and the k tiles of each row into f_.
     TiledBlock(v, bias_ + i_nu_[v]);
-    update_blocks(hsheet_.data(), i_view, alpha, static_cast<int>(block),
-                  static_cast<int>(cells / block), mv, tile_.data());
-    total += Eigen::Map<const Eigen::VectorXf>(tile_.data(), block).sum();
-    for (int jy = 0; jy < n_; ++jy) {
-      float* frow = &f_(jy * V_ + v, 0);
-      const float* t = &tile_[jy * N_];
-      std::copy(t, t + n_, frow);
-      for (int a = n_; a < N_; a += n_) {
-        for (int j = 0; j < n_; ++j) frow[j] += t[a + j];
-      }
-    }
+    const float sum = step_sheet(hsheet_.data(), i_view, alpha, static_cast<int>(block),
+                                 static_cast<int>(cells / block), n_, N_, &m_[v * cells],
+                                 tile_.data(), &f_(v, 0), V_ * n_);
+    total += aligned ? sum : Eigen::Map<const Eigen::VectorXf>(tile_.data(), block).sum();
   }
   bias_ = static_cast<float>(o_.J0 * total / (double(N_) * N_ * V_));
 }
