@@ -115,6 +115,24 @@ std::size_t BvcCells::PlacesMemoryBytes() const {
   return n;
 }
 
+std::shared_ptr<const RegistrationTarget> BvcCells::TargetOf(const StoredPlace& place,
+                                                             bool near) const {
+  const auto hit = std::find_if(targets_.begin(), targets_.end(), [&](const CachedTarget& t) {
+    return t.frame_seq == place.frame_seq && t.near == near;
+  });
+  CachedTarget t;
+  if (hit != targets_.end()) {
+    t = *hit;
+    targets_.erase(hit);
+  } else {
+    t = {place.frame_seq, near,
+         std::make_shared<const RegistrationTarget>(near ? place.near_map : place.map, o_.match)};
+  }
+  targets_.push_front(t);
+  if (targets_.size() > static_cast<std::size_t>(o_.match.candidates)) targets_.pop_back();
+  return t.target;
+}
+
 void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side side,
                      const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a,
                      bool* covered) const {
@@ -156,7 +174,8 @@ void BvcCells::Match(const StoredPlace& query, const Points2& query_points, Side
     // The maps are allocentric, so the registration starts from the same heading; the code's
     // best shift is not used as the start: a few metres sideways it is often a bin or more off
     // (bvc_test's street).
-    const Registration reg = Register(query_points, cand_map, 0.0, o_.match);
+    const Registration reg =
+        Register(query_points, *TargetOf(cand, side == Side::kOpposite), 0.0, o_.match);
     ++a->tried;
     // The agent stands at (x, y) of the stored map (allocentric axes there) with heading
     // query.heading + yaw; in the stored frame's planar frame:
@@ -432,6 +451,7 @@ void BvcCells::DeserializeState(const std::string& bytes) {
   }
   cells_ = std::move(cells);
   places_ = std::move(places);
+  targets_.clear();  // of the places replaced
   pending_ = std::move(pending);
   pose_ = {m.x(), m.y(), m.yaw()};
   heading_offset_ = m.heading_offset();

@@ -316,23 +316,42 @@ FieldGrid FieldGridFor(const MatchOptions& o, double radius_m) {
   return g;
 }
 
+// The field and its two score images: what a registration computes of the stored map alone.
+struct RegistrationTarget::Impl {
+  Impl(const PackedMap& stored, const MatchOptions& o)
+      : field(stored.Pixels(), stored.grid()),
+        coarse_score(field.ScoreImage(o.search_step_m)),
+        fine_score(field.ScoreImage(o.inlier_m)) {}
+  DistanceField field;
+  cv::Mat coarse_score, fine_score;
+};
+
+RegistrationTarget::RegistrationTarget(const PackedMap& stored, const MatchOptions& o)
+    : impl_(stored.pixels() ? std::make_unique<Impl>(stored, o) : nullptr) {}
+RegistrationTarget::~RegistrationTarget() = default;
+
 Registration Register(const Points2& current, const PackedMap& stored, double yaw0,
                       const MatchOptions& o) {
+  return Register(current, RegistrationTarget(stored, o), yaw0, o);
+}
+
+Registration Register(const Points2& current, const RegistrationTarget& target, double yaw0,
+                      const MatchOptions& o) {
   Registration out;
-  if (current.empty() || stored.pixels() == 0) return out;
+  if (current.empty() || !target.impl_) return out;
   const double inlier = o.inlier_m;
-  const DistanceField field(stored.Pixels(), stored.grid());
+  const DistanceField& field = target.impl_->field;
+  const cv::Mat& fine_score = target.impl_->fine_score;
   const Points2 coarse = Subsample(current, kCoarsePoints);
   const int n_yaw = static_cast<int>(std::floor(o.search_yaw_rad / o.search_yaw_step_rad));
   // Coarse: the whole translation range at search_step_m, scored with a tolerance of one step
   // so that the peak is not missed between grid points; the ambiguity check compares places.
-  const SearchGrid wide = Search(field, field.ScoreImage(o.search_step_m), coarse, {0.0, 0.0, yaw0},
+  const SearchGrid wide = Search(field, target.impl_->coarse_score, coarse, {0.0, 0.0, yaw0},
                                  static_cast<int>(o.search_xy_m / o.search_step_m), o.search_step_m,
                                  n_yaw, o.search_yaw_step_rad);
   out.margin =
       (wide.score[wide.Best()] - Rival(wide, o.ambiguity_m)) / static_cast<double>(coarse.size());
   // Fine: one coarse step around the best at a quarter step, scored with the inlier distance.
-  const cv::Mat fine_score = field.ScoreImage(inlier);
   const SearchGrid fine = Search(field, fine_score, coarse, wide.At(wide.Best()), 4,
                                  o.search_step_m / 4.0, 2, o.search_yaw_step_rad / 2.0);
   const Pose p = Refine(field, current, fine.At(fine.Best()), inlier);

@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -209,6 +210,26 @@ class PackedMap {
 };
 // Register(current, the points `stored` was packed from, ...) on the radius of its grid.
 Registration Register(const Points2& current, const PackedMap& stored, double yaw0,
+                      const MatchOptions& o);
+
+// A stored map made ready for registration: its distance field and score images, about half
+// of a registration's cost and the same for every query (BvcCells keeps those of the last
+// candidates: consecutive queries share most of theirs). About 2 MB (3 images of the grid).
+class RegistrationTarget {
+ public:
+  RegistrationTarget(const PackedMap& stored, const MatchOptions& o);
+  ~RegistrationTarget();
+  RegistrationTarget(const RegistrationTarget&) = delete;
+  RegistrationTarget& operator=(const RegistrationTarget&) = delete;
+
+ private:
+  struct Impl;
+  std::unique_ptr<const Impl> impl_;  ///< null for an empty map
+  friend Registration Register(const Points2&, const RegistrationTarget&, double,
+                               const MatchOptions&);
+};
+// The same as Register(current, stored, yaw0, o) of the map the target was made of.
+Registration Register(const Points2& current, const RegistrationTarget& target, double yaw0,
                       const MatchOptions& o);
 
 }  // namespace cogmap::bvc

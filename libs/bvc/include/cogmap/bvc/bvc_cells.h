@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -132,6 +133,10 @@ class BvcCells {
              const Pose2& key_pose, const Pose2& pose, double z, BvcActivation* a,
              bool* covered = nullptr) const;
 
+  // The registration target of a stored place's map (near: its near map), from the cache of
+  // the last match.candidates ones (registrations do not depend on it; it is not saved).
+  std::shared_ptr<const RegistrationTarget> TargetOf(const StoredPlace& place, bool near) const;
+
   BvcOptions o_;
   BvcEncoder encoder_;
   FieldGrid grid_, near_grid_;  ///< of the stored maps and near maps (the registration's)
@@ -144,6 +149,12 @@ class BvcCells {
   double last_store_m_ = -1e9;
   bool started_ = false;
   Eigen::Isometry3d T_w_c_ = Eigen::Isometry3d::Identity();  ///< integrated VO (Step(odo))
+  struct CachedTarget {
+    std::uint64_t frame_seq = 0;
+    bool near = false;
+    std::shared_ptr<const RegistrationTarget> target;
+  };
+  mutable std::deque<CachedTarget> targets_;  ///< most recently used first
 };
 
 }  // namespace cogmap::bvc
