@@ -19,6 +19,13 @@
 # participants failed, not the endpoint). Passed 2 of 6 such runs (the others: 2 unmatched, one
 # region matched but never given frame 0, one vo segfault at exit); 2 more failed on the run
 # partition (echo subscribes to "*") until make_certs.sh allowed every partition.
+# 2026-12-18, later: the region's warning now lists the participants it discovered and marks
+# those whose DDS Security handshake never completed (libs/transport PeerWatch): the failing pair
+# is one of participant authentication, not of endpoints: "expmap: not ready after 5 s: no
+# writer matched yet for cogmap/vo/odometry (0 of 1); participants seen: ..., player, vo (not
+# authenticated)" 60 s later, while every other pair authenticated. Fast DDS 2.9.1 has no
+# handshake retry settings (dds.sec.auth.builtin.PKI-DH.max_handshake_requests and the resend
+# periods came in later releases). With 100 ms heartbeats: 4 of 8, then 2 of 5 runs passed.
 set -euo pipefail
 source "$(dirname "$0")/deploy_lib.sh"
 

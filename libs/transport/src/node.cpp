@@ -5,6 +5,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 
 #include <algorithm>
 #include <cstdlib>
@@ -85,6 +86,24 @@ bool ShmWanted(std::uint64_t segment_bytes) {
   return false;
 }
 
+// COGMAP_DDS_LOG=error|warning|info: Fast DDS's own log level (default error), for diagnosing
+// discovery and DDS Security handshakes (its warnings name the entity and the failing step).
+void SetDdsLogLevel() {
+  const char* env = std::getenv("COGMAP_DDS_LOG");
+  if (!env || !*env) return;
+  const std::string level = env;
+  using edds::Log;
+  if (level == "error") {
+    Log::SetVerbosity(Log::Error);
+  } else if (level == "warning") {
+    Log::SetVerbosity(Log::Warning);
+  } else if (level == "info") {
+    Log::SetVerbosity(Log::Info);
+  } else {
+    throw TransportError("COGMAP_DDS_LOG=" + level + ": expected error, warning or info");
+  }
+}
+
 void DropShmIfTooSmall(edds::DomainParticipantQos* qos) {
   auto& list = qos->transport().user_transports;
   const auto* shm = FindShm(list);
@@ -105,6 +124,7 @@ std::string RunPartition() {
 Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListener* listener,
            Scope scope)
     : name_(name) {
+  SetDdsLogLevel();
   auto* factory = edds::DomainParticipantFactory::get_instance();
   const std::string profiles = ProfilesFile();
   if (profiles.empty()) throw TransportError("no DDS profiles file (deploy/dds/profiles.xml)");
@@ -115,7 +135,11 @@ Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListen
   factory->get_participant_qos_from_profile("cogmap_participant", qos);
   qos.name(name);
   DropShmIfTooSmall(&qos);
-  participant_ = factory->create_participant(domain_id, qos, listener);
+  // Our own listener only hears discovery (mask none): a data status on it would take the
+  // readers' on_data_available away.
+  participant_ =
+      listener ? factory->create_participant(domain_id, qos, listener)
+               : factory->create_participant(domain_id, qos, &watch_, edds::StatusMask::none());
   if (!participant_)
     throw TransportError("cannot create DDS participant on domain " + std::to_string(domain_id));
   edds::PublisherQos pub_qos = edds::PUBLISHER_QOS_DEFAULT;
@@ -130,6 +154,42 @@ Node::Node(int domain_id, const std::string& name, edds::DomainParticipantListen
   publisher_ = participant_->create_publisher(pub_qos);
   subscriber_ = participant_->create_subscriber(sub_qos);
   if (!publisher_ || !subscriber_) throw TransportError("cannot create publisher/subscriber");
+}
+
+void PeerWatch::on_participant_discovery(
+    edds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Info::DISCOVERED_PARTICIPANT || info.status == Info::CHANGED_QOS_PARTICIPANT) {
+    names_[info.info.m_guid] = info.info.m_participantName.to_string();
+  } else {
+    names_.erase(info.info.m_guid);
+  }
+}
+
+void PeerWatch::onParticipantAuthentication(
+    edds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+  using Info = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo;
+  std::lock_guard<std::mutex> lock(mutex_);
+  secured_ = true;
+  if (info.status == Info::AUTHORIZED_PARTICIPANT) {
+    authenticated_.insert(info.guid);
+  } else {
+    authenticated_.erase(info.guid);
+  }
+}
+
+std::vector<std::string> PeerWatch::Peers() const {
+  std::vector<std::string> out;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [guid, name] : names_) {
+      const bool pending = secured_ && authenticated_.count(guid) == 0;
+      out.push_back(name + (pending ? " (not authenticated)" : ""));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 Node::~Node() {

@@ -176,5 +176,24 @@ TEST(CheckedType, NotesATruncatedPayload) {
   EXPECT_TRUE(noted);
 }
 
+// A node names the participants it discovered (a region not ready names them, so that a
+// match that never forms points at a pair of participants); one that goes away is forgotten.
+TEST(PeerWatch, NamesDiscoveredParticipantsAndForgetsDeletedOnes) {
+  constexpr int kDomain = 93;  // (no other test uses it)
+  Node watcher(kDomain, "watcher");
+  auto other = std::make_unique<Node>(kDomain, "other-region");
+  const auto seen = [&] {
+    const auto peers = watcher.Peers();
+    return std::find(peers.begin(), peers.end(), "other-region") != peers.end();
+  };
+  for (int i = 0; i < 500 && !seen(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(seen());
+  other.reset();
+  for (int i = 0; i < 500 && seen(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(seen());
+}
+
 }  // namespace
 }  // namespace cogmap::transport

@@ -24,6 +24,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -198,6 +199,27 @@ enum class Scope { kOwnRun, kEveryRun };
 // The partition of $COGMAP_RUN, "" when it is unset or empty.
 std::string RunPartition();
 
+// The remote participants a node has discovered, by name (with DDS Security: only those that
+// authenticated), so that a match that never forms can be blamed on a participant pair.
+class PeerWatch : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
+  void onParticipantAuthentication(
+      eprosima::fastdds::dds::DomainParticipant*,
+      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override;
+  // Sorted names of the participants discovered and not gone; under DDS Security those whose
+  // handshake has not completed are marked "(not authenticated)" (Fast DDS 2.9 reports a
+  // participant as discovered before its authentication).
+  std::vector<std::string> Peers() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::string> names_;
+  std::set<eprosima::fastrtps::rtps::GUID_t> authenticated_;
+  bool secured_ = false;  // an authentication was reported
+};
+
 class Node {
  public:
   // Loads the XML profiles first (or the default QoS would silently ignore them).
@@ -218,11 +240,14 @@ class Node {
   eprosima::fastdds::dds::DomainParticipant* participant() { return participant_; }
   // The subscriber this node reads through (its QoS holds the run's partitions).
   eprosima::fastdds::dds::Subscriber* subscriber() { return subscriber_; }
+  // The participants this node discovered (empty when the caller gave its own listener).
+  std::vector<std::string> Peers() const { return watch_.Peers(); }
 
  private:
   eprosima::fastdds::dds::Topic* GetTopic(const std::string& name,
                                           eprosima::fastdds::dds::TopicDataType* type);
   std::string name_;
+  PeerWatch watch_;  // declared before the participant: it must outlive it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

@@ -113,11 +113,17 @@ class Region {
       if (missing.empty()) return true;
       if (transport::ShutdownRequested()) return false;
       if (!warned && std::chrono::steady_clock::now() - t0 > std::chrono::seconds(5)) {
-        spdlog::warn("not ready after 5 s: no writer matched yet for {}", missing);
+        spdlog::warn("not ready after 5 s: no writer matched yet for {}; participants seen: {}",
+                     missing, Joined(node_->Peers()));
         warned = true;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
+  }
+  static std::string Joined(const std::vector<std::string>& names) {
+    std::string s;
+    for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+    return s.empty() ? "none" : s;
   }
   void Bad(const msg::Header& h, const std::string& why) {
     health_->AddBad();
