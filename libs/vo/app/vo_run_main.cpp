@@ -130,7 +130,8 @@ int main(int argc, char** argv) {
     const std::size_t n = frames == 0 ? data.size() : std::min(frames, data.size());
     cogmap::vo::StereoVo vo(options, data.calib());
     std::vector<cogmap::Odometry> odometry;
-    std::vector<double> ms, cpu_ms;  // wall and process CPU time of Step()
+    std::vector<double> ms, cpu_ms;    // wall and process CPU time of Step()
+    std::vector<bool> keyframe_frame;  // Step() made a keyframe (or (re)initialised)
     std::map<int, int> status_count;
     std::FILE* diag = nullptr;
     if (!diag_path.empty()) {
@@ -146,6 +147,7 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::clock_t c0 = std::clock();
       cogmap::vo::TrackResult probe;
+      const std::size_t keyframes_before = vo.num_keyframes_created();
       const bool probing = probe_gt && data.has_poses() && i > 0 && i < data.poses().size();
       if (probing) probe = vo.ProbeAlignment(pair, data.poses()[i - 1].inverse() * data.poses()[i]);
       odometry.push_back(vo.Step(pair));
@@ -153,6 +155,7 @@ int main(int argc, char** argv) {
       ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++status_count[static_cast<int>(odometry.back().status)];
+      keyframe_frame.push_back(vo.num_keyframes_created() > keyframes_before);
       if (verbose) {
         const auto& o = odometry.back();
         const auto& r = vo.last_track();
@@ -200,8 +203,19 @@ int main(int argc, char** argv) {
     std::sort(cpu_sorted.begin(), cpu_sorted.end());
     double cpu_total = 0;
     for (double m : cpu_ms) cpu_total += m;
-    std::printf("cpu ms/frame mean %.2f median %.2f p95 %.2f max %.2f (one thread)\n",
-                cpu_total / n, cpu_sorted[n / 2], cpu_sorted[(95 * n) / 100], cpu_sorted.back());
+    std::printf("cpu ms/frame mean %.2f median %.2f p95 %.2f p99 %.2f max %.2f (one thread)\n",
+                cpu_total / n, cpu_sorted[n / 2], cpu_sorted[(95 * n) / 100],
+                cpu_sorted[(99 * n) / 100], cpu_sorted.back());
+    // Keyframe frames carry stereo matching and the window optimisation; the others track only.
+    double kf_total = 0, other_total = 0;
+    std::size_t kf_frames = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      (keyframe_frame[i] ? kf_total : other_total) += cpu_ms[i];
+      kf_frames += keyframe_frame[i];
+    }
+    std::printf("cpu ms/frame keyframes %.2f (%zu frames) others %.2f (%zu frames)\n",
+                kf_total / std::max<std::size_t>(1, kf_frames), kf_frames,
+                other_total / std::max<std::size_t>(1, n - kf_frames), n - kf_frames);
     std::printf("status ok %d initialising %d degraded %d lost %d bad_input %d\n", status_count[0],
                 status_count[1], status_count[2], status_count[3], status_count[4]);
     std::printf("rig offsets (px): vertical %.3f  disparity %.3f\n", vo.vertical_offset(),

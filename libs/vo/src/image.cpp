@@ -1,5 +1,7 @@
 #include "cogmap/vo/image.h"
 
+#include <cstddef>
+
 namespace cogmap::vo {
 
 PinholeCamera PinholeCamera::Scaled(int level) const {
@@ -17,16 +19,21 @@ namespace {
 void ComputeGradients(ImageLevel* level) {
   const int w = level->width;
   const int h = level->height;
-  auto& d = level->data;
+  Eigen::Vector3f* d = level->data.data();
+  // Central differences; one-sided (clamped) at the border. The interior runs without the
+  // clamping branches so that the compiler can vectorise it.
   for (int y = 0; y < h; ++y) {
-    const int ym = y > 0 ? y - 1 : y;
-    const int yp = y < h - 1 ? y + 1 : y;
-    for (int x = 0; x < w; ++x) {
-      const int xm = x > 0 ? x - 1 : x;
-      const int xp = x < w - 1 ? x + 1 : x;
-      d[y * w + x][1] = 0.5f * (d[y * w + xp][0] - d[y * w + xm][0]);
-      d[y * w + x][2] = 0.5f * (d[yp * w + x][0] - d[ym * w + x][0]);
+    Eigen::Vector3f* row = d + static_cast<std::ptrdiff_t>(y) * w;
+    const Eigen::Vector3f* up = d + static_cast<std::ptrdiff_t>(y > 0 ? y - 1 : y) * w;
+    const Eigen::Vector3f* down = d + static_cast<std::ptrdiff_t>(y < h - 1 ? y + 1 : y) * w;
+    for (int x = 0; x < w; ++x) row[x][2] = 0.5f * (down[x][0] - up[x][0]);
+    if (w == 1) {
+      row[0][1] = 0;
+      continue;
     }
+    row[0][1] = 0.5f * (row[1][0] - row[0][0]);
+    for (int x = 1; x < w - 1; ++x) row[x][1] = 0.5f * (row[x + 1][0] - row[x - 1][0]);
+    row[w - 1][1] = 0.5f * (row[w - 1][0] - row[w - 2][0]);
   }
 }
 

@@ -52,8 +52,8 @@ std::vector<float> BlockThresholds(const std::vector<float>& grad, int w, int h,
   return smooth;
 }
 
-std::vector<Eigen::Vector2i> SelectWithCell(const std::vector<float>& grad,
-                                            const std::vector<float>& thr, int bw, int w, int h,
+// `passing`: the gradient magnitude where it beats the pixel's block threshold, else 0.
+std::vector<Eigen::Vector2i> SelectWithCell(const std::vector<float>& passing, int w, int h,
                                             int cell, const SelectionOptions& o) {
   std::vector<Eigen::Vector2i> out;
   for (int cy = o.border; cy + cell <= h - o.border; cy += cell) {
@@ -61,11 +61,10 @@ std::vector<Eigen::Vector2i> SelectWithCell(const std::vector<float>& grad,
       float best = 0;
       Eigen::Vector2i best_px(-1, -1);
       for (int y = cy; y < cy + cell; ++y) {
+        const float* row = &passing[static_cast<std::size_t>(y) * w];
         for (int x = cx; x < cx + cell; ++x) {
-          const float g = grad[y * w + x];
-          const float t = thr[(y / o.block_size) * bw + x / o.block_size];
-          if (g > t && g > best) {
-            best = g;
+          if (row[x] > best) {
+            best = row[x];
             best_px = {x, y};
           }
         }
@@ -165,12 +164,24 @@ std::vector<Eigen::Vector2i> SelectPoints(const ImageLevel& image, const Selecti
   }
   int bw = 0, bh = 0;
   const std::vector<float> thr = BlockThresholds(grad, w, h, o.block_size, o.grad_offset, &bw, &bh);
+  // The thresholds are positive, so a passing pixel's magnitude is too: 0 marks "fails".
+  std::vector<float> passing(grad.size());
+  for (int y = 0; y < h; ++y) {
+    const float* t = &thr[static_cast<std::size_t>(y / o.block_size) * bw];
+    const float* g = &grad[static_cast<std::size_t>(y) * w];
+    float* out = &passing[static_cast<std::size_t>(y) * w];
+    for (int bx = 0; bx < bw; ++bx) {
+      const float tb = t[bx];
+      for (int x = bx * o.block_size; x < std::min(w, (bx + 1) * o.block_size); ++x)
+        out[x] = g[x] > tb ? g[x] : 0.0f;
+    }
+  }
   const float area = static_cast<float>((w - 2 * o.border) * (h - 2 * o.border));
   float cell = std::sqrt(area / std::max(1, o.target_points));
   std::vector<Eigen::Vector2i> points;
   for (int pass = 0; pass < 3; ++pass) {
     const int c = std::max(2, static_cast<int>(std::lround(cell)));
-    points = SelectWithCell(grad, thr, bw, w, h, c, o);
+    points = SelectWithCell(passing, w, h, c, o);
     const float ratio = static_cast<float>(points.size()) / std::max(1, o.target_points);
     if (ratio > 0.8f && ratio < 1.25f) break;
     // Fewer cells pass the threshold than there are cells: shrink cells by the shortfall.
@@ -190,26 +201,36 @@ float MatchDisparity(const cv::Mat& left, const cv::Mat& right, int u, int v,
     const std::uint8_t* row = left.ptr<std::uint8_t>(v + dy);
     for (int dx = -r; dx <= r; ++dx) sum_l += (left_patch[k++] = row[u + dx]);
   }
-  const int d_max = std::min(static_cast<int>(o.max_disparity), u - r);
+  constexpr int kMaxDisparity = 512;  // the configurable maximum
+  const int d_max = std::min({static_cast<int>(o.max_disparity), u - r, kMaxDisparity});
   if (d_max < 1) return -1;
-  std::vector<float> cost(d_max + 1);
-  float best = std::numeric_limits<float>::max();
-  int best_d = -1;
-  for (int d = 0; d <= d_max; ++d) {
-    int ssd = 0, sum_r = 0;
-    k = 0;
-    for (int dy = -r; dy <= r; ++dy) {
-      const std::uint8_t* row = right.ptr<std::uint8_t>(v + dy) + (u - d);
-      for (int dx = -r; dx <= r; ++dx) {
-        const int rv = row[dx];
-        const int diff = left_patch[k++] - rv;
-        ssd += diff * diff;
-        sum_r += rv;
+  // SSD and right-patch sum of every disparity, accumulated pixel by pixel of the patch over
+  // all disparities at once (index m = d_max - d runs forward through the right row, so the
+  // inner loop vectorises); integer sums, so the order does not change them.
+  const int m_count = d_max + 1;
+  std::array<int, kMaxDisparity + 1> ssd{}, sum_r{};
+  k = 0;
+  for (int dy = -r; dy <= r; ++dy) {
+    const std::uint8_t* row = right.ptr<std::uint8_t>(v + dy) + (u - d_max);
+    for (int dx = -r; dx <= r; ++dx) {
+      const int lv = left_patch[k++];
+      const std::uint8_t* rp = row + dx;
+      for (int m = 0; m < m_count; ++m) {
+        const int rv = rp[m];
+        const int diff = lv - rv;
+        ssd[m] += diff * diff;
+        sum_r[m] += rv;
       }
     }
+  }
+  std::array<float, kMaxDisparity + 1> cost;
+  float best = std::numeric_limits<float>::max();
+  int best_d = -1;
+  for (int d = 0; d < m_count; ++d) {
+    const int m = d_max - d;
     // Zero-mean SSD: removes a brightness offset between the two cameras.
-    const float mean_diff = static_cast<float>(sum_l - sum_r) / n;
-    cost[d] = static_cast<float>(ssd) - n * mean_diff * mean_diff;
+    const float mean_diff = static_cast<float>(sum_l - sum_r[m]) / n;
+    cost[d] = static_cast<float>(ssd[m]) - n * mean_diff * mean_diff;
     if (cost[d] < best) {
       best = cost[d];
       best_d = d;

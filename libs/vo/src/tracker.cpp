@@ -69,10 +69,14 @@ void FrameTracker::Linearize(int level, const ImageLevel& image, const Eigen::Is
   const float ea = static_cast<float>(std::exp(a));
   const float bf = static_cast<float>(b);
   const float huber = options_.huber;
-  Eigen::Matrix<float, 8, 8> H = Eigen::Matrix<float, 8, 8>::Zero();
-  Eigen::Matrix<float, 8, 1> g = Eigen::Matrix<float, 8, 1>::Zero();
-  Eigen::Matrix<float, 8, 1> J;
-  int since_flush = 0;
+  const float ea2 = ea * ea;
+  // Every residual of a point's pattern shares the centre's projection Jacobian D (2x6), so its
+  // pose Jacobian is D^T (gx, gy) (as DSO): per point only the 14 weighted sums below are
+  // accumulated over the pattern, and the 8x8 normal equations are expanded once per point,
+  // not once per residual. The same H and g as summing J J^T per residual, in fewer flops.
+  Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Zero();
+  Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+  Eigen::Matrix<float, 2, 6> D;
   for (const RefPoint& p : levels_[level]) {
     const Eigen::Vector3f q = R * p.bearing + t * p.idepth;
     if (q.z() <= 1e-4f) continue;
@@ -81,42 +85,67 @@ void FrameTracker::Linearize(int level, const ImageLevel& image, const Eigen::Is
     const float u = fx * x + cx, v = fy * y + cy;
     if (!image.Inside(u, v, 3)) continue;
     ++acc->visible;
-    const float id_iz = p.idepth * iz;
-    // d(u,v)/d(t, w), the pattern shares the centre's projection Jacobian (as DSO).
-    const float du[6] = {fx * id_iz, 0, -fx * id_iz * x, -fx * x * y, fx * (1 + x * x), -fx * y};
-    const float dv[6] = {0, fy * id_iz, -fy * id_iz * y, -fy * (1 + y * y), fy * x * y, fy * x};
+    float sxx = 0, sxy = 0, syy = 0, sxi = 0, syi = 0, sx = 0, sy = 0;
+    float sii = 0, si = 0, s1 = 0, rx = 0, ry = 0, ri = 0, r1 = 0;
+    int inliers = 0;
     for (int k = 0; k < kPatternSize; ++k) {
       const Eigen::Vector3f s = image.Interpolate(u + kPattern[k][0], v + kPattern[k][1]);
-      const float r = s[0] - (ea * p.intensity[k] + bf);
-      ++acc->residuals;
+      const float ik = p.intensity[k];
+      const float r = s[0] - (ea * ik + bf);
       const float ar = std::abs(r);
       if (ar > cutoff) {
         // Outliers cost a constant so that energies of different poses stay comparable.
         acc->energy += p.weight[k] * (2 * huber * cutoff - huber * huber);
         continue;
       }
-      ++acc->inliers;
+      ++inliers;
       acc->inlier_sq += r * r;
       const float hw = ar < huber ? 1.0f : huber / ar;
       const float w = hw * p.weight[k];
       acc->energy += p.weight[k] * (ar < huber ? r * r : 2 * huber * ar - huber * huber);
-      for (int j = 0; j < 6; ++j) J[j] = s[1] * du[j] + s[2] * dv[j];
-      J[6] = -ea * p.intensity[k];
-      J[7] = -1.0f;
-      H.noalias() += (w * J) * J.transpose();
-      g.noalias() += (w * r) * J;
+      const float wgx = w * s[1], wgy = w * s[2];
+      sxx += wgx * s[1];
+      sxy += wgx * s[2];
+      syy += wgy * s[2];
+      sxi += wgx * ik;
+      syi += wgy * ik;
+      sx += wgx;
+      sy += wgy;
+      sii += w * ik * ik;
+      si += w * ik;
+      s1 += w;
+      rx += wgx * r;
+      ry += wgy * r;
+      ri += w * r * ik;
+      r1 += w * r;
     }
-    // Flush the float accumulators often: single precision over 10^4 terms loses digits.
-    if (++since_flush == 64) {
-      acc->H += H.cast<double>();
-      acc->g += g.cast<double>();
-      H.setZero();
-      g.setZero();
-      since_flush = 0;
-    }
+    acc->residuals += kPatternSize;
+    acc->inliers += inliers;
+    if (inliers == 0) continue;
+    const float id_iz = p.idepth * iz;
+    // d(u,v)/d(t, w), the pattern shares the centre's projection Jacobian (as DSO).
+    D << fx * id_iz, 0, -fx * id_iz * x, -fx * x * y, fx * (1 + x * x), -fx * y,  //
+        0, fy * id_iz, -fy * id_iz * y, -fy * (1 + y * y), fy * x * y, fy * x;
+    Eigen::Matrix2f S;
+    S << sxx, sxy, sxy, syy;
+    const Eigen::Matrix<float, 6, 6> Hpp = D.transpose() * S * D;
+    H.topLeftCorner<6, 6>() += Hpp.cast<double>();
+    const Eigen::Matrix<float, 6, 1> ha = -ea * (D.transpose() * Eigen::Vector2f(sxi, syi));
+    const Eigen::Matrix<float, 6, 1> hb = -(D.transpose() * Eigen::Vector2f(sx, sy));
+    H.block<6, 1>(0, 6) += ha.cast<double>();
+    H.block<6, 1>(0, 7) += hb.cast<double>();
+    H(6, 6) += ea2 * sii;
+    H(6, 7) += ea * si;
+    H(7, 7) += s1;
+    g.head<6>() += (D.transpose() * Eigen::Vector2f(rx, ry)).cast<double>();
+    g(6) += -ea * ri;
+    g(7) += -r1;
   }
-  acc->H += H.cast<double>();
-  acc->g += g.cast<double>();
+  // Only the upper triangle was accumulated.
+  H.bottomLeftCorner<2, 6>() = H.topRightCorner<6, 2>().transpose();
+  H(7, 6) = H(6, 7);
+  acc->H += H;
+  acc->g += g;
 }
 
 TrackResult FrameTracker::Track(const Pyramid& frame, const Eigen::Isometry3d& T_cur_ref_guess,
@@ -162,6 +191,7 @@ TrackResult FrameTracker::Track(const Pyramid& frame, const Eigen::Isometry3d& T
         acc = trial;
         lambda = std::max(1e-6, lambda * 0.5);
         if (delta.head<6>().norm() < options_.min_step) break;
+        if (l > 0 && e_old - e_new < options_.coarse_min_improvement * e_old) break;
       } else {
         lambda *= 4;
         if (lambda > 1e4) break;

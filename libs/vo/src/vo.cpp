@@ -55,6 +55,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("gradient_c", &o->tracker.gradient_c, 1.0f, 1000.0f);
     s.Get("outlier_cutoff", &o->tracker.outlier_cutoff, 1.0f, 255.0f);
     s.Get("min_step", &o->tracker.min_step, 0.0f, 1.0f);
+    s.Get("coarse_min_improvement", &o->tracker.coarse_min_improvement, 0.0f, 1.0f);
     s.Get("max_points_per_level", &o->tracker.max_points_per_level, 50, 100000);
     s.Get("iterations", &o->tracker.iterations);
     if (o->tracker.iterations.empty()) s.Fail("iterations", "needs at least one entry");
@@ -102,6 +103,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("max_idepth_change", &o->window.max_idepth_change, 0.01, 10.0);
     s.GetEnum("linear_solver", &o->window.linear_solver, kLinearSolverNames);
     s.Get("estimate_disparity_offset", &o->window.estimate_disparity_offset);
+    s.Get("defer", &o->window.defer);
     if (o->window.fixed >= o->window.size) s.Fail("fixed", "must be below window.size");
   }
 }
@@ -284,6 +286,18 @@ TrackResult StereoVo::ProbeAlignment(const io::StereoPair& pair,
                                      const Eigen::Isometry3d& T_last_cur_guess) const {
   if (window_.empty() || CheckInput(pair) == InputCheck::kBad) return {};
   const Pyramid left = BuildPyramid(pair.left, camera_, options_.pyramid_levels);
+  if (window_pending_) {
+    // Step would optimise the window first: do that on copies, the state stays untouched.
+    std::deque<std::shared_ptr<Keyframe>> window;
+    for (const auto& kf : window_) window.push_back(std::make_shared<Keyframe>(*kf));
+    WindowOptimizer optimizer = optimizer_;
+    optimizer.Optimize(&window);
+    FrameTracker tracker(options_.tracker);
+    tracker.SetReference(*window.back());
+    const Eigen::Isometry3d T_ref_cur =
+        window.back()->T_w_c.inverse() * T_w_last_ * T_last_cur_guess;
+    return tracker.Track(left, T_ref_cur.inverse(), last_a_, last_b_);
+  }
   const Eigen::Isometry3d T_ref_cur =
       window_.back()->T_w_c.inverse() * T_w_last_ * T_last_cur_guess;
   return tracker_.Track(left, T_ref_cur.inverse(), last_a_, last_b_);
@@ -328,12 +342,24 @@ void StereoVo::AddKeyframe(std::shared_ptr<Keyframe> kf) {
   window_.push_back(std::move(kf));
   ++keyframes_created_;
   while (static_cast<int>(window_.size()) > options_.window.size) window_.pop_front();
+  if (options_.window.defer && options_.window.enabled && window_.size() > 1) {
+    // Track the next frame against the new keyframe only after its optimisation.
+    window_pending_ = true;
+    last_window_stats_ = WindowStats();
+    return;
+  }
+  OptimizeWindow();
+}
+
+void StereoVo::OptimizeWindow() {
+  window_pending_ = false;
   last_window_stats_ = optimizer_.Optimize(&window_);
   tracker_.SetReference(*window_.back());
 }
 
 void StereoVo::Reinitialise(const io::StereoPair& pair, Pyramid left, Odometry* odo) {
   window_.clear();
+  window_pending_ = false;
   auto kf = CalibrateVerticalOffset(pair, MakeKeyframe(pair, std::move(left), T_w_last_, 0.0, 0.0));
   if (static_cast<int>(kf->points.size()) >= options_.keyframe.min_points)
     AddKeyframe(std::move(kf));
@@ -365,6 +391,7 @@ Odometry StereoVo::Step(const io::StereoPair& pair) {
     const double exposure_step = last_mean_ > 0 ? std::log(mean / last_mean_) : 0.0;
     const bool exposure_jump = std::abs(exposure_step) > options_.input.exposure_jump;
     if (exposure_jump) last_a_ += exposure_step;
+    if (window_pending_) OptimizeWindow();
     const TrackResult r = TrackFrame(left);
     const Keyframe& ref = *window_.back();
     last_reference_ = window_.back();

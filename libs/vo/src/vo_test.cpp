@@ -306,7 +306,7 @@ ClipRun RunRealClip(const VoOptions& options) {
 // Pins the real clip's drift and scale (numbers in libs/vo/README.md, issue 21). The default
 // (rectification taken as exact) reads the clip 0.32 % long: its static stereo depths come out
 // too far, as from disparities read ~0.1-0.15 px short. With the window estimating the right
-// camera's horizontal offset the scale is in (0.9997); the rest of the drift is the heading
+// camera's horizontal offset the scale is in (0.9987); the rest of the drift is the heading
 // (+0.53 deg over frames 1-5) and translation direction offset (+0.2 deg up) that an
 // independent feature-based VO and ORB-SLAM2 (on KITTI 00) show against the ground truth too.
 TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
@@ -322,8 +322,10 @@ TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
   const ClipRun est = RunRealClip(estimate);
   EXPECT_NEAR(est.drift_pct, 0.867, 0.03);
   EXPECT_LT(est.drift_pct, plain.drift_pct);
-  EXPECT_NEAR(est.ratio, 1.0, 0.001);      // the bar is 0.003
-  EXPECT_NEAR(est.ratio, 0.9997, 0.0005);  // pinned
+  EXPECT_NEAR(est.ratio, 1.0, 0.003);  // the bar
+  // Pinned; 0.9997 with 4 window iterations per keyframe and the window in the keyframe's frame,
+  // 0.9987 with 2 and the window deferred to the next frame (issue 18).
+  EXPECT_NEAR(est.ratio, 0.9987, 0.0005);
   EXPECT_NEAR(est.offset_px, 0.142, 0.03);
 }
 

@@ -81,19 +81,44 @@ void ZeroOut(double* residuals, double** jacobians, const std::vector<int>& size
   }
 }
 
+// The relative poses T_t_h = (T0_w_t exp(delta_t))^-1 T0_w_h exp(delta_h) of every keyframe
+// pair at Ceres' current evaluation point, computed once per evaluation instead of once per
+// residual block (thousands of blocks share the n^2 pairs).
+class RelativePoses : public ceres::EvaluationCallback {
+ public:
+  RelativePoses(const std::vector<Eigen::Isometry3d>& T0, const std::vector<double*>& deltas)
+      : T0_(T0), deltas_(deltas), T_t_h_(T0.size() * T0.size()) {
+    PrepareForEvaluation(false, true);
+  }
+  void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
+    if (!new_evaluation_point) return;
+    const std::size_t n = T0_.size();
+    std::vector<Eigen::Isometry3d> T_w(n);
+    for (std::size_t k = 0; k < n; ++k) T_w[k] = T0_[k] * Exp6(deltas_[k]);
+    for (std::size_t t = 0; t < n; ++t) {
+      const Eigen::Isometry3d T_t_w = T_w[t].inverse();
+      for (std::size_t h = 0; h < n; ++h) T_t_h_[t * n + h] = T_t_w * T_w[h];
+    }
+  }
+  const Eigen::Isometry3d* Pair(int t, int h) const { return &T_t_h_[t * T0_.size() + h]; }
+
+ private:
+  const std::vector<Eigen::Isometry3d>& T0_;
+  const std::vector<double*>& deltas_;
+  std::vector<Eigen::Isometry3d> T_t_h_;
+};
+
 // Temporal residual of a host point observed in target keyframe t. Parameters: host pose
 // perturbation (6), target pose perturbation (6), host (a, b), target (a, b), inverse depth.
-// Poses: T_w_k = T0_w_k * exp(delta_k), translation first.
+// Poses: T_w_k = T0_w_k * exp(delta_k), translation first; T_t_h at the current deltas comes
+// from RelativePoses.
 class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1> {
  public:
-  TemporalCost(const HostPatch& host, const Eigen::Isometry3d& T0_w_h,
-               const Eigen::Isometry3d& T0_w_t, const ImageLevel* target)
-      : host_(host), T0_w_h_(T0_w_h), T0_w_t_(T0_w_t), target_(target) {}
+  TemporalCost(const HostPatch& host, const Eigen::Isometry3d* T_t_h, const ImageLevel* target)
+      : host_(host), T_t_h_(T_t_h), target_(target) {}
 
   bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
-    const Eigen::Isometry3d T_w_h = T0_w_h_ * Exp6(p[0]);
-    const Eigen::Isometry3d T_w_t = T0_w_t_ * Exp6(p[1]);
-    const Eigen::Isometry3d T_t_h = T_w_t.inverse() * T_w_h;
+    const Eigen::Isometry3d& T_t_h = *T_t_h_;
     const double a_h = p[2][0], b_h = p[2][1], a_t = p[3][0], b_t = p[3][1];
     const double id = p[4][0];
     if (!(id > 1e-6)) {
@@ -142,7 +167,7 @@ class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1
 
  private:
   HostPatch host_;
-  Eigen::Isometry3d T0_w_h_, T0_w_t_;
+  const Eigen::Isometry3d* T_t_h_;
   const ImageLevel* target_;
 };
 
@@ -232,6 +257,8 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  RelativePoses relative_poses(T0, deltas);
+  problem_options.evaluation_callback = &relative_poses;
   ceres::Problem problem(problem_options);
   const double block_huber = options_.huber * std::sqrt(static_cast<double>(kPatternSize));
   const double sqrt_lambda = std::sqrt(options_.stereo_weight);
@@ -257,9 +284,10 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
     for (int t = 0; t < n; ++t) {
       if (t == pr.host) continue;
       if (!ProjectsInto(*window[t], T0[t].inverse() * T0[pr.host], X_h)) continue;
-      problem.AddResidualBlock(new TemporalCost(patch, T0[pr.host], T0[t], &window[t]->left[0]),
-                               new ceres::HuberLoss(block_huber), deltas[pr.host], deltas[t],
-                               ab[pr.host], ab[t], &pr.idepth);
+      problem.AddResidualBlock(
+          new TemporalCost(patch, relative_poses.Pair(t, pr.host), &window[t]->left[0]),
+          new ceres::HuberLoss(block_huber), deltas[pr.host], deltas[t], ab[pr.host], ab[t],
+          &pr.idepth);
       ++observations;
       ++stats.temporal_residuals;
     }

@@ -36,7 +36,11 @@ struct TrackerOptions {
   float gradient_c = 50.0f;                     ///< c of the weight c^2 / (c^2 + |grad I|^2)
   float outlier_cutoff = 30.0f;                 ///< grey levels, residuals beyond are outliers
   float min_step = 1e-5f;                       ///< convergence: norm of the pose update
-  int max_points_per_level = 2000;              ///< on coarse levels points are merged per pixel
+  /// Coarse levels (all but the finest) stop once an accepted step lowers the normalised energy
+  /// by less than this fraction: they only have to bring the pose into the next level's basin,
+  /// and near their minimum most LM steps are rejected (0: run all their iterations).
+  float coarse_min_improvement = 0.01f;
+  int max_points_per_level = 2000;  ///< on coarse levels points are merged per pixel
 };
 
 struct TrackResult {

@@ -122,6 +122,8 @@ class StereoVo {
   bool TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_last_cur, double dt) const;
   TrackResult TrackFrame(const Pyramid& left);
   void AddKeyframe(std::shared_ptr<Keyframe> kf);
+  // The window optimisation of the newest keyframe, then the tracker's reference from it.
+  void OptimizeWindow();
   // Online vertical offset: while estimating, updates vertical_offset_ from kf's matches and
   // returns kf re-made with it when it changed.
   std::shared_ptr<Keyframe> CalibrateVerticalOffset(const io::StereoPair& pair,
@@ -136,6 +138,7 @@ class StereoVo {
   float vertical_offset_ = 0;                    ///< px, see StereoOptions::vertical_offset
   std::vector<double> vertical_offset_samples_;  ///< per-keyframe estimates so far
   std::deque<std::shared_ptr<Keyframe>> window_;
+  bool window_pending_ = false;  ///< the newest keyframe's optimisation waits (window.defer)
 
   bool has_frame_ = false;      ///< a frame has been processed (time and pose are set)
   int width_ = 0, height_ = 0;  ///< image size fixed by the first good frame
