@@ -83,6 +83,11 @@ vo:
     gradient_c: 50.0            # weight c^2/(c^2+|grad|^2), DSO's setting_outlierTHSumComponent = 50^2
     outlier_cutoff: 30.0        # grey levels; widened x2 (twice at most) when < 60 % are inliers
     min_step: 1.0e-5
+    # Coarse levels stop once an accepted step lowers the normalised energy by less than this
+    # fraction (they only bring the pose into the next level's basin; the finest level keeps
+    # all its iterations). Synthetic 00 full res frames 0-999 (cogmap-vo-run, window 2 its):
+    # 0 -> 0.01: tracking-only frames 9.4 -> 6.9 ms CPU, t_err 0.114 -> 0.115 % (0.001: 0.110 %).
+    coarse_min_improvement: 0.01
     max_points_per_level: 2000
 
   keyframe:
@@ -144,7 +149,11 @@ vo:
     size: 6                     # keyframes (Stereo DSO: 7)
     fixed: 1
     points_per_keyframe: 100
-    iterations: 4
+    # LM iterations per new keyframe (each keyframe is optimised again in the next 4 windows).
+    # Synthetic 00 full res frames 0-999, t_err | CPU ms per frame (mean, same load): 4: 0.113 % |
+    # 28.1, 3: 0.114 % | 26.0, 2: 0.112 % | 23.2, 1: 0.112 % | 21.2 (before the tracker changes);
+    # with them and defer: 2: 0.108 %, 1: 0.124 % (above the 0.12 % bar).
+    iterations: 2
     stereo_weight: 1.0          # lambda of the paper's joint energy
     huber: 9.0
     gradient_c: 50.0
@@ -159,6 +168,11 @@ vo:
     # 1.153 %; rendered with --right-u-offset -0.15: reads +0.054 (true +0.15), t_err
     # 1.475 -> 1.199 %.
     estimate_disparity_offset: false
+    # Optimise a new keyframe's window at the start of the next frame, not in the keyframe's own
+    # frame (which already carries point selection and stereo matching): the two heavy parts of
+    # a keyframe land on different frames (p99 per frame), deterministic. The keyframe frame
+    # reports its tracked pose, the next frame carries the window's correction.
+    defer: true
 
 oracle:
   # Oracle odometry (cogmap run --odometry oracle): Odometry from poses.txt instead of images.
