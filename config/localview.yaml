@@ -93,21 +93,20 @@ score_cap: 0.15
 
 # Coarse index in front of the shift search (issue "Performance", item 5): above min_templates
 # stored cells the exact search runs only on the candidates of an HNSW graph (hnswlib) over
-# 2x2-averaged templates, looked up once per coarse shift; below it every cell is searched, so
-# runs with fewer cells are unchanged (the e2e city, synthetic 00 and the city stay under 5000).
+# 2x2-averaged templates in bytes, compared by their sum of absolute differences, looked up once
+# per template-column shift (-max_shift .. +max_shift); below it every cell is searched, so runs
+# with fewer cells are unchanged (the e2e city, synthetic 00 and the city stay under 5000).
 # A cell joins the index once it is a candidate (min_rematch_frames old), in id order; a loaded
 # map or a checkpoint rebuilds it from the templates on the first search above min_templates.
-# bench_localview, one core, machine loaded (load ~7 on 2 cores), 10k / 50k / 100k random-texture
-# cells, CPU ms per novel frame (MakeTemplate alone 1.2): with the index 3.5 / 5.6 / 6.4, the
-# pruned search of every cell 14.4 / 39.0 / 70.3, every cell's whole shift search 24 / 110 / 242.
-# Recall of the full search's best cell over 100 shifted, noisy revisits (BM_IndexedStep*):
-# random textures 100 % at 10k and 100k; real KITTI 06 near-duplicates 98 % at 10k, 100 % at 100k
-# (neighbours 128: 100 % at both, twice the cost).
+# Recall of the full search's best cell over 100 shifted, noisy revisits at 100k cells (index
+# alone): random textures 100 % (ef_construction 100: 99 %), real KITTI 06 near-duplicates
+# 100 % (neighbours 16: 99 %). Floats compared by L2 at every second shift (the first index)
+# cost 3x as much and ranked near-duplicates seen an odd number of columns off out (98 % at 10k).
 index:
   min_templates: 5000  # 0 = never (exhaustive search at every size)
-  neighbours: 64       # candidates per coarse shift (7 shifts at max_shift 6)
-  ef_search: 64        # HNSW search breadth (>= neighbours)
-  ef_construction: 100
+  neighbours: 24       # candidates per shift (13 shifts at max_shift 6)
+  ef_search: 32        # HNSW search breadth (>= neighbours)
+  ef_construction: 200
   links: 16            # HNSW M
   seed: 100            # HNSW level generator: the graph is a function of seed and insertion order
 

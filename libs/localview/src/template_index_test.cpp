@@ -29,7 +29,8 @@ TEST(TemplateIndexTest, FindsShiftedNoisyRevisitsAmongManyPlaces) {
     const std::vector<std::uint32_t> c = index.Candidates(t);
     EXPECT_TRUE(std::is_sorted(c.begin(), c.end()));
     EXPECT_EQ(std::adjacent_find(c.begin(), c.end()), c.end());
-    EXPECT_LE(c.size(), 7u * 64u);
+    // One lookup per template-column shift (-max_shift .. +max_shift).
+    EXPECT_LE(c.size(), static_cast<std::size_t>((2 * o.max_shift + 1) * o.index.neighbours));
     found += std::binary_search(c.begin(), c.end(), static_cast<std::uint32_t>(id)) ? 1 : 0;
   }
   EXPECT_EQ(found, 40);

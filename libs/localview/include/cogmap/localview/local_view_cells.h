@@ -24,9 +24,9 @@ class TemplateIndex;
 // above min_templates stored cells, only the index's candidates get the exact shift search.
 struct TemplateIndexOptions {
   int min_templates = 5000;   ///< use the index above this many cells (0 = never: exhaustive)
-  int neighbours = 64;        ///< candidates per coarse shift
-  int ef_search = 64;         ///< HNSW search breadth (>= neighbours)
-  int ef_construction = 100;  ///< HNSW build breadth
+  int neighbours = 24;        ///< candidates per template-column shift
+  int ef_search = 32;         ///< HNSW search breadth (>= neighbours)
+  int ef_construction = 200;  ///< HNSW build breadth
   int links = 16;             ///< HNSW M
   int seed = 100;             ///< HNSW level generator seed
 };
