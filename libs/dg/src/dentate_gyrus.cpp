@@ -2,8 +2,6 @@
 
 #include "proto/dg_state.pb.h"  // generated (build tree)
 
-#include <cogmap/core/simd_dispatch.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -15,9 +13,6 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
-#endif
-#if COGMAP_SIMD_X86
-#include <immintrin.h>
 #endif
 
 namespace cogmap::dg {
@@ -62,72 +57,6 @@ std::int64_t DotQuantized(const std::uint8_t* q, const std::int16_t* p, int n) {
 #endif
   for (; j < n; ++j) sum += static_cast<std::int64_t>(q[j]) * p[j];
   return sum;
-}
-
-// DotQuantized of `rows` consecutive rows of q (n values each) into dots.
-void QuantizedDotsDefault(const std::uint8_t* q, const std::int16_t* p, int n, int rows,
-                          std::int64_t* dots) {
-  for (int r = 0; r < rows; ++r) dots[r] = DotQuantized(q + static_cast<std::size_t>(r) * n, p, n);
-}
-
-#if COGMAP_SIMD_X86
-COGMAP_TARGET_AVX2 std::int64_t SumLanes(__m256i acc) {
-  alignas(32) std::int32_t lanes[8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), acc);
-  std::int64_t sum = 0;
-  for (std::int32_t lane : lanes) sum += lane;
-  return sum;
-}
-
-// 16 weights widened to 16 bits.
-COGMAP_TARGET_AVX2 inline __m256i Widened(const std::uint8_t* q) {
-  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(q)));
-}
-
-// The same sums, four rows at a time against one load of p. Integer sums are exact in any
-// order; each 32-bit lane sums n / 8 products, fewer than DotQuantized's n / 4.
-COGMAP_TARGET_AVX2 void QuantizedDotsAvx2(const std::uint8_t* q, const std::int16_t* p, int n,
-                                          int rows, std::int64_t* dots) {
-  int r = 0;
-  for (; r + 4 <= rows; r += 4) {
-    const std::uint8_t* q0 = q + static_cast<std::size_t>(r) * n;
-    const std::uint8_t* q1 = q0 + n;
-    const std::uint8_t* q2 = q1 + n;
-    const std::uint8_t* q3 = q2 + n;
-    __m256i a0 = _mm256_setzero_si256(), a1 = a0, a2 = a0, a3 = a0;
-    int j = 0;
-    for (; j + 16 <= n; j += 16) {
-      const __m256i pv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + j));
-      a0 = _mm256_add_epi32(a0, _mm256_madd_epi16(Widened(q0 + j), pv));
-      a1 = _mm256_add_epi32(a1, _mm256_madd_epi16(Widened(q1 + j), pv));
-      a2 = _mm256_add_epi32(a2, _mm256_madd_epi16(Widened(q2 + j), pv));
-      a3 = _mm256_add_epi32(a3, _mm256_madd_epi16(Widened(q3 + j), pv));
-    }
-    std::int64_t s0 = SumLanes(a0), s1 = SumLanes(a1), s2 = SumLanes(a2), s3 = SumLanes(a3);
-    for (; j < n; ++j) {
-      s0 += static_cast<std::int64_t>(q0[j]) * p[j];
-      s1 += static_cast<std::int64_t>(q1[j]) * p[j];
-      s2 += static_cast<std::int64_t>(q2[j]) * p[j];
-      s3 += static_cast<std::int64_t>(q3[j]) * p[j];
-    }
-    dots[r] = s0;
-    dots[r + 1] = s1;
-    dots[r + 2] = s2;
-    dots[r + 3] = s3;
-  }
-  QuantizedDotsDefault(q + static_cast<std::size_t>(r) * n, p, n, rows - r, dots + r);
-}
-#endif
-
-using QuantizedDotsFn = void (*)(const std::uint8_t*, const std::int16_t*, int, int, std::int64_t*);
-
-QuantizedDotsFn QuantizedDots() {
-#if COGMAP_SIMD_X86
-  static const QuantizedDotsFn best = simd::CpuHasAvx2() ? QuantizedDotsAvx2 : QuantizedDotsDefault;
-  return best;
-#else
-  return QuantizedDotsDefault;
-#endif
 }
 
 // Threshold-linear rates of the selected cells, ids ascending, and the achieved statistics.
@@ -322,11 +251,10 @@ bool DentateGyrus::ProjectScreened(const Eigen::VectorXf& m, Eigen::VectorXf* h)
   // rounding of q and p (|e|, |d| <= 1/2 + 5e-5).
   lower_.resize(M);
   upper_.resize(M);
-  dots_.resize(M);
-  QuantizedDots()(weights_q_.data(), quantized_input_.data(), N, M, dots_.data());
   for (int i = 0; i < M; ++i) {
     const double st = row_scale_[i] * t;
-    const double dot = static_cast<double>(dots_[i]);
+    const double dot = static_cast<double>(
+        DotQuantized(&weights_q_[static_cast<std::size_t>(i) * N], quantized_input_.data(), N));
     const double approx = st * dot;
     const double err = st * (0.5 * row_qsum_[i] + 0.5 * p_sum + 0.25 * N);
     const double bound = err + 2e-4 * (std::abs(approx) + err);

@@ -84,7 +84,6 @@ class DentateGyrus {
   Eigen::VectorXf m_, h_;
   std::vector<std::uint32_t> order_;
   std::vector<std::int16_t> quantized_input_;  // ProjectScreened: m in 16 bits
-  std::vector<std::int64_t> dots_;             // ProjectScreened: the integer sums q_i . p
   std::vector<float> lower_, upper_;       // ProjectScreened: bounds of h (lower_ partly ordered)
   std::vector<std::uint32_t> exact_rows_;  // ProjectScreened: rows computed exactly
   Eigen::RowVectorXf delta_row_;
