@@ -762,10 +762,13 @@ bvc:
     store_every_m: 3.0       # one code per 3 m of travel, as the map's vertices
     cover_m: 0.0             # > 0: a code is not kept when a same-direction registration puts it
                              # within cover_m of a stored place at fitness >= cover_fitness (that
-                             # place stands for it; a revisit adds no place). Off: at 5 m / 0.55
-                             # the evidence kept 914 of 1081 codes on synthetic 00 and 791 of 917 on
-                             # the city, but synthetic 00 lost 1 of 63 correct matches (3416 -> 2461,
-                             # a third pass onto a second-pass place not kept; cogmap-evidence-bvc)
+                             # place stands for it; a revisit adds no place). Off for now: at 5 m /
+                             # 0.55 the evidence kept 914 of 1081 codes on synthetic 00 and 791 of 917
+                             # on the city, synthetic 00 losing 1 of 63 correct matches (3416 -> 2461,
+                             # a third pass onto a second-pass place not kept; cogmap-evidence-bvc);
+                             # whole runs gave the same loops and map (city: all five files
+                             # identical, bvc.ckpt 6.3 -> 5.5 MB; synthetic 00: 8.4 vs 10.1 MB), the
+                             # held-out routes are not tried yet
     cover_fitness: 0.55
     exclude_recent_m: 80.0   # the last 80 m of travel are not a revisit
     max_vo_distance_m: 25.0  # candidates within 25 m by VO: the key alone does not find the
