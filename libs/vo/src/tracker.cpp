@@ -128,8 +128,8 @@ void FrameTracker::Linearize(int level, const ImageLevel& image, const Eigen::Is
         0, fy * id_iz, -fy * id_iz * y, -fy * (1 + y * y), fy * x * y, fy * x;
     Eigen::Matrix2f S;
     S << sxx, sxy, sxy, syy;
-    const Eigen::Matrix<float, 6, 6> Hpp = D.transpose() * S * D;
-    H.topLeftCorner<6, 6>() += Hpp.cast<double>();
+    const Eigen::Matrix<float, 6, 6> h_pose = D.transpose() * S * D;
+    H.topLeftCorner<6, 6>() += h_pose.cast<double>();
     const Eigen::Matrix<float, 6, 1> ha = -ea * (D.transpose() * Eigen::Vector2f(sxi, syi));
     const Eigen::Matrix<float, 6, 1> hb = -(D.transpose() * Eigen::Vector2f(sx, sy));
     H.block<6, 1>(0, 6) += ha.cast<double>();
