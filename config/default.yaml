@@ -87,7 +87,7 @@ vo:
     # fraction (they only bring the pose into the next level's basin; the finest level keeps
     # all its iterations). Synthetic 00 full res frames 0-999 (cogmap-vo-run, window 2 its):
     # 0 -> 0.01: tracking-only frames 9.4 -> 6.9 ms CPU, t_err 0.114 -> 0.115 % (0.001: 0.110 %).
-    coarse_min_improvement: 0.01
+    coarse_min_improvement: 0.0
     max_points_per_level: 2000
 
   keyframe:

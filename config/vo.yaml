@@ -82,7 +82,11 @@ tracker:
   # fraction (they only bring the pose into the next level's basin; the finest level keeps
   # all its iterations). Synthetic 00 full res frames 0-999 (cogmap-vo-run, window 2 its):
   # 0 -> 0.01: tracking-only frames 9.4 -> 6.9 ms CPU, t_err 0.114 -> 0.115 % (0.001: 0.110 %).
-  coarse_min_improvement: 0.01
+  # Off (0): in the sharp turns after frame 2000 (3.75 deg per frame) a coarse level stopped in
+  # the wrong basin: the whole synthetic 00 run went to VO ATE 9.74 m, t_err 0.359 %, yaw RMS
+  # 2.65 deg (cogmap run); frames 0-2799 with 0.01 / 0: yaw RMS 0.915 / 0.272 deg, t_err
+  # 0.115 % with 0 (with 0.01 and defer off: 0.206 %; with 0.01 and 4 window iterations: 0.139 %).
+  coarse_min_improvement: 0.0
   max_points_per_level: 2000
 
 keyframe:
