@@ -8,7 +8,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -26,60 +28,80 @@ std::vector<std::uint64_t> AheadOf(std::uint64_t done) {
   return frames;
 }
 
+// The writer is made and matched before the run reaches --at: made only then, its discovery
+// raced the rest of a short run (a 51-frame clip at 30 frames/s ends ~1 s after frame 20), and
+// the regions could stop before the sample arrived (bad_samples_test failed 1 in 3).
+using Injection = std::function<void(std::uint64_t done)>;
+
 template <typename Msg>
-void WriteAll(transport::Node* node, const std::vector<Msg>& samples) {
-  auto writer = node->CreateWriter<Msg>();
-  writer.WaitForMatched(1, std::chrono::seconds(10));
-  for (const auto& s : samples) writer.Write(s);
+Injection Prepare(transport::Node* node, std::function<std::vector<Msg>(std::uint64_t done)> make) {
+  auto writer = std::make_shared<transport::Writer<Msg>>(node->CreateWriter<Msg>());
+  writer->WaitForMatched(1, std::chrono::seconds(10));
+  return [writer, make](std::uint64_t done) {
+    for (const auto& s : make(done)) writer->Write(s);
+  };
 }
 
-void Inject(transport::Node* node, const std::string& kind, std::uint64_t done) {
+Injection Prepare(transport::Node* node, const std::string& kind) {
   if (kind == "grid-sheet-900") {  // dg used to exit: "grid sheets hold 900 units"
-    std::vector<msg::GridState> out;
-    for (auto k : AheadOf(done)) {
-      GridState g;
-      g.frame_seq = k;
-      g.module = 1;
-      g.n_theta = 30;
-      g.n_nu = 1;
-      g.sheet.assign(900, 0.5f);
-      out.push_back(services::ToMsg(g, "grid1"));
-    }
-    WriteAll(node, out);
-  } else if (kind == "odometry-far-ahead") {  // lockstep used to stall
-    Odometry o;
-    o.frame_seq = 1000000000000ull;
-    o.dt = 0.1;
-    WriteAll(node, std::vector<msg::Odometry>{services::ToMsg(o, "vo")});
-  } else if (kind == "odometry-nan-pose") {  // NaN used to reach every later pose
-    std::vector<msg::Odometry> out;
-    for (auto k : AheadOf(done)) {
-      Odometry o;
-      o.frame_seq = k;
-      o.dt = 0.1;
-      o.T_prev_cur.translation() << kNan, 0, 1;
-      out.push_back(services::ToMsg(o, "vo"));
-    }
-    WriteAll(node, out);
-  } else if (kind == "view-nan-score") {
-    std::vector<msg::ViewActivation> out;
-    for (auto k : AheadOf(done)) {
-      ViewActivation v;
-      v.frame_seq = k;
-      v.view_id = 4000000000u;
-      v.score = kNan;
-      out.push_back(services::ToMsg(v, "localview"));
-    }
-    WriteAll(node, out);
-  } else if (kind == "frame-done-flood") {  // the player used to race through the dataset
-    std::vector<msg::FrameDone> out(500);
-    for (std::size_t i = 0; i < out.size(); ++i) {
-      out[i].header(services::MakeHeader(1000000 + i, 0, "expmap"));
-    }
-    WriteAll(node, out);
-  } else {
-    throw std::invalid_argument("unknown kind " + kind);
+    return Prepare<msg::GridState>(node, [](std::uint64_t done) {
+      std::vector<msg::GridState> out;
+      for (auto k : AheadOf(done)) {
+        GridState g;
+        g.frame_seq = k;
+        g.module = 1;
+        g.n_theta = 30;
+        g.n_nu = 1;
+        g.sheet.assign(900, 0.5f);
+        out.push_back(services::ToMsg(g, "grid1"));
+      }
+      return out;
+    });
   }
+  if (kind == "odometry-far-ahead") {  // lockstep used to stall
+    return Prepare<msg::Odometry>(node, [](std::uint64_t) {
+      Odometry o;
+      o.frame_seq = 1000000000000ull;
+      o.dt = 0.1;
+      return std::vector<msg::Odometry>{services::ToMsg(o, "vo")};
+    });
+  }
+  if (kind == "odometry-nan-pose") {  // NaN used to reach every later pose
+    return Prepare<msg::Odometry>(node, [](std::uint64_t done) {
+      std::vector<msg::Odometry> out;
+      for (auto k : AheadOf(done)) {
+        Odometry o;
+        o.frame_seq = k;
+        o.dt = 0.1;
+        o.T_prev_cur.translation() << kNan, 0, 1;
+        out.push_back(services::ToMsg(o, "vo"));
+      }
+      return out;
+    });
+  }
+  if (kind == "view-nan-score") {
+    return Prepare<msg::ViewActivation>(node, [](std::uint64_t done) {
+      std::vector<msg::ViewActivation> out;
+      for (auto k : AheadOf(done)) {
+        ViewActivation v;
+        v.frame_seq = k;
+        v.view_id = 4000000000u;
+        v.score = kNan;
+        out.push_back(services::ToMsg(v, "localview"));
+      }
+      return out;
+    });
+  }
+  if (kind == "frame-done-flood") {  // the player used to race through the dataset
+    return Prepare<msg::FrameDone>(node, [](std::uint64_t) {
+      std::vector<msg::FrameDone> out(500);
+      for (std::size_t i = 0; i < out.size(); ++i) {
+        out[i].header(services::MakeHeader(1000000 + i, 0, "expmap"));
+      }
+      return out;
+    });
+  }
+  throw std::invalid_argument("unknown kind " + kind);
 }
 
 }  // namespace
@@ -103,6 +125,7 @@ int main(int argc, char** argv) {
   try {
     transport::Node node(domain, "inject-sample");
     auto* done = node.CreateReader<msg::FrameDone>();
+    const Injection inject = Prepare(&node, kind);
     msg::FrameDone d;
     d.header().frame_seq(at);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
@@ -115,7 +138,7 @@ int main(int argc, char** argv) {
       }
       if (done->Take(&d, std::chrono::milliseconds(100)) && d.header().frame_seq() >= at) break;
     }
-    Inject(&node, kind, d.header().frame_seq());
+    inject(d.header().frame_seq());
     std::this_thread::sleep_for(std::chrono::seconds(2));  // let reliable delivery finish
     std::fprintf(stderr, "inject_sample: wrote %s after frame %llu\n", kind.c_str(),
                  static_cast<unsigned long long>(d.header().frame_seq()));
