@@ -42,20 +42,28 @@ Injection Prepare(transport::Node* node, std::function<std::vector<Msg>(std::uin
   };
 }
 
+// One sample of type T for each frame AheadOf(done), filled by `fill`, sent as `source`.
+template <typename Msg, typename T>
+Injection PrepareAhead(transport::Node* node, const char* source, std::function<void(T*)> fill) {
+  return Prepare<Msg>(node, [source, fill](std::uint64_t done) {
+    std::vector<Msg> out;
+    for (auto k : AheadOf(done)) {
+      T sample;
+      sample.frame_seq = k;
+      fill(&sample);
+      out.push_back(services::ToMsg(sample, source));
+    }
+    return out;
+  });
+}
+
 Injection Prepare(transport::Node* node, const std::string& kind) {
   if (kind == "grid-sheet-900") {  // dg used to exit: "grid sheets hold 900 units"
-    return Prepare<msg::GridState>(node, [](std::uint64_t done) {
-      std::vector<msg::GridState> out;
-      for (auto k : AheadOf(done)) {
-        GridState g;
-        g.frame_seq = k;
-        g.module = 1;
-        g.n_theta = 30;
-        g.n_nu = 1;
-        g.sheet.assign(900, 0.5f);
-        out.push_back(services::ToMsg(g, "grid1"));
-      }
-      return out;
+    return PrepareAhead<msg::GridState, GridState>(node, "grid1", [](GridState* g) {
+      g->module = 1;
+      g->n_theta = 30;
+      g->n_nu = 1;
+      g->sheet.assign(900, 0.5f);
     });
   }
   if (kind == "odometry-far-ahead") {  // lockstep used to stall
@@ -67,30 +75,17 @@ Injection Prepare(transport::Node* node, const std::string& kind) {
     });
   }
   if (kind == "odometry-nan-pose") {  // NaN used to reach every later pose
-    return Prepare<msg::Odometry>(node, [](std::uint64_t done) {
-      std::vector<msg::Odometry> out;
-      for (auto k : AheadOf(done)) {
-        Odometry o;
-        o.frame_seq = k;
-        o.dt = 0.1;
-        o.T_prev_cur.translation() << kNan, 0, 1;
-        out.push_back(services::ToMsg(o, "vo"));
-      }
-      return out;
+    return PrepareAhead<msg::Odometry, Odometry>(node, "vo", [](Odometry* o) {
+      o->dt = 0.1;
+      o->T_prev_cur.translation() << kNan, 0, 1;
     });
   }
   if (kind == "view-nan-score") {
-    return Prepare<msg::ViewActivation>(node, [](std::uint64_t done) {
-      std::vector<msg::ViewActivation> out;
-      for (auto k : AheadOf(done)) {
-        ViewActivation v;
-        v.frame_seq = k;
-        v.view_id = 4000000000u;
-        v.score = kNan;
-        out.push_back(services::ToMsg(v, "localview"));
-      }
-      return out;
-    });
+    return PrepareAhead<msg::ViewActivation, ViewActivation>(node, "localview",
+                                                             [](ViewActivation* v) {
+                                                               v->view_id = 4000000000u;
+                                                               v->score = kNan;
+                                                             });
   }
   if (kind == "frame-done-flood") {  // the player used to race through the dataset
     return Prepare<msg::FrameDone>(node, [](std::uint64_t) {
