@@ -152,8 +152,11 @@ vo:
     # LM iterations per new keyframe (each keyframe is optimised again in the next 4 windows).
     # Synthetic 00 full res frames 0-999, t_err | CPU ms per frame (mean, same load): 4: 0.113 % |
     # 28.1, 3: 0.114 % | 26.0, 2: 0.112 % | 23.2, 1: 0.112 % | 21.2 (before the tracker changes);
-    # with them and defer: 2: 0.108 %, 1: 0.124 % (above the 0.12 % bar).
-    iterations: 2
+    # with them and defer: 2: 0.108 %, 1: 0.124 % (above the 0.12 % bar). But on the whole
+    # synthetic 00 (4541 frames, cogmap-vo-run, two runs side by side on the 2 cores; t_err |
+    # CPU ms mean, p99): 4 without defer 0.099 % | 24.6, 86.6; 4 with defer 0.098 % | 30.0, 77.3;
+    # 2 without 0.116 % | 21.9, 58.8; 2 with 0.123 % | 19.2, 55.2 (the 0.12 % bar lost), so 4.
+    iterations: 4
     stereo_weight: 1.0          # lambda of the paper's joint energy
     huber: 9.0
     gradient_c: 50.0
@@ -171,8 +174,9 @@ vo:
     # Optimise a new keyframe's window at the start of the next frame, not in the keyframe's own
     # frame (which already carries point selection and stereo matching): the two heavy parts of
     # a keyframe land on different frames (p99 per frame), deterministic. The keyframe frame
-    # reports its tracked pose, the next frame carries the window's correction.
-    defer: true
+    # reports its tracked pose, the next frame carries the window's correction. Off: with 4
+    # iterations it did not lower the mean and cut p99 only 87 -> 77 ms (above).
+    defer: false
 
 oracle:
   # Oracle odometry (cogmap run --odometry oracle): Odometry from poses.txt instead of images.

@@ -323,9 +323,9 @@ TEST(Vo, RealKitti06ClipDriftAndPathLengthRatioPinned) {
   EXPECT_NEAR(est.drift_pct, 0.867, 0.03);
   EXPECT_LT(est.drift_pct, plain.drift_pct);
   EXPECT_NEAR(est.ratio, 1.0, 0.003);  // the bar
-  // Pinned; 0.9997 with 4 window iterations per keyframe and the window in the keyframe's frame,
-  // 0.9987 with 2 and the window deferred to the next frame (issue 18).
-  EXPECT_NEAR(est.ratio, 0.9987, 0.0005);
+  // Pinned with the defaults (4 window iterations per keyframe, the window in the keyframe's
+  // frame); 0.9987 with 2 and the window deferred to the next frame (issue 18).
+  EXPECT_NEAR(est.ratio, 0.9997, 0.0005);
   EXPECT_NEAR(est.offset_px, 0.142, 0.03);
 }
 

@@ -24,7 +24,7 @@ struct WindowOptions {
   int size = 6;                   ///< keyframes in the active window
   int fixed = 1;                  ///< oldest keyframes held constant in the optimisation
   int points_per_keyframe = 100;  ///< points per host keyframe entering the optimisation
-  int iterations = 2;             ///< Levenberg-Marquardt iterations per new keyframe
+  int iterations = 4;             ///< Levenberg-Marquardt iterations per new keyframe
   double stereo_weight = 1.0;     ///< lambda: static stereo vs temporal residuals
   double huber = 9.0;             ///< grey levels per pixel (applied to each 8-pixel pattern)
   double gradient_c = 50.0;       ///< c of the weight c^2 / (c^2 + |grad I|^2)
@@ -38,7 +38,7 @@ struct WindowOptions {
   /// keyframe's own frame (which already carries stereo matching): the two heavy parts of a
   /// keyframe land on different frames. Deterministic; the keyframe frame reports its tracked
   /// pose and the next frame carries the window's correction.
-  bool defer = true;
+  bool defer = false;
 };
 
 struct WindowStats {
