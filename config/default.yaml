@@ -725,7 +725,13 @@ expmap:
   # over VO t_err: 0 -> 1.228 / 1.118, 10 -> 1.217 / 1.113, 30 -> 1.199 / 1.100,
   # 40 -> 1.188 / 1.094, 100 -> 1.117 / 1.080 with map ATE 0.300 / 1.038 m up to 40 and 0.309 /
   # 1.046 m at 100: 40 ~ 0.25 m / 6 mm. Without a change onto an older pass it changes nothing.
-  frame_smoothing_frames: 40
+  # With this session's VO (synthetic 00 VO t_err 0.099 %, was 0.114 %) 40 left the map at 1.256x
+  # VO's t_err on synthetic 00 (bar 1.2x); replays of the final runs, map t_err / VO t_err and map
+  # ATE at 40 / 80 / 120 / 200: synthetic 00 1.256 1.209 1.160 1.086, 0.284 0.289 0.298 0.319 m;
+  # city 1.042 1.031 1.033 1.050, 0.930 0.934 0.937 0.944 m; held out: synthetic 06 0.668 0.630
+  # 0.635 0.710; terrain 06 0.920 0.844 0.800 0.792, 0.295 0.309 0.344 0.407 m; terrain 00
+  # 0.635 0.631 0.630 0.633. 120: the least that meets 1.2x on synthetic 00.
+  frame_smoothing_frames: 120
 
 bvc:
   # Boundary vector cells (cogmap::bvc::BvcOptions, libs/bvc). Every option is listed.
