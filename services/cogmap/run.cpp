@@ -1,5 +1,6 @@
 #include "run.h"
 
+#include <cogmap/config/shipped.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/progress.h>
 #include <cogmap/services/shm_clean.h>
@@ -33,13 +34,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string DefaultConfig() {
-  for (const fs::path& p : {fs::path(SelfDir()) / "../../config/default.yaml",
-                            fs::path(SelfDir()) / "../share/cogmap/default.yaml"}) {
-    if (fs::exists(p)) return fs::canonical(p).string();
-  }
-  return "";
-}
+std::string DefaultConfig() { return config::ShippedSystemConfig(); }
 
 // Watches FrameDone for the progress bar and keeps the last Health of every region.
 class RunMonitor {

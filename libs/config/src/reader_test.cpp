@@ -1,4 +1,5 @@
 #include "cogmap/config/reader.h"
+#include "cogmap/config/shipped.h"
 
 #include <gtest/gtest.h>
 
@@ -190,6 +191,16 @@ TEST(Config, GetEnumNamesTheKeyAndTheSpellings) {
     EXPECT_NE(what.find("colour"), std::string::npos) << what;
     EXPECT_NE(what.find("red, deep_blue"), std::string::npos) << what;
   }
+}
+
+// Tools without --config (cogmap run, cogmap-expmap-replay) read the shipped config beside the
+// build: this test binary lives in build/tests, two levels below the source tree's config/.
+TEST(Config, ShippedSystemConfigIsFoundBesideTheBuild) {
+  const std::string path = ShippedSystemConfig();
+  ASSERT_FALSE(path.empty());
+  EXPECT_EQ(path.substr(path.size() - std::string("config/default.yaml").size()),
+            "config/default.yaml");
+  EXPECT_TRUE(std::ifstream(path).good()) << path;
 }
 }  // namespace
 }  // namespace cogmap::config

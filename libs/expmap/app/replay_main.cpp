@@ -5,6 +5,7 @@
 // --out writes a run folder (map_poses.txt, loops.csv, trace.csv with the replayed vertices,
 // the recorded vo_poses.txt and codes.csv) that `cogmap report --run` scores.
 #include <cogmap/config/reader.h>
+#include <cogmap/config/shipped.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/expmap/experience_map.h>
 #include <cogmap/expmap/outputs.h>
@@ -21,7 +22,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   CLI::App app{"cogmap-expmap-replay: the experience map on a run's recorded inputs"};
   app.add_option("--run", run, "run folder (vo_poses.txt, codes.csv, trace.csv)")->required();
-  app.add_option("--config", config, "system config (expmap section)");
+  app.add_option("--config", config,
+                 "system config (expmap section; default: the shipped config/default.yaml, as "
+                 "cogmap run uses)");
   app.add_option("--set", sets, "override: KEY=VALUE of the expmap section");
   app.add_option("--out", out, "write map_poses.txt and loops.csv here");
   app.add_option("--gt", gt, "ground truth: print map ATE and wrong closures");
@@ -33,9 +36,14 @@ int main(int argc, char** argv) {
       if (eq == std::string::npos) throw std::runtime_error("--set expects KEY=VALUE: " + s);
       yaml += s.substr(0, eq) + ": " + s.substr(eq + 1) + "\n";
     }
-    expmap::ExpMapOptions o = config.empty()
-                                  ? expmap::ExpMapOptions{}
-                                  : config::ParseSection<expmap::ExpMapOptions>(config, "expmap");
+    if (config.empty()) config = config::ShippedSystemConfig();
+    if (config.empty()) {
+      throw std::runtime_error(
+          "no --config given and no shipped config/default.yaml beside "
+          "the binary: name the run's config with --config");
+    }
+    std::fprintf(stderr, "cogmap-expmap-replay: expmap options from %s\n", config.c_str());
+    expmap::ExpMapOptions o = config::ParseSection<expmap::ExpMapOptions>(config, "expmap");
     if (!yaml.empty()) {
       config::Reader r = config::Reader::FromString(yaml, "--set");
       ReadOptions(r, &o);
