@@ -1,5 +1,7 @@
 // cogmap-vo-run: runs StereoVo over a KITTI-layout dataset, writes the integrated poses (KITTI
 // format), prints ms per frame and, with ground truth, the devkit errors and the end-point drift.
+#include <cogmap/config/reader.h>
+#include <cogmap/config/shipped.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/vo/vo.h>
@@ -109,7 +111,9 @@ int main(int argc, char** argv) {
   app.add_option("--dataset", dataset_dir, "KITTI-layout folder")->required();
   app.add_option("--out", out_path, "output poses (KITTI format)")->required();
   app.add_option("--frames", frames, "number of frames (0 = all)");
-  app.add_option("--config", config_path, "VO options YAML (config/vo.yaml)");
+  app.add_option("--config", config_path,
+                 "VO options YAML such as config/vo.yaml (default: the vo section of the shipped "
+                 "config/default.yaml, as cogmap run uses)");
   app.add_option("--plot", plot_path, "trajectory plot PNG (needs poses.txt)");
   bool verbose = false;
   app.add_flag("--verbose", verbose, "per-frame tracking diagnostics on stderr");
@@ -124,8 +128,19 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     cogmap::vo::VoOptions options;
-    if (!config_path.empty())
+    if (!config_path.empty()) {
       options = cogmap::config::ParseFile<cogmap::vo::VoOptions>(config_path);
+    } else {
+      const std::string shipped = cogmap::config::ShippedSystemConfig();
+      if (shipped.empty()) {
+        throw std::runtime_error(
+            "no --config given and no shipped config/default.yaml beside "
+            "the binary: name a VO options file with --config");
+      }
+      std::fprintf(stderr, "cogmap-vo-run: VO options from the vo section of %s\n",
+                   shipped.c_str());
+      options = cogmap::config::ParseSection<cogmap::vo::VoOptions>(shipped, "vo");
+    }
     const cogmap::io::KittiDataset data(dataset_dir);
     const std::size_t n = frames == 0 ? data.size() : std::min(frames, data.size());
     cogmap::vo::StereoVo vo(options, data.calib());

@@ -38,8 +38,9 @@ struct TrackerOptions {
   float min_step = 1e-5f;                       ///< convergence: norm of the pose update
   /// Coarse levels (all but the finest) stop once an accepted step lowers the normalised energy
   /// by less than this fraction: they only have to bring the pose into the next level's basin,
-  /// and near their minimum most LM steps are rejected (0: run all their iterations).
-  float coarse_min_improvement = 0.01f;
+  /// and near their minimum most LM steps are rejected (0: run all their iterations). Off: at
+  /// 0.01 the whole synthetic 00 lost its sharp turns (config/vo.yaml).
+  float coarse_min_improvement = 0.0f;
   int max_points_per_level = 2000;  ///< on coarse levels points are merged per pixel
 };
 
