@@ -34,8 +34,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string DefaultConfig() { return config::ShippedSystemConfig(); }
-
 // Watches FrameDone for the progress bar and keeps the last Health of every region.
 class RunMonitor {
  public:
@@ -254,7 +252,7 @@ int Run(const RunArgs& a) {
     std::cerr << "cogmap run: " << e.what() << "\n";
     return 2;
   }
-  const std::string config = a.config.empty() ? DefaultConfig() : a.config;
+  const std::string config = a.config.empty() ? config::ShippedSystemConfig() : a.config;
   if (config.empty() || !fs::exists(config)) {
     std::cerr << "cogmap run: config file not found: "
               << (config.empty() ? "config/default.yaml" : config) << "\n";

@@ -36,13 +36,7 @@ int main(int argc, char** argv) {
       if (eq == std::string::npos) throw std::runtime_error("--set expects KEY=VALUE: " + s);
       yaml += s.substr(0, eq) + ": " + s.substr(eq + 1) + "\n";
     }
-    if (config.empty()) config = config::ShippedSystemConfig();
-    if (config.empty()) {
-      throw std::runtime_error(
-          "no --config given and no shipped config/default.yaml beside "
-          "the binary: name the run's config with --config");
-    }
-    std::fprintf(stderr, "cogmap-expmap-replay: expmap options from %s\n", config.c_str());
+    if (config.empty()) config = config::ShippedSystemConfigFor("cogmap-expmap-replay", "expmap");
     expmap::ExpMapOptions o = config::ParseSection<expmap::ExpMapOptions>(config, "expmap");
     if (!yaml.empty()) {
       config::Reader r = config::Reader::FromString(yaml, "--set");

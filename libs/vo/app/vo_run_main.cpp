@@ -131,15 +131,8 @@ int main(int argc, char** argv) {
     if (!config_path.empty()) {
       options = cogmap::config::ParseFile<cogmap::vo::VoOptions>(config_path);
     } else {
-      const std::string shipped = cogmap::config::ShippedSystemConfig();
-      if (shipped.empty()) {
-        throw std::runtime_error(
-            "no --config given and no shipped config/default.yaml beside "
-            "the binary: name a VO options file with --config");
-      }
-      std::fprintf(stderr, "cogmap-vo-run: VO options from the vo section of %s\n",
-                   shipped.c_str());
-      options = cogmap::config::ParseSection<cogmap::vo::VoOptions>(shipped, "vo");
+      options = cogmap::config::ParseSection<cogmap::vo::VoOptions>(
+          cogmap::config::ShippedSystemConfigFor("cogmap-vo-run", "vo"), "vo");
     }
     const cogmap::io::KittiDataset data(dataset_dir);
     const std::size_t n = frames == 0 ? data.size() : std::min(frames, data.size());

@@ -9,4 +9,8 @@ namespace cogmap::config {
 // what `cogmap run` ran with rather than the options structs' in-code defaults.
 std::string ShippedSystemConfig();
 
+// ShippedSystemConfig() for a tool run without --config: says on stderr that `tool` reads its
+// options from `section` of that file, and throws when there is none.
+std::string ShippedSystemConfigFor(const std::string& tool, const std::string& section);
+
 }  // namespace cogmap::config
