@@ -74,7 +74,7 @@ match:
   max_sigma_along_m: 0.0    # refuse matches with a larger sigma_along (0: none refused). Off:
                            # at 0.75-2 m it refused nothing wrong (cogmap-evidence-bvc, synthetic
                            # 00 / city / synthetic 06 / outback: the wrong ones had 0.62, 0.72 m)
-  max_relative_yaw_rad: 1.5708 # refuse opposite-direction matches (> 90 deg): registered and
+  max_relative_yaw_rad: 1.5707963267948966 # pi/2: refuse opposite-direction matches (> 90 deg): registered and
                            # listed in bvc.csv, not published; 0 of 6 accepted on the outback
                            # route were correct, and of 1108 on the city's opposite passes 72
                            # (fitness and margin do not tell them apart; across the street and

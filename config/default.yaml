@@ -87,6 +87,10 @@ vo:
     # fraction (they only bring the pose into the next level's basin; the finest level keeps
     # all its iterations). Synthetic 00 full res frames 0-999 (cogmap-vo-run, window 2 its):
     # 0 -> 0.01: tracking-only frames 9.4 -> 6.9 ms CPU, t_err 0.114 -> 0.115 % (0.001: 0.110 %).
+    # Off (0): in the sharp turns after frame 2000 (3.75 deg per frame) a coarse level stopped in
+    # the wrong basin: the whole synthetic 00 run went to VO ATE 9.74 m, t_err 0.359 %, yaw RMS
+    # 2.65 deg (cogmap run); frames 0-2799 with 0.01 / 0: yaw RMS 0.915 / 0.272 deg, t_err
+    # 0.115 % with 0 (with 0.01 and defer off: 0.206 %; with 0.01 and 4 window iterations: 0.139 %).
     coarse_min_improvement: 0.0
     max_points_per_level: 2000
 
@@ -706,7 +710,7 @@ expmap:
   # Refusals: bvc_gate.csv in the run folder and the expmap log line.
   bvc_gate_m: 2.0             # m, tolerance at d = 0 (1e9: gate off)
   bvc_gate_per_m: 0.005       # 0.5 % of d
-  bvc_gate_min_yaw_rad: 1.5708 # rad: gate the opposite-direction matches (0: all)
+  bvc_gate_min_yaw_rad: 1.5707963267948966 # pi/2; rad: gate the opposite-direction matches (0: all)
   # Why the gated opposite matches of the city (frames 2214-2251, registration 0.33-0.42 m off the
   # ground truth) close nothing: they are within loop_agree_m of the map, and a BVC match that
   # agrees with the map only re-attaches where already linked; the confirmation is never reached.
@@ -810,7 +814,7 @@ bvc:
     max_sigma_along_m: 0.0    # refuse matches with a larger sigma_along (0: none refused). Off:
                              # at 0.75-2 m it refused nothing wrong (cogmap-evidence-bvc, synthetic
                              # 00 / city / synthetic 06 / outback: the wrong ones had 0.62, 0.72 m)
-    max_relative_yaw_rad: 1.5708 # refuse opposite-direction matches (> 90 deg): registered and
+    max_relative_yaw_rad: 1.5707963267948966 # pi/2: refuse opposite-direction matches (> 90 deg): registered and
                              # listed in bvc.csv, not published; 0 of 6 accepted on the outback
                              # route were correct, and of 1108 on the city's opposite passes 72
                              # (fitness and margin do not tell them apart; across the street and

@@ -162,7 +162,7 @@ bvc_sigma_yaw: 0.01         # rad
 # Refusals: bvc_gate.csv in the run folder and the expmap log line.
 bvc_gate_m: 2.0             # m, tolerance at d = 0 (1e9: gate off)
 bvc_gate_per_m: 0.005       # 0.5 % of d
-bvc_gate_min_yaw_rad: 1.5708 # rad: gate the opposite-direction matches (0: all)
+bvc_gate_min_yaw_rad: 1.5707963267948966 # pi/2; rad: gate the opposite-direction matches (0: all)
 # Why the gated opposite matches of the city (frames 2214-2251, registration 0.33-0.42 m off the
 # ground truth) close nothing: they are within loop_agree_m of the map, and a BVC match that
 # agrees with the map only re-attaches where already linked; the confirmation is never reached.

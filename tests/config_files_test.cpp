@@ -1,6 +1,7 @@
 // The shipped configuration spells out every option of every region: config/<region>.yaml sets
 // each key its options parser reads (none is left to an in-code default that could drift from
-// what the file documents), and config/default.yaml's section is that file
+// what the file documents) to its in-code default (a tool or library user without the file does
+// what `cogmap run` does), and config/default.yaml's section is that file
 // (scripts/make_default_config.sh). One test per region.
 #include <cogmap/bvc/boundary.h>
 #include <cogmap/config/reader.h>
@@ -42,6 +43,10 @@ void ExpectEveryOptionSet(const std::string& region, bool in_default = true) {
   r.Check();  // unknown keys, wrong types, out-of-range values
   EXPECT_EQ(r.Unset(), std::vector<std::string>{})
       << path << " leaves these options to the in-code defaults";
+  // A tool run without a config (or a library user) gets the in-code defaults: they must be
+  // what the file ships.
+  EXPECT_EQ(r.Differing(), std::vector<std::string>{})
+      << path << " sets these options to other values than their in-code defaults";
   if (!in_default) return;
   const YAML::Node whole = YAML::LoadFile(ConfigDir() + "default.yaml");
   ASSERT_TRUE(whole[region]) << "config/default.yaml has no section " << region;

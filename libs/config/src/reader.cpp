@@ -144,6 +144,10 @@ std::vector<std::string> Reader::Unset() const {
   return unset;
 }
 
+std::vector<std::string> Reader::Differing() const {
+  return {state_->differing.begin(), state_->differing.end()};
+}
+
 std::vector<std::string> Reader::Keys() const {
   std::vector<std::string> keys;
   if (!node_.IsMap()) return keys;

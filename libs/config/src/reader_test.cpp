@@ -69,6 +69,20 @@ TEST(Config, UnsetListsTheOptionsAFileLeavesToDefaults) {
   EXPECT_TRUE(full.Unset().empty());
 }
 
+TEST(Config, DifferingListsTheOptionsAFileSetsAwayFromTheirDefaults) {
+  Reader r = Reader::FromString(
+      "n: 3\ntau: 0.02\nenabled: true\nmode: b\ngains: [1.0]\ninner: {S: 20}\n"
+      "modules: [{S: 20}, {S: 7}]\n");
+  Options o;
+  ReadOptions(r, &o);
+  r.Check();
+  EXPECT_EQ(r.Differing(), (std::vector<std::string>{"mode", "modules[1].S", "tau"}));
+  Reader same = Reader::FromString("n: 3\ntau: 0.01\nmode: a\ngains: [1]\ninner: {S: 20.0}\n");
+  Options fresh;
+  ReadOptions(same, &fresh);
+  EXPECT_TRUE(same.Differing().empty());
+}
+
 TEST(Config, UnknownKeyNamesLineAndKey) {
   auto issues = IssuesOf("n: 5\ninner:\n  S: 3\n  typo: 1\n");
   ASSERT_EQ(issues.size(), 1u);

@@ -76,7 +76,7 @@ TEST(MaxNormOverlap, SharedShareOfTheLargerCode) {
 }
 
 TEST(ExperienceMap, NewVertexByDistanceAndByCodeChange) {
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.vertex_distance_m = 2.5;
   o.loop_min_active = 2;
   ExperienceMap map(o);
@@ -97,7 +97,7 @@ TEST(ExperienceMap, NewVertexByDistanceAndByCodeChange) {
 }
 
 TEST(ExperienceMap, RecentVerticesAreNeverLoopCandidates) {
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.vertex_distance_m = 1.0;
   o.loop_exclude_recent = 100;
   o.loop_min_active = 1;
@@ -113,7 +113,7 @@ TEST(ExperienceMap, OnlyVerifiedViewsOfTheCandidateClose) {
   SyntheticRouteOptions ro;
   ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}};
   const SyntheticRoute route = MakeSyntheticRoute(ro);
-  const ExpMapOptions o;
+  const ExpMapOptions o = SingleMechanismOptions();
   ExperienceMap other_views(o), unverified(o);
   for (std::size_t i = 0; i < route.gt.size(); ++i) {
     ViewActivation v = route.views[i];
@@ -132,7 +132,7 @@ TEST(ExperienceMap, OnlyVerifiedViewsOfTheCandidateClose) {
 // closure: the map's frames are VO's integrated poses in all six axes.
 TEST(ExperienceMap, WithoutClosureMapPosesAreVoPosesInSixAxes) {
   for (const std::string optimizer : {"relaxation", "ceres", "ceres, smoothed"}) {
-    ExpMapOptions o;
+    ExpMapOptions o = SingleMechanismOptions();
     o.optimizer = optimizer == "relaxation" ? Optimizer::kRelaxation : Optimizer::kCeres;
     o.follow_hops = 2;
     o.frame_smoothing_frames = optimizer == "ceres, smoothed" ? 40.0 : 0.0;
@@ -237,7 +237,7 @@ TwoPasses MakeTwoPasses(double yaw_bias_per_m, double scale_error) {
 }
 
 ExperienceMap DriveTwoPasses(const TwoPasses& t, const std::string& optimizer) {
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.optimizer = *config::ValueOf(optimizer, OptimizerNames());
   o.loop_confirm_frames = 3;
   o.loop_exclude_recent = 10;
@@ -313,7 +313,7 @@ class SyntheticRouteTest : public ::testing::TestWithParam<std::string> {};
 TEST_P(SyntheticRouteTest, EveryClosureCorrectAndMapBeatsOdometry) {
   const SyntheticRoute route = MakeSyntheticRoute({});
   ASSERT_GT(route.gt.size(), 1500u);
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.optimizer = *config::ValueOf(std::string(GetParam()), OptimizerNames());
   const ExperienceMap map = RunRoute(o, route);
   ASSERT_GE(map.loops().size(), 20u);
@@ -347,7 +347,7 @@ double LargestJump(const std::vector<Pose2>& poses, const std::vector<Odometry>&
 
 TEST(ExperienceMap, SmoothedFramesMoveAsTheirOdometrySaysAndStayOnTheMap) {
   const SyntheticRoute route = MakeSyntheticRoute({});
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.follow_hops = 2;  // revisits pass from vertex to vertex of the first lap
   const ExperienceMap raw = RunRoute(o, route);
   o.frame_smoothing_frames = 40.0;
@@ -371,7 +371,7 @@ TEST(ExperienceMap, VelocityOdometryStillMaps) {
   // odometry_source velocity integrates v, omega, dt instead of VO's poses (tilt and height
   // still come from VO); on flat ground both give the same map.
   const SyntheticRoute route = MakeSyntheticRoute({});
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   const ExperienceMap transform = RunRoute(o, route);
   o.odometry_source = OdometrySource::kVelocity;
   const ExperienceMap velocity = RunRoute(o, route);
@@ -390,7 +390,8 @@ TEST(ExperienceMap, DeterministicAndStateRoundTrip) {
   SyntheticRouteOptions ro;
   ro.waypoints = {{100, 0}, {100, 60}, {0, 60}, {0, 0}, {100, 0}};
   const SyntheticRoute route = MakeSyntheticRoute(ro);
-  ExperienceMap a, b;
+  const ExpMapOptions o = SingleMechanismOptions();
+  ExperienceMap a(o), b(o);
   const std::size_t half = route.gt.size() / 2;
   for (std::size_t i = 0; i < half; ++i) {
     a.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
@@ -398,7 +399,7 @@ TEST(ExperienceMap, DeterministicAndStateRoundTrip) {
   }
   const std::string state = a.SerializeState();
   EXPECT_EQ(state, b.SerializeState());
-  ExperienceMap restored;
+  ExperienceMap restored(o);
   restored.DeserializeState(state);
   EXPECT_EQ(restored.SerializeState(), state);
   // The restored map continues exactly as the original.
@@ -431,7 +432,7 @@ std::size_t SecondSessionStart(const SyntheticRoute& route) {
 
 // The map of the route's frames before `start` (minus a few), loaded into a new session.
 ExperienceMap StoredMapNewSession(const SyntheticRoute& route, std::size_t start,
-                                  const ExpMapOptions& o = {}) {
+                                  const ExpMapOptions& o = SingleMechanismOptions()) {
   ExperienceMap stored(o);
   for (std::size_t i = 0; i + 5 < start; ++i) {
     stored.Step(route.odometry[i], route.codes[i], route.views[i], route.hd[i]);
@@ -502,7 +503,7 @@ TEST(ExperienceMap, NewSessionOnAHillsideIsLevelledIntoTheStoredMap) {
   // smoothing on, the frames' own VO steps must be levelled too, or they bend the path back.
   for (const double smoothing_frames : {0.0, 40.0}) {
     SCOPED_TRACE("frame_smoothing_frames " + std::to_string(smoothing_frames));
-    ExpMapOptions o;
+    ExpMapOptions o = SingleMechanismOptions();
     o.frame_smoothing_frames = smoothing_frames;
     SyntheticRoute route = TwoLaps();
     const std::vector<Eigen::Isometry3d> T_w_c = OnHillside(&route);
@@ -565,7 +566,7 @@ std::size_t FirstFrameBackOnTheFirstLap(const ExpMapOptions& o) {
 }
 
 TEST(ExperienceMap, AMatchWhereTheMapAlreadyIsClosesWithoutAStreak) {
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.loop_confirm_frames = 6;
   // A new closure waits for six consecutive agreeing frames (27 here: the corner before the
   // old street breaks the first streak) ...
@@ -596,7 +597,7 @@ SecondLap DriveSecondLap(int follow_hops) {
   for (std::size_t i = 300; i < route.gt.size() && lap == 0; ++i) {
     if (route.gt[i].x > 99.0 && route.gt[i].y > 5.0) lap = i;
   }
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.loop_confirm_frames = 6;
   o.follow_hops = follow_hops;
   ExperienceMap map(o);
@@ -715,7 +716,7 @@ OutAndBack MakeOutAndBack(int bogus_every, double slide_m = 0.0) {
 }
 
 ExperienceMap DriveOutAndBack(const OutAndBack& t, bool bvc_closures, double gate_m = 2.0) {
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.bvc_closures = bvc_closures;
   o.bvc_gate_m = gate_m;
   o.loop_exclude_recent = 10;
@@ -801,7 +802,7 @@ TEST(ExperienceMap, TheDriftGateRefusesBoundaryMatchesThatSlideAlongTheStreet) {
 TEST(ExperienceMap, BoundaryMatchesOfAStoredSessionAreIgnored) {
   const OutAndBack t = MakeOutAndBack(0);
   ExperienceMap stored = DriveOutAndBack(t, true);
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.bvc_closures = true;
   o.loop_exclude_recent = 10;
   ExperienceMap map(o);

@@ -29,7 +29,7 @@ TEST_F(OutputsTest, RunFilesRoundTrip) {
   SyntheticRouteOptions ro;
   ro.waypoints = {{80, 0}, {80, 40}, {0, 40}, {0, 0}, {80, 0}};
   const auto route = MakeSyntheticRoute(ro);
-  ExperienceMap map;
+  ExperienceMap map(SingleMechanismOptions());
   std::vector<TraceRow> trace;
   std::vector<CodeRow> codes;
   CsvStream stream(P("trace_stream.csv"), kTraceHeader);
@@ -110,7 +110,7 @@ TEST_F(OutputsTest, ReplayFromTraceReproducesTheMap) {
   ro.waypoints = {{80, 0}, {80, 40}, {0, 40}, {0, 0}, {80, 0}, {80, 40}};
   ro.view_sigma_xy = 0.123456789;
   const auto route = MakeSyntheticRoute(ro);
-  ExpMapOptions o;
+  ExpMapOptions o = SingleMechanismOptions();
   o.loop_confirm_frames = 3;
   o.follow_hops = 2;
   ExperienceMap live(o);

@@ -143,4 +143,14 @@ SyntheticRoute MakeSyntheticRoute(const SyntheticRouteOptions& o) {
   return r;
 }
 
+ExpMapOptions SingleMechanismOptions() {
+  ExpMapOptions o;
+  o.loop_confirm_frames = 1;
+  o.loop_agree_m = 0.0;
+  o.loop_agree_yaw_rad = 0.02;
+  o.follow_hops = 0;
+  o.frame_smoothing_frames = 0.0;
+  return o;
+}
+
 }  // namespace cogmap::expmap

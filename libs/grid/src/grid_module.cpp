@@ -48,9 +48,13 @@ void ReadOptions(config::Reader& r, GridOptions* o) {
   config::Reader inj = r.Child("injection");
   calib::ReadOptions(inj, &o->injection);
   if (r.Has("modules")) {
+    // Module i of a file starts from in-code module i, so a file that sets only S keeps that
+    // module's own time compression.
+    const std::vector<ModuleOptions> defaults = std::move(o->modules);
     o->modules.clear();
     for (auto& m : r.Sequence("modules")) {
-      ModuleOptions mo;
+      const std::size_t i = o->modules.size();
+      ModuleOptions mo = i < defaults.size() ? defaults[i] : ModuleOptions{};
       ReadOptions(m, &mo);
       o->modules.push_back(mo);
     }

@@ -100,6 +100,10 @@ class Reader {
   // Keys an options parser asked for (Get, GetChoice, Child, Sequence) that the file does not
   // set, as dotted paths, sorted: empty when a config file spells out every option.
   std::vector<std::string> Unset() const;
+  // Keys the file sets to another value than the options held when they asked, as dotted
+  // paths, sorted. Parsed into default-constructed options, these are the options whose in-code
+  // default differs from the file, i.e. what a tool run without that file would do differently.
+  std::vector<std::string> Differing() const;
 
   // Adds an error at this map's key `key` (for cross-field checks in options parsers).
   void Fail(const std::string& key, const std::string& message);
@@ -113,7 +117,8 @@ class Reader {
     std::string file;
     YAML::Node root;
     std::set<std::string> used;
-    std::set<std::string> asked;  ///< every key a parser asked for, present or not
+    std::set<std::string> asked;      ///< every key a parser asked for, present or not
+    std::set<std::string> differing;  ///< keys set to another value than the options held
     std::vector<Issue> issues;
   };
   Reader(std::shared_ptr<State> state, YAML::Node node, std::string path);
@@ -238,7 +243,8 @@ void Reader::Get(const std::string& key, T* out) {
   state_->asked.insert(PathOf(key));
   if (!node_.IsMap() || !node_[key]) return;
   state_->used.insert(PathOf(key));
-  Convert(node_[key], key, out);
+  const T before = *out;
+  if (Convert(node_[key], key, out) && !(*out == before)) state_->differing.insert(PathOf(key));
 }
 
 template <typename T>
@@ -254,6 +260,7 @@ void Reader::Get(const std::string& key, T* out, T lo, T hi) {
                  YAML::Node(hi).Scalar() + "]");
     return;
   }
+  if (!(v == *out)) state_->differing.insert(PathOf(key));
   *out = v;
 }
 

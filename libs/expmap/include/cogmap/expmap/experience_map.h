@@ -64,14 +64,14 @@ struct ExpMapOptions {
   int loop_min_active = 4;           ///< codes with fewer active units never match
   int loop_view_window = 5;          ///< a closure needs a verified view first seen within
                                      ///< this many vertices (about 3 m each) of the candidate
-  int loop_confirm_frames = 1;       ///< consecutive frames whose matches agree (within
+  int loop_confirm_frames = 6;       ///< consecutive frames whose matches agree (within
                                      ///< loop_confirm_window vertices) before a closure
   int loop_confirm_window = 4;       ///< vertices between consecutive frames' matches
-  double loop_agree_m = 0.0;         ///< a match whose measured pose lies within this of the
+  double loop_agree_m = 2.0;         ///< a match whose measured pose lies within this of the
                                      ///< frame's map pose closes at once (0 = off) ...
-  double loop_agree_yaw_rad = 0.02;  ///< ... and within this in heading
+  double loop_agree_yaw_rad = 0.05;  ///< ... and within this in heading
   int loop_exclude_recent = 30;      ///< the newest N vertices are never loop candidates
-  int follow_hops = 0;               ///< follow a known path: a frame leaving its vertex
+  int follow_hops = 2;               ///< follow a known path: a frame leaving its vertex
                                      ///< moves onto a vertex up to this many links away
                                      ///< (0 = off) instead of making a new one, when
   double follow_overlap = 0.35;      ///< its code overlaps at least this much and it lies
@@ -113,7 +113,7 @@ struct ExpMapOptions {
   /// their own odometry over about this many frames (0 = not smoothed): a frame that passes
   /// from one vertex to another of an older pass would otherwise jump by the two passes'
   /// disagreement.
-  double frame_smoothing_frames = 0.0;
+  double frame_smoothing_frames = 120.0;
 };
 void ReadOptions(config::Reader& r, ExpMapOptions* o);
 

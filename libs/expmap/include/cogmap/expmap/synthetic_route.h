@@ -7,6 +7,7 @@
 // frame in the view's frame (stated standard deviations view_sigma_xy / view_sigma_yaw).
 #include <cogmap/core/planar.h>
 #include <cogmap/core/types.h>
+#include <cogmap/expmap/experience_map.h>
 
 #include <array>
 #include <cstdint>
@@ -41,5 +42,10 @@ struct SyntheticRoute {
 };
 
 SyntheticRoute MakeSyntheticRoute(const SyntheticRouteOptions& options);
+
+// The map's options with the shipped refinements off (closure on the first agreeing frame, no
+// closure by agreement with the map, no path following, frame poses not smoothed), so that a
+// test sees one mechanism at a time; it turns on what it tests.
+ExpMapOptions SingleMechanismOptions();
 
 }  // namespace cogmap::expmap

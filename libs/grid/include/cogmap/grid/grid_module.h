@@ -62,7 +62,7 @@ struct GridOptions {
   double warmup = 0.5;             ///< s of network time without input run by the constructor
   std::uint64_t seed = 1;          ///< seed of the initial activity (module index is added)
   /// I_view = strength * I_t * m_stored / max, m_stored moved by the measured displacement
-  calib::InjectionOptions injection{0.5, 1};
+  calib::InjectionOptions injection{1.0, 1};
   std::vector<ModuleOptions> modules{{20.0, 1.4}, {28.0, 1.96}, {39.2, 2.744}};  ///< per module
 };
 void ReadOptions(config::Reader& r, GridOptions* o);

@@ -43,7 +43,7 @@ struct StereoOptions {
   /// Estimate vertical_offset from the static-stereo matches of the first keyframes
   /// (EstimateRowOffset, median over vertical_offset_keyframes keyframes, then fixed).
   bool estimate_vertical_offset = true;
-  int vertical_offset_keyframes = 3;
+  int vertical_offset_keyframes = 5;
   /// px; an estimate closer than this to the configured value is not applied (resampling the
   /// right image blurs it, and a smaller offset moves no disparity measurably).
   float vertical_offset_deadband = 0.05f;
