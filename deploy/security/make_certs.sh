@@ -168,9 +168,11 @@ make_governance() {
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- cogmap governance (made by deploy/security/make_certs.sh). Unauthenticated participants
      cannot join; discovery, liveliness and the data of every cogmap topic are encrypted
-     (AES-GCM); RTPS messages and submessage headers are signed, so an outsider can neither read
-     nor forge heartbeats/acknowledgements; every reader and writer is checked against the
-     participant's signed permissions. -->
+     (AES-GCM); every submessage (data, heartbeat, acknowledgement) is signed, so an outsider can
+     neither read nor forge them; every reader and writer is checked against the participant's
+     signed permissions. Whole RTPS messages are not signed again (rtps_protection_kind NONE):
+     Fast DDS 2.9.1 aborts on an assertion (SecurityManager.cpp:2272, encode_rtps_message) when
+     a protected message is flushed after its last reader went away, as at shutdown. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_governance.xsd">
   <domain_access_rules>
@@ -180,7 +182,7 @@ make_governance() {
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
       <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>SIGN</rtps_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
         <topic_rule>
           <topic_expression>*</topic_expression>
