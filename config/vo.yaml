@@ -9,6 +9,15 @@ pyramid_levels: 4
 # KITTI 06 starts at 12 m/s: from a zero guess the first frames failed (lost twice, 12 % drift);
 # with this fan all 50 frames track.
 init_forward_guesses: [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, -0.5]
+# With a motion prior the tracker tries constant velocity, then "no motion" if that alignment is
+# degraded; the fallback wins only when its score (inlier share / rms) beats it by this fraction.
+# In the sharp slow turns of KITTI 06's U-turn at 620x188 both alignments are degraded and about
+# as good, and "no motion" won three frames in a wrong basin (terrain 06 half res, frames
+# 697-702: -24 deg). cogmap-vo-run t_err, 0 -> 0.1: terrain 06 620x188 (tuned on) 11-13 % ->
+# 3.35 % (1.0: the same), held-out out-and-back along 06 620x188 (seed 31) 15.4 -> 5.9 %;
+# synthetic 00 full res, held-out synthetic 06, terrain 06 / 00 full res unchanged byte for byte
+# (the fallback never wins there); city frames 0-999 0.4915 -> 0.4911 % (frame 925 changes).
+motion_prior_margin: 0.1
 
 selection:
   target_points: 1500   # per keyframe, DSO uses 2000 at 640x480; 1500 keeps stereo matching < 10 ms

@@ -21,6 +21,7 @@ const config::EnumNames<LinearSolver> kLinearSolverNames = {
 void ReadOptions(config::Reader& r, VoOptions* o) {
   r.Get("pyramid_levels", &o->pyramid_levels, 1, 6);
   r.Get("init_forward_guesses", &o->init_forward_guesses);
+  r.Get("motion_prior_margin", &o->motion_prior_margin, 0.0, 10.0);
   if (o->init_forward_guesses.empty()) r.Fail("init_forward_guesses", "needs at least one entry");
   {
     config::Reader s = r.Child("selection");
@@ -247,6 +248,12 @@ bool StereoVo::TrackingHealthy(const TrackResult& r, const Eigen::Isometry3d& T_
   return true;
 }
 
+bool ReplacesBestAlignment(double score, double best_score, bool fallback, double margin) {
+  // A sharp turn at low resolution can leave both alignments degraded and about as good; the
+  // prior's is then the likelier one.
+  return score > best_score * (1.0 + (fallback ? margin : 0.0));
+}
+
 TrackResult StereoVo::TrackFrame(const Pyramid& left) {
   const Keyframe& ref = *window_.back();
   const Eigen::Isometry3d T_ref_last = ref.T_w_c.inverse() * T_w_last_;
@@ -270,7 +277,8 @@ TrackResult StereoVo::TrackFrame(const Pyramid& left) {
     const Eigen::Isometry3d& motion = motions[g];
     TrackResult r = tracker_.Track(left, (T_ref_last * motion).inverse(), last_a_, last_b_);
     const double score = r.inlier_fraction / std::max(1.0, r.rms);
-    if (score > best_score) {
+    if (ReplacesBestAlignment(score, best_score, has_motion_prior_ && g > 0,
+                              options_.motion_prior_margin)) {
       best = r;
       best_score = score;
       last_guess_ = static_cast<int>(g);

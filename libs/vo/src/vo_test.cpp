@@ -86,6 +86,18 @@ TEST(Velocity, IntegrateComposesRelativeMotions) {
   EXPECT_NEAR((poses[2].linear() * Eigen::Vector3d::UnitZ()).x(), -1.0, 1e-12);
 }
 
+// The "no motion" fallback displaces the constant-velocity alignment only when clearly better;
+// without a prior (the forward fan after initialisation) the best score wins.
+TEST(Tracking, FallbackAlignmentNeedsItsMarginToReplaceThePriors) {
+  const double cv = 0.070;  // inlier share 0.87 / rms 12.4: degraded
+  EXPECT_FALSE(ReplacesBestAlignment(0.072, cv, /*fallback=*/true, 0.1));
+  EXPECT_TRUE(ReplacesBestAlignment(0.080, cv, /*fallback=*/true, 0.1));
+  EXPECT_TRUE(ReplacesBestAlignment(0.072, cv, /*fallback=*/true, 0.0));
+  EXPECT_TRUE(ReplacesBestAlignment(0.072, cv, /*fallback=*/false, 0.1));
+  EXPECT_FALSE(ReplacesBestAlignment(cv, cv, /*fallback=*/false, 0.0));
+  EXPECT_TRUE(ReplacesBestAlignment(0.0, -1.0, /*fallback=*/false, 0.1));  // the first guess
+}
+
 TEST(Options, DefaultConfigFileParsesAndBadValuesAreRejected) {
   const VoOptions o = config::ParseFile<VoOptions>("config/vo.yaml");
   const VoOptions d;

@@ -53,6 +53,9 @@ struct VoOptions {
   int pyramid_levels = 4;  ///< image pyramid depth (1241x376 -> 155x47)
   /// m per frame; forward motions tried when no motion prior exists (first frame after init)
   std::vector<double> init_forward_guesses = {0.0, 0.5, 1.0, 1.5, 2.0, 2.5, -0.5};
+  /// With a motion prior, the "no motion" fallback replaces the constant-velocity alignment only
+  /// when its score (inlier share / rms) is higher by more than this fraction (0: any higher).
+  double motion_prior_margin = 0.1;
   SelectionOptions selection;
   StereoOptions stereo;
   TrackerOptions tracker;
@@ -76,6 +79,10 @@ struct DepthDiagnostics {
                               ///< when sub-pixel values are uniform; lower = pixel locking)
 };
 DepthDiagnostics DiagnoseDepths(const Keyframe& kf, double fx, double baseline);
+
+// Whether an alignment scoring `score` (inlier share / rms) replaces the best one so far: a
+// fallback guess (not the motion prior's) must beat it by more than `margin` (a fraction).
+bool ReplacesBestAlignment(double score, double best_score, bool fallback, double margin);
 
 class StereoVo {
  public:
