@@ -26,6 +26,8 @@
 # authenticated)" 60 s later, while every other pair authenticated. Fast DDS 2.9.1 has no
 # handshake retry settings (dds.sec.auth.builtin.PKI-DH.max_handshake_requests and the resend
 # periods came in later releases). With 100 ms heartbeats: 4 of 8, then 2 of 5 runs passed.
+# Next session, with rtps_protection_kind NONE (deploy/security/make_certs.sh): 2 of 4, during a
+# clang-tidy run ("region(s) not running after 60 s: grid1, expmap", then "grid2, bvc").
 set -euo pipefail
 source "$(dirname "$0")/deploy_lib.sh"
 
