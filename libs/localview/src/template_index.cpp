@@ -1,15 +1,13 @@
 #include "template_index.h"
 
+#include "sad_sse2.h"
+
 // hnswlib's header defines non-inline functions: this must stay the only file including it.
 #include <hnswlib/hnswlib.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
-
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 namespace cogmap::localview {
 namespace {
@@ -22,13 +20,8 @@ int DescriptorSad(const void* a, const void* b, const void* param) {
   const auto* x = static_cast<const std::uint8_t*>(a);
   const auto* y = static_cast<const std::uint8_t*>(b);
 #if defined(__SSE2__)
-  __m128i acc = _mm_setzero_si128();
-  for (std::size_t i = 0; i < n; i += 16) {
-    acc =
-        _mm_add_epi64(acc, _mm_sad_epu8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(x + i)),
-                                        _mm_loadu_si128(reinterpret_cast<const __m128i*>(y + i))));
-  }
-  return _mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(_mm_srli_si128(acc, 8));
+  return static_cast<int>(
+      SadTotal(AccumulateSad(_mm_setzero_si128(), x, y, static_cast<int>(n / 16))));
 #else
   int sum = 0;
   for (std::size_t i = 0; i < n; ++i) sum += std::abs(int(x[i]) - int(y[i]));

@@ -8,9 +8,7 @@
 #include <cmath>
 #include <limits>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include "sad_sse2.h"
 
 namespace cogmap::localview {
 
@@ -143,11 +141,7 @@ std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored
   for (int y = 0; y < rows; ++y) {
     const std::uint8_t* a = current.row(y + a_row) + a_off;
     const std::uint8_t* b = stored.row(y + b_row) + b_off;
-    for (int k = 0; k < full; ++k) {
-      const __m128i va = _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + 16 * k));
-      const __m128i vb = _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + 16 * k));
-      acc = _mm_add_epi64(acc, _mm_sad_epu8(va, vb));
-    }
+    acc = AccumulateSad(acc, a, b, full);
     if (has_tail) {
       // Reads up to 15 bytes past the row: the next row or the buffer's padding, masked off.
       const __m128i va =
@@ -157,13 +151,11 @@ std::uint32_t ShiftedSad(const ViewTemplate& current, const ViewTemplate& stored
       acc = _mm_add_epi64(acc, _mm_sad_epu8(va, vb));
     }
     if ((y & 1) == 1) {  // early termination every 2 rows
-      sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) +
-                                       _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+      sum = SadTotal(acc);
       if (sum > bound) return sum;
     }
   }
-  sum = static_cast<std::uint32_t>(_mm_cvtsi128_si32(acc) +
-                                   _mm_cvtsi128_si32(_mm_srli_si128(acc, 8)));
+  sum = SadTotal(acc);
 #else
   for (int y = 0; y < rows; ++y) {
     const std::uint8_t* a = current.row(y + a_row) + a_off;
