@@ -1,5 +1,6 @@
 cogmap_library(NAME cogmap_transport SOURCES src/node.cpp src/process.cpp
   DEPS cogmap_idl fastrtps fastcdr CLI11::CLI11 Threads::Threads)
+target_link_libraries(cogmap_transport PRIVATE cogmap_core)
 cogmap_test(NAME transport_joiner_test SOURCES src/joiner_test.cpp)
 if(TARGET transport_joiner_test)  # header-only: checked with AddressSanitizer and UBSan
   target_include_directories(transport_joiner_test PRIVATE include)

@@ -1,5 +1,6 @@
 #include "launcher.h"
 
+#include <cogmap/core/installed_file.h>
 #include <cogmap/services/checkpoint.h>
 #include <cogmap/services/shm_clean.h>
 #include <cogmap/services/spawn.h>
@@ -281,9 +282,8 @@ std::optional<std::string> TakeSwapResult(const std::string& control_dir) {
 }
 
 std::string SelfDir() {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? "." : exe.parent_path().string();
+  const auto dir = ExecutableDir();
+  return dir ? dir->string() : ".";
 }
 
 namespace {

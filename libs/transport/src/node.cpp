@@ -1,5 +1,7 @@
 #include "cogmap/transport/node.h"
 
+#include <cogmap/core/installed_file.h>
+
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <sys/statvfs.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -24,15 +26,9 @@ std::string ProfilesFile() {
     const fs::path p = fs::path(src) / "deploy/dds/profiles.xml";
     if (fs::exists(p)) return p.string();
   }
-  // build/bin/<exe> → ../../deploy/dds/profiles.xml; also /etc/cogmap for containers.
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  for (const fs::path& p :
-       {exe.parent_path() / "../../deploy/dds/profiles.xml",
-        exe.parent_path() / "../share/cogmap/profiles.xml", fs::path("/etc/cogmap/profiles.xml")}) {
-    if (!ec && fs::exists(p)) return fs::canonical(p).string();
-  }
-  return "";
+  // Also /etc/cogmap for containers.
+  return FindBesideExecutable({"../../deploy/dds/profiles.xml", "../share/cogmap/profiles.xml",
+                               "/etc/cogmap/profiles.xml"});
 }
 
 bool ShmFits(const ShmSpace& space, std::uint64_t segment_bytes) {
