@@ -112,14 +112,16 @@ keyframe:
   # (make_hill_route.py --amplitude 8 --wavelength 600, synth --seed 17) 8.97 -> 4.66 %, ATE 71.2
   # -> 33.6 m, yaw RMS 20.0 -> 8.1 deg; out-and-back 06 (data/outback06b_half) 4.12 -> 1.47 %, ATE
   # 20.7 -> 7.8 m; city_half frames 0-1499 0.391 -> 0.310 %, ATE 1.82 -> 1.21 m. 1241x376 runs are
-  # unchanged byte for byte (synthetic 00 0-999 t_err 0.113 %). More keyframes at 620x188 cost
-  # CPU there (hill route 06: 510 -> ~620 keyframes in 1101 frames). Off by default (0): at
-  # 620x188 a keyframe (stereo matching + window) costs 35-70 ms and the scaled thresholds make
-  # one every other frame on the e2e city (150 vs 103 of 300 frames; cogmap-vo-run --verbose
-  # p50 39.7 vs 6.9 ms), so the service's VO p50 goes 13.9 -> 71.9 ms and the e2e run 19.8 ->
-  # 15.7 frames/s; and on the whole city (3551 frames, cogmap run) VO t_err 0.318 -> 0.339 %,
-  # ATE 1.70 -> 1.77 m, map ATE 1.03 -> 1.35 m. 1241 is the setting for the held-out routes.
-  flow_reference_width: 0
+  # unchanged byte for byte (synthetic 00 0-999 t_err 0.113 %). On by default since the window's
+  # native solver (window.solver) halved a keyframe's cost; before, with the Ceres window, a
+  # 620x188 keyframe cost 35-70 ms and it was opt-in. cogmap-vo-run with the native window, 0 ->
+  # 1241: terrain route 06 620x188 (data/terrain06_half, 1101 fr) t_err 7.10 -> 0.648 %;
+  # out-and-back along 06 620x188 (outback06c_half, seed 31, 1465 fr, rendered as a held-out
+  # check) 5.27 -> 0.718 %; city_half 3551 fr 0.279 -> 0.338 %, CPU 8.65 -> 10.85 ms per frame
+  # (1395 -> 1902 keyframes). Whole cogmap runs, Ceres window and 0 -> native and 1241, HD heading
+  # RMS: terrain 06 half 3.09 -> 0.77 deg, out-and-back 17.7 -> 1.22 deg, city 0.95 -> 0.59 deg (map
+  # ATE 0.97 -> 1.31 m). 0: thresholds in pixels.
+  flow_reference_width: 1241
   max_brightness: 0.25
   min_visible: 0.6
   min_points: 150
@@ -168,7 +170,18 @@ window:
   stereo_weight: 1.0          # lambda of the paper's joint energy
   huber: 9.0
   gradient_c: 50.0
-  linear_solver: dense_schur  # sparse_schur and sparse_normal_cholesky measured no faster
+  # Who runs Levenberg-Marquardt on the window: native (the inverse depths eliminated by a Schur
+  # complement, iteratively reweighted Huber as in DSO, Ceres' trust-region schedule, poses
+  # relinearised at every step) or ceres (the baseline it replaced, the same residuals). Measured
+  # with cogmap-vo-run (synthetic 00 alone on the machine, 06 the two side by side), CPU ms per
+  # frame mean | p99, t_err:
+  #   whole synthetic 00 (4541 fr)    ceres 15.97 | 40.73, 0.099 %   native 11.41 | 25.54, 0.109 %
+  #   held-out synthetic 06 (1101 fr) ceres 19.64 | 58.19, 0.569 %   native 12.92 | 44.17, 0.589 %
+  # (window per keyframe 22.98 -> 11.60 ms on synthetic 00; bench_vo BM_WindowOptimize on the real
+  # clip's window 24.4 -> 15.5 ms). On one real-clip window both reach the same poses to 4 um
+  # (vo_test Window.NativeSolverAgreesWithCeres).
+  solver: native
+  linear_solver: dense_schur  # ceres only; sparse_schur and sparse_normal_cholesky measured no faster
   max_idepth_change: 0.5
   # Estimate the rig's disparity offset (a horizontal rectification error of the right camera) in
   # every window's stereo residuals; the mean over windows corrects new keyframes' stereo depths.

@@ -1,6 +1,7 @@
 // cogmap-player: publishes a KITTI-layout folder as StereoFrames. Lockstep (default): frame k
 // only after FrameDone(k - window), with a timeout that names the late region. Free-running
 // (--realtime): at the dataset's rate times --rate.
+#include <cogmap/core/heap.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/services/convert.h>
 #include <cogmap/services/progress.h>
@@ -268,6 +269,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   if (auto rc = transport::ParseCommandLine(app, argc, argv)) return *rc;
   transport::InstallSignalHandlers();
+  core::KeepLargeBlocksInHeap();
   try {
     transport::Node node(args.common.domain, args.common.name);
     transport::HealthReporter health(&node, args.common.name);

@@ -2,6 +2,7 @@
 // format), prints ms per frame and, with ground truth, the devkit errors and the end-point drift.
 #include <cogmap/config/reader.h>
 #include <cogmap/config/shipped.h>
+#include <cogmap/core/heap.h>
 #include <cogmap/eval/metrics.h>
 #include <cogmap/io/kitti.h>
 #include <cogmap/vo/vo.h>
@@ -126,6 +127,7 @@ int main(int argc, char** argv) {
                  "per-frame CSV: depth sources and quantiles of the tracked points, per-frame "
                  "scale against ground truth");
   CLI11_PARSE(app, argc, argv);
+  cogmap::core::KeepLargeBlocksInHeap();
   try {
     cogmap::vo::VoOptions options;
     if (!config_path.empty()) {

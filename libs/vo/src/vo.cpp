@@ -12,6 +12,8 @@ namespace {
 // The config spellings of the enum options.
 const config::EnumNames<Subpixel> kSubpixelNames = {{"parabola", Subpixel::kParabola},
                                                     {"affine", Subpixel::kAffine}};
+const config::EnumNames<WindowSolver> kWindowSolverNames = {{"native", WindowSolver::kNative},
+                                                            {"ceres", WindowSolver::kCeres}};
 const config::EnumNames<LinearSolver> kLinearSolverNames = {
     {"dense_schur", LinearSolver::kDenseSchur},
     {"sparse_schur", LinearSolver::kSparseSchur},
@@ -102,6 +104,7 @@ void ReadOptions(config::Reader& r, VoOptions* o) {
     s.Get("huber", &o->window.huber, 0.5, 100.0);
     s.Get("gradient_c", &o->window.gradient_c, 1.0, 1000.0);
     s.Get("max_idepth_change", &o->window.max_idepth_change, 0.01, 10.0);
+    s.GetEnum("solver", &o->window.solver, kWindowSolverNames);
     s.GetEnum("linear_solver", &o->window.linear_solver, kLinearSolverNames);
     s.Get("estimate_disparity_offset", &o->window.estimate_disparity_offset);
     s.Get("defer", &o->window.defer);

@@ -115,7 +115,8 @@ BENCHMARK(BM_SelectAndStereo)->Unit(benchmark::kMillisecond);
 
 namespace {
 
-// One windowed joint optimisation (Ceres) on a full 6-keyframe window of the real clip.
+// One windowed joint optimisation on a full 6-keyframe window of the real clip, by the native
+// solver (arg 0, the default) and by Ceres (arg 1, the baseline it replaced), in the same run.
 void BM_WindowOptimize(benchmark::State& state) {
   const Clip* clip = LoadClip();
   if (clip->pairs.empty()) return state.SkipWithError("shared KITTI data not found");
@@ -125,13 +126,17 @@ void BM_WindowOptimize(benchmark::State& state) {
   for (std::size_t i = 0; i < clip->pairs.size() && vo.num_keyframes_created() < 8; ++i) {
     vo.Step(clip->pairs[i]);
   }
+  cogmap::vo::WindowOptions window_options = VoOptions().window;
+  window_options.solver =
+      state.range(0) == 0 ? cogmap::vo::WindowSolver::kNative : cogmap::vo::WindowSolver::kCeres;
+  state.SetLabel(state.range(0) == 0 ? "native" : "ceres");
   int residuals = 0;
   for (auto _ : state) {
     state.PauseTiming();
     std::deque<std::shared_ptr<cogmap::vo::Keyframe>> window;
     for (const auto& kf : vo.window())
       window.push_back(std::make_shared<cogmap::vo::Keyframe>(*kf));
-    cogmap::vo::WindowOptimizer optimizer(VoOptions().window, clip->calib.baseline,
+    cogmap::vo::WindowOptimizer optimizer(window_options, clip->calib.baseline,
                                           VoOptions().stereo.disparity_offset);
     state.ResumeTiming();
     residuals = optimizer.Optimize(&window).temporal_residuals;
@@ -139,6 +144,6 @@ void BM_WindowOptimize(benchmark::State& state) {
   state.counters["keyframes"] = static_cast<double>(vo.window().size());
   state.counters["temporal_residuals"] = residuals;
 }
-BENCHMARK(BM_WindowOptimize)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WindowOptimize)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -486,10 +486,11 @@ TEST(Vo, KeyframeFlowThresholdsScaleWithTheImageWidth) {
   half.cy = (half.cy + 0.5) / 2 - 0.5;
   half.width /= 2;
   half.height /= 2;
-  VoOptions scaled;
+  VoOptions px, scaled;
+  px.keyframe.flow_reference_width = 0;
   scaled.keyframe.flow_reference_width = clip.pairs[0].left.cols;
-  StereoVo px_half(VoOptions(), half), scaled_half(scaled, half);
-  StereoVo px_full(VoOptions(), clip.data->calib()), scaled_full(scaled, clip.data->calib());
+  StereoVo px_half(px, half), scaled_half(scaled, half);
+  StereoVo px_full(px, clip.data->calib()), scaled_full(scaled, clip.data->calib());
   for (std::size_t i = 0; i < 30; ++i) {
     io::StereoPair p = clip.pairs[i];
     cv::resize(clip.pairs[i].left, p.left, cv::Size(half.width, half.height), 0, 0, cv::INTER_AREA);
@@ -503,6 +504,49 @@ TEST(Vo, KeyframeFlowThresholdsScaleWithTheImageWidth) {
     }
   }
   EXPECT_GT(scaled_half.num_keyframes_created(), px_half.num_keyframes_created() + 2);
+}
+
+// The native window solver (the default) against Ceres (the baseline it replaced) on one full
+// window of the real clip collected without optimisation: both lower the same cost to within 0.1 %
+// of each other and move the keyframes to the same poses (to 1 mm; measured 4 um of a 7 cm move).
+TEST(Window, NativeSolverAgreesWithCeres) {
+  REQUIRE_CLIP();
+  const Clip& clip = RealClip();
+  VoOptions collect;
+  collect.window.enabled = false;
+  StereoVo vo(collect, clip.data->calib());
+  for (std::size_t i = 0; i < clip.pairs.size() && vo.window().size() < 6; ++i)
+    vo.Step(clip.pairs[i]);
+  ASSERT_EQ(vo.window().size(), 6u);
+  auto optimise = [&](WindowSolver solver, WindowStats* stats) {
+    std::deque<std::shared_ptr<Keyframe>> window;
+    for (const auto& kf : vo.window()) window.push_back(std::make_shared<Keyframe>(*kf));
+    WindowOptions o;
+    o.solver = solver;
+    *stats = WindowOptimizer(o, clip.data->calib().baseline, 0.0).Optimize(&window);
+    return window;
+  };
+  WindowStats native_stats, ceres_stats;
+  const auto native = optimise(WindowSolver::kNative, &native_stats);
+  const auto ceres = optimise(WindowSolver::kCeres, &ceres_stats);
+  EXPECT_EQ(native_stats.temporal_residuals, ceres_stats.temporal_residuals);
+  EXPECT_NEAR(native_stats.initial_cost, ceres_stats.initial_cost, 1e-9 * ceres_stats.initial_cost);
+  EXPECT_LT(native_stats.final_cost, 0.95 * native_stats.initial_cost);
+  EXPECT_NEAR(native_stats.final_cost, ceres_stats.final_cost, 1e-3 * ceres_stats.final_cost);
+  double moved = 0, apart = 0;
+  for (std::size_t k = 0; k < native.size(); ++k) {
+    const Eigen::Isometry3d d = native[k]->T_w_c.inverse() * ceres[k]->T_w_c;
+    apart = std::max(apart, d.translation().norm());
+    EXPECT_LT(d.translation().norm(), 0.001) << "keyframe " << k;
+    EXPECT_LT(Eigen::AngleAxisd(d.linear()).angle(), 1e-4) << "keyframe " << k;
+    moved = std::max(moved,
+                     (native[k]->T_w_c.translation() - vo.window()[k]->T_w_c.translation()).norm());
+  }
+  EXPECT_GT(moved, 0.005) << "the window did not move the poses: nothing was compared";
+  RecordProperty("largest_correction_m", std::to_string(moved));
+  RecordProperty("largest_solver_difference_m", std::to_string(apart));
+  RecordProperty("final_cost_native_over_ceres",
+                 std::to_string(native_stats.final_cost / ceres_stats.final_cost));
 }
 
 TEST(Vo, DeterministicForTheSameInput) {

@@ -2,13 +2,13 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <map>
 #include <vector>
 
 namespace cogmap::vo {
@@ -49,12 +49,15 @@ HostPatch MakePatch(const ImageLevel& img, const KeyframePoint& p, double c) {
   return h;
 }
 
+template <int Cols>
+using PatternJacobian = Eigen::Matrix<double, kPatternSize, Cols>;
+
 // Samples the pattern around (u, v) in `img`; fills residual rows and the photometric
 // derivative dr/d(X) = sw * grad I * dpi/dX for the 3-D point X of the observing camera.
 // `u_shift` px is added to the projected column (the right camera's disparity offset).
 bool SamplePattern(const ImageLevel& img, const Eigen::Vector3d& X, const HostPatch& h,
                    double scale, double offset, double sqrt_lambda, double u_shift,
-                   double* residuals, Eigen::Matrix<double, kPatternSize, 3>* dr_dX) {
+                   double* residuals, PatternJacobian<3>* dr_dX) {
   if (X.z() <= 1e-3) return false;
   const double iz = 1.0 / X.z();
   const double u = img.camera.fx * X.x() * iz + img.camera.cx + u_shift;
@@ -73,13 +76,170 @@ bool SamplePattern(const ImageLevel& img, const Eigen::Vector3d& X, const HostPa
   return true;
 }
 
-void ZeroOut(double* residuals, double** jacobians, const std::vector<int>& sizes) {
-  for (int k = 0; k < kPatternSize; ++k) residuals[k] = 0;
-  if (!jacobians) return;
-  for (std::size_t b = 0; b < sizes.size(); ++b) {
-    if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + kPatternSize * sizes[b], 0.0);
+// ---------------------------------------------------------------------------------------------
+// The residual model, shared by both solvers.
+
+// Temporal residual of a host point observed in target keyframe t, with its derivatives by the
+// host's and the target's pose perturbations (T_w_k exp(delta), translation first), their
+// affine brightness (a, b) and the point's inverse depth.
+struct TemporalJacobians {
+  PatternJacobian<6> host, target;
+  PatternJacobian<2> ab_host, ab_target;
+  PatternJacobian<1> idepth;
+};
+
+// False (and no residual) when the point has no valid projection into the target.
+bool TemporalResidual(const HostPatch& host, const Eigen::Isometry3d& T_t_h,
+                      const ImageLevel& target, const double* ab_h, const double* ab_t, double id,
+                      double* r, TemporalJacobians* J) {
+  if (!(id > 1e-6)) return false;
+  const Eigen::Vector3d X_h = host.bearing / id;
+  const Eigen::Vector3d X_t = T_t_h * X_h;
+  const double e = std::exp(ab_t[0] - ab_h[0]);
+  // I_t - b_t = e (I_h - b_h)  <=>  I_t - (b_t - e b_h) - e I_h = 0.
+  PatternJacobian<3> dr_dX;
+  if (!SamplePattern(target, X_t, host, e, ab_t[1] - e * ab_h[1], 1.0, 0.0, r,
+                     J ? &dr_dX : nullptr)) {
+    return false;
   }
+  if (!J) return true;
+  const Eigen::Matrix3d R_th = T_t_h.linear();
+  Eigen::Matrix<double, 3, 6> dX_h, dX_t;
+  dX_h << R_th, -R_th * Skew(X_h);
+  dX_t << -Eigen::Matrix3d::Identity(), Skew(X_t);
+  J->host.noalias() = dr_dX * dX_h;
+  J->target.noalias() = dr_dX * dX_t;
+  J->idepth.noalias() = dr_dX * (R_th * (-host.bearing / (id * id)));
+  for (int k = 0; k < kPatternSize; ++k) {
+    const double sw = host.sqrt_weight[k];
+    const double c = host.intensity[k] - ab_h[1];
+    J->ab_host.row(k) << sw * e * c, sw * e;
+    J->ab_target.row(k) << -sw * e * c, -sw;
+  }
+  return true;
 }
+
+// Static stereo residual: host left pattern against the host's right image, with derivatives
+// by the right camera's affine w.r.t. the left (a_lr, b_lr), its disparity offset (px, the
+// right pixel is at the projection + offset) and the inverse depth.
+struct StereoJacobians {
+  PatternJacobian<2> ab_lr;
+  PatternJacobian<1> offset, idepth;
+};
+
+bool StereoResidual(const HostPatch& host, double baseline, double sqrt_lambda,
+                    const ImageLevel& right, const double* ab_lr, double du, double id, double* r,
+                    StereoJacobians* J) {
+  if (!(id > 1e-6)) return false;
+  const Eigen::Vector3d X_r = host.bearing / id - Eigen::Vector3d(baseline, 0, 0);
+  const double e = std::exp(ab_lr[0]);
+  PatternJacobian<3> dr_dX;
+  if (!SamplePattern(right, X_r, host, e, ab_lr[1], sqrt_lambda, du, r, J ? &dr_dX : nullptr))
+    return false;
+  if (!J) return true;
+  // dr/du = sw * dI/du; dr_dX's first column is sw * dI/du * fx / z.
+  J->offset = dr_dX.col(0) * (X_r.z() / right.camera.fx);
+  J->idepth.noalias() = dr_dX * (-host.bearing / (id * id));
+  for (int k = 0; k < kPatternSize; ++k) {
+    const double sw = sqrt_lambda * host.sqrt_weight[k];
+    J->ab_lr.row(k) << -sw * e * host.intensity[k], -sw;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The problem: which points enter, where they are seen, and the state the solvers move.
+
+struct WindowPoint {
+  int host;
+  int index;  ///< in the host's points
+  HostPatch patch;
+  double idepth;
+  int first_observation;  ///< its targets: observations[first_observation, next point's)
+};
+
+struct WindowProblem {
+  std::vector<WindowPoint> points;
+  std::vector<int> targets;  ///< target keyframe of every temporal residual, grouped by point
+  double temporal_huber = 0;
+  double stereo_huber = 0;
+  double sqrt_lambda = 1;
+  int ObservationEnd(std::size_t p) const {
+    return p + 1 < points.size() ? points[p + 1].first_observation
+                                 : static_cast<int>(targets.size());
+  }
+};
+
+bool ProjectsInto(const Keyframe& target, const Eigen::Isometry3d& T_t_h,
+                  const Eigen::Vector3d& X_h) {
+  const Eigen::Vector3d X = T_t_h * X_h;
+  if (X.z() <= 0.1) return false;
+  const ImageLevel& img = target.left[0];
+  const double u = img.camera.fx * X.x() / X.z() + img.camera.cx;
+  const double v = img.camera.fy * X.y() / X.z() + img.camera.cy;
+  return img.Inside(static_cast<float>(u), static_cast<float>(v), 4);
+}
+
+// Points evenly spread over each host's points (stored in raster order) that have a stereo
+// depth (far points have none to refine: their stereo residual would pin a guess) and project
+// into at least one other keyframe.
+WindowProblem BuildProblem(const std::deque<std::shared_ptr<Keyframe>>& window,
+                           const WindowOptions& options) {
+  WindowProblem problem;
+  problem.temporal_huber = options.huber * std::sqrt(static_cast<double>(kPatternSize));
+  problem.sqrt_lambda = std::sqrt(options.stereo_weight);
+  problem.stereo_huber = problem.temporal_huber * problem.sqrt_lambda;
+  const int n = static_cast<int>(window.size());
+  for (int h = 0; h < n; ++h) {
+    const Keyframe& host = *window[h];
+    const int count = static_cast<int>(host.points.size());
+    const int wanted = std::min(count, options.points_per_keyframe);
+    for (int j = 0; j < wanted; ++j) {
+      const int i = static_cast<int>((static_cast<long>(j) * count) / wanted);
+      const KeyframePoint& p = host.points[i];
+      if (!(p.idepth > 0 && p.idepth_stereo > 0)) continue;
+      WindowPoint wp{h, i, MakePatch(host.left[0], p, options.gradient_c), p.idepth,
+                     static_cast<int>(problem.targets.size())};
+      const Eigen::Vector3d X_h = wp.patch.bearing / wp.idepth;
+      for (int t = 0; t < n; ++t) {
+        if (t != h && ProjectsInto(*window[t], window[t]->T_w_c.inverse() * host.T_w_c, X_h))
+          problem.targets.push_back(t);
+      }
+      if (static_cast<int>(problem.targets.size()) > wp.first_observation)
+        problem.points.push_back(wp);
+    }
+  }
+  return problem;
+}
+
+// What the solvers move. Poses and affine brightness of every keyframe (the oldest `fixed`
+// stay), the right camera's affine and disparity offset, the points' inverse depths.
+struct WindowState {
+  std::vector<Eigen::Isometry3d> T_w_c;
+  std::vector<std::array<double, 2>> ab;
+  std::array<double, 2> ab_lr{0, 0};
+  double disparity_offset = 0;
+  std::vector<double> idepth;
+};
+
+struct SolveResult {
+  WindowState state;
+  double initial_cost = 0, final_cost = 0;
+  int iterations = 0;
+  bool usable = false;
+};
+
+int FixedKeyframes(const WindowOptions& options, int n) {
+  return std::min(n, std::max(1, options.fixed));
+}
+
+double Huber(double squared_norm, double delta) {
+  return squared_norm <= delta * delta ? squared_norm
+                                       : 2 * delta * std::sqrt(squared_norm) - delta * delta;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ceres: the baseline. Pose parameters are perturbations of the start poses.
 
 // The relative poses T_t_h = (T0_w_t exp(delta_t))^-1 T0_w_h exp(delta_h) of every keyframe
 // pair at Ceres' current evaluation point, computed once per evaluation instead of once per
@@ -108,121 +268,370 @@ class RelativePoses : public ceres::EvaluationCallback {
   std::vector<Eigen::Isometry3d> T_t_h_;
 };
 
-// Temporal residual of a host point observed in target keyframe t. Parameters: host pose
-// perturbation (6), target pose perturbation (6), host (a, b), target (a, b), inverse depth.
-// Poses: T_w_k = T0_w_k * exp(delta_k), translation first; T_t_h at the current deltas comes
-// from RelativePoses.
+template <int Cols>
+void PutJacobian(const PatternJacobian<Cols>& J, double* out) {
+  constexpr int kLayout = Cols == 1 ? Eigen::ColMajor : Eigen::RowMajor;
+  using Layout = Eigen::Matrix<double, kPatternSize, Cols, kLayout>;
+  if (out) Eigen::Map<Layout>{out} = J;
+}
+
+void ZeroOut(double* residuals, double** jacobians, const std::vector<int>& sizes) {
+  for (int k = 0; k < kPatternSize; ++k) residuals[k] = 0;
+  if (!jacobians) return;
+  for (std::size_t b = 0; b < sizes.size(); ++b) {
+    if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + kPatternSize * sizes[b], 0.0);
+  }
+}
+
+// Parameters: host pose perturbation (6), target pose perturbation (6), host (a, b),
+// target (a, b), inverse depth.
 class TemporalCost : public ceres::SizedCostFunction<kPatternSize, 6, 6, 2, 2, 1> {
  public:
-  TemporalCost(const HostPatch& host, const Eigen::Isometry3d* T_t_h, const ImageLevel* target)
+  TemporalCost(const HostPatch* host, const Eigen::Isometry3d* T_t_h, const ImageLevel* target)
       : host_(host), T_t_h_(T_t_h), target_(target) {}
 
   bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
-    const Eigen::Isometry3d& T_t_h = *T_t_h_;
-    const double a_h = p[2][0], b_h = p[2][1], a_t = p[3][0], b_t = p[3][1];
-    const double id = p[4][0];
-    if (!(id > 1e-6)) {
-      ZeroOut(residuals, jacobians, {6, 6, 2, 2, 1});
-      return true;
-    }
-    const Eigen::Vector3d X_h = host_.bearing / id;
-    const Eigen::Vector3d X_t = T_t_h * X_h;
-    const double e = std::exp(a_t - a_h);
-    // I_t - b_t = e (I_h - b_h)  <=>  I_t - (b_t - e b_h) - e I_h = 0.
-    Eigen::Matrix<double, kPatternSize, 3> dr_dX;
-    if (!SamplePattern(*target_, X_t, host_, e, b_t - e * b_h, 1.0, 0.0, residuals,
-                       jacobians ? &dr_dX : nullptr)) {
+    TemporalJacobians J;
+    if (!TemporalResidual(*host_, *T_t_h_, *target_, p[2], p[3], p[4][0], residuals,
+                          jacobians ? &J : nullptr)) {
       ZeroOut(residuals, jacobians, {6, 6, 2, 2, 1});
       return true;
     }
     if (!jacobians) return true;
-    const Eigen::Matrix3d R_th = T_t_h.linear();
-    if (jacobians[0]) {
-      Eigen::Matrix<double, 3, 6> dX;
-      dX << R_th, -R_th * Skew(X_h);
-      Eigen::Map<Eigen::Matrix<double, kPatternSize, 6, Eigen::RowMajor>> J(jacobians[0]);
-      J = dr_dX * dX;
-    }
-    if (jacobians[1]) {
-      Eigen::Matrix<double, 3, 6> dX;
-      dX << -Eigen::Matrix3d::Identity(), Skew(X_t);
-      Eigen::Map<Eigen::Matrix<double, kPatternSize, 6, Eigen::RowMajor>> J(jacobians[1]);
-      J = dr_dX * dX;
-    }
-    for (int k = 0; k < kPatternSize; ++k) {
-      const double sw = host_.sqrt_weight[k];
-      const double c = host_.intensity[k] - b_h;
-      if (jacobians[2]) {
-        jacobians[2][2 * k] = sw * e * c;
-        jacobians[2][2 * k + 1] = sw * e;
-      }
-      if (jacobians[3]) {
-        jacobians[3][2 * k] = -sw * e * c;
-        jacobians[3][2 * k + 1] = -sw;
-      }
-      if (jacobians[4]) jacobians[4][k] = dr_dX.row(k).dot(R_th * (-host_.bearing / (id * id)));
-    }
+    PutJacobian(J.host, jacobians[0]);
+    PutJacobian(J.target, jacobians[1]);
+    PutJacobian(J.ab_host, jacobians[2]);
+    PutJacobian(J.ab_target, jacobians[3]);
+    PutJacobian(J.idepth, jacobians[4]);
     return true;
   }
 
  private:
-  HostPatch host_;
+  const HostPatch* host_;
   const Eigen::Isometry3d* T_t_h_;
   const ImageLevel* target_;
 };
 
-// Static stereo residual: host left pattern against the host's right image. Parameters: the
-// right camera's affine w.r.t. the left (a_lr, b_lr), its disparity offset (px, the right
-// pixel is at the projection + offset) and the inverse depth.
+// Parameters: (a_lr, b_lr), disparity offset, inverse depth.
 class StereoCost : public ceres::SizedCostFunction<kPatternSize, 2, 1, 1> {
  public:
-  StereoCost(const HostPatch& host, double baseline, double sqrt_lambda, const ImageLevel* right)
+  StereoCost(const HostPatch* host, double baseline, double sqrt_lambda, const ImageLevel* right)
       : host_(host), baseline_(baseline), sqrt_lambda_(sqrt_lambda), right_(right) {}
 
   bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
-    const double a = p[0][0], b = p[0][1], du = p[1][0], id = p[2][0];
-    if (!(id > 1e-6)) {
-      ZeroOut(residuals, jacobians, {2, 1, 1});
-      return true;
-    }
-    const Eigen::Vector3d X_r = host_.bearing / id - Eigen::Vector3d(baseline_, 0, 0);
-    const double e = std::exp(a);
-    Eigen::Matrix<double, kPatternSize, 3> dr_dX;
-    if (!SamplePattern(*right_, X_r, host_, e, b, sqrt_lambda_, du, residuals,
-                       jacobians ? &dr_dX : nullptr)) {
+    StereoJacobians J;
+    if (!StereoResidual(*host_, baseline_, sqrt_lambda_, *right_, p[0], p[1][0], p[2][0], residuals,
+                        jacobians ? &J : nullptr)) {
       ZeroOut(residuals, jacobians, {2, 1, 1});
       return true;
     }
     if (!jacobians) return true;
-    // dr/du = sw * dI/du; dr_dX's first column is sw * dI/du * fx / z.
-    const double du_per_dx = X_r.z() / right_->camera.fx;
-    for (int k = 0; k < kPatternSize; ++k) {
-      const double sw = sqrt_lambda_ * host_.sqrt_weight[k];
-      if (jacobians[0]) {
-        jacobians[0][2 * k] = -sw * e * host_.intensity[k];
-        jacobians[0][2 * k + 1] = -sw;
-      }
-      if (jacobians[1]) jacobians[1][k] = dr_dX(k, 0) * du_per_dx;
-      if (jacobians[2]) jacobians[2][k] = dr_dX.row(k).dot(-host_.bearing / (id * id));
-    }
+    PutJacobian(J.ab_lr, jacobians[0]);
+    PutJacobian(J.offset, jacobians[1]);
+    PutJacobian(J.idepth, jacobians[2]);
     return true;
   }
 
  private:
-  HostPatch host_;
+  const HostPatch* host_;
   double baseline_, sqrt_lambda_;
   const ImageLevel* right_;
 };
 
-bool ProjectsInto(const Keyframe& target, const Eigen::Isometry3d& T_t_h,
-                  const Eigen::Vector3d& X_h) {
-  const Eigen::Vector3d X = T_t_h * X_h;
-  if (X.z() <= 0.1) return false;
-  const ImageLevel& img = target.left[0];
-  const double u = img.camera.fx * X.x() / X.z() + img.camera.cx;
-  const double v = img.camera.fy * X.y() / X.z() + img.camera.cy;
-  return img.Inside(static_cast<float>(u), static_cast<float>(v), 4);
+SolveResult SolveWithCeres(const std::deque<std::shared_ptr<Keyframe>>& window,
+                           const WindowProblem& wp, const WindowOptions& options, double baseline,
+                           const WindowState& start) {
+  const int n = static_cast<int>(window.size());
+  // All keyframe parameters in one array, in window order: Ceres orders blocks of a group by
+  // address, so one allocation keeps the elimination order (and the result) deterministic.
+  std::vector<double> params(8 * n + 3, 0.0);
+  std::vector<double*> deltas(n), ab(n);
+  for (int k = 0; k < n; ++k) {
+    deltas[k] = &params[8 * k];
+    ab[k] = &params[8 * k + 6];
+    ab[k][0] = start.ab[k][0];
+    ab[k][1] = start.ab[k][1];
+  }
+  double* ab_lr = &params[8 * n];
+  ab_lr[0] = start.ab_lr[0];
+  ab_lr[1] = start.ab_lr[1];
+  double* disparity_offset = &params[8 * n + 2];
+  *disparity_offset = start.disparity_offset;
+  std::vector<double> idepth = start.idepth;
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  RelativePoses relative_poses(start.T_w_c, deltas);
+  problem_options.evaluation_callback = &relative_poses;
+  ceres::Problem problem(problem_options);
+  auto* ordering = new ceres::ParameterBlockOrdering;
+  for (std::size_t p = 0; p < wp.points.size(); ++p) {
+    const WindowPoint& pt = wp.points[p];
+    for (int o = pt.first_observation; o < wp.ObservationEnd(p); ++o) {
+      const int t = wp.targets[o];
+      problem.AddResidualBlock(
+          new TemporalCost(&pt.patch, relative_poses.Pair(t, pt.host), &window[t]->left[0]),
+          new ceres::HuberLoss(wp.temporal_huber), deltas[pt.host], deltas[t], ab[pt.host], ab[t],
+          &idepth[p]);
+    }
+    problem.AddResidualBlock(
+        new StereoCost(&pt.patch, baseline, wp.sqrt_lambda, &window[pt.host]->right),
+        new ceres::HuberLoss(wp.stereo_huber), ab_lr, disparity_offset, &idepth[p]);
+    ordering->AddElementToGroup(&idepth[p], 0);
+  }
+  if (options.estimate_disparity_offset) {
+    problem.SetParameterLowerBound(disparity_offset, 0, -kMaxDisparityOffsetPx);
+    problem.SetParameterUpperBound(disparity_offset, 0, kMaxDisparityOffsetPx);
+  } else {
+    problem.SetParameterBlockConstant(disparity_offset);
+  }
+  for (int k = 0; k < FixedKeyframes(options, n); ++k) {
+    if (problem.HasParameterBlock(deltas[k])) problem.SetParameterBlockConstant(deltas[k]);
+    if (problem.HasParameterBlock(ab[k])) problem.SetParameterBlockConstant(ab[k]);
+  }
+  for (int k = 0; k < n; ++k) {
+    if (problem.HasParameterBlock(deltas[k])) ordering->AddElementToGroup(deltas[k], 1);
+    if (problem.HasParameterBlock(ab[k])) ordering->AddElementToGroup(ab[k], 1);
+  }
+  ordering->AddElementToGroup(ab_lr, 1);
+  ordering->AddElementToGroup(disparity_offset, 1);
+  ceres::Solver::Options so;
+  if (options.linear_solver == LinearSolver::kSparseNormalCholesky) {
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    delete ordering;
+  } else {
+    so.linear_solver_type = options.linear_solver == LinearSolver::kSparseSchur
+                                ? ceres::SPARSE_SCHUR
+                                : ceres::DENSE_SCHUR;
+    so.linear_solver_ordering.reset(ordering);
+  }
+  so.max_num_iterations = options.iterations;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (std::getenv("COGMAP_VO_CERES_REPORT"))
+    std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
+  SolveResult result;
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.iterations = static_cast<int>(summary.iterations.size());
+  result.usable = summary.IsSolutionUsable();
+  result.state = start;
+  for (int k = 0; k < n; ++k) {
+    result.state.T_w_c[k] = start.T_w_c[k] * Exp6(deltas[k]);
+    result.state.ab[k] = {ab[k][0], ab[k][1]};
+  }
+  result.state.ab_lr = {ab_lr[0], ab_lr[1]};
+  result.state.disparity_offset = *disparity_offset;
+  result.state.idepth = idepth;
+  return result;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Native: Levenberg-Marquardt with Ceres' trust-region schedule, iteratively reweighted Huber
+// (DSO's), the inverse depths eliminated by the Schur complement (each point's block is 1x1),
+// the reduced system (8 per free keyframe + the right camera's 2 or 3) solved densely. Poses
+// are relinearised at every accepted step (T <- T exp(delta)), so the Jacobians are exact.
+
+class NativeSolver {
+ public:
+  NativeSolver(const std::deque<std::shared_ptr<Keyframe>>& window, const WindowProblem& wp,
+               const WindowOptions& options, double baseline)
+      : window_(window),
+        wp_(wp),
+        options_(options),
+        baseline_(baseline),
+        n_(static_cast<int>(window.size())),
+        fixed_(FixedKeyframes(options, n_)),
+        lr_(8 * (n_ - fixed_)),
+        offset_(options.estimate_disparity_offset ? lr_ + 2 : -1),
+        dim_(lr_ + (offset_ >= 0 ? 3 : 2)) {}
+
+  SolveResult Solve(const WindowState& start) {
+    SolveResult result;
+    result.state = start;
+    Linearize(result.state);
+    result.initial_cost = result.final_cost = cost_;
+    result.iterations = 1;
+    double radius = 1e4, v = 2;  // Ceres' defaults
+    for (int it = 0; it < options_.iterations; ++it) {
+      ++result.iterations;
+      Eigen::VectorXd dx_f, dx_p;
+      const double predicted = SolveDamped(1.0 / radius, &dx_f, &dx_p);
+      if (!(predicted > 0) || !dx_f.allFinite() || !dx_p.allFinite()) {
+        radius /= v;
+        v *= 2;
+        continue;
+      }
+      WindowState candidate = Apply(result.state, dx_f, dx_p);
+      const double new_cost = Cost(candidate);
+      const double rho = (result.final_cost - new_cost) / predicted;
+      if (!(rho > 1e-3)) {
+        radius /= v;
+        v *= 2;
+        continue;
+      }
+      const double decrease = result.final_cost - new_cost;
+      result.state = std::move(candidate);
+      result.final_cost = new_cost;
+      radius /= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
+      v = 2;
+      if (decrease <= 1e-6 * new_cost) break;  // Ceres' function tolerance
+      if (it + 1 < options_.iterations) Linearize(result.state);
+    }
+    result.usable = std::isfinite(result.final_cost);
+    return result;
+  }
+
+ private:
+  // Column of keyframe k's parameter block (6 pose + 2 affine), -1 when held fixed.
+  int Block(int k) const { return k < fixed_ ? -1 : 8 * (k - fixed_); }
+
+  std::vector<Eigen::Isometry3d> RelativePoses(const WindowState& s) const {
+    std::vector<Eigen::Isometry3d> T_t_h(n_ * n_);
+    for (int t = 0; t < n_; ++t) {
+      const Eigen::Isometry3d T_t_w = s.T_w_c[t].inverse();
+      for (int h = 0; h < n_; ++h) T_t_h[t * n_ + h] = T_t_w * s.T_w_c[h];
+    }
+    return T_t_h;
+  }
+
+  double Cost(const WindowState& s) const {
+    const std::vector<Eigen::Isometry3d> T_t_h = RelativePoses(s);
+    double cost = 0;
+    double r[kPatternSize];
+    for (std::size_t p = 0; p < wp_.points.size(); ++p) {
+      const WindowPoint& pt = wp_.points[p];
+      for (int o = pt.first_observation; o < wp_.ObservationEnd(p); ++o) {
+        const int t = wp_.targets[o];
+        if (TemporalResidual(pt.patch, T_t_h[t * n_ + pt.host], window_[t]->left[0],
+                             s.ab[pt.host].data(), s.ab[t].data(), s.idepth[p], r, nullptr))
+          cost += Huber(SquaredNorm(r), wp_.temporal_huber);
+      }
+      if (StereoResidual(pt.patch, baseline_, wp_.sqrt_lambda, window_[pt.host]->right,
+                         s.ab_lr.data(), s.disparity_offset, s.idepth[p], r, nullptr))
+        cost += Huber(SquaredNorm(r), wp_.stereo_huber);
+    }
+    return 0.5 * cost;
+  }
+
+  static double SquaredNorm(const double* r) {
+    return Eigen::Map<const Eigen::Matrix<double, kPatternSize, 1>>(r).squaredNorm();
+  }
+
+  // Adds one residual block: w J^T J and w J^T r over the frame columns `cols` (-1: fixed),
+  // the coupling to the point's inverse depth, and the point's own terms.
+  template <int Cols>
+  void Accumulate(const Eigen::Matrix<double, kPatternSize, Cols>& J_f,
+                  const std::array<int, Cols>& cols, const PatternJacobian<1>& J_d, const double* r,
+                  double delta, std::size_t p) {
+    const Eigen::Map<const Eigen::Matrix<double, kPatternSize, 1>> res(r);
+    const double s = res.squaredNorm();
+    cost_ += Huber(s, delta);
+    const double w = s <= delta * delta ? 1.0 : delta / std::sqrt(s);
+    const Eigen::Matrix<double, Cols, Cols> hessian = w * (J_f.transpose() * J_f);
+    const Eigen::Matrix<double, Cols, 1> gradient = w * (J_f.transpose() * res);
+    const Eigen::Matrix<double, Cols, 1> coupling = w * (J_f.transpose() * J_d);
+    for (int i = 0; i < Cols; ++i) {
+      if (cols[i] < 0) continue;
+      for (int j = 0; j < Cols; ++j) {
+        if (cols[j] >= 0) H_ff_(cols[i], cols[j]) += hessian(i, j);
+      }
+      b_f_[cols[i]] += gradient[i];
+      H_fp_(cols[i], p) += coupling[i];
+    }
+    H_pp_[p] += w * J_d.squaredNorm();
+    b_p_[p] += w * J_d.dot(res);
+  }
+
+  void Linearize(const WindowState& s) {
+    const std::size_t points = wp_.points.size();
+    H_ff_.setZero(dim_, dim_);
+    b_f_.setZero(dim_);
+    H_fp_.setZero(dim_, points);
+    H_pp_.setZero(points);
+    b_p_.setZero(points);
+    cost_ = 0;
+    const std::vector<Eigen::Isometry3d> T_t_h = RelativePoses(s);
+    double r[kPatternSize];
+    TemporalJacobians J;
+    StereoJacobians Js;
+    for (std::size_t p = 0; p < points; ++p) {
+      const WindowPoint& pt = wp_.points[p];
+      for (int o = pt.first_observation; o < wp_.ObservationEnd(p); ++o) {
+        const int t = wp_.targets[o];
+        if (!TemporalResidual(pt.patch, T_t_h[t * n_ + pt.host], window_[t]->left[0],
+                              s.ab[pt.host].data(), s.ab[t].data(), s.idepth[p], r, &J))
+          continue;
+        Eigen::Matrix<double, kPatternSize, 16> J_f;
+        J_f << J.host, J.ab_host, J.target, J.ab_target;
+        std::array<int, 16> cols;
+        const int h0 = Block(pt.host), t0 = Block(t);
+        for (int i = 0; i < 8; ++i) {
+          cols[i] = h0 < 0 ? -1 : h0 + i;
+          cols[8 + i] = t0 < 0 ? -1 : t0 + i;
+        }
+        Accumulate<16>(J_f, cols, J.idepth, r, wp_.temporal_huber, p);
+      }
+      if (!StereoResidual(pt.patch, baseline_, wp_.sqrt_lambda, window_[pt.host]->right,
+                          s.ab_lr.data(), s.disparity_offset, s.idepth[p], r, &Js))
+        continue;
+      Eigen::Matrix<double, kPatternSize, 3> J_f;
+      J_f << Js.ab_lr, Js.offset;
+      Accumulate<3>(J_f, {lr_, lr_ + 1, offset_}, Js.idepth, r, wp_.stereo_huber, p);
+    }
+    cost_ *= 0.5;
+  }
+
+  // Solves (H + mu diag(H)) dx = -b with the points eliminated; returns the decrease the
+  // undamped quadratic model predicts.
+  double SolveDamped(double mu, Eigen::VectorXd* dx_f, Eigen::VectorXd* dx_p) const {
+    auto damped = [mu](double d) { return d + mu * std::clamp(d, 1e-6, 1e32); };
+    Eigen::MatrixXd S = H_ff_;
+    for (int i = 0; i < dim_; ++i) S(i, i) = damped(H_ff_(i, i));
+    Eigen::VectorXd inv_pp(H_pp_.size());
+    for (Eigen::Index p = 0; p < H_pp_.size(); ++p) inv_pp[p] = 1.0 / damped(H_pp_[p]);
+    const Eigen::MatrixXd H_fp_scaled = H_fp_ * inv_pp.asDiagonal();
+    S.noalias() -= H_fp_scaled * H_fp_.transpose();
+    const Eigen::VectorXd rhs = b_f_ - H_fp_scaled * b_p_;
+    *dx_f = -S.ldlt().solve(rhs);
+    *dx_p = -(inv_pp.array() * (b_p_ + H_fp_.transpose() * *dx_f).array()).matrix();
+    const double gradient_step = b_f_.dot(*dx_f) + b_p_.dot(*dx_p);
+    const double curvature = dx_f->dot(H_ff_ * *dx_f) + 2 * dx_f->dot(H_fp_ * *dx_p) +
+                             (H_pp_.array() * dx_p->array().square()).sum();
+    return -(gradient_step + 0.5 * curvature);
+  }
+
+  WindowState Apply(const WindowState& s, const Eigen::VectorXd& dx_f,
+                    const Eigen::VectorXd& dx_p) const {
+    WindowState next = s;
+    for (int k = fixed_; k < n_; ++k) {
+      const int b = Block(k);
+      next.T_w_c[k] = s.T_w_c[k] * Exp6(dx_f.data() + b);
+      next.ab[k][0] += dx_f[b + 6];
+      next.ab[k][1] += dx_f[b + 7];
+    }
+    next.ab_lr[0] += dx_f[lr_];
+    next.ab_lr[1] += dx_f[lr_ + 1];
+    if (offset_ >= 0) {
+      next.disparity_offset = std::clamp(next.disparity_offset + dx_f[offset_],
+                                         -kMaxDisparityOffsetPx, kMaxDisparityOffsetPx);
+    }
+    for (std::size_t p = 0; p < next.idepth.size(); ++p) next.idepth[p] += dx_p[p];
+    return next;
+  }
+
+  const std::deque<std::shared_ptr<Keyframe>>& window_;
+  const WindowProblem& wp_;
+  const WindowOptions& options_;
+  const double baseline_;
+  const int n_, fixed_, lr_, offset_, dim_;
+  Eigen::MatrixXd H_ff_, H_fp_;
+  Eigen::VectorXd b_f_, H_pp_, b_p_;
+  double cost_ = 0;
+};
 
 }  // namespace
 
@@ -231,141 +640,48 @@ WindowStats WindowOptimizer::Optimize(std::deque<std::shared_ptr<Keyframe>>* win
   auto& window = *window_ptr;
   const int n = static_cast<int>(window.size());
   if (!options_.enabled || n < 2) return stats;
-  // All keyframe parameters in one array, in window order: Ceres orders blocks of a group by
-  // address, so one allocation keeps the elimination order (and the result) deterministic.
-  std::vector<double> params(8 * n + 3, 0.0);
-  std::vector<double*> deltas(n), ab(n);
-  std::vector<Eigen::Isometry3d> T0(n);
-  for (int k = 0; k < n; ++k) {
-    deltas[k] = &params[8 * k];
-    ab[k] = &params[8 * k + 6];
-    ab[k][0] = window[k]->a;
-    ab[k][1] = window[k]->b;
-    T0[k] = window[k]->T_w_c;
-  }
-  double* ab_lr = &params[8 * n];
-  ab_lr[0] = ab_lr_[0];
-  ab_lr[1] = ab_lr_[1];
-  double* disparity_offset = &params[8 * n + 2];
-  *disparity_offset = disparity_offset_;
-  struct PointRef {
-    int host;
-    int index;
-    double idepth;
-  };
-  std::vector<PointRef> points;
-  ceres::Problem::Options problem_options;
-  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  RelativePoses relative_poses(T0, deltas);
-  problem_options.evaluation_callback = &relative_poses;
-  ceres::Problem problem(problem_options);
-  const double block_huber = options_.huber * std::sqrt(static_cast<double>(kPatternSize));
-  const double sqrt_lambda = std::sqrt(options_.stereo_weight);
-  for (int h = 0; h < n; ++h) {
-    const Keyframe& host = *window[h];
-    const int count = static_cast<int>(host.points.size());
-    // Evenly spread over the host's points (they are stored in image raster order).
-    const int wanted = std::min(count, options_.points_per_keyframe);
-    for (int j = 0; j < wanted; ++j) {
-      const int i = static_cast<int>((static_cast<long>(j) * count) / wanted);
-      // Far points have no stereo depth to refine (their stereo residual would pin a guess).
-      if (host.points[i].idepth > 0 && host.points[i].idepth_stereo > 0)
-        points.push_back({h, i, host.points[i].idepth});
-    }
-  }
-  points.shrink_to_fit();
-  const double baseline = baseline_;
-  for (PointRef& pr : points) {
-    const Keyframe& host = *window[pr.host];
-    const HostPatch patch = MakePatch(host.left[0], host.points[pr.index], options_.gradient_c);
-    const Eigen::Vector3d X_h = patch.bearing / pr.idepth;
-    int observations = 0;
-    for (int t = 0; t < n; ++t) {
-      if (t == pr.host) continue;
-      if (!ProjectsInto(*window[t], T0[t].inverse() * T0[pr.host], X_h)) continue;
-      problem.AddResidualBlock(
-          new TemporalCost(patch, relative_poses.Pair(t, pr.host), &window[t]->left[0]),
-          new ceres::HuberLoss(block_huber), deltas[pr.host], deltas[t], ab[pr.host], ab[t],
-          &pr.idepth);
-      ++observations;
-      ++stats.temporal_residuals;
-    }
-    if (observations == 0) continue;
-    problem.AddResidualBlock(new StereoCost(patch, baseline, sqrt_lambda, &host.right),
-                             new ceres::HuberLoss(block_huber * sqrt_lambda), ab_lr,
-                             disparity_offset, &pr.idepth);
-    ++stats.stereo_residuals;
-    ++stats.points;
-  }
+  const WindowProblem problem = BuildProblem(window, options_);
+  stats.points = stats.stereo_residuals = static_cast<int>(problem.points.size());
+  stats.temporal_residuals = static_cast<int>(problem.targets.size());
   if (stats.temporal_residuals == 0) return stats;
-  const bool estimating = options_.estimate_disparity_offset;
-  if (problem.HasParameterBlock(disparity_offset)) {
-    if (estimating) {
-      problem.SetParameterLowerBound(disparity_offset, 0, -kMaxDisparityOffsetPx);
-      problem.SetParameterUpperBound(disparity_offset, 0, kMaxDisparityOffsetPx);
-    } else {
-      problem.SetParameterBlockConstant(disparity_offset);
-    }
+  WindowState start;
+  for (const auto& kf : window) {
+    start.T_w_c.push_back(kf->T_w_c);
+    start.ab.push_back({kf->a, kf->b});
   }
-  for (int k = 0; k < std::min(n, std::max(1, options_.fixed)); ++k) {
-    if (problem.HasParameterBlock(deltas[k])) problem.SetParameterBlockConstant(deltas[k]);
-    if (problem.HasParameterBlock(ab[k])) problem.SetParameterBlockConstant(ab[k]);
-  }
-  auto* ordering = new ceres::ParameterBlockOrdering;
-  for (PointRef& pr : points) {
-    if (problem.HasParameterBlock(&pr.idepth)) ordering->AddElementToGroup(&pr.idepth, 0);
-  }
-  for (int k = 0; k < n; ++k) {
-    if (problem.HasParameterBlock(deltas[k])) ordering->AddElementToGroup(deltas[k], 1);
-    if (problem.HasParameterBlock(ab[k])) ordering->AddElementToGroup(ab[k], 1);
-  }
-  if (problem.HasParameterBlock(ab_lr)) ordering->AddElementToGroup(ab_lr, 1);
-  if (problem.HasParameterBlock(disparity_offset)) ordering->AddElementToGroup(disparity_offset, 1);
-  ceres::Solver::Options so;
-  if (options_.linear_solver == LinearSolver::kSparseNormalCholesky) {
-    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    delete ordering;
-  } else {
-    so.linear_solver_type = options_.linear_solver == LinearSolver::kSparseSchur
-                                ? ceres::SPARSE_SCHUR
-                                : ceres::DENSE_SCHUR;
-    so.linear_solver_ordering.reset(ordering);
-  }
-  so.max_num_iterations = options_.iterations;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  so.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary summary;
+  start.ab_lr = {ab_lr_[0], ab_lr_[1]};
+  start.disparity_offset = disparity_offset_;
+  for (const WindowPoint& p : problem.points) start.idepth.push_back(p.idepth);
   const auto t0 = std::chrono::steady_clock::now();
-  ceres::Solve(so, &problem, &summary);
+  const SolveResult result = options_.solver == WindowSolver::kCeres
+                                 ? SolveWithCeres(window, problem, options_, baseline_, start)
+                                 : NativeSolver(window, problem, options_, baseline_).Solve(start);
   stats.solve_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  stats.iterations = static_cast<int>(summary.iterations.size());
-  if (std::getenv("COGMAP_VO_CERES_REPORT"))
-    std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
-  stats.initial_cost = summary.initial_cost;
-  stats.final_cost = summary.final_cost;
-  if (!summary.IsSolutionUsable()) return stats;
+  stats.iterations = result.iterations;
+  stats.initial_cost = result.initial_cost;
+  stats.final_cost = result.final_cost;
+  if (!result.usable) return stats;
   for (int k = 0; k < n; ++k) {
-    Eigen::Isometry3d T = T0[k] * Exp6(deltas[k]);
+    Eigen::Isometry3d T = result.state.T_w_c[k];
     T.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
     window[k]->T_w_c = T;
-    window[k]->a = ab[k][0];
-    window[k]->b = ab[k][1];
+    window[k]->a = result.state.ab[k][0];
+    window[k]->b = result.state.ab[k][1];
   }
-  ab_lr_[0] = ab_lr[0];
-  ab_lr_[1] = ab_lr[1];
-  if (estimating && problem.HasParameterBlock(disparity_offset)) {
+  ab_lr_[0] = result.state.ab_lr[0];
+  ab_lr_[1] = result.state.ab_lr[1];
+  if (options_.estimate_disparity_offset) {
     // One window's estimate scatters by ~0.07 px (synthetic 00); the rig's offset is a constant.
     ++offset_windows_;
-    disparity_offset_ += (*disparity_offset - disparity_offset_) / offset_windows_;
+    disparity_offset_ += (result.state.disparity_offset - disparity_offset_) / offset_windows_;
   }
-  for (const PointRef& pr : points) {
-    KeyframePoint& p = window[pr.host]->points[pr.index];
-    const double change = std::abs(pr.idepth - p.idepth) / p.idepth;
-    if (pr.idepth > 0 && change < options_.max_idepth_change)
-      p.idepth = static_cast<float>(pr.idepth);
+  for (std::size_t i = 0; i < problem.points.size(); ++i) {
+    const WindowPoint& wp = problem.points[i];
+    KeyframePoint& p = window[wp.host]->points[wp.index];
+    const double idepth = result.state.idepth[i];
+    const double change = std::abs(idepth - p.idepth) / p.idepth;
+    if (idepth > 0 && change < options_.max_idepth_change) p.idepth = static_cast<float>(idepth);
   }
   return stats;
 }

@@ -27,7 +27,7 @@ struct KeyframeOptions {
   double max_flow_px = 200.0;    ///< ... or the full rms flow exceeds this
   /// px; > 0: the two flow thresholds hold for images this wide and scale with the width (a
   /// keyframe after the same turn at every resolution, as DSO's (w + h) normalisation); 0: px
-  int flow_reference_width = 0;
+  int flow_reference_width = 1241;
   double max_brightness = 0.25;  ///< ... or |relative affine a| (log exposure ratio) exceeds this
   double min_visible = 0.6;      ///< ... or fewer of the reference points stay in view
   int min_points = 150;          ///< a keyframe needs this many points with stereo depth

@@ -2,7 +2,9 @@
 // Windowed joint optimisation (Stereo DSO's back end, the paper's joint energy): keyframe poses,
 // per-keyframe affine brightness (a, b) and the inverse depths of the keyframes' points, with
 // temporal photometric residuals (host keyframe -> every other keyframe in the window) and
-// static-stereo residuals (host left -> host right, weight lambda), solved with Ceres.
+// static-stereo residuals (host left -> host right, weight lambda), solved by Levenberg-Marquardt
+// with the inverse depths eliminated by a Schur complement: natively (the default) or with Ceres
+// (the baseline it replaced, kept for comparison; bench_vo runs both).
 //
 // Old keyframes leave the window by "fix and drop" instead of marginalisation: the oldest
 // `fixed` keyframes are held constant (they fix the gauge and carry the information of
@@ -16,7 +18,9 @@
 
 namespace cogmap::vo {
 
-// config: dense_schur | sparse_schur | sparse_normal_cholesky
+// config: native | ceres
+enum class WindowSolver { kNative, kCeres };
+// config: dense_schur | sparse_schur | sparse_normal_cholesky (Ceres only)
 enum class LinearSolver { kDenseSchur, kSparseSchur, kSparseNormalCholesky };
 
 struct WindowOptions {
@@ -28,7 +32,8 @@ struct WindowOptions {
   double stereo_weight = 1.0;     ///< lambda: static stereo vs temporal residuals
   double huber = 9.0;             ///< grey levels per pixel (applied to each 8-pixel pattern)
   double gradient_c = 50.0;       ///< c of the weight c^2 / (c^2 + |grad I|^2)
-  LinearSolver linear_solver = LinearSolver::kDenseSchur;  ///< Ceres' solver for the window
+  WindowSolver solver = WindowSolver::kNative;             ///< who runs Levenberg-Marquardt
+  LinearSolver linear_solver = LinearSolver::kDenseSchur;  ///< Ceres' linear solver
   double max_idepth_change = 0.5;  ///< relative; larger changes are taken as outliers and undone
   /// Estimate a horizontal pixel offset of the right camera (a rectification error: a constant
   /// disparity bias) in every window's stereo residuals; the mean of the windows' estimates
@@ -47,7 +52,7 @@ struct WindowStats {
   int points = 0;
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
-  double solve_ms = 0;  ///< wall time of ceres::Solve
+  double solve_ms = 0;  ///< wall time of the solve (without building the problem)
 };
 
 class WindowOptimizer {

@@ -4,6 +4,7 @@
 //   command line -> options section -> build the model (validation) -> [--check-config: exit]
 //   -> DDS node, inputs, writers -> step in frame order -> on_stop -> state (checkpoint).
 // Exit codes are the same for every cogmap process (transport::ExitCode).
+#include <cogmap/core/heap.h>
 #include <cogmap/services/convert.h>
 #include <cogmap/services/service.h>
 
@@ -63,6 +64,7 @@ int RunRegionService(int argc, char** argv, const RegionRecipe<Options, Set>& re
   }
   if (args.name.empty()) args.name = recipe.section;
   if (args.check_config) return kExitOk;
+  core::KeepLargeBlocksInHeap();
   try {
     RegionHost<Set> host(args);
     const RegionLoop<Set> loop = recipe.wire(host);

@@ -1,0 +1,25 @@
+#pragma once
+// Process-wide heap setting for the per-frame pipelines (a region process, cogmap-vo-run).
+#include <malloc.h>
+
+#include <cstdlib>
+
+namespace cogmap::core {
+
+// Serves large blocks (an image pyramid is ~6 MB at 1241x376, a decoded PNG 0.5 MB) from the
+// heap and keeps freed memory there. glibc maps blocks above its mmap threshold straight from
+// the kernel and unmaps them on free, so until its dynamic threshold has grown past the biggest
+// block, every frame touches fresh pages and page-faults them in: measured on the held-out
+// synthetic 06 (1241x376, 1101 frames, cogmap-vo-run) the first ~50 frames took twice as long,
+// and the VO's p99 per frame was 42.8 ms with glibc's defaults and 25.2 ms with this (mean 13.05
+// -> 12.55 ms, the same poses). The cost is that freed memory up to `kTrimBytes` stays with the
+// process. COGMAP_MALLOC_DEFAULTS=1 leaves glibc's defaults (to measure what this buys).
+inline void KeepLargeBlocksInHeap() {
+  if (const char* env = std::getenv("COGMAP_MALLOC_DEFAULTS"); env && env[0] == '1') return;
+  constexpr int kMmapThresholdBytes = 64 << 20;
+  constexpr int kTrimBytes = 512 << 20;
+  mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
+  mallopt(M_TRIM_THRESHOLD, kTrimBytes);
+}
+
+}  // namespace cogmap::core
