@@ -2,6 +2,8 @@
 
 #include "proto/dg_state.pb.h"  // generated (build tree)
 
+#include <libdeflate.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -19,7 +21,11 @@ namespace cogmap::dg {
 
 namespace {
 
-constexpr std::uint32_t kStateVersion = 1;
+// 2: the checksum is a CRC-32 (libdeflate, PCLMUL) of the weights then the connections. Version
+// 1 had an FNV-1a 64, byte by byte: ~10x slower on the 30 MB of a paper-sized checkpoint
+// (bench_state). Version 1 is still read, its checksum verified.
+constexpr std::uint32_t kStateVersion = 2;
+constexpr std::uint32_t kFnvChecksumVersion = 1;
 
 std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665603ull) {
   for (unsigned char c : bytes) {
@@ -27,6 +33,15 @@ std::uint64_t Fnv1a(const std::string& bytes, std::uint64_t h = 1469598103934665
     h *= 1099511628211ull;
   }
   return h;
+}
+
+std::uint32_t Crc32(const std::string& bytes, std::uint32_t crc = 0) {
+  return libdeflate_crc32(crc, bytes.data(), bytes.size());
+}
+
+std::uint64_t Checksum(const proto::DgState& s) {
+  if (s.version() == kFnvChecksumVersion) return Fnv1a(s.connections(), Fnv1a(s.weights()));
+  return Crc32(s.connections(), Crc32(s.weights()));
 }
 
 bool LittleEndianHost() {
@@ -367,7 +382,7 @@ std::string DentateGyrus::SerializeState() const {
     s.set_connections(reinterpret_cast<const char*>(connections_.data()),
                       sizeof(std::uint32_t) * connections_.size());
   }
-  s.set_checksum(Fnv1a(s.connections(), Fnv1a(s.weights())));
+  s.set_checksum(Checksum(s));
   std::string out;
   if (!s.SerializeToString(&out)) throw std::runtime_error("dg: cannot serialise state");
   return out;
@@ -377,15 +392,16 @@ void DentateGyrus::DeserializeState(const std::string& bytes) {
   if (!LittleEndianHost()) throw std::runtime_error("dg: checkpoints need a little-endian host");
   proto::DgState s;
   if (!s.ParseFromString(bytes)) throw std::runtime_error("dg: checkpoint is not a DgState");
-  if (s.version() != kStateVersion) {
+  if (s.version() != kStateVersion && s.version() != kFnvChecksumVersion) {
     throw std::runtime_error("dg: checkpoint version " + std::to_string(s.version()) +
-                             ", expected " + std::to_string(kStateVersion));
+                             ", expected " + std::to_string(kFnvChecksumVersion) + " or " +
+                             std::to_string(kStateVersion));
   }
   if (s.fingerprint() != Fingerprint()) {
     throw std::runtime_error("dg: checkpoint made with options '" + s.fingerprint() +
                              "', this DG has '" + Fingerprint() + "'");
   }
-  if (s.checksum() != Fnv1a(s.connections(), Fnv1a(s.weights()))) {
+  if (s.checksum() != Checksum(s)) {
     throw std::runtime_error("dg: checkpoint checksum mismatch (corrupt data)");
   }
   const std::size_t M = options_.n_cells, N = options_.n_inputs;

@@ -1,5 +1,7 @@
 #include "cogmap/dg/dentate_gyrus.h"
 
+#include "proto/dg_state.pb.h"  // generated (build tree)
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -164,6 +166,29 @@ TEST(DentateGyrus, FullSizeCheckpointRoundTrip) {
   DentateGyrus b(DgOptions{});
   b.DeserializeState(bytes);
   EXPECT_TRUE(a.weights() == b.weights());
+}
+
+// Version 1 checkpoints (an FNV-1a 64 checksum, before the CRC-32 of version 2) are still read
+// and their checksum still verified.
+TEST(DentateGyrus, VersionOneCheckpointIsStillRead) {
+  DentateGyrus a(Small("learned"));
+  StepAt(&a, 1.0, 1.0);
+  proto::DgState s;
+  ASSERT_TRUE(s.ParseFromString(a.SerializeState()));
+  EXPECT_EQ(s.version(), 2u);
+  s.set_version(1);
+  std::uint64_t fnv = 1469598103934665603ull;
+  for (unsigned char c : s.weights() + s.connections()) {
+    fnv ^= c;
+    fnv *= 1099511628211ull;
+  }
+  s.set_checksum(fnv);
+  DentateGyrus b(Small("learned"));
+  b.DeserializeState(s.SerializeAsString());
+  EXPECT_TRUE(b.weights() == a.weights());
+  s.set_checksum(fnv ^ 1);
+  DentateGyrus c(Small("learned"));
+  EXPECT_THROW(c.DeserializeState(s.SerializeAsString()), std::runtime_error);
 }
 
 TEST(DentateGyrus, CorruptOrForeignCheckpointIsRejectedWithoutChange) {

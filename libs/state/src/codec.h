@@ -1,7 +1,7 @@
 #pragma once
 // Little-endian fields, the CRC-32 and the frame shared by the container and the legacy map.pb
 // reader. Both frames are: 8-byte magic, uint32 version, uint64 payload size, uint32 CRC-32.
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <cstdint>
 #include <string>
@@ -9,9 +9,10 @@
 
 namespace cogmap::state::codec {
 
+// The standard CRC-32 (zlib's values); libdeflate's runs with PCLMUL, several times zlib's speed
+// on a 30 MB dentate gyrus checkpoint.
 inline std::uint32_t Crc32(std::string_view bytes) {
-  return static_cast<std::uint32_t>(
-      crc32_z(crc32_z(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(bytes.data()), bytes.size()));
+  return libdeflate_crc32(0, bytes.data(), bytes.size());
 }
 
 template <typename T>

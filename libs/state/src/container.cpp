@@ -84,20 +84,26 @@ std::uint64_t Container::GetU64(const std::string& name) const {
 }
 
 std::string Encode(const Container& c) {
-  std::string payload;
-  codec::PutLe<std::uint32_t>(&payload, static_cast<std::uint32_t>(c.parts().size()));
-  for (const auto& [name, bytes] : c.parts()) {
-    codec::PutLe<std::uint32_t>(&payload, static_cast<std::uint32_t>(name.size()));
-    payload += name;
-    codec::PutLe<std::uint64_t>(&payload, bytes.size());
-    payload += bytes;
-  }
+  // The payload is written in place after the header, whose size and CRC are filled in last:
+  // a dentate gyrus part is 30 MB, and a separate payload string would copy it once more.
+  std::size_t payload_size = 4;
+  for (const auto& [name, bytes] : c.parts()) payload_size += 4 + name.size() + 8 + bytes.size();
   std::string out(kMagic, sizeof(kMagic));
-  out.reserve(codec::kHeaderSize + payload.size());
+  out.reserve(codec::kHeaderSize + payload_size);
   codec::PutLe<std::uint32_t>(&out, kFormatVersion);
-  codec::PutLe<std::uint64_t>(&out, payload.size());
-  codec::PutLe<std::uint32_t>(&out, codec::Crc32(payload));
-  out += payload;
+  codec::PutLe<std::uint64_t>(&out, payload_size);
+  codec::PutLe<std::uint32_t>(&out, 0);  // CRC-32, below
+  codec::PutLe<std::uint32_t>(&out, static_cast<std::uint32_t>(c.parts().size()));
+  for (const auto& [name, bytes] : c.parts()) {
+    codec::PutLe<std::uint32_t>(&out, static_cast<std::uint32_t>(name.size()));
+    out += name;
+    codec::PutLe<std::uint64_t>(&out, bytes.size());
+    out += bytes;
+  }
+  const std::string_view payload(out.data() + codec::kHeaderSize, payload_size);
+  std::string crc;
+  codec::PutLe<std::uint32_t>(&crc, codec::Crc32(payload));
+  out.replace(codec::kHeaderSize - 4, 4, crc);
   return out;
 }
 
