@@ -27,6 +27,8 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
+# libdeflate: the CRC-32 of the state container, the DG checkpoint and the stereo frame messages.
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
 find_package(nlohmann_json 3.11 REQUIRED)
 if(COGMAP_BUILD_SERVICES)
   find_package(fastcdr REQUIRED)

@@ -1,5 +1,3 @@
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 cogmap_proto(NAME cogmap_dg_proto PROTOS proto/dg_state.proto)
 cogmap_library(NAME cogmap_dg
   SOURCES src/options.cpp src/threshold.cpp src/dentate_gyrus.cpp src/ideal_grid.cpp

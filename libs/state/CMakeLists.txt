@@ -1,7 +1,5 @@
 # The state container (checkpoints, map.pb). Knows no region: each region serialises its own part.
 find_package(ZLIB REQUIRED)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 cogmap_proto(NAME cogmap_state_proto PROTOS proto/legacy_map_file.proto)
 cogmap_library(NAME cogmap_state
   SOURCES src/container.cpp src/codec.cpp src/legacy_map_file.cpp

@@ -222,6 +222,18 @@ struct WindowState {
   std::vector<double> idepth;
 };
 
+// T_t_h of every keyframe pair, at index t * n + h: the residuals of thousands of points share
+// these n^2 poses, so both solvers compute them once per evaluation point.
+void PairwiseRelativePoses(const std::vector<Eigen::Isometry3d>& T_w_c,
+                           std::vector<Eigen::Isometry3d>* T_t_h) {
+  const std::size_t n = T_w_c.size();
+  T_t_h->resize(n * n);
+  for (std::size_t t = 0; t < n; ++t) {
+    const Eigen::Isometry3d T_t_w = T_w_c[t].inverse();
+    for (std::size_t h = 0; h < n; ++h) (*T_t_h)[t * n + h] = T_t_w * T_w_c[h];
+  }
+}
+
 struct SolveResult {
   WindowState state;
   double initial_cost = 0, final_cost = 0;
@@ -247,18 +259,14 @@ double Huber(double squared_norm, double delta) {
 class RelativePoses : public ceres::EvaluationCallback {
  public:
   RelativePoses(const std::vector<Eigen::Isometry3d>& T0, const std::vector<double*>& deltas)
-      : T0_(T0), deltas_(deltas), T_t_h_(T0.size() * T0.size()) {
+      : T0_(T0), deltas_(deltas) {
     PrepareForEvaluation(false, true);
   }
   void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
     if (!new_evaluation_point) return;
-    const std::size_t n = T0_.size();
-    std::vector<Eigen::Isometry3d> T_w(n);
-    for (std::size_t k = 0; k < n; ++k) T_w[k] = T0_[k] * Exp6(deltas_[k]);
-    for (std::size_t t = 0; t < n; ++t) {
-      const Eigen::Isometry3d T_t_w = T_w[t].inverse();
-      for (std::size_t h = 0; h < n; ++h) T_t_h_[t * n + h] = T_t_w * T_w[h];
-    }
+    std::vector<Eigen::Isometry3d> T_w_c(T0_.size());
+    for (std::size_t k = 0; k < T0_.size(); ++k) T_w_c[k] = T0_[k] * Exp6(deltas_[k]);
+    PairwiseRelativePoses(T_w_c, &T_t_h_);
   }
   const Eigen::Isometry3d* Pair(int t, int h) const { return &T_t_h_[t * T0_.size() + h]; }
 
@@ -489,31 +497,43 @@ class NativeSolver {
   // Column of keyframe k's parameter block (6 pose + 2 affine), -1 when held fixed.
   int Block(int k) const { return k < fixed_ ? -1 : 8 * (k - fixed_); }
 
-  std::vector<Eigen::Isometry3d> RelativePoses(const WindowState& s) const {
-    std::vector<Eigen::Isometry3d> T_t_h(n_ * n_);
-    for (int t = 0; t < n_; ++t) {
-      const Eigen::Isometry3d T_t_w = s.T_w_c[t].inverse();
-      for (int h = 0; h < n_; ++h) T_t_h[t * n_ + h] = T_t_w * s.T_w_c[h];
-    }
-    return T_t_h;
-  }
-
-  double Cost(const WindowState& s) const {
-    const std::vector<Eigen::Isometry3d> T_t_h = RelativePoses(s);
-    double cost = 0;
+  // Calls on_temporal(p, t, r, J) and on_stereo(p, r, Js) for every valid residual block at
+  // `s`, point by point; the Jacobians are filled only when `jacobians`. Cost and Linearize
+  // share it, so the cost the steps are judged by is the one they were built from.
+  template <typename OnTemporal, typename OnStereo>
+  void ForEachResidual(const WindowState& s, bool jacobians, OnTemporal on_temporal,
+                       OnStereo on_stereo) const {
+    std::vector<Eigen::Isometry3d> T_t_h;
+    PairwiseRelativePoses(s.T_w_c, &T_t_h);
     double r[kPatternSize];
+    TemporalJacobians J;
+    StereoJacobians Js;
     for (std::size_t p = 0; p < wp_.points.size(); ++p) {
       const WindowPoint& pt = wp_.points[p];
       for (int o = pt.first_observation; o < wp_.ObservationEnd(p); ++o) {
         const int t = wp_.targets[o];
         if (TemporalResidual(pt.patch, T_t_h[t * n_ + pt.host], window_[t]->left[0],
-                             s.ab[pt.host].data(), s.ab[t].data(), s.idepth[p], r, nullptr))
-          cost += Huber(SquaredNorm(r), wp_.temporal_huber);
+                             s.ab[pt.host].data(), s.ab[t].data(), s.idepth[p], r,
+                             jacobians ? &J : nullptr))
+          on_temporal(p, t, r, J);
       }
       if (StereoResidual(pt.patch, baseline_, wp_.sqrt_lambda, window_[pt.host]->right,
-                         s.ab_lr.data(), s.disparity_offset, s.idepth[p], r, nullptr))
-        cost += Huber(SquaredNorm(r), wp_.stereo_huber);
+                         s.ab_lr.data(), s.disparity_offset, s.idepth[p], r,
+                         jacobians ? &Js : nullptr))
+        on_stereo(p, r, Js);
     }
+  }
+
+  double Cost(const WindowState& s) const {
+    double cost = 0;
+    ForEachResidual(
+        s, false,
+        [&](std::size_t, int, const double* r, const TemporalJacobians&) {
+          cost += Huber(SquaredNorm(r), wp_.temporal_huber);
+        },
+        [&](std::size_t, const double* r, const StereoJacobians&) {
+          cost += Huber(SquaredNorm(r), wp_.stereo_huber);
+        });
     return 0.5 * cost;
   }
 
@@ -554,34 +574,24 @@ class NativeSolver {
     H_pp_.setZero(points);
     b_p_.setZero(points);
     cost_ = 0;
-    const std::vector<Eigen::Isometry3d> T_t_h = RelativePoses(s);
-    double r[kPatternSize];
-    TemporalJacobians J;
-    StereoJacobians Js;
-    for (std::size_t p = 0; p < points; ++p) {
-      const WindowPoint& pt = wp_.points[p];
-      for (int o = pt.first_observation; o < wp_.ObservationEnd(p); ++o) {
-        const int t = wp_.targets[o];
-        if (!TemporalResidual(pt.patch, T_t_h[t * n_ + pt.host], window_[t]->left[0],
-                              s.ab[pt.host].data(), s.ab[t].data(), s.idepth[p], r, &J))
-          continue;
-        Eigen::Matrix<double, kPatternSize, 16> J_f;
-        J_f << J.host, J.ab_host, J.target, J.ab_target;
-        std::array<int, 16> cols;
-        const int h0 = Block(pt.host), t0 = Block(t);
-        for (int i = 0; i < 8; ++i) {
-          cols[i] = h0 < 0 ? -1 : h0 + i;
-          cols[8 + i] = t0 < 0 ? -1 : t0 + i;
-        }
-        Accumulate<16>(J_f, cols, J.idepth, r, wp_.temporal_huber, p);
-      }
-      if (!StereoResidual(pt.patch, baseline_, wp_.sqrt_lambda, window_[pt.host]->right,
-                          s.ab_lr.data(), s.disparity_offset, s.idepth[p], r, &Js))
-        continue;
-      Eigen::Matrix<double, kPatternSize, 3> J_f;
-      J_f << Js.ab_lr, Js.offset;
-      Accumulate<3>(J_f, {lr_, lr_ + 1, offset_}, Js.idepth, r, wp_.stereo_huber, p);
-    }
+    ForEachResidual(
+        s, true,
+        [&](std::size_t p, int t, const double* r, const TemporalJacobians& J) {
+          Eigen::Matrix<double, kPatternSize, 16> J_f;
+          J_f << J.host, J.ab_host, J.target, J.ab_target;
+          std::array<int, 16> cols;
+          const int h0 = Block(wp_.points[p].host), t0 = Block(t);
+          for (int i = 0; i < 8; ++i) {
+            cols[i] = h0 < 0 ? -1 : h0 + i;
+            cols[8 + i] = t0 < 0 ? -1 : t0 + i;
+          }
+          Accumulate<16>(J_f, cols, J.idepth, r, wp_.temporal_huber, p);
+        },
+        [&](std::size_t p, const double* r, const StereoJacobians& Js) {
+          Eigen::Matrix<double, kPatternSize, 3> J_f;
+          J_f << Js.ab_lr, Js.offset;
+          Accumulate<3>(J_f, {lr_, lr_ + 1, offset_}, Js.idepth, r, wp_.stereo_huber, p);
+        });
     cost_ *= 0.5;
   }
 
